@@ -1,0 +1,1 @@
+//! Sparse automatic differentiation of expression graphs: Jacobian and Hessian patterns and values.

@@ -1,0 +1,1 @@
+//! Name resolution, shape inference and checking of a parsed model.

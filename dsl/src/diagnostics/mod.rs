@@ -1,0 +1,1 @@
+//! Rendering of errors and warnings with source spans.

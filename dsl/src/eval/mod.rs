@@ -1,0 +1,1 @@
+//! Compiled evaluation: flat instruction tapes over a work array.

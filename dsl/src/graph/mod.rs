@@ -1,0 +1,1 @@
+//! The scalar expression graph: a hash-consed DAG of operations.

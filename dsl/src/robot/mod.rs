@@ -1,0 +1,1 @@
+//! Robots from URDF and rigid-body algorithms generic over the scalar type.

@@ -1,0 +1,1 @@
+//! The pest grammar and the AST, in which every node carries its source span.

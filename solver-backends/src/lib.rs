@@ -1,0 +1,21 @@
+//! brace-solvers: the [`Nlp`] trait and the solvers that take it.
+//!
+//! This crate knows nothing of the brace language: anything that can describe a smooth
+//! nonlinear program `min f(x) s.t. g_l <= g(x) <= g_u, x_l <= x <= x_u` with sparse
+//! first and second derivatives can be solved here.
+//!
+//! - [`ipm`]: brace's own primal-dual interior-point method (pure Rust, the default).
+//! - `ipopt`: FFI to the system Ipopt (cargo feature `ipopt`).
+//! - `nlopt`: NLopt's algorithms for small dense problems (cargo feature `nlopt`).
+//! - [`testset`]: classic NLPs with known optima, the conformance suite of every backend.
+
+pub mod nlp;
+pub mod solution;
+pub mod solver;
+
+pub mod ipm;
+pub mod testset;
+
+pub use nlp::{EvalError, Nlp};
+pub use solution::{IterationCallback, IterationInfo, Solution, SolveError, Status};
+pub use solver::Solver;

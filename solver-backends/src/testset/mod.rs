@@ -1,0 +1,1 @@
+//! Classic NLPs with known optima: the conformance suite every backend must pass.

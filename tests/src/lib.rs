@@ -1,0 +1,1 @@
+//! End-to-end tests of brace live in `tests/*.rs`; this library only hosts shared helpers.
