@@ -2,7 +2,7 @@
 //!
 //! Data flow: text -> [`syntax`] (pest grammar, AST with spans) -> [`check`] (names,
 //! shapes, diagnostics) -> OCP IR -> [`graph`] (expression DAG) -> [`ad`] (sparse
-//! derivatives) -> [`eval`] (compiled tapes) -> an [`brace_solvers::Nlp`].
+//! derivatives) -> [`eval`] (compiled tapes) -> an NLP for brace-solvers (transcription adds that dependency).
 //! [`robot`] holds rigid-body algorithms written once over any [`scalar::Scalar`].
 
 pub mod scalar;
