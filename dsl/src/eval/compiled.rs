@@ -1,0 +1,119 @@
+//! A function with its derivatives, compiled: value, Jacobian and Hessian tapes.
+
+use super::{CompileError, Tape};
+use crate::ad::{SparseDerivatives, SparsityPattern, differentiate};
+use crate::graph::{Function, NodeId};
+
+/// `out = f(x)`, its Jacobian values and the values of the lower triangle of the Hessian
+/// of `L = lambda' out`, each a tape; patterns give the positions of the values.
+#[derive(Clone, Debug)]
+pub struct CompiledFunction {
+    function: Function,
+    derivatives: SparseDerivatives,
+    value: Tape,
+    jacobian: Tape,
+    value_and_jacobian: Tape,
+    hessian: Tape,
+}
+
+impl CompiledFunction {
+    /// Differentiates and compiles `f` (done once per stage function).
+    pub fn new(mut function: Function) -> Result<CompiledFunction, CompileError> {
+        let derivatives = differentiate(&mut function);
+        let x = function.input_nodes();
+        let mut x_lambda = x.clone();
+        x_lambda.extend_from_slice(&derivatives.multipliers);
+        let g = function.graph();
+        let value = Tape::compile(g, &x, function.outputs())?;
+        let jacobian = Tape::compile(g, &x, &derivatives.jacobian_nodes)?;
+        let both: Vec<NodeId> = function
+            .outputs()
+            .iter()
+            .chain(&derivatives.jacobian_nodes)
+            .copied()
+            .collect();
+        let value_and_jacobian = Tape::compile(g, &x, &both)?;
+        let hessian = Tape::compile(g, &x_lambda, &derivatives.hessian_nodes)?;
+        Ok(CompiledFunction {
+            function,
+            derivatives,
+            value,
+            jacobian,
+            value_and_jacobian,
+            hessian,
+        })
+    }
+
+    /// The function, its graph now holding the derivative nodes too.
+    pub fn function(&self) -> &Function {
+        &self.function
+    }
+
+    pub fn derivatives(&self) -> &SparseDerivatives {
+        &self.derivatives
+    }
+
+    pub fn n_inputs(&self) -> usize {
+        self.function.n_inputs()
+    }
+
+    pub fn n_outputs(&self) -> usize {
+        self.function.n_outputs()
+    }
+
+    pub fn jacobian_pattern(&self) -> &SparsityPattern {
+        &self.derivatives.jacobian
+    }
+
+    pub fn hessian_pattern(&self) -> &SparsityPattern {
+        &self.derivatives.hessian
+    }
+
+    pub fn value_tape(&self) -> &Tape {
+        &self.value
+    }
+
+    pub fn jacobian_tape(&self) -> &Tape {
+        &self.jacobian
+    }
+
+    /// Outputs then Jacobian values, sharing common subexpressions.
+    pub fn value_and_jacobian_tape(&self) -> &Tape {
+        &self.value_and_jacobian
+    }
+
+    /// Inputs `[x, lambda]`, outputs the Hessian values.
+    pub fn hessian_tape(&self) -> &Tape {
+        &self.hessian
+    }
+
+    /// A work buffer length sufficient for every tape of this function.
+    pub fn work_len(&self) -> usize {
+        [
+            &self.value,
+            &self.jacobian,
+            &self.value_and_jacobian,
+            &self.hessian,
+        ]
+        .iter()
+        .map(|t| t.work_len())
+        .max()
+        .unwrap_or(0)
+    }
+
+    /// `out = f(x)`.
+    pub fn value(&self, x: &[f64], out: &mut [f64], work: &mut [f64]) {
+        self.value.eval(x, out, work);
+    }
+
+    /// Jacobian values at `x`, in [`CompiledFunction::jacobian_pattern`] order.
+    pub fn jacobian(&self, x: &[f64], values: &mut [f64], work: &mut [f64]) {
+        self.jacobian.eval(x, values, work);
+    }
+
+    /// Lower-triangle Hessian values of `lambda' f` at `x`, in
+    /// [`CompiledFunction::hessian_pattern`] order. `x_lambda` is `x` followed by `lambda`.
+    pub fn hessian(&self, x_lambda: &[f64], values: &mut [f64], work: &mut [f64]) {
+        self.hessian.eval(x_lambda, values, work);
+    }
+}

@@ -1,0 +1,100 @@
+//! One tape at many points in parallel (rayon), each point writing its outputs into a
+//! shared output array at a precomputed offset (e.g. the rows of one mesh interval in the
+//! NLP's constraint vector, or its block of Jacobian values).
+
+use std::fmt;
+
+use rayon::prelude::*;
+
+use super::Tape;
+
+/// A batch layout that does not fit the tape or the arrays.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BatchError {
+    InputLength {
+        expected: usize,
+        got: usize,
+    },
+    /// Output blocks must be in increasing order and must not overlap.
+    OverlappingOutputs {
+        point: usize,
+    },
+    OutputTooShort {
+        needed: usize,
+        got: usize,
+    },
+}
+
+impl fmt::Display for BatchError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BatchError::InputLength { expected, got } => {
+                write!(f, "batch inputs have {got} values, expected {expected}")
+            }
+            BatchError::OverlappingOutputs { point } => write!(
+                f,
+                "output block of point {point} overlaps the previous one or is out of order"
+            ),
+            BatchError::OutputTooShort { needed, got } => {
+                write!(
+                    f,
+                    "output array has {got} values, the layout needs {needed}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}
+
+impl Tape {
+    /// Evaluates the tape at `output_offsets.len()` points: point `k` reads
+    /// `inputs[k * n_inputs..(k + 1) * n_inputs]` and writes its `n_outputs` values to
+    /// `outputs[output_offsets[k]..]`. Offsets must be increasing and non-overlapping;
+    /// values of `outputs` outside the blocks are left untouched. Work buffers are
+    /// allocated once per rayon task, not per point.
+    pub fn eval_points(
+        &self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        output_offsets: &[usize],
+    ) -> Result<(), BatchError> {
+        let (n_in, n_out) = (self.n_inputs(), self.n_outputs());
+        let points = output_offsets.len();
+        if inputs.len() != points * n_in {
+            return Err(BatchError::InputLength {
+                expected: points * n_in,
+                got: inputs.len(),
+            });
+        }
+        let mut blocks: Vec<&mut [f64]> = Vec::with_capacity(points);
+        let mut rest = outputs;
+        let mut consumed = 0;
+        for (k, &offset) in output_offsets.iter().enumerate() {
+            if offset < consumed {
+                return Err(BatchError::OverlappingOutputs { point: k });
+            }
+            let needed = offset + n_out;
+            if needed > consumed + rest.len() {
+                return Err(BatchError::OutputTooShort {
+                    needed,
+                    got: consumed + rest.len(),
+                });
+            }
+            let (_, tail) = std::mem::take(&mut rest).split_at_mut(offset - consumed);
+            let (block, tail) = tail.split_at_mut(n_out);
+            blocks.push(block);
+            rest = tail;
+            consumed = needed;
+        }
+        let input_rows = inputs.chunks(n_in.max(1));
+        blocks
+            .into_par_iter()
+            .zip(input_rows.collect::<Vec<_>>())
+            .for_each_init(
+                || vec![0.0; self.work_len()],
+                |work, (block, x)| self.eval(x, block, work),
+            );
+        Ok(())
+    }
+}

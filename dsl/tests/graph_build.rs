@@ -1,0 +1,279 @@
+//! Hash-consing, constant folding, simplification, compilation and domain safety.
+
+use brace_dsl::eval::{CompiledFunction, Tape, first_non_finite};
+use brace_dsl::graph::{Function, Graph, InputVector, NodeId, Op};
+
+fn two_inputs() -> (Graph, NodeId, NodeId) {
+    let mut g = Graph::new();
+    let x = g.input();
+    let y = g.input();
+    (g, x, y)
+}
+
+#[test]
+fn identical_subexpressions_are_one_node() {
+    let (mut g, x, y) = two_inputs();
+    let a = g.sin(x);
+    let b = g.sin(x);
+    assert_eq!(a, b);
+    let before = g.len();
+    let s1 = g.add(a, y);
+    let s2 = g.add(y, b); // commutative: canonical argument order
+    assert_eq!(s1, s2);
+    let p1 = g.mul(s1, x);
+    let p2 = g.mul(x, s2);
+    assert_eq!(p1, p2);
+    assert_eq!(g.len(), before + 2);
+    // Non-commutative operations keep their order.
+    let d1 = g.sub(x, y);
+    let d2 = g.sub(y, x);
+    assert_ne!(d1, d2);
+    // Equal constants are one node, and 0.0 / -0.0 too.
+    assert_eq!(g.constant(2.5), g.constant(2.5));
+    assert_eq!(g.constant(-0.0), g.zero());
+}
+
+#[test]
+fn inputs_are_never_merged() {
+    let (g, x, y) = two_inputs();
+    assert_ne!(x, y);
+    assert_eq!(g.n_inputs(), 2);
+}
+
+#[test]
+fn constants_fold() {
+    let mut g = Graph::new();
+    let two = g.constant(2.0);
+    let three = g.constant(3.0);
+    let p = g.mul(two, three);
+    assert_eq!(g.constant_value(p), Some(6.0));
+    let s = g.sin(p);
+    assert_eq!(g.constant_value(s), Some(6.0f64.sin()));
+    let q = g.powi(three, 3);
+    assert_eq!(g.constant_value(q), Some(27.0));
+    let r = g.pow(two, three);
+    assert_eq!(g.constant_value(r), Some(8.0));
+    // Only the two predefined constants and the ones made here exist: no operation nodes.
+    assert!(g.nodes().iter().all(|n| matches!(n.op, Op::Const(_))));
+}
+
+#[test]
+fn cheap_simplifications() {
+    let (mut g, x, y) = two_inputs();
+    let (zero, one) = (g.zero(), g.one());
+    assert_eq!(g.mul(x, zero), zero);
+    assert_eq!(g.mul(zero, x), zero);
+    assert_eq!(g.mul(x, one), x);
+    assert_eq!(g.mul(one, x), x);
+    assert_eq!(g.add(x, zero), x);
+    assert_eq!(g.add(zero, x), x);
+    assert_eq!(g.sub(x, zero), x);
+    assert_eq!(g.sub(x, x), zero);
+    assert_eq!(g.div(x, one), x);
+    assert_eq!(g.div(zero, x), zero);
+    let nx = g.neg(x);
+    assert_eq!(g.neg(nx), x);
+    assert_eq!(g.sub(zero, x), nx);
+    let minus_one = g.constant(-1.0);
+    assert_eq!(g.mul(x, minus_one), nx);
+    // x + (-y) = x - y; x - (-y) = x + y; -(x - y) = y - x.
+    let ny = g.neg(y);
+    let x_minus_y = g.sub(x, y);
+    assert_eq!(g.add(x, ny), x_minus_y);
+    let x_plus_y = g.add(x, y);
+    assert_eq!(g.sub(x, ny), x_plus_y);
+    let y_minus_x = g.sub(y, x);
+    assert_eq!(g.neg(x_minus_y), y_minus_x);
+    // Powers: x^0 = 1, x^1 = x, x*x = x^2, x^(constant 2.0) = x^2, x^0.5 = sqrt(x).
+    assert_eq!(g.powi(x, 0), one);
+    assert_eq!(g.powi(x, 1), x);
+    let sq = g.powi(x, 2);
+    assert_eq!(g.mul(x, x), sq);
+    assert_eq!(g.powc(x, 2.0), sq);
+    let two = g.constant(2.0);
+    assert_eq!(g.pow(x, two), sq);
+    let root = g.sqrt(x);
+    assert_eq!(g.powc(x, 0.5), root);
+    // |(-x)| = |x|, ||x|| = |x|.
+    let ax = g.abs(x);
+    assert_eq!(g.abs(nx), ax);
+    assert_eq!(g.abs(ax), ax);
+}
+
+#[test]
+fn arguments_precede_users() {
+    let (mut g, x, y) = two_inputs();
+    let mut v = x;
+    for _ in 0..20 {
+        let s = g.sin(v);
+        v = g.mul(s, y);
+    }
+    for (i, node) in g.nodes().iter().enumerate() {
+        for arg in [node.a, node.b] {
+            assert!(arg == NodeId::NONE || arg.index() < i);
+        }
+    }
+}
+
+#[test]
+fn tape_reuses_work_slots() {
+    // A long chain needs only a couple of live values at a time.
+    let (mut g, x, y) = two_inputs();
+    let mut v = x;
+    for k in 0..1000 {
+        let c = g.constant(1.0 + k as f64 * 1e-3);
+        let s = g.mul(v, c);
+        let t = g.sin(s);
+        v = g.add(t, y);
+    }
+    let tape = Tape::compile(&g, &[x, y], &[v]).unwrap();
+    assert!(tape.work_len() <= 4, "work_len {}", tape.work_len());
+    let values = g.eval_all(&[0.3, -0.2]);
+    let out = tape.eval_to_vec(&[0.3, -0.2]);
+    assert_eq!(out[0].to_bits(), values[v.index()].to_bits());
+}
+
+#[test]
+fn tape_arguments_are_positional_and_checked() {
+    let (mut g, x, y) = two_inputs();
+    let d = g.sub(x, y);
+    let tape = Tape::compile(&g, &[y, x], &[d, x, d]).unwrap();
+    assert_eq!(tape.eval_to_vec(&[1.0, 5.0]), vec![4.0, 5.0, 4.0]);
+    assert!(
+        Tape::compile(&g, &[x], &[d]).is_err(),
+        "y is not an argument"
+    );
+    assert!(Tape::compile(&g, &[x, x], &[x]).is_err(), "x twice");
+    assert!(Tape::compile(&g, &[d], &[x]).is_err(), "not an input node");
+}
+
+#[test]
+fn domain_errors_give_nan_or_inf_not_panics() {
+    let (mut g, x, y) = two_inputs();
+    let outputs = vec![
+        g.log(x),
+        g.sqrt(x),
+        g.div(y, x),
+        g.powc(x, 0.5 + 1e-9),
+        g.pow(x, y),
+    ];
+    let f = Function::from_graph(
+        "domain",
+        g,
+        vec![InputVector {
+            name: "x".into(),
+            nodes: vec![x, y],
+        }],
+        outputs,
+    )
+    .unwrap();
+    let c = CompiledFunction::new(f).unwrap();
+    let mut work = vec![0.0; c.work_len()];
+    let mut out = vec![0.0; c.n_outputs()];
+    c.value(&[-1.0, 0.5], &mut out, &mut work);
+    assert!(out[0].is_nan(), "log(-1)");
+    assert!(out[1].is_nan(), "sqrt(-1)");
+    assert_eq!(out[2], -0.5);
+    assert!(out[3].is_nan(), "(-1)^0.5");
+    assert!(out[4].is_nan(), "(-1)^0.5 with a variable exponent");
+    assert_eq!(first_non_finite(&out), Some(0));
+    c.value(&[0.0, 1.0], &mut out, &mut work);
+    assert_eq!(out[0], f64::NEG_INFINITY);
+    assert_eq!(out[2], f64::INFINITY);
+    // sqrt'(0) = +Inf is reported, not hidden.
+    let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
+    c.jacobian(&[0.0, 1.0], &mut jac, &mut work);
+    let k = c.jacobian_pattern().position(1, 0).unwrap();
+    assert_eq!(jac[k], f64::INFINITY);
+    assert!(first_non_finite(&jac).is_some());
+    c.value(&[2.0, 1.0], &mut out, &mut work);
+    assert_eq!(first_non_finite(&out), None);
+}
+
+#[test]
+fn abs_derivative_at_zero_is_zero_and_smooth_norm_is_differentiable_at_zero() {
+    let (mut g, x, y) = two_inputs();
+    let outputs = vec![g.abs(x), g.smooth_norm(&[x, y], 1e-3)];
+    let f = Function::from_graph(
+        "kinks",
+        g,
+        vec![InputVector {
+            name: "x".into(),
+            nodes: vec![x, y],
+        }],
+        outputs,
+    )
+    .unwrap();
+    let c = CompiledFunction::new(f).unwrap();
+    let mut work = vec![0.0; c.work_len()];
+    let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
+    c.jacobian(&[0.0, 0.0], &mut jac, &mut work);
+    let dense = c.jacobian_pattern().to_dense(&jac);
+    assert_eq!(dense[0][0], 0.0);
+    assert_eq!(dense[1], vec![0.0, 0.0]);
+    let mut out = vec![0.0; 2];
+    c.value(&[0.0, 0.0], &mut out, &mut work);
+    assert_eq!(out[1], 1e-3);
+    c.value(&[3.0, 4.0], &mut out, &mut work);
+    assert!(
+        (out[1] - 5.0).abs() < 1e-6 && out[1] >= 5.0,
+        "over-estimate by at most eps"
+    );
+    // Hessian of the smooth norm at 0 is I / eps (bounded), lambda = (0, 1).
+    let mut hess = vec![0.0; c.hessian_pattern().nnz()];
+    c.hessian(&[0.0, 0.0, 0.0, 1.0], &mut hess, &mut work);
+    let h = c.hessian_pattern().to_dense(&hess);
+    assert!((h[0][0] - 1e3).abs() < 1e-9 && (h[1][1] - 1e3).abs() < 1e-9 && h[1][0] == 0.0);
+}
+
+#[test]
+fn function_rejects_bad_declarations() {
+    let (mut g, x, y) = two_inputs();
+    let s = g.add(x, y);
+    let only_x = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![x],
+    }];
+    assert!(Function::from_graph("f", g.clone(), only_x, vec![s]).is_err());
+    let dup = vec![
+        InputVector {
+            name: "x".into(),
+            nodes: vec![x],
+        },
+        InputVector {
+            name: "x".into(),
+            nodes: vec![y],
+        },
+    ];
+    assert!(Function::from_graph("f", g.clone(), dup, vec![s]).is_err());
+    let not_input = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![s],
+    }];
+    assert!(Function::from_graph("f", g, not_input, vec![s]).is_err());
+}
+
+#[test]
+fn batch_layout_errors_are_reported() {
+    let (mut g, x, y) = two_inputs();
+    let s = g.add(x, y);
+    let tape = Tape::compile(&g, &[x, y], &[s]).unwrap();
+    let mut out = vec![0.0; 3];
+    assert!(
+        tape.eval_points(&[1.0, 2.0, 3.0], &mut out, &[0]).is_err(),
+        "input length"
+    );
+    assert!(
+        tape.eval_points(&[1.0, 2.0, 3.0, 4.0], &mut out, &[1, 0])
+            .is_err(),
+        "order"
+    );
+    assert!(
+        tape.eval_points(&[1.0, 2.0, 3.0, 4.0], &mut out, &[0, 3])
+            .is_err(),
+        "too short"
+    );
+    tape.eval_points(&[1.0, 2.0, 3.0, 4.0], &mut out, &[0, 2])
+        .unwrap();
+    assert_eq!(out, vec![3.0, 0.0, 7.0]);
+}
