@@ -78,3 +78,5 @@ impl Scalar for f64 {
         f64::powi(self, exponent)
     }
 }
+
+pub mod dual;

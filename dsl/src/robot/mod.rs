@@ -1,8 +1,53 @@
 //! Robots from URDF and rigid-body algorithms generic over the scalar type.
+//!
+//! A [`Model`] (loaded once, never changed) holds the tree; the algorithms take it with a
+//! [`Configuration`] and vectors in body-velocity coordinates and run on any
+//! [`crate::scalar::Scalar`]: `f64` for speed and checks, [`crate::scalar::dual::Dual`]
+//! for derivatives, traced graph nodes for the expression graph.
+//!
+//! ```
+//! use brace_dsl::robot::{BaseKind, Model, rnea};
+//! let urdf = r#"<robot name="pendulum">
+//!   <link name="world_link"/>
+//!   <link name="arm"><inertial><origin xyz="0 0 -1"/><mass value="2"/>
+//!     <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+//!   <joint name="hinge" type="continuous"><parent link="world_link"/><child link="arm"/>
+//!     <axis xyz="1 0 0"/></joint></robot>"#;
+//! let model = Model::from_urdf_str(urdf, BaseKind::Fixed, "pendulum.urdf").unwrap();
+//! let q = [std::f64::consts::FRAC_PI_2]; // arm horizontal, along +y
+//! let tau = rnea(&model, &model.configuration(&q), &[0.0], &[0.0]);
+//! assert!((tau[0] - 2.0 * 9.81).abs() < 1e-12); // holding torque m g l
+//! ```
 
+mod derivatives;
+mod dynamics;
+mod error;
+mod floating;
+mod io;
+mod kinematics;
+mod load;
+mod model;
+pub mod spatial;
 mod summary;
 
-pub use summary::{RobotError, RobotSummary, summarize_urdf};
+pub use derivatives::rnea_derivatives;
+pub use dynamics::{
+    body_kinetic_energies, center_of_mass, crba_into, generalized_gravity, mass_matrix,
+    nonlinear_effects, rnea, rnea_into,
+};
+pub use error::RobotError;
+pub use floating::{
+    body_acceleration, body_velocity, mrp_from_quaternion, mrp_rate, mrp_shadow,
+    quaternion_from_mrp, rotation_from_mrp, rotation_from_quaternion,
+};
+pub use io::{State, robot_eval, robot_eval_json, robot_info_text};
+pub use kinematics::{
+    Configuration, Workspace, forward_kinematics, frame_jacobian_lwa, frame_placement,
+    frame_position, frame_rotation,
+};
+pub use load::GRAVITY;
+pub use model::{Body, Frame, JointKind, JointLimits, Model};
+pub use summary::{RobotSummary, summarize_urdf};
 
 /// How the robot's root is attached to the world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,11 +1,11 @@
 //! The facts about a robot that the checker needs (sizes, joint and frame names, limits),
-//! read from its URDF without building the dynamics model.
+//! taken from the loaded [`Model`] so that the joint order is defined in one place.
 
-use std::collections::HashMap;
-use std::fmt;
 use std::path::Path;
 
 use super::BaseKind;
+use super::error::RobotError;
+use super::model::{JointLimits, Model};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotSummary {
@@ -27,111 +27,36 @@ pub struct RobotSummary {
     pub effort_limit: Vec<f64>,
 }
 
-/// A robot file that could not be used.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RobotError {
-    pub message: String,
-}
-
-impl fmt::Display for RobotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for RobotError {}
-
-/// Reads `path` and summarises the robot rooted at its single root link.
+/// Reads `path` and summarises the robot rooted at its single root link (the joint
+/// order is the [`Model`]'s).
 pub fn summarize_urdf(path: &Path, base: BaseKind) -> Result<RobotSummary, RobotError> {
-    let err = |message: String| RobotError { message };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| err(format!("cannot read robot file `{}`: {e}", path.display())))?;
-    let urdf = urdf_rs::read_from_string(&text)
-        .map_err(|e| err(format!("`{}` is not a valid URDF: {e}", path.display())))?;
+    let model = Model::from_urdf_file(path, base)?;
+    Ok(RobotSummary::of(&model))
+}
 
-    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
-    for joint in &urdf.joints {
-        children.entry(joint.parent.link.as_str()).or_default().push(joint);
-    }
-    let is_child: std::collections::HashSet<&str> =
-        urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
-    let roots: Vec<&str> = urdf
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|n| !is_child.contains(n))
-        .collect();
-    let root = match roots.as_slice() {
-        [root] => *root,
-        [] => return Err(err(format!("`{}` has no root link (a cycle?)", path.display()))),
-        many => {
-            return Err(err(format!(
-                "`{}` has {} root links ({}); a robot must be one tree",
-                path.display(),
-                many.len(),
-                many.join(", ")
-            )));
+impl RobotSummary {
+    pub fn of(model: &Model) -> RobotSummary {
+        let joints = &model.bodies[1..];
+        let limits = |f: fn(&JointLimits) -> f64| -> Vec<f64> {
+            joints
+                .iter()
+                .map(|b| b.limits.as_ref().map_or(f64::NAN, f))
+                .collect()
+        };
+        RobotSummary {
+            name: model.name.clone(),
+            base: model.base,
+            nq: model.nq(),
+            nv: model.nv(),
+            nu: model.nu(),
+            joint_names: model.joint_names().iter().map(|s| s.to_string()).collect(),
+            frame_names: model.frames.iter().map(|f| f.name.clone()).collect(),
+            position_lower: limits(|l| l.lower),
+            position_upper: limits(|l| l.upper),
+            velocity_limit: limits(|l| l.velocity),
+            effort_limit: limits(|l| l.effort),
         }
-    };
-
-    let mut summary = RobotSummary {
-        name: urdf.name.clone(),
-        base,
-        nq: 0,
-        nv: 0,
-        nu: 0,
-        joint_names: Vec::new(),
-        frame_names: urdf.links.iter().map(|l| l.name.clone()).collect(),
-        position_lower: Vec::new(),
-        position_upper: Vec::new(),
-        velocity_limit: Vec::new(),
-        effort_limit: Vec::new(),
-    };
-    // Depth first from the root, siblings alphabetically: a stack of joints, each link's
-    // children pushed in reverse order so the first sibling is visited first.
-    let sorted_children = |link: &str| {
-        let mut kids = children.get(link).cloned().unwrap_or_default();
-        kids.sort_by(|a, b| b.name.cmp(&a.name));
-        kids
-    };
-    let mut stack = sorted_children(root);
-    while let Some(joint) = stack.pop() {
-        match joint.joint_type {
-            urdf_rs::JointType::Fixed => {}
-            urdf_rs::JointType::Revolute
-            | urdf_rs::JointType::Continuous
-            | urdf_rs::JointType::Prismatic => {
-                let continuous = joint.joint_type == urdf_rs::JointType::Continuous;
-                let (lo, hi) = if continuous {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                } else {
-                    (joint.limit.lower, joint.limit.upper)
-                };
-                summary.joint_names.push(joint.name.clone());
-                summary.position_lower.push(lo);
-                summary.position_upper.push(hi);
-                summary.velocity_limit.push(joint.limit.velocity);
-                summary.effort_limit.push(joint.limit.effort);
-            }
-            ref other => {
-                return Err(err(format!(
-                    "joint `{}` has type {other:?}; brace supports revolute, continuous, \
-                     prismatic and fixed joints",
-                    joint.name
-                )));
-            }
-        }
-        stack.extend(sorted_children(joint.child.link.as_str()));
     }
-    let nj = summary.joint_names.len();
-    let base_dofs = match base {
-        BaseKind::Fixed => 0,
-        BaseKind::FloatingMrp => 6,
-    };
-    summary.nq = base_dofs + nj;
-    summary.nv = base_dofs + nj;
-    summary.nu = nj;
-    Ok(summary)
 }
 
 #[cfg(test)]
@@ -144,7 +69,10 @@ mod tests {
             .join("../../shared/models/anymal_kinova/anymal_kinova.urdf");
         let s = summarize_urdf(&path, BaseKind::FloatingMrp).unwrap();
         assert_eq!((s.nq, s.nv, s.nu), (24, 24, 18));
-        assert_eq!(&s.joint_names[..4], ["LF_HAA", "LF_HFE", "LF_KFE", "LH_HAA"]);
+        assert_eq!(
+            &s.joint_names[..4],
+            ["LF_HAA", "LF_HFE", "LF_KFE", "LH_HAA"]
+        );
         assert_eq!(s.joint_names[17], "j2s6s200_joint_6");
     }
 }

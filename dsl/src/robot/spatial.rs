@@ -1,0 +1,436 @@
+//! Small spatial-algebra types over any [`Scalar`]: 3-vectors, 3x3 matrices, rigid
+//! transforms, twists (motions), wrenches (forces) and spatial inertias.
+//!
+//! Conventions follow Pinocchio: a motion is `(linear, angular)`, a force is
+//! `(force, torque)`; a transform `(R, p)` maps child coordinates to parent coordinates,
+//! `x_parent = R x_child + p`. Written by hand (not nalgebra) so that traced graph nodes,
+//! which are only `Scalar`, can flow through the same code.
+
+use crate::scalar::Scalar;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// A 3-vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vec3<S>(pub [S; 3]);
+
+/// A 3x3 matrix, row major: `self.0[row][col]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mat3<S>(pub [[S; 3]; 3]);
+
+impl<S: Scalar> Vec3<S> {
+    pub fn new(x: S, y: S, z: S) -> Self {
+        Vec3([x, y, z])
+    }
+    pub fn zero() -> Self {
+        Vec3([S::zero(); 3])
+    }
+    pub fn from_f64(v: [f64; 3]) -> Self {
+        Vec3(v.map(S::from_f64))
+    }
+    pub fn dot(&self, o: &Self) -> S {
+        self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
+    }
+    pub fn cross(&self, o: &Self) -> Self {
+        let [a0, a1, a2] = self.0;
+        let [b0, b1, b2] = o.0;
+        Vec3([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    }
+    pub fn scale(&self, s: S) -> Self {
+        Vec3(self.0.map(|x| x * s))
+    }
+    pub fn scale_f64(&self, s: f64) -> Self {
+        Vec3(self.0.map(|x| x * s))
+    }
+}
+
+impl<S: Scalar> Add for Vec3<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+impl<S: Scalar> AddAssign for Vec3<S> {
+    fn add_assign(&mut self, o: Self) {
+        for k in 0..3 {
+            self.0[k] += o.0[k];
+        }
+    }
+}
+impl<S: Scalar> Sub for Vec3<S> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+impl<S: Scalar> Neg for Vec3<S> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Vec3(self.0.map(|x| -x))
+    }
+}
+
+impl<S: Scalar> Mat3<S> {
+    pub fn identity() -> Self {
+        let (o, z) = (S::one(), S::zero());
+        Mat3([[o, z, z], [z, o, z], [z, z, o]])
+    }
+    pub fn zero() -> Self {
+        Mat3([[S::zero(); 3]; 3])
+    }
+    pub fn from_f64(m: [[f64; 3]; 3]) -> Self {
+        Mat3(m.map(|row| row.map(S::from_f64)))
+    }
+    /// The skew matrix `[a]x` with `[a]x b = a x b`.
+    pub fn skew(a: &Vec3<S>) -> Self {
+        let z = S::zero();
+        let [x, y, w] = a.0;
+        Mat3([[z, -w, y], [w, z, -x], [-y, x, z]])
+    }
+    pub fn transpose(&self) -> Self {
+        let m = &self.0;
+        Mat3([
+            [m[0][0], m[1][0], m[2][0]],
+            [m[0][1], m[1][1], m[2][1]],
+            [m[0][2], m[1][2], m[2][2]],
+        ])
+    }
+    pub fn mul_vec(&self, v: &Vec3<S>) -> Vec3<S> {
+        let m = &self.0;
+        Vec3([
+            m[0][0] * v.0[0] + m[0][1] * v.0[1] + m[0][2] * v.0[2],
+            m[1][0] * v.0[0] + m[1][1] * v.0[1] + m[1][2] * v.0[2],
+            m[2][0] * v.0[0] + m[2][1] * v.0[1] + m[2][2] * v.0[2],
+        ])
+    }
+    /// `self^T v` without forming the transpose.
+    pub fn tr_mul_vec(&self, v: &Vec3<S>) -> Vec3<S> {
+        let m = &self.0;
+        Vec3([
+            m[0][0] * v.0[0] + m[1][0] * v.0[1] + m[2][0] * v.0[2],
+            m[0][1] * v.0[0] + m[1][1] * v.0[1] + m[2][1] * v.0[2],
+            m[0][2] * v.0[0] + m[1][2] * v.0[1] + m[2][2] * v.0[2],
+        ])
+    }
+    pub fn mul_mat(&self, o: &Self) -> Self {
+        let mut r = Self::zero();
+        for i in 0..3 {
+            for j in 0..3 {
+                r.0[i][j] =
+                    self.0[i][0] * o.0[0][j] + self.0[i][1] * o.0[1][j] + self.0[i][2] * o.0[2][j];
+            }
+        }
+        r
+    }
+    pub fn column(&self, j: usize) -> Vec3<S> {
+        Vec3([self.0[0][j], self.0[1][j], self.0[2][j]])
+    }
+    pub fn add(&self, o: &Self) -> Self {
+        let mut r = *self;
+        for i in 0..3 {
+            for j in 0..3 {
+                r.0[i][j] += o.0[i][j];
+            }
+        }
+        r
+    }
+    pub fn scale(&self, s: S) -> Self {
+        Mat3(self.0.map(|row| row.map(|x| x * s)))
+    }
+}
+
+/// Rotation matrix from URDF roll-pitch-yaw: `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+pub fn rpy_matrix(rpy: [f64; 3]) -> Mat3<f64> {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    Mat3([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+}
+
+/// Rotation by angle `(sin, cos)` about a constant unit `axis`. Coordinate axes get the
+/// short closed forms (no multiplications by structural zeros).
+pub fn axis_rotation<S: Scalar>(axis: [f64; 3], s: S, c: S) -> Mat3<S> {
+    let (o, z) = (S::one(), S::zero());
+    match axis {
+        [1.0, 0.0, 0.0] => Mat3([[o, z, z], [z, c, -s], [z, s, c]]),
+        [0.0, 1.0, 0.0] => Mat3([[c, z, s], [z, o, z], [-s, z, c]]),
+        [0.0, 0.0, 1.0] => Mat3([[c, -s, z], [s, c, z], [z, z, o]]),
+        [x, y, w] => {
+            // Rodrigues: R = c I + s [a]x + (1 - c) a a^T.
+            let t = o - c;
+            let a = [x, y, w];
+            let mut r = Mat3::zero();
+            for i in 0..3 {
+                for j in 0..3 {
+                    r.0[i][j] = t * (a[i] * a[j]);
+                }
+                r.0[i][i] += c;
+            }
+            let sk = [[0.0, -w, y], [w, 0.0, -x], [-y, x, 0.0]];
+            for i in 0..3 {
+                for j in 0..3 {
+                    if sk[i][j] != 0.0 {
+                        r.0[i][j] += s * sk[i][j];
+                    }
+                }
+            }
+            r
+        }
+    }
+}
+
+/// A rigid transform `(R, p)`: `x_parent = R x_child + p`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform<S> {
+    pub rotation: Mat3<S>,
+    pub translation: Vec3<S>,
+}
+
+impl<S: Scalar> Transform<S> {
+    pub fn identity() -> Self {
+        Transform {
+            rotation: Mat3::identity(),
+            translation: Vec3::zero(),
+        }
+    }
+    pub fn from_f64(t: &Transform<f64>) -> Self {
+        Transform {
+            rotation: Mat3::from_f64(t.rotation.0),
+            translation: Vec3::from_f64(t.translation.0),
+        }
+    }
+    /// `self * o`: first `o`, then `self`.
+    pub fn compose(&self, o: &Self) -> Self {
+        Transform {
+            rotation: self.rotation.mul_mat(&o.rotation),
+            translation: self.rotation.mul_vec(&o.translation) + self.translation,
+        }
+    }
+    pub fn inverse(&self) -> Self {
+        let rt = self.rotation.transpose();
+        Transform {
+            rotation: rt,
+            translation: -rt.mul_vec(&self.translation),
+        }
+    }
+    pub fn apply_point(&self, x: &Vec3<S>) -> Vec3<S> {
+        self.rotation.mul_vec(x) + self.translation
+    }
+    /// A motion given in child coordinates, expressed in parent coordinates.
+    pub fn act_motion(&self, m: &Motion<S>) -> Motion<S> {
+        let angular = self.rotation.mul_vec(&m.angular);
+        let linear = self.rotation.mul_vec(&m.linear) + self.translation.cross(&angular);
+        Motion { linear, angular }
+    }
+    /// A motion given in parent coordinates, expressed in child coordinates.
+    pub fn inv_act_motion(&self, m: &Motion<S>) -> Motion<S> {
+        let angular = self.rotation.tr_mul_vec(&m.angular);
+        let linear = self
+            .rotation
+            .tr_mul_vec(&(m.linear - self.translation.cross(&m.angular)));
+        Motion { linear, angular }
+    }
+    /// A force given in child coordinates, expressed in parent coordinates.
+    pub fn act_force(&self, f: &Force<S>) -> Force<S> {
+        let force = self.rotation.mul_vec(&f.force);
+        let torque = self.rotation.mul_vec(&f.torque) + self.translation.cross(&force);
+        Force { force, torque }
+    }
+    /// A force given in parent coordinates, expressed in child coordinates.
+    pub fn inv_act_force(&self, f: &Force<S>) -> Force<S> {
+        let force = self.rotation.tr_mul_vec(&f.force);
+        let torque = self
+            .rotation
+            .tr_mul_vec(&(f.torque - self.translation.cross(&f.force)));
+        Force { force, torque }
+    }
+    /// A spatial inertia given in child coordinates, expressed in parent coordinates.
+    pub fn act_inertia(&self, i: &Inertia<S>) -> Inertia<S> {
+        // With h' = R h and p: I_o' = R I_o R^T - [h'][p] - [p][h'] - m [p]^2, and the
+        // first moment moves to R h + m p.
+        let r = &self.rotation;
+        let p = &self.translation;
+        let hr = r.mul_vec(&i.first_moment);
+        let rir = r.mul_mat(&i.rotational).mul_mat(&r.transpose());
+        let sh = Mat3::skew(&hr);
+        let sp = Mat3::skew(p);
+        let mut rotational = rir;
+        let shsp = sh.mul_mat(&sp);
+        let spsp = sp.mul_mat(&sp);
+        for a in 0..3 {
+            for b in 0..3 {
+                rotational.0[a][b] -= shsp.0[a][b] + shsp.0[b][a] + i.mass * spsp.0[a][b];
+            }
+        }
+        Inertia {
+            mass: i.mass,
+            first_moment: hr + p.scale(i.mass),
+            rotational,
+        }
+    }
+}
+
+/// A twist `(linear, angular)` (spatial velocity, acceleration or joint axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion<S> {
+    pub linear: Vec3<S>,
+    pub angular: Vec3<S>,
+}
+
+/// A wrench `(force, torque)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Force<S> {
+    pub force: Vec3<S>,
+    pub torque: Vec3<S>,
+}
+
+impl<S: Scalar> Motion<S> {
+    pub fn zero() -> Self {
+        Motion {
+            linear: Vec3::zero(),
+            angular: Vec3::zero(),
+        }
+    }
+    pub fn scale(&self, s: S) -> Self {
+        Motion {
+            linear: self.linear.scale(s),
+            angular: self.angular.scale(s),
+        }
+    }
+    /// Motion cross product `self x m`.
+    pub fn cross_motion(&self, m: &Motion<S>) -> Motion<S> {
+        Motion {
+            linear: self.angular.cross(&m.linear) + self.linear.cross(&m.angular),
+            angular: self.angular.cross(&m.angular),
+        }
+    }
+    /// Force cross product `self x* f`.
+    pub fn cross_force(&self, f: &Force<S>) -> Force<S> {
+        Force {
+            force: self.angular.cross(&f.force),
+            torque: self.angular.cross(&f.torque) + self.linear.cross(&f.force),
+        }
+    }
+    /// The power pairing `m . f`.
+    pub fn dot_force(&self, f: &Force<S>) -> S {
+        self.linear.dot(&f.force) + self.angular.dot(&f.torque)
+    }
+}
+
+impl<S: Scalar> Add for Motion<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Motion {
+            linear: self.linear + o.linear,
+            angular: self.angular + o.angular,
+        }
+    }
+}
+impl<S: Scalar> AddAssign for Motion<S> {
+    fn add_assign(&mut self, o: Self) {
+        self.linear += o.linear;
+        self.angular += o.angular;
+    }
+}
+
+impl<S: Scalar> Force<S> {
+    pub fn zero() -> Self {
+        Force {
+            force: Vec3::zero(),
+            torque: Vec3::zero(),
+        }
+    }
+}
+impl<S: Scalar> Add for Force<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Force {
+            force: self.force + o.force,
+            torque: self.torque + o.torque,
+        }
+    }
+}
+impl<S: Scalar> AddAssign for Force<S> {
+    fn add_assign(&mut self, o: Self) {
+        self.force += o.force;
+        self.torque += o.torque;
+    }
+}
+
+/// A spatial inertia about the frame origin, stored as mass `m`, first moment `h = m c`
+/// (c the centre of mass) and rotational inertia `I_o` about the origin. This form adds
+/// by plain addition and never divides by the mass (massless bodies are fine).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia<S> {
+    pub mass: S,
+    pub first_moment: Vec3<S>,
+    pub rotational: Mat3<S>,
+}
+
+impl<S: Scalar> Inertia<S> {
+    pub fn zero() -> Self {
+        Inertia {
+            mass: S::zero(),
+            first_moment: Vec3::zero(),
+            rotational: Mat3::zero(),
+        }
+    }
+    pub fn from_f64(i: &Inertia<f64>) -> Self {
+        Inertia {
+            mass: S::from_f64(i.mass),
+            first_moment: Vec3::from_f64(i.first_moment.0),
+            rotational: Mat3::from_f64(i.rotational.0),
+        }
+    }
+    /// Momentum `I m`: linear `m v - h x w`, angular `I_o w + h x v`.
+    pub fn mul_motion(&self, m: &Motion<S>) -> Force<S> {
+        let force = m.linear.scale(self.mass) - self.first_moment.cross(&m.angular);
+        let torque = self.rotational.mul_vec(&m.angular) + self.first_moment.cross(&m.linear);
+        Force { force, torque }
+    }
+}
+
+impl Inertia<f64> {
+    /// From mass, centre of mass `c` and rotational inertia `i_c` about `c`, all in the
+    /// frame's coordinates: `I_o = I_c + m [c]x^T [c]x`.
+    pub fn from_com(mass: f64, c: Vec3<f64>, i_c: Mat3<f64>) -> Self {
+        let sc = Mat3::skew(&c);
+        let mut rotational = i_c;
+        let scsc = sc.mul_mat(&sc);
+        for a in 0..3 {
+            for b in 0..3 {
+                rotational.0[a][b] -= mass * scsc.0[a][b];
+            }
+        }
+        Inertia {
+            mass,
+            first_moment: c.scale(mass),
+            rotational,
+        }
+    }
+}
+
+impl<S: Scalar> Add for Inertia<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Inertia {
+            mass: self.mass + o.mass,
+            first_moment: self.first_moment + o.first_moment,
+            rotational: self.rotational.add(&o.rotational),
+        }
+    }
+}
+impl<S: Scalar> AddAssign for Inertia<S> {
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+impl<S: Scalar> Mul<S> for Motion<S> {
+    type Output = Self;
+    fn mul(self, s: S) -> Self {
+        self.scale(s)
+    }
+}
