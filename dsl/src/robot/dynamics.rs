@@ -147,7 +147,9 @@ pub fn mass_matrix<S: Scalar>(model: &Model, config: &Configuration<S>) -> Vec<V
     let mut ws = Workspace::new(model);
     let mut flat = vec![S::zero(); nv * nv];
     crba_into(model, &mut ws, config, &mut flat);
-    flat.chunks(nv).map(|r| r.to_vec()).collect()
+    (0..nv)
+        .map(|i| flat[i * nv..(i + 1) * nv].to_vec())
+        .collect()
 }
 
 /// World position of the whole-body centre of mass.

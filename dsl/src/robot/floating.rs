@@ -136,9 +136,13 @@ impl Model {
     }
 }
 
-/// nu = [R^T p_dot; omega; q_j_dot] from the paper's v and the base rotation R.
-pub fn body_velocity<S: Scalar>(rotation: &Mat3<S>, v: &[S]) -> Vec<S> {
+/// nu = [R^T p_dot; omega; q_j_dot] from the paper's v and the base rotation R (for a
+/// fixed base nu = v).
+pub fn body_velocity<S: Scalar>(model: &Model, rotation: &Mat3<S>, v: &[S]) -> Vec<S> {
     let mut nu = v.to_vec();
+    if model.base_dofs() == 0 {
+        return nu;
+    }
     let lin = rotation.tr_mul_vec(&Vec3([v[0], v[1], v[2]]));
     nu[0..3].copy_from_slice(&lin.0);
     nu
@@ -146,11 +150,100 @@ pub fn body_velocity<S: Scalar>(rotation: &Mat3<S>, v: &[S]) -> Vec<S> {
 
 /// The acceleration in body coordinates from the paper's dv/dt: linear part
 /// R^T p_ddot - omega x (R^T p_dot), the rest unchanged.
-pub fn body_acceleration<S: Scalar>(rotation: &Mat3<S>, v: &[S], dv: &[S]) -> Vec<S> {
+pub fn body_acceleration<S: Scalar>(
+    model: &Model,
+    rotation: &Mat3<S>,
+    v: &[S],
+    dv: &[S],
+) -> Vec<S> {
     let mut alpha = dv.to_vec();
+    if model.base_dofs() == 0 {
+        return alpha;
+    }
     let lin_local = rotation.tr_mul_vec(&Vec3([v[0], v[1], v[2]]));
     let omega = Vec3([v[3], v[4], v[5]]);
     let lin = rotation.tr_mul_vec(&Vec3([dv[0], dv[1], dv[2]])) - omega.cross(&lin_local);
     alpha[0..3].copy_from_slice(&lin.0);
     alpha
+}
+
+// ---------------------------------------------------------------------------------------
+// Dynamics in the paper's coordinates (eq. 1, 2).
+//
+// With T(q) = blockdiag(R^T, I, I) the body velocity is nu = T v, and
+// alpha = T v_dot + T_dot v (see [`body_acceleration`]). Multiplying the body-coordinate
+// equations of motion by T^T gives eq. 2 in the paper's coordinates:
+//   M_p = T^T M T,   h_p = T^T (M T_dot v + h(nu)),   J_p = J T,
+// and T^T [0; tau] = [0; tau], so the actuation is unchanged. The first three rows of a
+// generalised force become the base force in world axes. For a fixed base T = I.
+
+/// Left-multiplies the base-linear rows (0..3) of a generalised force by R (T^T f).
+fn rotate_base_rows<S: Scalar>(rotation: &Mat3<S>, f: &mut [S]) {
+    let lin = rotation.mul_vec(&Vec3([f[0], f[1], f[2]]));
+    f[0..3].copy_from_slice(&lin.0);
+}
+
+/// eq. 2's left side M(q) v_dot + h(q, v) in the paper's coordinates: q, v, v_dot of
+/// dims nq, nv, nv (q = [p; psi; joints], v = [p_dot world; omega base; joint rates]).
+pub fn rnea_mrp<S: Scalar>(model: &Model, q: &[S], v: &[S], v_dot: &[S]) -> Vec<S> {
+    let config = model.configuration(q);
+    if model.base_dofs() == 0 {
+        return super::dynamics::rnea(model, &config, v, v_dot);
+    }
+    let r = config.base.rotation;
+    let nu = body_velocity(model, &r, v);
+    let alpha = body_acceleration(model, &r, v, v_dot);
+    let mut tau = super::dynamics::rnea(model, &config, &nu, &alpha);
+    rotate_base_rows(&r, &mut tau);
+    tau
+}
+
+/// h(q, v) in the paper's coordinates (Coriolis, centrifugal and gravity terms).
+pub fn bias_mrp<S: Scalar>(model: &Model, q: &[S], v: &[S]) -> Vec<S> {
+    let zero = vec![S::zero(); model.nv()];
+    rnea_mrp(model, q, v, &zero)
+}
+
+/// g(q) in the paper's coordinates.
+pub fn gravity_mrp<S: Scalar>(model: &Model, q: &[S]) -> Vec<S> {
+    let zero = vec![S::zero(); model.nv()];
+    rnea_mrp(model, q, &zero, &zero)
+}
+
+/// M(q) in the paper's coordinates, T^T M T (rows, nv x nv).
+pub fn mass_matrix_mrp<S: Scalar>(model: &Model, q: &[S]) -> Vec<Vec<S>> {
+    let config = model.configuration(q);
+    let mut m = super::dynamics::mass_matrix(model, &config);
+    if model.base_dofs() == 6 {
+        let r = config.base.rotation;
+        for row in m.iter_mut() {
+            // M T: columns 0..3 times R^T, i.e. each row's base-linear part times R^T.
+            let x = r.mul_vec(&Vec3([row[0], row[1], row[2]]));
+            row[0..3].copy_from_slice(&x.0);
+        }
+        for j in 0..m.len() {
+            let x = r.mul_vec(&Vec3([m[0][j], m[1][j], m[2][j]]));
+            for i in 0..3 {
+                m[i][j] = x.0[i];
+            }
+        }
+    }
+    m
+}
+
+/// Frame Jacobian (6 x nv, world-aligned: linear then angular rows) whose columns
+/// multiply the paper's v, J T.
+pub fn frame_jacobian_mrp<S: Scalar>(model: &Model, q: &[S], frame: usize) -> Vec<Vec<S>> {
+    let config = model.configuration(q);
+    let mut ws = super::kinematics::Workspace::new(model);
+    super::kinematics::forward_kinematics(model, &mut ws, &config);
+    let mut jac = super::kinematics::frame_jacobian_lwa(model, &ws, frame);
+    if model.base_dofs() == 6 {
+        let r = config.base.rotation;
+        for row in jac.iter_mut() {
+            let x = r.mul_vec(&Vec3([row[0], row[1], row[2]]));
+            row[0..3].copy_from_slice(&x.0);
+        }
+    }
+    jac
 }

@@ -37,8 +37,9 @@ pub use dynamics::{
 };
 pub use error::RobotError;
 pub use floating::{
-    body_acceleration, body_velocity, mrp_from_quaternion, mrp_rate, mrp_shadow,
-    quaternion_from_mrp, rotation_from_mrp, rotation_from_quaternion,
+    bias_mrp, body_acceleration, body_velocity, frame_jacobian_mrp, gravity_mrp, mass_matrix_mrp,
+    mrp_from_quaternion, mrp_rate, mrp_shadow, quaternion_from_mrp, rnea_mrp, rotation_from_mrp,
+    rotation_from_quaternion,
 };
 pub use io::{State, robot_eval, robot_eval_json, robot_info_text};
 pub use kinematics::{
