@@ -1,0 +1,197 @@
+//! f64 rigid-body speed on anymal_kinova (floating base, nv = 24), printed beside the
+//! Pinocchio 4.1.0 figures of `shared/models/anymal_kinova/PINOCCHIO_TIMINGS.md` (read
+//! from that file; override the folder with BRACE_ANYMAL_DIR).
+//!
+//! Run: `cargo bench -p brace-dsl --bench rbd`. Microseconds per call, mean over 10,000
+//! calls, best of 5 repeats (the same protocol as the Pinocchio table).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use brace_dsl::robot::{
+    BaseKind, Configuration, Model, Workspace, crba_into, forward_kinematics, frame_jacobian_lwa,
+    frame_placement, rnea_derivatives, rnea_into,
+};
+
+fn folder() -> PathBuf {
+    match std::env::var_os("BRACE_ANYMAL_DIR") {
+        Some(p) => PathBuf::from(p),
+        None => PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../shared/models/anymal_kinova"
+        )),
+    }
+}
+
+/// Best-of-5 mean microseconds per call of `f` over `calls` calls.
+fn time_us(calls: usize, mut f: impl FnMut()) -> f64 {
+    for _ in 0..calls / 10 {
+        f();
+    }
+    (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            start.elapsed().as_secs_f64() * 1e6 / calls as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The C++ column of PINOCCHIO_TIMINGS.md for the row starting with `call`, as (lo, hi).
+fn pinocchio_us(table: &str, call: &str) -> Option<(f64, f64)> {
+    let line = table
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("| {call} |")))?;
+    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+    let cpp = cells.get(3)?;
+    let nums: Vec<f64> = cpp
+        .split('-')
+        .filter_map(|x| x.trim().parse().ok())
+        .collect();
+    match nums.as_slice() {
+        [x] => Some((*x, *x)),
+        [lo, hi] => Some((*lo, *hi)),
+        _ => None,
+    }
+}
+
+fn main() {
+    let dir = folder();
+    let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let table = std::fs::read_to_string(dir.join("PINOCCHIO_TIMINGS.md")).unwrap_or_default();
+    let nv = model.nv();
+    // A fixed, generic state (|psi| < 1, joints off zero).
+    let q: Vec<f64> = (0..model.nq())
+        .map(|i| 0.3 * ((i as f64) * 0.7).sin())
+        .collect();
+    let v: Vec<f64> = (0..nv).map(|i| ((i as f64) * 1.3).cos()).collect();
+    let a: Vec<f64> = (0..nv).map(|i| ((i as f64) * 0.4).sin()).collect();
+    let zero = vec![0.0; nv];
+    let config: Configuration<f64> = model.configuration(&q);
+    let mut ws = Workspace::<f64>::new(&model);
+    let mut tau = vec![0.0; nv];
+    let mut m = vec![0.0; nv * nv];
+    let feet: Vec<usize> = [
+        "LF_FOOT",
+        "LH_FOOT",
+        "RF_FOOT",
+        "RH_FOOT",
+        "j2s6s200_end_effector",
+    ]
+    .iter()
+    .map(|n| model.frame_index(n).expect("flagship frame"))
+    .collect();
+    let gripper = feet[4];
+
+    let calls = 10_000;
+    let rows: Vec<(&str, &str, f64)> = vec![
+        (
+            "rnea(q, v, a)",
+            "rnea(q, v, a)",
+            time_us(calls, || {
+                rnea_into(
+                    &model,
+                    &mut ws,
+                    black_box(&config),
+                    black_box(&v),
+                    black_box(&a),
+                    &mut tau,
+                );
+                black_box(&tau);
+            }),
+        ),
+        (
+            "crba(q)",
+            "crba(q)",
+            time_us(calls, || {
+                crba_into(&model, &mut ws, black_box(&config), &mut m);
+                black_box(&m);
+            }),
+        ),
+        (
+            "nonLinearEffects(q, v)",
+            "rnea(q, v, 0)",
+            time_us(calls, || {
+                rnea_into(
+                    &model,
+                    &mut ws,
+                    black_box(&config),
+                    black_box(&v),
+                    &zero,
+                    &mut tau,
+                );
+                black_box(&tau);
+            }),
+        ),
+        (
+            "forwardKinematics(q)",
+            "forward_kinematics",
+            time_us(calls, || {
+                forward_kinematics(&model, &mut ws, black_box(&config));
+                black_box(&ws.placements);
+            }),
+        ),
+        (
+            "forwardKinematics + updateFramePlacements",
+            "fk + 5 frame placements",
+            time_us(calls, || {
+                forward_kinematics(&model, &mut ws, black_box(&config));
+                for &f in &feet {
+                    black_box(frame_placement(&model, &ws, f));
+                }
+            }),
+        ),
+        (
+            "forwardKinematics + computeFrameJacobian(gripper, world-aligned)",
+            "fk + gripper jacobian",
+            time_us(calls, || {
+                forward_kinematics(&model, &mut ws, black_box(&config));
+                black_box(frame_jacobian_lwa(&model, &ws, gripper));
+            }),
+        ),
+        (
+            "all joint Jacobians + 5 frame Jacobians (4 feet + gripper)",
+            "fk + 5 frame jacobians",
+            time_us(calls, || {
+                forward_kinematics(&model, &mut ws, black_box(&config));
+                for &f in &feet {
+                    black_box(frame_jacobian_lwa(&model, &ws, f));
+                }
+            }),
+        ),
+        (
+            "computeRNEADerivatives(q, v, a)",
+            "rnea_derivatives (dual, 48 sweeps)",
+            time_us(calls / 20, || {
+                black_box(rnea_derivatives(&model, black_box(&config), &v, &a));
+            }),
+        ),
+    ];
+
+    println!("anymal_kinova, nv = {nv}; us per call (mean of {calls}, best of 5)");
+    println!(
+        "{:<38} {:>10} {:>20} {:>10}",
+        "brace (f64)", "brace us", "Pinocchio C++ us", "ratio"
+    );
+    for (pin_name, ours_name, us) in rows {
+        match pinocchio_us(&table, pin_name) {
+            Some((lo, hi)) => {
+                let mid = 0.5 * (lo + hi);
+                println!(
+                    "{ours_name:<38} {us:>10.3} {:>20} {:>9.2}x",
+                    format!("{lo:.2} - {hi:.2}"),
+                    us / mid
+                );
+            }
+            None => println!(
+                "{ours_name:<38} {us:>10.3} {:>20} {:>10}",
+                "(not in table)", "-"
+            ),
+        }
+    }
+    println!("ratio = brace / midpoint of Pinocchio's C++ range (< 1 is faster)");
+}
