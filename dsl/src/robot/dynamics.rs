@@ -7,9 +7,10 @@
 //! base origin in base axes, then angular velocity in base axes, as Pinocchio's free
 //! flyer); tau of dim nv, base part the wrench (force, torque) in base axes at its origin.
 
+use super::joint::{inertia_times, local_placement, subspace_dot, subspace_times};
 use super::kinematics::{Configuration, Workspace, forward_kinematics};
 use super::model::Model;
-use super::spatial::{Force, Motion, Vec3};
+use super::spatial::{Force, Inertia, Motion, Vec3};
 use crate::scalar::Scalar;
 
 /// Sum of `columns[k] * x[k]` over the velocities of body `b` (its own joint only).
@@ -30,8 +31,26 @@ fn world_inertias<S: Scalar>(model: &Model, ws: &mut Workspace<S>) {
     }
 }
 
+/// The base twist (or acceleration) from the first six entries of a body-coordinate
+/// vector, zero for a fixed base.
+fn base_motion<S: Scalar>(model: &Model, x: &[S]) -> Motion<S> {
+    if model.base_dofs() == 6 {
+        Motion {
+            linear: Vec3([x[0], x[1], x[2]]),
+            angular: Vec3([x[3], x[4], x[5]]),
+        }
+    } else {
+        Motion::zero()
+    }
+}
+
 /// tau = RNEA(q, v, a) = M(q) a + h(q, v), gravity included; written into `tau` (dim nv).
-/// `v`, `a`: dim nv. Runs forward kinematics itself.
+/// `v`, `a`: dim nv.
+///
+/// Body-frame recursion (as Pinocchio): v_i = iXp v_p + S_i qd_i,
+/// a_i = iXp a_p + S_i qdd_i + v_i x S_i qd_i, f_i = I_i a_i + v_i x* I_i v_i, then
+/// tau_i = S_i' f_i and f_p += pXi* f_i. Gravity enters as an upward acceleration of the
+/// world, -g, seen from the root.
 pub fn rnea_into<S: Scalar>(
     model: &Model,
     ws: &mut Workspace<S>,
@@ -45,38 +64,51 @@ pub fn rnea_into<S: Scalar>(
         v.len() == nv && a.len() == nv && tau.len() == nv,
         "rnea: vectors must have dim nv"
     );
-    forward_kinematics(model, ws, config);
-    world_inertias(model, ws);
-    // A uniform field: the world is given the acceleration -g instead of applying weights.
+    assert_eq!(
+        config.joints.len(),
+        model.nu(),
+        "configuration has the wrong number of joints"
+    );
     let g = model.gravity;
-    let lift = Motion {
-        linear: Vec3::from_f64([-g[0], -g[1], -g[2]]),
-        angular: Vec3::zero(),
-    };
-    for (i, body) in model.bodies.iter().enumerate() {
-        let (v_parent, a_parent) = match body.parent {
-            Some(p) => (ws.velocities[p], ws.accelerations[p]),
-            None => (Motion::zero(), lift),
-        };
-        let vj = joint_twist(model, ws, i, v);
-        let vi = v_parent + vj;
-        // a_i = a_parent + S a_j + v_i x (S v_j)   (the columns move with body i)
-        let ai = a_parent + joint_twist(model, ws, i, a) + vi.cross_motion(&vj);
-        let inertia = &ws.inertias[i];
-        let momentum = inertia.mul_motion(&vi);
-        ws.forces[i] = inertia.mul_motion(&ai) + vi.cross_force(&momentum);
+    let lift = config
+        .base
+        .rotation
+        .tr_mul_vec(&Vec3::from_f64([-g[0], -g[1], -g[2]]));
+    let root = &model.bodies[0];
+    let v0 = base_motion(model, v);
+    let mut a0 = base_motion(model, a);
+    a0.linear += lift;
+    ws.forces[0] =
+        inertia_times(&root.inertia, &a0) + v0.cross_force(&inertia_times(&root.inertia, &v0));
+    ws.velocities[0] = v0;
+    ws.accelerations[0] = a0;
+    for (i, body) in model.bodies.iter().enumerate().skip(1) {
+        let kind = body.joint.as_ref().expect("non-root bodies have a joint");
+        let parent = body.parent.expect("non-root bodies have a parent");
+        let k = body.v_start;
+        let local = local_placement(body, config.joints[i - 1]);
+        let vj = subspace_times(kind, v[k]);
+        let vi = local.inv_act_motion(&ws.velocities[parent]) + vj;
+        let ai = local.inv_act_motion(&ws.accelerations[parent])
+            + subspace_times(kind, a[k])
+            + vi.cross_motion(&vj);
+        ws.forces[i] =
+            inertia_times(&body.inertia, &ai) + vi.cross_force(&inertia_times(&body.inertia, &vi));
         ws.velocities[i] = vi;
         ws.accelerations[i] = ai;
+        ws.local[i] = local;
     }
-    for i in (0..model.bodies.len()).rev() {
+    for i in (1..model.bodies.len()).rev() {
         let body = &model.bodies[i];
         let fi = ws.forces[i];
-        for k in body.v_start..body.v_start + body.v_count {
-            tau[k] = ws.columns[k].dot_force(&fi);
-        }
-        if let Some(p) = body.parent {
-            ws.forces[p] += fi;
-        }
+        tau[body.v_start] = subspace_dot(body.joint.as_ref().expect("joint"), &fi);
+        let up = ws.local[i].act_force(&fi);
+        ws.forces[body.parent.expect("parent")] += up;
+    }
+    if model.base_dofs() == 6 {
+        let f0 = ws.forces[0];
+        tau[0..3].copy_from_slice(&f0.force.0);
+        tau[3..6].copy_from_slice(&f0.torque.0);
     }
 }
 
@@ -101,11 +133,11 @@ pub fn generalized_gravity<S: Scalar>(model: &Model, config: &Configuration<S>) 
 }
 
 /// The joint-space mass matrix M(q) (CRBA), full and symmetric, row major in `m`
-/// (dim nv x nv). Runs forward kinematics itself.
+/// (dim nv x nv).
 ///
-/// With composite inertias Ic_j (body j and everything it carries, world frame):
-/// M[k, l] = S_k . (Ic_j S_l) for k a velocity of an ancestor of body j (or of j) and l
-/// one of body j's.
+/// Composite inertias Ic_i (body i and all it carries) in body frames; for each body i
+/// from the leaves, F = Ic_i S_i gives M[i, i] = S_i' F, and carrying F to each ancestor
+/// j's frame gives M[j, i] = S_j' F.
 pub fn crba_into<S: Scalar>(
     model: &Model,
     ws: &mut Workspace<S>,
@@ -114,29 +146,72 @@ pub fn crba_into<S: Scalar>(
 ) {
     let nv = model.nv();
     assert_eq!(m.len(), nv * nv, "crba: output must have nv x nv entries");
-    forward_kinematics(model, ws, config);
-    world_inertias(model, ws);
-    for j in (0..model.bodies.len()).rev() {
-        let body = &model.bodies[j];
-        let composite = ws.inertias[j];
-        for l in body.v_start..body.v_start + body.v_count {
-            ws.momenta[l] = composite.mul_motion(&ws.columns[l]);
+    assert_eq!(
+        config.joints.len(),
+        model.nu(),
+        "configuration has the wrong number of joints"
+    );
+    for (i, body) in model.bodies.iter().enumerate() {
+        ws.inertias[i] = Inertia::from_f64(&body.inertia);
+        if i > 0 {
+            ws.local[i] = local_placement(body, config.joints[i - 1]);
         }
-        let mut ancestor = Some(j);
-        while let Some(i) = ancestor {
-            let bi = &model.bodies[i];
-            for k in bi.v_start..bi.v_start + bi.v_count {
-                for l in body.v_start..body.v_start + body.v_count {
-                    let mkl = ws.columns[k].dot_force(&ws.momenta[l]);
+    }
+    for i in (1..model.bodies.len()).rev() {
+        let body = &model.bodies[i];
+        let kind = body.joint.as_ref().expect("joint");
+        let l = body.v_start;
+        let mut f = ws.inertias[i].mul_motion(&subspace_times(kind, S::one()));
+        m[l * nv + l] = subspace_dot(kind, &f);
+        let mut j = i;
+        while let Some(p) = model.bodies[j].parent {
+            f = ws.local[j].act_force(&f);
+            let bp = &model.bodies[p];
+            match bp.joint.as_ref() {
+                Some(kp) => {
+                    let k = bp.v_start;
+                    let mkl = subspace_dot(kp, &f);
                     m[k * nv + l] = mkl;
                     m[l * nv + k] = mkl;
                 }
+                None => {
+                    // The floating root: unit twists, so S' f is f itself.
+                    for k in 0..bp.v_count {
+                        let mkl = if k < 3 {
+                            f.force.0[k]
+                        } else {
+                            f.torque.0[k - 3]
+                        };
+                        m[k * nv + l] = mkl;
+                        m[l * nv + k] = mkl;
+                    }
+                }
             }
-            ancestor = bi.parent;
+            j = p;
         }
-        if let Some(p) = body.parent {
-            let c = ws.inertias[j];
-            ws.inertias[p] += c;
+        let carried = ws.local[i].act_inertia(&ws.inertias[i]);
+        ws.inertias[body.parent.expect("parent")] += carried;
+    }
+    if model.base_dofs() == 6 {
+        let ic = ws.inertias[0];
+        for l in 0..6 {
+            let mut unit = Motion::<S>::zero();
+            if l < 3 {
+                unit.linear.0[l] = S::one();
+            } else {
+                unit.angular.0[l - 3] = S::one();
+            }
+            let f = ic.mul_motion(&unit);
+            // Upper triangle, mirrored: I_o is symmetric only up to rounding.
+            for k in 0..=l {
+                let mkl = if k < 3 {
+                    f.force.0[k]
+                } else {
+                    f.torque.0[k - 3]
+                };
+                m[k * nv + l] = mkl;
+                m[l * nv + k] = mkl;
+            }
         }
     }
 }

@@ -6,8 +6,9 @@
 //! joints that support it. Velocities v are in body coordinates for the base (Pinocchio's
 //! free-flyer convention, see [`super::floating`] for the paper's coordinates).
 
-use super::model::{JointKind, Model};
-use super::spatial::{Mat3, Motion, Transform, Vec3, axis_rotation};
+use super::joint::{local_placement, subspace_times};
+use super::model::Model;
+use super::spatial::{Mat3, Motion, Transform, Vec3};
 use crate::scalar::Scalar;
 
 /// Where the robot is: the base placement `world_R_base, p` (identity for a fixed base)
@@ -26,11 +27,12 @@ pub struct Workspace<S> {
     pub placements: Vec<Transform<S>>,
     /// World twist per unit velocity, per velocity index (dim nv).
     pub columns: Vec<Motion<S>>,
+    /// Parent body <- body at the current q, per body (entry 0 unused).
+    pub(crate) local: Vec<Transform<S>>,
     pub(crate) velocities: Vec<Motion<S>>,
     pub(crate) accelerations: Vec<Motion<S>>,
     pub(crate) forces: Vec<super::spatial::Force<S>>,
     pub(crate) inertias: Vec<super::spatial::Inertia<S>>,
-    pub(crate) momenta: Vec<super::spatial::Force<S>>,
 }
 
 impl<S: Scalar> Workspace<S> {
@@ -39,40 +41,12 @@ impl<S: Scalar> Workspace<S> {
         Workspace {
             placements: vec![Transform::identity(); nb],
             columns: vec![Motion::zero(); model.nv()],
+            local: vec![Transform::identity(); nb],
             velocities: vec![Motion::zero(); nb],
             accelerations: vec![Motion::zero(); nb],
             forces: vec![super::spatial::Force::zero(); nb],
             inertias: vec![super::spatial::Inertia::zero(); nb],
-            momenta: vec![super::spatial::Force::zero(); model.nv()],
         }
-    }
-}
-
-/// The joint's own motion at position `q`: a rotation about or a shift along its axis.
-fn joint_transform<S: Scalar>(kind: &JointKind, q: S) -> Transform<S> {
-    match *kind {
-        JointKind::Revolute { axis } => Transform {
-            rotation: axis_rotation(axis, q.sin(), q.cos()),
-            translation: Vec3::zero(),
-        },
-        JointKind::Prismatic { axis } => Transform {
-            rotation: Mat3::identity(),
-            translation: Vec3(axis.map(|a| q * a)),
-        },
-    }
-}
-
-/// The joint's unit twist in its own frame.
-fn joint_axis_motion<S: Scalar>(kind: &JointKind) -> Motion<S> {
-    match *kind {
-        JointKind::Revolute { axis } => Motion {
-            linear: Vec3::zero(),
-            angular: Vec3::from_f64(axis),
-        },
-        JointKind::Prismatic { axis } => Motion {
-            linear: Vec3::from_f64(axis),
-            angular: Vec3::zero(),
-        },
     }
 }
 
@@ -109,10 +83,10 @@ pub fn forward_kinematics<S: Scalar>(
     for (i, body) in model.bodies.iter().enumerate().skip(1) {
         let kind = body.joint.as_ref().expect("non-root bodies have a joint");
         let parent = body.parent.expect("non-root bodies have a parent");
-        let local = Transform::<S>::from_f64(&body.placement)
-            .compose(&joint_transform(kind, config.joints[i - 1]));
+        let local = local_placement(body, config.joints[i - 1]);
         let o_m_i = ws.placements[parent].compose(&local);
-        ws.columns[body.v_start] = o_m_i.act_motion(&joint_axis_motion(kind));
+        ws.columns[body.v_start] = o_m_i.act_motion(&subspace_times(kind, S::one()));
+        ws.local[i] = local;
         ws.placements[i] = o_m_i;
     }
 }

@@ -24,6 +24,7 @@ mod dynamics;
 mod error;
 mod floating;
 mod io;
+mod joint;
 mod kinematics;
 mod load;
 mod model;
