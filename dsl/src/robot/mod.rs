@@ -29,6 +29,7 @@ mod kinematics;
 mod load;
 mod model;
 pub mod spatial;
+mod srdf;
 mod summary;
 
 pub use derivatives::rnea_derivatives;
@@ -49,6 +50,7 @@ pub use kinematics::{
 };
 pub use load::GRAVITY;
 pub use model::{Body, Frame, JointKind, JointLimits, Model};
+pub use srdf::{NamedPosture, named_postures};
 pub use summary::{RobotSummary, summarize_urdf};
 
 /// How the robot's root is attached to the world.
