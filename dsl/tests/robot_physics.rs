@@ -12,9 +12,10 @@ use brace_dsl::robot::spatial::{Mat3, Transform, Vec3, axis_rotation};
 use brace_dsl::robot::{
     BaseKind, Configuration, Model, Workspace, bias_mrp, body_acceleration, body_kinetic_energies,
     body_velocity, center_of_mass, forward_kinematics, frame_jacobian_lwa, frame_jacobian_mrp,
-    frame_placement, generalized_gravity, gravity_mrp, mass_matrix, mass_matrix_mrp,
-    mrp_from_quaternion, mrp_rate, mrp_shadow, nonlinear_effects, quaternion_from_mrp, rnea,
-    rnea_derivatives, rnea_mrp, rotation_from_mrp, rotation_from_quaternion,
+    frame_placement, frame_position, generalized_gravity, gravity_mrp, mass_matrix,
+    mass_matrix_mrp, mrp_from_quaternion, mrp_rate, mrp_shadow, nonlinear_effects,
+    quaternion_from_mrp, rnea, rnea_derivatives, rnea_mrp, rotation_from_mrp,
+    rotation_from_quaternion,
 };
 
 /// splitmix64: a small seeded generator, so failures reproduce.
@@ -580,4 +581,46 @@ fn random_trees_cover_every_joint_kind() {
     }
     println!("revolute {revolute} (skew {skew}), prismatic {prismatic}, merged links {merged}");
     assert!(revolute >= 10 && skew >= 3 && prismatic >= 3 && merged >= 3);
+}
+
+/// The paper-coordinate functions run on dual numbers (they are generic, as the traced
+/// graph needs) and their q-derivatives, in MRP coordinates, match central differences.
+#[test]
+fn paper_coordinate_functions_differentiate_with_dual_numbers() {
+    use brace_dsl::scalar::dual::Dual;
+    let mut rng = Rng(31);
+    let model = flagship(BaseKind::FloatingMrp);
+    let q = random_q(&mut rng, &model);
+    let (v, dv) = (rng.vec(model.nv(), 1.0), rng.vec(model.nv(), 1.0));
+    let gripper = model.frame_index("j2s6s200_end_effector").unwrap();
+    let lift = |x: &[f64]| x.iter().map(|&c| Dual::constant(c)).collect::<Vec<_>>();
+    // Everything as one flat vector: tau, M, frame position, J.
+    let values_f64 = |q: &[f64]| -> Vec<f64> {
+        let mut out = rnea_mrp(&model, q, &v, &dv);
+        out.extend(mass_matrix_mrp(&model, q).concat());
+        out.extend(frame_position(&model, &model.configuration(q), gripper).0);
+        out.extend(frame_jacobian_mrp(&model, q, gripper).concat());
+        out
+    };
+    for k in [0, 2, 3, 4, 5, 6, 13, 20] {
+        let mut qd = lift(&q);
+        qd[k].eps = 1.0;
+        let mut out = rnea_mrp(&model, &qd, &lift(&v), &lift(&dv));
+        out.extend(mass_matrix_mrp(&model, &qd).concat());
+        out.extend(frame_position(&model, &model.configuration(&qd), gripper).0);
+        out.extend(frame_jacobian_mrp(&model, &qd, gripper).concat());
+        let ad: Vec<f64> = out.iter().map(|d| d.eps).collect();
+        let value: Vec<f64> = out.iter().map(|d| d.re).collect();
+        assert_close(&value, &values_f64(&q), 1e-14, "dual value part");
+        let hstep = 1e-6;
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[k] += hstep;
+        qm[k] -= hstep;
+        let fd: Vec<f64> = values_f64(&qp)
+            .iter()
+            .zip(values_f64(&qm))
+            .map(|(a, b)| (a - b) / (2.0 * hstep))
+            .collect();
+        assert_close(&ad, &fd, 1e-6, &format!("d/dq[{k}] of tau, M, position, J"));
+    }
 }
