@@ -20,7 +20,7 @@ use super::model::Model;
 use super::spatial::{Mat3, Transform, Vec3};
 use crate::scalar::Scalar;
 
-/// R = I + (8 S^2 + 4 (1 - s^2) S) / (1 + s^2)^2 with S = [psi]x, s^2 = psi'psi.
+/// `R = I + (8 S^2 + 4 (1 - s^2) S) / (1 + s^2)^2` with `S = [psi]x`, `s^2 = psi'psi`.
 pub fn rotation_from_mrp<S: Scalar>(psi: &Vec3<S>) -> Mat3<S> {
     let s2 = psi.dot(psi);
     let sk = Mat3::skew(psi);

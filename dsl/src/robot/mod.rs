@@ -5,6 +5,30 @@
 //! [`crate::scalar::Scalar`]: `f64` for speed and checks, [`crate::scalar::dual::Dual`]
 //! for derivatives, traced graph nodes for the expression graph.
 //!
+//! # Conventions (those of Pinocchio, so results compare entry by entry)
+//! * Joint order: depth first from the root link, siblings in alphabetical order of the
+//!   joint name; fixed joints are merged into their moving parent (inertias added, the
+//!   child link kept as a [`Frame`]). v = [base (0 or 6); one entry per moving joint].
+//! * Gravity (0, 0, -9.81) m/s^2, world z up. Motions are (linear, angular), forces
+//!   (force, torque).
+//! * **Body coordinates** (what [`rnea`], [`mass_matrix`], [`frame_jacobian_lwa`],
+//!   [`rnea_derivatives`] take): the base velocity is the base-origin velocity and the
+//!   angular velocity, both in base axes; the first six entries of tau are the base wrench
+//!   in base axes. This is `golden_rbd.json`'s layout.
+//! * **Paper coordinates** (eq. 1; [`Model::configuration`], [`Model::qdot`],
+//!   [`rnea_mrp`], [`mass_matrix_mrp`], [`bias_mrp`], [`gravity_mrp`],
+//!   [`frame_jacobian_mrp`]): q = [p; MRP psi; joints], v = [p_dot in world axes; omega in
+//!   base axes; joint rates]. [`body_velocity`] and [`body_acceleration`] convert.
+//!
+//! | want | call |
+//! | --- | --- |
+//! | load | [`Model::from_urdf_file`], [`Model::postures_from_srdf_file`] |
+//! | frame pose, Jacobian | [`forward_kinematics`] then [`frame_placement`], [`frame_jacobian_lwa`] |
+//! | tau = M a + h | [`rnea_into`] (no allocation) / [`rnea`] |
+//! | M | [`crba_into`] / [`mass_matrix`] |
+//! | h, g, com | [`nonlinear_effects`], [`generalized_gravity`], [`center_of_mass`] |
+//! | CLI | [`robot_info_text`], [`robot_eval_json`] |
+//!
 //! ```
 //! use brace_dsl::robot::{BaseKind, Model, rnea};
 //! let urdf = r#"<robot name="pendulum">
