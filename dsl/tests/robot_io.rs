@@ -74,6 +74,32 @@ fn loading_errors_are_clear() {
     );
     assert!(err(load(&dangling)).contains("joint `j` refers to link `ghost`"));
 
+    let no_limit = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="elbow" type="revolute"><parent link="a"/><child link="b"/></joint></robot>"#
+    );
+    let m = err(load(&no_limit));
+    assert!(
+        m.contains("joint `elbow` is Revolute but has no <limit>"),
+        "{m}"
+    );
+    let inverted = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="elbow" type="prismatic"><parent link="a"/><child link="b"/><limit lower="1" upper="-1" effort="1" velocity="1"/></joint></robot>"#
+    );
+    assert!(err(load(&inverted)).contains("lower limit 1 above its upper limit -1"));
+    let spin = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="wheel" type="continuous"><parent link="a"/><child link="b"/></joint></robot>"#
+    );
+    let l = load(&spin).unwrap().bodies[1].limits.unwrap();
+    assert_eq!(
+        (l.lower, l.upper, l.effort, l.velocity),
+        (
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::INFINITY
+        )
+    );
+
     // A moving joint that carries no inertia makes M singular.
     let massless = format!(
         r#"<robot name="x"><link name="a">{LINK}</link><link name="b"/><link name="tip"/>{}{}</robot>"#,

@@ -163,21 +163,7 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
                 link_frames.insert(child.name.as_str(), (parent_body, parent_t_joint));
             }
             Some(kind) => {
-                let limits = if joint.joint_type == urdf_rs::JointType::Continuous {
-                    JointLimits {
-                        lower: f64::NEG_INFINITY,
-                        upper: f64::INFINITY,
-                        velocity: joint.limit.velocity,
-                        effort: joint.limit.effort,
-                    }
-                } else {
-                    JointLimits {
-                        lower: joint.limit.lower,
-                        upper: joint.limit.upper,
-                        velocity: joint.limit.velocity,
-                        effort: joint.limit.effort,
-                    }
-                };
+                let limits = joint_limits(joint, source)?;
                 bodies.push(Body {
                     link: child.name.clone(),
                     parent: Some(parent_body),
@@ -222,6 +208,41 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
     };
     check_moving_mass(&model, source)?;
     Ok(model)
+}
+
+/// The URDF limits of a moving joint. urdf-rs reads a missing `<limit>` as all zeros:
+/// for a continuous joint that means unlimited, for revolute and prismatic joints (which
+/// must have one) it is an error rather than a frozen joint.
+fn joint_limits(joint: &urdf_rs::Joint, source: &str) -> Result<JointLimits, RobotError> {
+    let l = &joint.limit;
+    let absent = l.lower == 0.0 && l.upper == 0.0 && l.effort == 0.0 && l.velocity == 0.0;
+    if joint.joint_type == urdf_rs::JointType::Continuous {
+        let or_unlimited = |x: f64| if absent { f64::INFINITY } else { x };
+        return Ok(JointLimits {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            velocity: or_unlimited(l.velocity),
+            effort: or_unlimited(l.effort),
+        });
+    }
+    if absent {
+        return Err(RobotError::new(format!(
+            "`{source}`: joint `{}` is {:?} but has no <limit> (lower, upper, effort, velocity);              use type=\"continuous\" for an unlimited rotation",
+            joint.name, joint.joint_type
+        )));
+    }
+    if l.lower > l.upper {
+        return Err(RobotError::new(format!(
+            "`{source}`: joint `{}` has lower limit {} above its upper limit {}",
+            joint.name, l.lower, l.upper
+        )));
+    }
+    Ok(JointLimits {
+        lower: l.lower,
+        upper: l.upper,
+        velocity: l.velocity,
+        effort: l.effort,
+    })
 }
 
 fn unit_axis(joint: &urdf_rs::Joint, source: &str) -> Result<[f64; 3], RobotError> {

@@ -249,20 +249,25 @@ impl<S: Scalar> Transform<S> {
     }
     /// A spatial inertia given in child coordinates, expressed in parent coordinates.
     pub fn act_inertia(&self, i: &Inertia<S>) -> Inertia<S> {
-        // With h' = R h and p: I_o' = R I_o R^T - [h'][p] - [p][h'] - m [p]^2, and the
-        // first moment moves to R h + m p.
+        // With h' = R h and [a]x[b]x = b a' - (a.b) I:
+        // I_o' = R I_o R' - [h']x[p]x - [p]x[h']x - m [p]x^2
+        //      = R I_o R' - (p h'' + h' p') + 2 (h'.p) I - m (p p' - (p.p) I).
+        // Only the upper triangle is computed; the result is exactly symmetric.
         let r = &self.rotation;
         let p = &self.translation;
         let hr = r.mul_vec(&i.first_moment);
-        let rir = r.mul_mat(&i.rotational).mul_mat(&r.transpose());
-        let sh = Mat3::skew(&hr);
-        let sp = Mat3::skew(p);
-        let mut rotational = rir;
-        let shsp = sh.mul_mat(&sp);
-        let spsp = sp.mul_mat(&sp);
+        let ri = r.mul_mat(&i.rotational);
+        let diag = (hr.dot(p) * 2.0) + i.mass * p.dot(p);
+        let mut rotational = Mat3::zero();
         for a in 0..3 {
-            for b in 0..3 {
-                rotational.0[a][b] -= shsp.0[a][b] + shsp.0[b][a] + i.mass * spsp.0[a][b];
+            for b in a..3 {
+                let rir = ri.0[a][0] * r.0[b][0] + ri.0[a][1] * r.0[b][1] + ri.0[a][2] * r.0[b][2];
+                let mut x = rir - (p.0[a] * hr.0[b] + hr.0[a] * p.0[b]) - i.mass * p.0[a] * p.0[b];
+                if a == b {
+                    x += diag;
+                }
+                rotational.0[a][b] = x;
+                rotational.0[b][a] = x;
             }
         }
         Inertia {
