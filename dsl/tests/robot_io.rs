@@ -171,6 +171,10 @@ fn info_text_lists_joints_frames_and_mass() {
         "{text}"
     );
     assert!(text.contains("j2s6s200_end_effector") && text.contains("on j2s6s200_link_6"));
+    assert!(
+        text.contains("named postures") && text.contains("standing_with_arm_up"),
+        "{text}"
+    );
 }
 
 fn golden_state(k: usize) -> Value {

@@ -245,7 +245,8 @@ pub fn robot_eval_json(path: &Path, state: &Value) -> Result<Value, RobotError> 
     robot_eval(&model, &parsed, frames.as_deref())
 }
 
-/// `brace robot info`: sizes, joints in v order with limits, frames and total mass.
+/// `brace robot info`: sizes, joints in v order with limits, frames and total mass, and
+/// the named postures of an SRDF file next to the URDF (same name, `.srdf`) if there is one.
 pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError> {
     let model = Model::from_urdf_file(path, base)?;
     let mut out = String::new();
@@ -294,6 +295,18 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
             l.velocity,
             l.effort
         );
+    }
+    let srdf = path.with_extension("srdf");
+    if srdf.is_file() {
+        let names = match model.postures_from_srdf_file(&srdf) {
+            Ok(postures) => postures
+                .iter()
+                .map(|p| p.name.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+            Err(e) => format!("(unreadable: {e})"),
+        };
+        let _ = writeln!(out, "\nnamed postures ({}): {names}", srdf.display());
     }
     let _ = writeln!(
         out,
