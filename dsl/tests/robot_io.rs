@@ -298,3 +298,4 @@ fn eval_json_fixed_base_without_v_and_a_is_gravity() {
         "{m}"
     );
 }
+

@@ -273,7 +273,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
     );
     let _ = writeln!(
         out,
-        "  {:>3}  {:<22} {:<10} {:<22} {:>12} {:>12} {:>10} {:>8}",
+        "  {:>3}  {:<22} {:<10} {:<16} {:>15} {:>15} {:>15} {:>8}",
         "v", "joint", "type", "axis", "lower", "upper", "velocity", "effort"
     );
     for body in &model.bodies[1..] {
@@ -285,7 +285,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
         let l = body.limits.expect("moving joints have limits");
         let _ = writeln!(
             out,
-            "  {:>3}  {:<22} {:<10} {:<22} {:>12} {:>12} {:>10} {:>8}",
+            "  {:>3}  {:<22} {:<10} {:<16} {:>15} {:>15} {:>15} {:>8}",
             body.v_start,
             body.joint_name,
             kind,
