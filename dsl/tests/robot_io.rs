@@ -299,3 +299,14 @@ fn eval_json_fixed_base_without_v_and_a_is_gravity() {
     );
 }
 
+/// The robot shipped in std-lib is the shared reference robot (same model, same frames).
+#[test]
+fn std_lib_robot_is_the_reference_robot() {
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
+    );
+    let a = Model::from_urdf_file(Path::new(shipped), BaseKind::FloatingMrp).unwrap();
+    let b = Model::from_urdf_file(Path::new(FLAGSHIP), BaseKind::FloatingMrp).unwrap();
+    assert_eq!(a, b);
+}
