@@ -166,7 +166,7 @@ fn main() {
         ),
         (
             "computeRNEADerivatives(q, v, a)",
-            "rnea_derivatives (dual, 48 sweeps)",
+            "rnea_derivatives (8-lane duals)",
             time_us(calls / 20, || {
                 black_box(rnea_derivatives(&model, black_box(&config), &v, &a));
             }),

@@ -14,10 +14,15 @@ use super::kinematics::{Configuration, Workspace};
 use super::model::Model;
 use super::spatial::{Mat3, Transform, Vec3};
 use crate::scalar::Scalar;
-use crate::scalar::dual::Dual;
+use crate::scalar::dual::DualN;
+
+/// Directions per sweep (one AVX-512 register of f64).
+const LANES: usize = 8;
+type D = DualN<LANES>;
 
 /// (dtau_dq, dtau_dv), each nv x nv as rows, at `config` (base part in the tangent
-/// space, see the module doc), v, a of dim nv in body coordinates.
+/// space, see the module doc), v, a of dim nv in body coordinates. The 2 nv directions
+/// (q then v) go through RNEA eight at a time.
 pub fn rnea_derivatives(
     model: &Model,
     config: &Configuration<f64>,
@@ -26,51 +31,57 @@ pub fn rnea_derivatives(
 ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let nv = model.nv();
     let nb = model.base_dofs();
-    let lift = |x: &[f64]| x.iter().map(|&c| Dual::constant(c)).collect::<Vec<_>>();
-    let (v_c, a_c) = (lift(v), lift(a));
+    let lift = |x: &[f64]| x.iter().map(|&c| D::constant(c)).collect::<Vec<_>>();
     let constant_config = Configuration {
         base: Transform {
-            rotation: Mat3(config.base.rotation.0.map(|r| r.map(Dual::constant))),
-            translation: Vec3(config.base.translation.0.map(Dual::constant)),
+            rotation: Mat3(config.base.rotation.0.map(|r| r.map(D::constant))),
+            translation: Vec3(config.base.translation.0.map(D::constant)),
         },
         joints: lift(&config.joints),
     };
-    let mut ws = Workspace::<Dual>::new(model);
-    let mut tau = vec![Dual::zero(); nv];
+    let r = config.base.rotation;
+    let mut ws = Workspace::<D>::new(model);
+    let mut tau = vec![D::zero(); nv];
     let mut dq = vec![vec![0.0; nv]; nv];
     let mut dv = vec![vec![0.0; nv]; nv];
-    let r = config.base.rotation;
-    for k in 0..nv {
+    let directions = 2 * nv;
+    for first in (0..directions).step_by(LANES) {
         let mut c = constant_config.clone();
-        if k < nb {
-            if k < 3 {
+        let (mut vd, ad) = (lift(v), lift(a));
+        for lane in 0..LANES.min(directions - first) {
+            let k = first + lane;
+            if k >= nv {
+                vd[k - nv].eps[lane] = 1.0;
+            } else if k < nb && k < 3 {
                 // p <- p + R e_k
                 for i in 0..3 {
-                    c.base.translation.0[i].eps = r.0[i][k];
+                    c.base.translation.0[i].eps[lane] = r.0[i][k];
                 }
-            } else {
+            } else if k < nb {
                 // R <- R (I + [e]x): derivative R [e]x
                 let mut e = Vec3::<f64>::zero();
                 e.0[k - 3] = 1.0;
                 let d = r.mul_mat(&Mat3::skew(&e));
                 for i in 0..3 {
                     for j in 0..3 {
-                        c.base.rotation.0[i][j].eps = d.0[i][j];
+                        c.base.rotation.0[i][j].eps[lane] = d.0[i][j];
                     }
                 }
+            } else {
+                c.joints[k - nb].eps[lane] = 1.0;
             }
-        } else {
-            c.joints[k - nb].eps = 1.0;
         }
-        rnea_into(model, &mut ws, &c, &v_c, &a_c, &mut tau);
-        for i in 0..nv {
-            dq[i][k] = tau[i].eps;
-        }
-        let mut v_k = v_c.clone();
-        v_k[k].eps = 1.0;
-        rnea_into(model, &mut ws, &constant_config, &v_k, &a_c, &mut tau);
-        for i in 0..nv {
-            dv[i][k] = tau[i].eps;
+        rnea_into(model, &mut ws, &c, &vd, &ad, &mut tau);
+        for lane in 0..LANES.min(directions - first) {
+            let k = first + lane;
+            let (out, col) = if k < nv {
+                (&mut dq, k)
+            } else {
+                (&mut dv, k - nv)
+            };
+            for i in 0..nv {
+                out[i][col] = tau[i].eps[lane];
+            }
         }
     }
     (dq, dv)

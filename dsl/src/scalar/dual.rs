@@ -163,6 +163,143 @@ impl Scalar for Dual {
     }
 }
 
+/// A dual number carrying `N` directional derivatives at once (`eps[k]` along direction
+/// k): one sweep of an algorithm gives N columns of its Jacobian. The lanes are plain
+/// arrays, so the compiler vectorises them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DualN<const N: usize> {
+    pub re: f64,
+    pub eps: [f64; N],
+}
+
+impl<const N: usize> DualN<N> {
+    pub fn constant(re: f64) -> Self {
+        DualN { re, eps: [0.0; N] }
+    }
+    /// A variable seeded along lane `lane`.
+    pub fn variable(re: f64, lane: usize) -> Self {
+        let mut eps = [0.0; N];
+        eps[lane] = 1.0;
+        DualN { re, eps }
+    }
+    #[inline]
+    fn chain(self, value: f64, slope: f64) -> Self {
+        DualN { re: value, eps: self.eps.map(|e| e * slope) }
+    }
+}
+
+impl<const N: usize> Add for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        DualN { re: self.re + o.re, eps: std::array::from_fn(|k| self.eps[k] + o.eps[k]) }
+    }
+}
+impl<const N: usize> Sub for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        DualN { re: self.re - o.re, eps: std::array::from_fn(|k| self.eps[k] - o.eps[k]) }
+    }
+}
+impl<const N: usize> Mul for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        DualN { re: self.re * o.re, eps: std::array::from_fn(|k| self.eps[k] * o.re + self.re * o.eps[k]) }
+    }
+}
+impl<const N: usize> Div for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        let re = self.re / o.re;
+        DualN { re, eps: std::array::from_fn(|k| (self.eps[k] - re * o.eps[k]) / o.re) }
+    }
+}
+impl<const N: usize> Neg for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        DualN { re: -self.re, eps: self.eps.map(|e| -e) }
+    }
+}
+impl<const N: usize> AddAssign for DualN<N> {
+    #[inline]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+impl<const N: usize> SubAssign for DualN<N> {
+    #[inline]
+    fn sub_assign(&mut self, o: Self) {
+        *self = *self - o;
+    }
+}
+impl<const N: usize> MulAssign for DualN<N> {
+    #[inline]
+    fn mul_assign(&mut self, o: Self) {
+        *self = *self * o;
+    }
+}
+impl<const N: usize> Add<f64> for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: f64) -> Self {
+        DualN { re: self.re + o, eps: self.eps }
+    }
+}
+impl<const N: usize> Mul<f64> for DualN<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: f64) -> Self {
+        DualN { re: self.re * o, eps: self.eps.map(|e| e * o) }
+    }
+}
+
+impl<const N: usize> Scalar for DualN<N> {
+    fn from_f64(value: f64) -> Self {
+        DualN::constant(value)
+    }
+    fn as_constant(&self) -> Option<f64> {
+        self.eps.iter().all(|&e| e == 0.0).then_some(self.re)
+    }
+    fn sin(self) -> Self {
+        self.chain(self.re.sin(), self.re.cos())
+    }
+    fn cos(self) -> Self {
+        self.chain(self.re.cos(), -self.re.sin())
+    }
+    fn tan(self) -> Self {
+        let t = self.re.tan();
+        self.chain(t, 1.0 + t * t)
+    }
+    fn exp(self) -> Self {
+        let e = self.re.exp();
+        self.chain(e, e)
+    }
+    fn ln(self) -> Self {
+        self.chain(self.re.ln(), 1.0 / self.re)
+    }
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        self.chain(s, 0.5 / s)
+    }
+    fn abs(self) -> Self {
+        self.chain(self.re.abs(), if self.re < 0.0 { -1.0 } else { 1.0 })
+    }
+    fn powf(self, exponent: Self) -> Self {
+        let value = self.re.powf(exponent.re);
+        let slope = exponent.re * self.re.powf(exponent.re - 1.0);
+        let log = if exponent.eps.iter().any(|&e| e != 0.0) { value * self.re.ln() } else { 0.0 };
+        DualN { re: value, eps: std::array::from_fn(|k| slope * self.eps[k] + log * exponent.eps[k]) }
+    }
+    fn powi(self, exponent: i32) -> Self {
+        let slope = if exponent == 0 { 0.0 } else { exponent as f64 * self.re.powi(exponent - 1) };
+        self.chain(self.re.powi(exponent), slope)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,6 +334,26 @@ mod tests {
                     d.eps
                 );
             }
+        }
+    }
+
+    /// Every lane of DualN agrees with a single-direction Dual.
+    #[test]
+    fn lanes_agree_with_single_duals() {
+        let f = |x: DualN<3>, y: DualN<3>| ((x * y).sin() + x.exp() / (y * y + 1.0)).sqrt().powf(y) * 0.5;
+        let g = |x: Dual, y: Dual| ((x * y).sin() + x.exp() / (y * y + 1.0)).sqrt().powf(y) * 0.5;
+        let (x0, y0) = (0.4, 1.3);
+        let mut x = DualN::<3>::variable(x0, 0);
+        x.eps[2] = 2.0;
+        let mut y = DualN::<3>::variable(y0, 1);
+        y.eps[2] = -1.0;
+        let r = f(x, y);
+        let dx = g(Dual::variable(x0), Dual::constant(y0));
+        let dy = g(Dual::constant(x0), Dual::variable(y0));
+        let dz = g(Dual::new(x0, 2.0), Dual::new(y0, -1.0));
+        assert_eq!(r.re, dx.re);
+        for (lane, d) in [dx, dy, dz].iter().enumerate() {
+            assert!((r.eps[lane] - d.eps).abs() < 1e-14, "lane {lane}: {} vs {}", r.eps[lane], d.eps);
         }
     }
 }
