@@ -1,7 +1,8 @@
 //! Inverse dynamics (RNEA), the mass matrix (CRBA), bias and gravity terms and the centre
-//! of mass, generic over the scalar. World-frame formulation on top of
-//! [`forward_kinematics`]: body twists are sums of world joint columns, and body forces
-//! need no transform on their way to the root.
+//! of mass, generic over the scalar. RNEA and CRBA are the body-frame recursions
+//! (constant inertias stay `f64`, as few transforms as Pinocchio uses); the centre of
+//! mass and the per-body kinetic energies are computed in the world frame on top of
+//! [`forward_kinematics`], which makes the energy identity an independent check of CRBA.
 //!
 //! Coordinates: v and a of dim nv, base part in body coordinates (linear velocity of the
 //! base origin in base axes, then angular velocity in base axes, as Pinocchio's free

@@ -7,7 +7,7 @@
 //! which are only `Scalar`, can flow through the same code.
 
 use crate::scalar::Scalar;
-use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+use std::ops::{Add, AddAssign, Neg, Sub};
 
 /// A 3-vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -433,9 +433,88 @@ impl<S: Scalar> AddAssign for Inertia<S> {
         *self = *self + o;
     }
 }
-impl<S: Scalar> Mul<S> for Motion<S> {
-    type Output = Self;
-    fn mul(self, s: S) -> Self {
-        self.scale(s)
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> (Transform<f64>, Motion<f64>, Force<f64>, Inertia<f64>) {
+        let t = Transform {
+            rotation: rpy_matrix([0.3, -1.1, 2.0]),
+            translation: Vec3([0.4, -0.2, 0.9]),
+        };
+        let m = Motion {
+            linear: Vec3([1.0, -2.0, 0.5]),
+            angular: Vec3([0.3, 0.8, -1.2]),
+        };
+        let f = Force {
+            force: Vec3([-0.7, 0.1, 2.2]),
+            torque: Vec3([1.5, -0.4, 0.6]),
+        };
+        let i_c = Mat3([[0.5, 0.01, -0.02], [0.01, 0.3, 0.03], [-0.02, 0.03, 0.4]]);
+        let i = Inertia::from_com(2.5, Vec3([0.1, -0.3, 0.2]), i_c);
+        (t, m, f, i)
+    }
+
+    fn close(a: &[f64], b: &[f64]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-13)
+    }
+    fn mv(m: &Motion<f64>) -> Vec<f64> {
+        m.linear.0.iter().chain(&m.angular.0).copied().collect()
+    }
+    fn fv(f: &Force<f64>) -> Vec<f64> {
+        f.force.0.iter().chain(&f.torque.0).copied().collect()
+    }
+
+    #[test]
+    fn transforms_invert_and_preserve_power() {
+        let (t, m, f, _) = sample();
+        assert!(close(&mv(&t.inv_act_motion(&t.act_motion(&m))), &mv(&m)));
+        assert!(close(&fv(&t.inv_act_force(&t.act_force(&f))), &fv(&f)));
+        assert!(close(
+            &mv(&t.inverse().act_motion(&m)),
+            &mv(&t.inv_act_motion(&m))
+        ));
+        // Power is frame independent: (X m) . (X* f) = m . f.
+        assert!((t.act_motion(&m).dot_force(&t.act_force(&f)) - m.dot_force(&f)).abs() < 1e-13);
+        let rtr = t.rotation.transpose().mul_mat(&t.rotation);
+        assert!(close(&rtr.0.concat(), &Mat3::<f64>::identity().0.concat()));
+    }
+
+    #[test]
+    fn inertia_transform_commutes_with_momentum() {
+        // X* (I m) = (X I) (X m), and the point-mass energy is positive.
+        let (t, m, _, i) = sample();
+        let lhs = t.act_force(&i.mul_motion(&m));
+        let rhs = t.act_inertia(&i).mul_motion(&t.act_motion(&m));
+        assert!(close(&fv(&lhs), &fv(&rhs)), "{lhs:?} vs {rhs:?}");
+        assert!(m.dot_force(&i.mul_motion(&m)) > 0.0);
+        // Cross products: m x* (I m) has zero power against m.
+        let gyro = m.cross_force(&i.mul_motion(&m));
+        assert!(m.dot_force(&gyro).abs() < 1e-13);
+        // The motion cross product is the derivative of the adjoint: m x m = 0.
+        assert!(close(&mv(&m.cross_motion(&m)), &[0.0; 6]));
+    }
+
+    #[test]
+    fn axis_rotation_matches_rodrigues() {
+        let (s, c) = 0.7f64.sin_cos();
+        let n = (0.2f64 * 0.2 + 0.5 * 0.5 + 0.8 * 0.8).sqrt();
+        let skew_axis = [0.2 / n, -0.5 / n, 0.8 / n];
+        for axis in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], skew_axis] {
+            // R = c I + s [a]x + (1 - c) a a'
+            let k = Mat3::skew(&Vec3(axis));
+            let expect: Vec<f64> = (0..9)
+                .map(|e| {
+                    let (i, j) = (e / 3, e % 3);
+                    let id = if i == j { c } else { 0.0 };
+                    id + s * k.0[i][j] + (1.0 - c) * axis[i] * axis[j]
+                })
+                .collect();
+            assert!(
+                close(&axis_rotation(axis, s, c).0.concat(), &expect),
+                "{axis:?}"
+            );
+        }
     }
 }
