@@ -74,6 +74,32 @@ fn loading_errors_are_clear() {
     );
     assert!(err(load(&dangling)).contains("joint `j` refers to link `ghost`"));
 
+    let no_limit = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="elbow" type="revolute"><parent link="a"/><child link="b"/></joint></robot>"#
+    );
+    let m = err(load(&no_limit));
+    assert!(
+        m.contains("joint `elbow` is Revolute but has no <limit>"),
+        "{m}"
+    );
+    let inverted = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="elbow" type="prismatic"><parent link="a"/><child link="b"/><limit lower="1" upper="-1" effort="1" velocity="1"/></joint></robot>"#
+    );
+    assert!(err(load(&inverted)).contains("lower limit 1 above its upper limit -1"));
+    let spin = format!(
+        r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><joint name="wheel" type="continuous"><parent link="a"/><child link="b"/></joint></robot>"#
+    );
+    let l = load(&spin).unwrap().bodies[1].limits.unwrap();
+    assert_eq!(
+        (l.lower, l.upper, l.effort, l.velocity),
+        (
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::INFINITY
+        )
+    );
+
     // A moving joint that carries no inertia makes M singular.
     let massless = format!(
         r#"<robot name="x"><link name="a">{LINK}</link><link name="b"/><link name="tip"/>{}{}</robot>"#,
@@ -145,6 +171,10 @@ fn info_text_lists_joints_frames_and_mass() {
         "{text}"
     );
     assert!(text.contains("j2s6s200_end_effector") && text.contains("on j2s6s200_link_6"));
+    assert!(
+        text.contains("named postures") && text.contains("standing_with_arm_up"),
+        "{text}"
+    );
 }
 
 fn golden_state(k: usize) -> Value {
@@ -267,4 +297,16 @@ fn eval_json_fixed_base_without_v_and_a_is_gravity() {
         m.contains("`q.base_quaternion_xyzw` must be a list of 4 numbers"),
         "{m}"
     );
+}
+
+/// The robot shipped in std-lib is the shared reference robot (same model, same frames).
+#[test]
+fn std_lib_robot_is_the_reference_robot() {
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
+    );
+    let a = Model::from_urdf_file(Path::new(shipped), BaseKind::FloatingMrp).unwrap();
+    let b = Model::from_urdf_file(Path::new(FLAGSHIP), BaseKind::FloatingMrp).unwrap();
+    assert_eq!(a, b);
 }

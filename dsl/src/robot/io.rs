@@ -245,7 +245,8 @@ pub fn robot_eval_json(path: &Path, state: &Value) -> Result<Value, RobotError> 
     robot_eval(&model, &parsed, frames.as_deref())
 }
 
-/// `brace robot info`: sizes, joints in v order with limits, frames and total mass.
+/// `brace robot info`: sizes, joints in v order with limits, frames and total mass, and
+/// the named postures of an SRDF file next to the URDF (same name, `.srdf`) if there is one.
 pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError> {
     let model = Model::from_urdf_file(path, base)?;
     let mut out = String::new();
@@ -272,7 +273,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
     );
     let _ = writeln!(
         out,
-        "  {:>3}  {:<22} {:<10} {:<22} {:>12} {:>12} {:>10} {:>8}",
+        "  {:>3}  {:<22} {:<10} {:<16} {:>15} {:>15} {:>15} {:>8}",
         "v", "joint", "type", "axis", "lower", "upper", "velocity", "effort"
     );
     for body in &model.bodies[1..] {
@@ -284,7 +285,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
         let l = body.limits.expect("moving joints have limits");
         let _ = writeln!(
             out,
-            "  {:>3}  {:<22} {:<10} {:<22} {:>12} {:>12} {:>10} {:>8}",
+            "  {:>3}  {:<22} {:<10} {:<16} {:>15} {:>15} {:>15} {:>8}",
             body.v_start,
             body.joint_name,
             kind,
@@ -294,6 +295,18 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
             l.velocity,
             l.effort
         );
+    }
+    let srdf = path.with_extension("srdf");
+    if srdf.is_file() {
+        let names = match model.postures_from_srdf_file(&srdf) {
+            Ok(postures) => postures
+                .iter()
+                .map(|p| p.name.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+            Err(e) => format!("(unreadable: {e})"),
+        };
+        let _ = writeln!(out, "\nnamed postures ({}): {names}", srdf.display());
     }
     let _ = writeln!(
         out,

@@ -7,7 +7,7 @@
 //! which are only `Scalar`, can flow through the same code.
 
 use crate::scalar::Scalar;
-use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+use std::ops::{Add, AddAssign, Neg, Sub};
 
 /// A 3-vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -249,20 +249,25 @@ impl<S: Scalar> Transform<S> {
     }
     /// A spatial inertia given in child coordinates, expressed in parent coordinates.
     pub fn act_inertia(&self, i: &Inertia<S>) -> Inertia<S> {
-        // With h' = R h and p: I_o' = R I_o R^T - [h'][p] - [p][h'] - m [p]^2, and the
-        // first moment moves to R h + m p.
+        // With h' = R h and [a]x[b]x = b a' - (a.b) I:
+        // I_o' = R I_o R' - [h']x[p]x - [p]x[h']x - m [p]x^2
+        //      = R I_o R' - (p h'' + h' p') + 2 (h'.p) I - m (p p' - (p.p) I).
+        // Only the upper triangle is computed; the result is exactly symmetric.
         let r = &self.rotation;
         let p = &self.translation;
         let hr = r.mul_vec(&i.first_moment);
-        let rir = r.mul_mat(&i.rotational).mul_mat(&r.transpose());
-        let sh = Mat3::skew(&hr);
-        let sp = Mat3::skew(p);
-        let mut rotational = rir;
-        let shsp = sh.mul_mat(&sp);
-        let spsp = sp.mul_mat(&sp);
+        let ri = r.mul_mat(&i.rotational);
+        let diag = (hr.dot(p) * 2.0) + i.mass * p.dot(p);
+        let mut rotational = Mat3::zero();
         for a in 0..3 {
-            for b in 0..3 {
-                rotational.0[a][b] -= shsp.0[a][b] + shsp.0[b][a] + i.mass * spsp.0[a][b];
+            for b in a..3 {
+                let rir = ri.0[a][0] * r.0[b][0] + ri.0[a][1] * r.0[b][1] + ri.0[a][2] * r.0[b][2];
+                let mut x = rir - (p.0[a] * hr.0[b] + hr.0[a] * p.0[b]) - i.mass * p.0[a] * p.0[b];
+                if a == b {
+                    x += diag;
+                }
+                rotational.0[a][b] = x;
+                rotational.0[b][a] = x;
             }
         }
         Inertia {
@@ -428,9 +433,88 @@ impl<S: Scalar> AddAssign for Inertia<S> {
         *self = *self + o;
     }
 }
-impl<S: Scalar> Mul<S> for Motion<S> {
-    type Output = Self;
-    fn mul(self, s: S) -> Self {
-        self.scale(s)
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> (Transform<f64>, Motion<f64>, Force<f64>, Inertia<f64>) {
+        let t = Transform {
+            rotation: rpy_matrix([0.3, -1.1, 2.0]),
+            translation: Vec3([0.4, -0.2, 0.9]),
+        };
+        let m = Motion {
+            linear: Vec3([1.0, -2.0, 0.5]),
+            angular: Vec3([0.3, 0.8, -1.2]),
+        };
+        let f = Force {
+            force: Vec3([-0.7, 0.1, 2.2]),
+            torque: Vec3([1.5, -0.4, 0.6]),
+        };
+        let i_c = Mat3([[0.5, 0.01, -0.02], [0.01, 0.3, 0.03], [-0.02, 0.03, 0.4]]);
+        let i = Inertia::from_com(2.5, Vec3([0.1, -0.3, 0.2]), i_c);
+        (t, m, f, i)
+    }
+
+    fn close(a: &[f64], b: &[f64]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-13)
+    }
+    fn mv(m: &Motion<f64>) -> Vec<f64> {
+        m.linear.0.iter().chain(&m.angular.0).copied().collect()
+    }
+    fn fv(f: &Force<f64>) -> Vec<f64> {
+        f.force.0.iter().chain(&f.torque.0).copied().collect()
+    }
+
+    #[test]
+    fn transforms_invert_and_preserve_power() {
+        let (t, m, f, _) = sample();
+        assert!(close(&mv(&t.inv_act_motion(&t.act_motion(&m))), &mv(&m)));
+        assert!(close(&fv(&t.inv_act_force(&t.act_force(&f))), &fv(&f)));
+        assert!(close(
+            &mv(&t.inverse().act_motion(&m)),
+            &mv(&t.inv_act_motion(&m))
+        ));
+        // Power is frame independent: (X m) . (X* f) = m . f.
+        assert!((t.act_motion(&m).dot_force(&t.act_force(&f)) - m.dot_force(&f)).abs() < 1e-13);
+        let rtr = t.rotation.transpose().mul_mat(&t.rotation);
+        assert!(close(&rtr.0.concat(), &Mat3::<f64>::identity().0.concat()));
+    }
+
+    #[test]
+    fn inertia_transform_commutes_with_momentum() {
+        // X* (I m) = (X I) (X m), and the point-mass energy is positive.
+        let (t, m, _, i) = sample();
+        let lhs = t.act_force(&i.mul_motion(&m));
+        let rhs = t.act_inertia(&i).mul_motion(&t.act_motion(&m));
+        assert!(close(&fv(&lhs), &fv(&rhs)), "{lhs:?} vs {rhs:?}");
+        assert!(m.dot_force(&i.mul_motion(&m)) > 0.0);
+        // Cross products: m x* (I m) has zero power against m.
+        let gyro = m.cross_force(&i.mul_motion(&m));
+        assert!(m.dot_force(&gyro).abs() < 1e-13);
+        // The motion cross product is the derivative of the adjoint: m x m = 0.
+        assert!(close(&mv(&m.cross_motion(&m)), &[0.0; 6]));
+    }
+
+    #[test]
+    fn axis_rotation_matches_rodrigues() {
+        let (s, c) = 0.7f64.sin_cos();
+        let n = (0.2f64 * 0.2 + 0.5 * 0.5 + 0.8 * 0.8).sqrt();
+        let skew_axis = [0.2 / n, -0.5 / n, 0.8 / n];
+        for axis in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], skew_axis] {
+            // R = c I + s [a]x + (1 - c) a a'
+            let k = Mat3::skew(&Vec3(axis));
+            let expect: Vec<f64> = (0..9)
+                .map(|e| {
+                    let (i, j) = (e / 3, e % 3);
+                    let id = if i == j { c } else { 0.0 };
+                    id + s * k.0[i][j] + (1.0 - c) * axis[i] * axis[j]
+                })
+                .collect();
+            assert!(
+                close(&axis_rotation(axis, s, c).0.concat(), &expect),
+                "{axis:?}"
+            );
+        }
     }
 }
