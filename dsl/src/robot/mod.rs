@@ -27,6 +27,7 @@
 //! | tau = M a + h | [`rnea_into`] (no allocation) / [`rnea`] |
 //! | M | [`crba_into`] / [`mass_matrix`] |
 //! | h, g, com | [`nonlinear_effects`], [`generalized_gravity`], [`center_of_mass`] |
+//! | traced into graph functions | [`traced`], [`dynamics_defect_function`] |
 //! | CLI | [`robot_info_text`], [`robot_eval_json`] |
 //!
 //! ```
@@ -43,6 +44,7 @@
 //! assert!((tau[0] - 2.0 * 9.81).abs() < 1e-12); // holding torque m g l
 //! ```
 
+mod defect;
 mod derivatives;
 mod dynamics;
 mod error;
@@ -55,7 +57,9 @@ mod model;
 pub mod spatial;
 mod srdf;
 mod summary;
+pub mod traced;
 
+pub use defect::{ANYMAL_FEET, dynamics_defect, dynamics_defect_function};
 pub use derivatives::rnea_derivatives;
 pub use dynamics::{
     body_kinetic_energies, center_of_mass, crba_into, generalized_gravity, mass_matrix,
