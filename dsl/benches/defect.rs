@@ -1,0 +1,255 @@
+//! The dynamics defect of one mesh interval (robot::dynamics_defect_function: anymal_kinova,
+//! four feet, paper coordinates) through the compiled graph: build, differentiate and
+//! compile times, graph and tape sizes, and per mesh point the value, the full Jacobian
+//! (w.r.t. q_k, v_k, v_k+1, tau_k, lambda_k) and the Hessian of its Lagrangian; printed
+//! beside our f64 RNEA/CRBA/dual-number derivatives, Pinocchio's figures
+//! (shared/models/anymal_kinova/PINOCCHIO_TIMINGS.md; BRACE_ANYMAL_DIR overrides the
+//! folder) and the paper's Julia figure (Table III: 3801.85 us per evaluation of the
+//! system-dynamics Jacobian, all mesh points).
+//!
+//! Run: `cargo bench -p brace-dsl --bench defect`. Microseconds per call: the mean over a
+//! batch of calls, best of 30 batches.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use brace_dsl::ad::differentiate;
+use brace_dsl::eval::CompiledFunction;
+use brace_dsl::robot::{
+    ANYMAL_FEET, BaseKind, Model, Workspace, crba_into, dynamics_defect, dynamics_defect_function,
+    rnea_derivatives, rnea_into,
+};
+
+/// The paper's Table III: Jacobian of the system dynamics, all mesh points (Julia).
+const PAPER_DYNAMICS_JACOBIAN_US: f64 = 3801.85;
+/// Mesh sizes of the paper's Table IV.
+const PAPER_MESH_POINTS: [usize; 3] = [11, 21, 41];
+const H: f64 = 0.05;
+
+fn folder() -> PathBuf {
+    match std::env::var_os("BRACE_ANYMAL_DIR") {
+        Some(p) => PathBuf::from(p),
+        None => PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../shared/models/anymal_kinova"
+        )),
+    }
+}
+
+/// Best-of-30 mean microseconds per call of `f` over batches of `calls` calls.
+fn time_us(calls: usize, mut f: impl FnMut()) -> f64 {
+    for _ in 0..calls / 10 {
+        f();
+    }
+    (0..30)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            start.elapsed().as_secs_f64() * 1e6 / calls as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Milliseconds of one run of `f`, with its result.
+fn time_once<R>(f: impl FnOnce() -> R) -> (R, f64) {
+    let start = Instant::now();
+    let r = f();
+    (r, start.elapsed().as_secs_f64() * 1e3)
+}
+
+/// The C++ column of PINOCCHIO_TIMINGS.md for the row starting with `call`, as (lo, hi).
+fn pinocchio_us(table: &str, call: &str) -> Option<(f64, f64)> {
+    let line = table
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("| {call} |")))?;
+    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+    let nums: Vec<f64> = cells
+        .get(3)?
+        .split('-')
+        .filter_map(|x| x.trim().parse().ok())
+        .collect();
+    match nums.as_slice() {
+        [x] => Some((*x, *x)),
+        [lo, hi] => Some((*lo, *hi)),
+        _ => None,
+    }
+}
+
+fn main() {
+    let dir = folder();
+    let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let table = std::fs::read_to_string(dir.join("PINOCCHIO_TIMINGS.md")).unwrap_or_default();
+    let (nv, nu) = (model.nv(), model.nu());
+
+    // Build, differentiate, compile.
+    let (function, trace_ms) =
+        time_once(|| dynamics_defect_function(&model, &ANYMAL_FEET, H).expect("defect builds"));
+    let traced_nodes = function.graph().len();
+    let (_, differentiate_ms) = time_once(|| {
+        let mut f = function.clone();
+        let d = differentiate(&mut f);
+        (f.graph().len(), d)
+    });
+    let (compiled, differentiate_compile_ms) =
+        time_once(|| CompiledFunction::new(function).expect("defect compiles"));
+    let all_nodes = compiled.function().graph().len();
+    let (n, m) = (compiled.n_inputs(), compiled.n_outputs());
+    let (jnz, hnz) = (
+        compiled.jacobian_pattern().nnz(),
+        compiled.hessian_pattern().nnz(),
+    );
+
+    // A generic point: |psi| < 1, joints off zero, non-zero velocities, torques, forces.
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            let s = ((i as f64) * 0.7).sin();
+            match i {
+                3..=5 => 0.3 * s,
+                _ if i < nv => s,
+                _ if i < 3 * nv => 2.0 * ((i as f64) * 1.3).cos(),
+                _ if i < 3 * nv + nu => 20.0 * s,
+                _ => 100.0 * s,
+            }
+        })
+        .collect();
+    let mut x_lambda = x.clone();
+    x_lambda.extend((0..m).map(|i| ((i as f64) * 0.9).cos()));
+    let mut work = vec![0.0; compiled.work_len()];
+    let mut value = vec![0.0; m];
+    let mut jac = vec![0.0; jnz];
+    let mut value_jac = vec![0.0; m + jnz];
+    let mut hess = vec![0.0; hnz];
+
+    let calls = 2_000;
+    let t_value = time_us(calls, || {
+        compiled.value(black_box(&x), &mut value, &mut work);
+        black_box(&value);
+    });
+    let t_jac = time_us(calls, || {
+        compiled.jacobian(black_box(&x), &mut jac, &mut work);
+        black_box(&jac);
+    });
+    let t_value_jac = time_us(calls, || {
+        compiled
+            .value_and_jacobian_tape()
+            .eval(black_box(&x), &mut value_jac, &mut work);
+        black_box(&value_jac);
+    });
+    let t_hess = time_us(calls / 4, || {
+        compiled.hessian(black_box(&x_lambda), &mut hess, &mut work);
+        black_box(&hess);
+    });
+
+    // f64 references on the same state.
+    let feet: Vec<usize> = ANYMAL_FEET
+        .iter()
+        .map(|f| model.frame_index(f).expect("foot frame"))
+        .collect();
+    let q = &x[..nv];
+    let config = model.configuration(q);
+    let (v, a) = (&x[nv..2 * nv], &x[2 * nv..3 * nv]);
+    let mut ws = Workspace::<f64>::new(&model);
+    let mut tau = vec![0.0; nv];
+    let mut mass = vec![0.0; nv * nv];
+    let t_rnea = time_us(calls, || {
+        rnea_into(&model, &mut ws, black_box(&config), v, a, &mut tau);
+        black_box(&tau);
+    });
+    let t_crba = time_us(calls, || {
+        crba_into(&model, &mut ws, black_box(&config), &mut mass);
+        black_box(&mass);
+    });
+    let t_dual = time_us(calls / 20, || {
+        black_box(rnea_derivatives(&model, black_box(&config), v, a));
+    });
+    let t_defect_f64 = time_us(calls / 4, || {
+        black_box(dynamics_defect(
+            &model,
+            &feet,
+            H,
+            black_box(q),
+            v,
+            &x[2 * nv..3 * nv],
+            &x[3 * nv..3 * nv + nu],
+            &x[3 * nv + nu..],
+        ));
+    });
+
+    println!("dynamics defect of one mesh interval, anymal_kinova (nv = {nv}), 4 feet, h = {H}");
+    println!("  inputs {n} (q 24, v_k 24, v_k1 24, tau 18, lambda 12), outputs {m}");
+    println!("  graph: {traced_nodes} nodes traced, {all_nodes} with Jacobian and Hessian nodes");
+    println!(
+        "  tapes: value {} instrs, Jacobian {} instrs, value+Jacobian {} instrs, Hessian {} instrs; work {} slots",
+        compiled.value_tape().len(),
+        compiled.jacobian_tape().len(),
+        compiled.value_and_jacobian_tape().len(),
+        compiled.hessian_tape().len(),
+        compiled.work_len()
+    );
+    println!("  nnz: Jacobian {jnz} of {}, Hessian (lower) {hnz}", m * n);
+    println!(
+        "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms"
+    );
+    println!();
+    println!("per mesh point, us per call (mean of a batch, best of 30 batches)");
+    let pin = |name: &str| pinocchio_us(&table, name).map(|(lo, hi)| (lo, hi, 0.5 * (lo + hi)));
+    let row = |what: &str, us: f64, against: Option<(&str, (f64, f64, f64))>| match against {
+        Some((name, (lo, hi, mid))) => println!(
+            "  {what:<36} {us:>9.2}   vs Pinocchio {name} {lo:.2} - {hi:.2}: {:.2}x",
+            us / mid
+        ),
+        None => println!("  {what:<36} {us:>9.2}"),
+    };
+    let derivs = pin("computeRNEADerivatives(q, v, a)");
+    let rnea_pin = pin("rnea(q, v, a)");
+    let crba_pin = pin("crba(q)");
+    row(
+        "defect value (tape)",
+        t_value,
+        rnea_pin.map(|p| ("rnea", p)),
+    );
+    row(
+        "defect Jacobian (tape)",
+        t_jac,
+        derivs.map(|p| ("computeRNEADerivatives", p)),
+    );
+    row(
+        "defect value + Jacobian (one tape)",
+        t_value_jac,
+        derivs.map(|p| ("computeRNEADerivatives", p)),
+    );
+    row("defect Hessian of Lagrangian (tape)", t_hess, None);
+    row("defect, f64 generic code", t_defect_f64, None);
+    row("f64 rnea", t_rnea, rnea_pin.map(|p| ("rnea", p)));
+    row("f64 crba", t_crba, crba_pin.map(|p| ("crba", p)));
+    row(
+        "f64 rnea_derivatives (8-lane duals)",
+        t_dual,
+        derivs.map(|p| ("computeRNEADerivatives", p)),
+    );
+    println!(
+        "  targets (issue 6): defect Jacobian <= 2x computeRNEADerivatives; f64 rnea <= 1.5x rnea"
+    );
+    if let Some((_, _, mid)) = derivs {
+        println!(
+            "  defect Jacobian / computeRNEADerivatives = {:.2}x (target 2x)",
+            t_jac / mid
+        );
+    }
+    println!();
+    println!(
+        "all mesh points: the paper's Julia code took {PAPER_DYNAMICS_JACOBIAN_US} us per dynamics Jacobian (Table III; mesh size not stated)"
+    );
+    for points in PAPER_MESH_POINTS {
+        let intervals = points - 1;
+        let ours = t_jac * intervals as f64;
+        println!(
+            "  M = {points:>2} mesh points ({intervals} defects): ours {ours:>8.1} us, {:.0}x faster",
+            PAPER_DYNAMICS_JACOBIAN_US / ours
+        );
+    }
+}
