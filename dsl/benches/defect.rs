@@ -18,7 +18,7 @@ use brace_dsl::ad::differentiate;
 use brace_dsl::eval::CompiledFunction;
 use brace_dsl::robot::{
     ANYMAL_FEET, BaseKind, Model, Workspace, crba_into, dynamics_defect, dynamics_defect_function,
-    rnea_derivatives, rnea_into,
+    rnea_derivatives, rnea_into, traced,
 };
 
 /// The paper's Table III: Jacobian of the system dynamics, all mesh points (Julia).
@@ -144,6 +144,33 @@ fn main() {
         black_box(&hess);
     });
 
+    // The plain RNEA (body coordinates) through the graph: the like-for-like comparison
+    // with computeRNEADerivatives (Jacobian w.r.t. q, v, a).
+    let rnea_graph = traced::rnea_function(&model).expect("rnea traces");
+    let rnea_nodes = rnea_graph.graph().len();
+    let rnea_graph = CompiledFunction::new(rnea_graph).expect("rnea compiles");
+    let mut rnea_work = vec![0.0; rnea_graph.work_len()];
+    let mut rnea_jac = vec![0.0; rnea_graph.jacobian_pattern().nnz()];
+    let qva = &x[..3 * nv];
+    let t_rnea_jac = time_us(calls, || {
+        rnea_graph.jacobian(black_box(qva), &mut rnea_jac, &mut rnea_work);
+        black_box(&rnea_jac);
+    });
+
+    // All defects of a 41-point mesh at once, in parallel (rayon, all cores).
+    let intervals = PAPER_MESH_POINTS[2] - 1;
+    let batch_inputs: Vec<f64> = (0..intervals).flat_map(|_| x.iter().copied()).collect();
+    let offsets: Vec<usize> = (0..intervals).map(|k| k * jnz).collect();
+    let mut batch_out = vec![0.0; intervals * jnz];
+    let t_batch = time_us(calls / 40, || {
+        compiled
+            .jacobian_tape()
+            .eval_points(black_box(&batch_inputs), &mut batch_out, &offsets)
+            .expect("batch layout");
+        black_box(&batch_out);
+    });
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+
     // f64 references on the same state.
     let feet: Vec<usize> = ANYMAL_FEET
         .iter()
@@ -190,6 +217,10 @@ fn main() {
         compiled.hessian_tape().len(),
         compiled.work_len()
     );
+    println!(
+        "  (plain rnea: {rnea_nodes} nodes traced, Jacobian tape {} instrs)",
+        rnea_graph.jacobian_tape().len()
+    );
     println!("  nnz: Jacobian {jnz} of {}, Hessian (lower) {hnz}", m * n);
     println!(
         "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms"
@@ -223,6 +254,11 @@ fn main() {
         derivs.map(|p| ("computeRNEADerivatives", p)),
     );
     row("defect Hessian of Lagrangian (tape)", t_hess, None);
+    row(
+        "rnea Jacobian (q, v, a; tape)",
+        t_rnea_jac,
+        derivs.map(|p| ("computeRNEADerivatives", p)),
+    );
     row("defect, f64 generic code", t_defect_f64, None);
     row("f64 rnea", t_rnea, rnea_pin.map(|p| ("rnea", p)));
     row("f64 crba", t_crba, crba_pin.map(|p| ("crba", p)));
@@ -248,8 +284,12 @@ fn main() {
         let intervals = points - 1;
         let ours = t_jac * intervals as f64;
         println!(
-            "  M = {points:>2} mesh points ({intervals} defects): ours {ours:>8.1} us, {:.0}x faster",
+            "  M = {points:>2} mesh points ({intervals} defects), one thread: ours {ours:>8.1} us, paper / ours = {:.2}",
             PAPER_DYNAMICS_JACOBIAN_US / ours
         );
     }
+    println!(
+        "  M = 41, {intervals} defect Jacobians in parallel on {threads} threads: {t_batch:.1} us, paper / ours = {:.2}",
+        PAPER_DYNAMICS_JACOBIAN_US / t_batch
+    );
 }

@@ -8,18 +8,24 @@
 //!   directly; dtau_dq and dtau_dv from the Jacobian tape of `tau(q (+) delta, v, a)`
 //!   (the RNEA traced as a function of a tangent perturbation delta of q, evaluated at
 //!   delta = 0: the delta columns are the tangent-space q-derivative of golden_rbd.md,
-//!   the v columns dtau_dv, the a columns M).
+//!   the v columns dtau_dv, the a columns M). The derivative the transcription uses, with
+//!   respect to the MRP coordinates of q, is checked too, by the chain rule:
+//!   dtau/d delta = dtau/dq * dq/d delta with dq/d delta = blockdiag(R, B(psi), I),
+//!   B(psi) omega = psi_dot the MRP kinematics (`mrp_rate`).
 //! * Paper coordinates: the golden values mapped with T = blockdiag(R', I, I):
 //!   rnea_mrp = T'tau at (v, v_dot) = (T^-1 nu, d/dt T^-1 nu), M_p = T'M T,
 //!   h_p = T'(M T_dot v + h), g_p = T'g, J_p = J T.
 //! * The Hessian tape of lambda' RNEA against central differences of the Jacobian tape.
+
+// Index loops read better than iterator chains for the matrix algebra here.
+#![allow(clippy::needless_range_loop)]
 
 use std::path::PathBuf;
 
 use brace_dsl::eval::{CompiledFunction, Tape};
 use brace_dsl::graph::Function;
 use brace_dsl::robot::spatial::{Mat3, Vec3};
-use brace_dsl::robot::{BaseKind, Model, State, mrp_from_quaternion, traced};
+use brace_dsl::robot::{BaseKind, Model, State, mrp_from_quaternion, mrp_rate, traced};
 use serde_json::Value;
 
 fn golden_path() -> PathBuf {
@@ -112,7 +118,7 @@ impl Report {
         let e = scaled_error(ours, theirs);
         let w = self.worst.entry(key.to_string()).or_insert(0.0);
         *w = w.max(e);
-        if !(e <= tol) {
+        if e.is_nan() || e > tol {
             self.failures
                 .push(format!("state {id}: {key} error {e:.3e} > {tol:e}"));
         }
@@ -174,6 +180,7 @@ fn traced_body_coordinates_match_golden() {
         tangent.function().graph().len(),
         tangent.jacobian_pattern().nnz()
     );
+    let in_mrp = CompiledFunction::new(traced::rnea_function(&model).unwrap()).unwrap();
     let mass = value_tape(&traced::mass_matrix_function(&model).unwrap());
     let bias = value_tape(&traced::bias_function(&model).unwrap());
     let gravity = value_tape(&traced::gravity_function(&model).unwrap());
@@ -208,6 +215,40 @@ fn traced_body_coordinates_match_golden() {
         report.check(&s.id, "dtau_dv", &dv, &flat(&s.out["dtau_dv"]));
         let da = block(&dense, nv, nq + 2 * nv, nv);
         report.check(&s.id, "dtau_da = M", &da, &flat(&s.out["M"]));
+
+        // Chain rule from the MRP-coordinate q-derivative.
+        let mut jac_mrp = vec![0.0; in_mrp.jacobian_pattern().nnz()];
+        let mut work_mrp = vec![0.0; in_mrp.work_len()];
+        in_mrp.jacobian(&cat(&[&s.q, &s.v, &s.a]), &mut jac_mrp, &mut work_mrp);
+        let dense_mrp = in_mrp.jacobian_pattern().to_dense(&jac_mrp);
+        let psi = Vec3([s.q[3], s.q[4], s.q[5]]);
+        let mut dq_ddelta = vec![vec![0.0; nv]; nq];
+        for k in 0..3 {
+            let mut e = Vec3([0.0; 3]);
+            e.0[k] = 1.0;
+            let rate = mrp_rate(&psi, &e);
+            for i in 0..3 {
+                dq_ddelta[i][k] = s.r.0[i][k];
+                dq_ddelta[3 + i][3 + k] = rate.0[i];
+            }
+        }
+        for k in 6..nv {
+            dq_ddelta[k][k] = 1.0;
+        }
+        let chained: Vec<f64> = (0..nv)
+            .flat_map(|i| {
+                let (row, b) = (&dense_mrp[i], &dq_ddelta);
+                (0..nv).map(move |j| (0..nq).map(|k| row[k] * b[k][j]).sum::<f64>())
+            })
+            .collect();
+        report.check(
+            &s.id,
+            "dtau_dq (MRP chain rule)",
+            &chained,
+            &flat(&s.out["dtau_dq"]),
+        );
+        let dv_mrp = block(&dense_mrp, nv, nq, nv);
+        report.check(&s.id, "dtau_dv (MRP q)", &dv_mrp, &flat(&s.out["dtau_dv"]));
 
         report.check(&s.id, "M", &mass.eval_to_vec(&s.q), &flat(&s.out["M"]));
         let qv = cat(&[&s.q, &s.v]);

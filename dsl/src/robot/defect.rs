@@ -13,9 +13,9 @@
 
 use super::error::RobotError;
 use super::floating::rnea_mrp;
-use super::kinematics::{Workspace, forward_kinematics, frame_jacobian_lwa};
+use super::kinematics::{Configuration, Workspace, forward_kinematics, frame_jacobian_lwa};
 use super::model::Model;
-use super::spatial::Vec3;
+use super::spatial::{Transform, Vec3};
 use crate::graph::Function;
 use crate::scalar::Scalar;
 
@@ -58,9 +58,14 @@ pub fn dynamics_defect<S: Scalar>(
     d
 }
 
-/// d -= Js(q)' lambda with Js the paper-coordinate linear foot Jacobians J T, i.e.
-/// d -= T' J' lambda: J' lambda from the world-aligned rows, then the base-linear entries
-/// rotated to world axes by R.
+/// d -= Js(q)' lambda with Js the paper-coordinate linear foot Jacobians.
+///
+/// With the foot at p + R r_f(q_j) (r_f in base axes), its paper-coordinate Jacobian is
+/// J_p = [I, -R [r_f]x, R J_r], so with lambda_b = R' lambda per foot
+/// J_p' lambda = [lambda; r_f x lambda_b; J_r' lambda_b]. The base-frame quantities come
+/// from kinematics with the base at the identity: p drops out of the graph (the defect
+/// does not depend on it, and now not even structurally) and R enters only through
+/// lambda_b, which keeps the graph and its derivatives small.
 fn subtract_contact_torques<S: Scalar>(
     model: &Model,
     feet: &[usize],
@@ -69,27 +74,37 @@ fn subtract_contact_torques<S: Scalar>(
     d: &mut [S],
 ) {
     let config = model.configuration(q);
+    let rotation = config.base.rotation;
+    let in_base = Configuration {
+        base: Transform::identity(),
+        joints: config.joints,
+    };
     let mut ws = Workspace::new(model);
-    forward_kinematics(model, &mut ws, &config);
+    forward_kinematics(model, &mut ws, &in_base);
+    let floating = model.base_dofs() == 6;
     let mut generalized = vec![S::zero(); model.nv()];
     for (c, &frame) in feet.iter().enumerate() {
+        let force = Vec3([lambda[3 * c], lambda[3 * c + 1], lambda[3 * c + 2]]);
+        // For a fixed base the base frame is the world: lambda_b = lambda.
+        let f = if floating {
+            rotation.tr_mul_vec(&force)
+        } else {
+            force
+        };
         let jac = frame_jacobian_lwa(model, &ws, frame);
-        let f = &lambda[3 * c..3 * c + 3];
-        for (k, g) in generalized.iter_mut().enumerate() {
-            for r in 0..3 {
-                if jac[r][k].as_constant() != Some(0.0) {
-                    *g += jac[r][k] * f[r];
+        let first = if floating { 3 } else { 0 };
+        for (k, g) in generalized.iter_mut().enumerate().skip(first) {
+            for (row, &fr) in jac[..3].iter().zip(&f.0) {
+                if row[k].as_constant() != Some(0.0) {
+                    *g += row[k] * fr;
                 }
             }
         }
-    }
-    if model.base_dofs() == 6 {
-        let world =
-            config
-                .base
-                .rotation
-                .mul_vec(&Vec3([generalized[0], generalized[1], generalized[2]]));
-        generalized[0..3].copy_from_slice(&world.0);
+        if floating {
+            for (g, &fr) in generalized[..3].iter_mut().zip(&force.0) {
+                *g += fr;
+            }
+        }
     }
     for (di, g) in d.iter_mut().zip(generalized) {
         *di -= g;
