@@ -12,12 +12,12 @@ use brace_dsl::robot::{
 
 const H: f64 = 0.05;
 
-fn model() -> Model {
+fn model(base: BaseKind) -> Model {
     let urdf = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../shared/models/anymal_kinova/anymal_kinova.urdf"
     );
-    Model::from_urdf_file(std::path::Path::new(urdf), BaseKind::FloatingMrp).unwrap()
+    Model::from_urdf_file(std::path::Path::new(urdf), base).unwrap()
 }
 
 /// A deterministic point x = [q, v_k, v_k1, tau, lambda] (|psi| < 1), varied by `seed`.
@@ -33,8 +33,10 @@ fn point(model: &Model, seed: u64) -> Vec<f64> {
     };
     let (nv, nu) = (model.nv(), model.nu());
     let mut x: Vec<f64> = (0..nv).map(|_| uniform()).collect();
-    for c in &mut x[3..6] {
-        *c *= 0.5;
+    if model.base_dofs() == 6 {
+        for c in &mut x[3..6] {
+            *c *= 0.5;
+        }
     }
     x.extend((0..2 * nv).map(|_| 2.0 * uniform()));
     x.extend((0..nu).map(|_| 20.0 * uniform()));
@@ -57,8 +59,9 @@ fn defect_formula(model: &Model, x: &[f64]) -> Vec<f64> {
             d[i] += m[i][j] * (v_k1[j] - v_k[j]) / H;
         }
     }
+    let nb = model.base_dofs();
     for (i, t) in tau.iter().enumerate() {
-        d[6 + i] -= t;
+        d[nb + i] -= t;
     }
     for (c, foot) in ANYMAL_FEET.iter().enumerate() {
         let jac = frame_jacobian_mrp(model, q, model.frame_index(foot).unwrap());
@@ -78,13 +81,14 @@ fn compiled(model: &Model) -> CompiledFunction {
         .iter()
         .map(|i| (i.name.as_str(), i.nodes.len()))
         .collect();
+    let (nv, nu) = (model.nv(), model.nu());
     assert_eq!(
         names,
         vec![
-            ("q", 24),
-            ("v_k", 24),
-            ("v_k1", 24),
-            ("tau", 18),
+            ("q", nv),
+            ("v_k", nv),
+            ("v_k1", nv),
+            ("tau", nu),
             ("lambda", 12)
         ]
     );
@@ -110,19 +114,31 @@ fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
 }
 
 #[test]
-fn defect_value_jacobian_and_hessian() {
-    let model = model();
-    let c = compiled(&model);
+fn defect_value_jacobian_and_hessian_floating_base() {
+    let model = model(BaseKind::FloatingMrp);
+    assert_eq!((model.nv(), model.nu()), (24, 18));
+    check_defect(&model);
+}
+
+/// The same robot welded to the world: no base rows, lambda_b = lambda.
+#[test]
+fn defect_value_jacobian_and_hessian_fixed_base() {
+    check_defect(&model(BaseKind::Fixed));
+}
+
+fn check_defect(model: &Model) {
+    let c = compiled(model);
     let (n, m) = (c.n_inputs(), c.n_outputs());
-    assert_eq!((n, m), (102, 24));
+    let (nv, nu, nb) = (model.nv(), model.nu(), model.base_dofs());
+    assert_eq!((n, m), (3 * nv + nu + 12, nv));
     let mut work = vec![0.0; c.work_len()];
     let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
     for seed in 0..4 {
-        let x = point(&model, seed);
+        let x = point(model, seed);
 
         let mut d = vec![0.0; m];
         c.value(&x, &mut d, &mut work);
-        let want = defect_formula(&model, &x);
+        let want = defect_formula(model, &x);
         let scale = max_abs(want.iter().copied()).max(1.0);
         let err = max_abs(d.iter().zip(&want).map(|(a, b)| a - b)) / scale;
         println!("seed {seed}: value scaled error {err:.3e} (scale {scale:.3e})");
@@ -141,7 +157,7 @@ fn defect_value_jacobian_and_hessian() {
             let (mut xp, mut xm) = (x.clone(), x.clone());
             xp[k] += eps;
             xm[k] -= eps;
-            let (dp, dm) = (defect_formula(&model, &xp), defect_formula(&model, &xm));
+            let (dp, dm) = (defect_formula(model, &xp), defect_formula(model, &xm));
             for i in 0..m {
                 fd[i][k] = (dp[i] - dm[i]) / (2.0 * eps);
                 jscale = jscale.max(fd[i][k].abs());
@@ -163,24 +179,24 @@ fn defect_value_jacobian_and_hessian() {
         println!("seed {seed}: Jacobian vs central differences, scaled error {worst:.3e}");
         assert!(worst < 1e-7, "defect Jacobian differs: {worst:.3e}");
         // dd/dv_k1 = M / h and dd/dtau = -S: exact structure of the formula.
-        let mass = mass_matrix_mrp(&model, &x[..24]);
+        let mass = mass_matrix_mrp(model, &x[..nv]);
         for i in 0..m {
-            for j in 0..24 {
-                let e = (dense[i][48 + j] - mass[i][j] / H).abs();
+            for j in 0..nv {
+                let e = (dense[i][2 * nv + j] - mass[i][j] / H).abs();
                 assert!(
                     e < 1e-9 * (1.0 + mass[i][j].abs() / H),
                     "dd/dv_k1 != M/h at ({i},{j})"
                 );
             }
-            for j in 0..18 {
-                let want = if i == 6 + j { -1.0 } else { 0.0 };
-                assert!((dense[i][72 + j] - want).abs() < 1e-14, "dd/dtau != -S");
+            for j in 0..nu {
+                let want = if i == nb + j { -1.0 } else { 0.0 };
+                assert!((dense[i][3 * nv + j] - want).abs() < 1e-14, "dd/dtau != -S");
             }
         }
     }
 
     // Hessian of lambda_d' d against central differences of the Jacobian tape.
-    let x = point(&model, 7);
+    let x = point(model, 7);
     let mult: Vec<f64> = (0..m).map(|i| ((i as f64) * 1.31 + 0.2).cos()).collect();
     let mut grad_at = |x: &[f64]| -> Vec<f64> {
         c.jacobian(x, &mut jac, &mut work);
@@ -220,7 +236,7 @@ fn defect_value_jacobian_and_hessian() {
 
 #[test]
 fn defect_builder_rejects_bad_input() {
-    let model = model();
+    let model = model(BaseKind::FloatingMrp);
     let err = dynamics_defect_function(&model, &["LF_FOOT", "NO_SUCH_FOOT"], H).unwrap_err();
     assert!(err.message.contains("NO_SUCH_FOOT"), "{}", err.message);
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
