@@ -61,7 +61,7 @@ pub fn dynamics_defect<S: Scalar>(
 /// d -= Js(q)' lambda with Js the paper-coordinate linear foot Jacobians.
 ///
 /// With the foot at p + R r_f(q_j) (r_f in base axes), its paper-coordinate Jacobian is
-/// J_p = [I, -R [r_f]x, R J_r], so with lambda_b = R' lambda per foot
+/// `J_p = [I, -R [r_f]x, R J_r]`, so with lambda_b = R' lambda per foot
 /// J_p' lambda = [lambda; r_f x lambda_b; J_r' lambda_b]. The base-frame quantities come
 /// from kinematics with the base at the identity: p drops out of the graph (the defect
 /// does not depend on it, and now not even structurally) and R enters only through

@@ -27,7 +27,8 @@
 //! | tau = M a + h | [`rnea_into`] (no allocation) / [`rnea`] |
 //! | M | [`crba_into`] / [`mass_matrix`] |
 //! | h, g, com | [`nonlinear_effects`], [`generalized_gravity`], [`center_of_mass`] |
-//! | traced into graph functions | [`traced`], [`dynamics_defect_function`] |
+//! | the algorithms as graph functions (for AD and tapes) | [`traced`] |
+//! | one mesh interval's dynamics defect (transcription) | [`dynamics_defect_function`] |
 //! | CLI | [`robot_info_text`], [`robot_eval_json`] |
 //!
 //! ```

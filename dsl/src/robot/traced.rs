@@ -51,7 +51,7 @@ pub fn rnea_function(model: &Model) -> Result<Function, RobotError> {
 
 /// The configuration `q (+) delta`: the base moved by a body-frame twist delta[0..6]
 /// (p <- p + R delta_lin, R <- R Rot(delta_w)), joints q_j + delta_j. The rotation uses
-/// the MRP delta_w / 4, which is a true rotation equal to I + [delta_w]x to first order,
+/// the MRP delta_w / 4, which is a true rotation equal to `I + [delta_w]x` to first order,
 /// so d/d delta at delta = 0 is Pinocchio's tangent-space derivative (`integrate`).
 pub fn integrate_tangent(model: &Model, q: &[Sym], delta: &[Sym]) -> Configuration<Sym> {
     let mut config = model.configuration(q);
