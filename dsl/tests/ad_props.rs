@@ -1,47 +1,91 @@
 //! Property tests on random graphs of 50-500 nodes: numeric forward mode, numeric reverse
-//! mode, the symbolic derivatives compiled to tapes and central finite differences agree,
-//! and the symbolic sparsity patterns contain every numerically non-zero entry.
+//! mode, the symbolic derivatives compiled to tapes and finite differences agree, and the
+//! symbolic sparsity patterns contain every numerically non-zero entry.
 //!
 //! Tolerances, relative as `|a - b| <= tol (1 + max(|a|, |b|))`:
 //! - between exact modes (forward, reverse, tapes): 1e-9 (they differ only by rounding);
-//! - against central differences with step h = 1e-5: 1e-5 for Jacobians (truncation
-//!   error h^2 f'''/6 ~ 1e-10 f''' plus rounding ~ 1e-16 f / h), 1e-4 for Hessians
-//!   (differences of exact reverse-mode gradients, same error terms one order higher).
+//! - against finite differences: Richardson-extrapolated central differences with steps
+//!   h = 1e-4 and h/2 (error O(h^4)), tolerance 1e-6 for Jacobians and 1e-5 for Hessians
+//!   (differences of exact reverse-mode gradients), plus the gap between the two
+//!   unextrapolated estimates. Random compositions can oscillate fast (sin of a large
+//!   value); that gap bounds the differencing error where truncation dominates, so a
+//!   wrong derivative is still caught wherever differencing is informative.
+//!
+//! Cases use a fixed seed so CI is reproducible; set `PROPTEST_RNG_SEED` to explore.
 
 mod graph_common;
 
 use brace_dsl::ad::numeric;
 use brace_dsl::eval::CompiledFunction;
 use brace_dsl::graph::{Function, Op};
-use graph_common::{build, close, point, recipe};
+use graph_common::{build, close, point, recipe, well_conditioned};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const EXACT: f64 = 1e-9;
-const FD_JACOBIAN: f64 = 1e-5;
-const FD_HESSIAN: f64 = 1e-4;
-const H: f64 = 1e-5;
+const FD_JACOBIAN: f64 = 1e-6;
+const FD_HESSIAN: f64 = 1e-5;
+const H: f64 = 1e-4;
 
 fn config() -> ProptestConfig {
-    ProptestConfig {
+    let mut config = ProptestConfig {
         cases: 24,
         max_shrink_iters: 200,
+        failure_persistence: None,
         ..ProptestConfig::default()
+    };
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = RngSeed::Fixed(0x6272_6163_65);
+    }
+    config
+}
+
+/// Finite-difference derivatives `d f_i / d x_j` with an error estimate.
+struct Differences {
+    value: Vec<Vec<f64>>,
+    error: Vec<Vec<f64>>,
+}
+
+impl Differences {
+    fn agrees(&self, i: usize, j: usize, exact: f64, tol: f64) -> bool {
+        let fd = self.value[i][j];
+        (exact - fd).abs() <= tol * (1.0 + exact.abs().max(fd.abs())) + self.error[i][j]
+    }
+
+    fn finite(&self) -> bool {
+        self.value.iter().flatten().all(|v| v.is_finite())
     }
 }
 
-/// Central differences of `f` (a vector function) at `x`: `fd[i][j] = d f_i / d x_j`.
-fn central_differences(x: &[f64], m: usize, f: impl Fn(&[f64]) -> Vec<f64>) -> Vec<Vec<f64>> {
+fn central(x: &[f64], m: usize, h: f64, f: &impl Fn(&[f64]) -> Vec<f64>) -> Vec<Vec<f64>> {
     let mut fd = vec![vec![0.0; x.len()]; m];
     for j in 0..x.len() {
         let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        xp[j] += H;
-        xm[j] -= H;
+        xp[j] += h;
+        xm[j] -= h;
         let (fp, fm) = (f(&xp), f(&xm));
         for i in 0..m {
-            fd[i][j] = (fp[i] - fm[i]) / (2.0 * H);
+            fd[i][j] = (fp[i] - fm[i]) / (2.0 * h);
         }
     }
     fd
+}
+
+/// Richardson extrapolation of central differences with steps `H` and `H/2`.
+fn central_differences(x: &[f64], m: usize, f: impl Fn(&[f64]) -> Vec<f64>) -> Differences {
+    let coarse = central(x, m, H, &f);
+    let fine = central(x, m, H / 2.0, &f);
+    let combine = |op: fn(f64, f64) -> f64| -> Vec<Vec<f64>> {
+        coarse
+            .iter()
+            .zip(&fine)
+            .map(|(c, f)| c.iter().zip(f).map(|(&c, &f)| op(c, f)).collect())
+            .collect()
+    };
+    Differences {
+        value: combine(|c, f| (4.0 * f - c) / 3.0),
+        error: combine(|c, f| (c - f).abs()),
+    }
 }
 
 fn all_finite(rows: &[Vec<f64>]) -> bool {
@@ -66,7 +110,7 @@ proptest! {
         let x = point(f.n_inputs(), seed);
         let forward = numeric::jacobian_forward(&f, &x);
         let reverse = numeric::jacobian_reverse(&f, &x);
-        prop_assume!(all_finite(&forward) && all_finite(&[f.eval(&x)]));
+        prop_assume!(well_conditioned(&f, &x));
 
         let c = CompiledFunction::new(f.clone()).unwrap();
         let mut work = vec![0.0; c.work_len()];
@@ -89,10 +133,10 @@ proptest! {
         let fd = central_differences(&x, f.n_outputs(), |x| f.eval(x));
         for i in 0..f.n_outputs() {
             for j in 0..f.n_inputs() {
-                let (fw, rv, tp, fdv) = (forward[i][j], reverse[i][j], tape[i][j], fd[i][j]);
+                let (fw, rv, tp, fdv) = (forward[i][j], reverse[i][j], tape[i][j], fd.value[i][j]);
                 prop_assert!(close(fw, rv, EXACT), "J[{i}][{j}]: forward {fw} vs reverse {rv}");
                 prop_assert!(close(fw, tp, EXACT), "J[{i}][{j}]: forward {fw} vs tape {tp}");
-                prop_assert!(close(fw, fdv, FD_JACOBIAN), "J[{i}][{j}]: forward {fw} vs central difference {fdv}");
+                prop_assert!(fd.agrees(i, j, fw, FD_JACOBIAN), "J[{i}][{j}]: forward {fw} vs central difference {fdv}");
                 // Sparsity: every numerically non-zero entry is in the pattern.
                 if fw != 0.0 {
                     prop_assert!(c.jacobian_pattern().position(i, j).is_some(), "J[{i}][{j}] = {fw} missing from the pattern");
@@ -110,6 +154,7 @@ proptest! {
         let (n, m) = (f.n_inputs(), f.n_outputs());
         let x = point(n, seed);
         let lambda = point(m, seed ^ 0x5eed);
+        prop_assume!(well_conditioned(&f, &x));
         let c = CompiledFunction::new(f.clone()).unwrap();
         let mut x_lambda = x.clone();
         x_lambda.extend_from_slice(&lambda);
@@ -121,7 +166,7 @@ proptest! {
 
         // Reference 1: central differences of the exact reverse-mode gradient of lambda' f.
         let fd = central_differences(&x, n, |x| numeric::weighted_gradient(&f, x, &lambda));
-        prop_assume!(all_finite(&fd));
+        prop_assume!(fd.finite());
         // Reference 2: numeric forward mode through the symbolic gradient nodes.
         let d = c.derivatives();
         let g = c.function().graph();
@@ -140,8 +185,8 @@ proptest! {
                 let fw = tangents[d.lagrangian_gradient[j].index()];
                 let tp = tape[j][k];
                 prop_assert!(close(fw, tp, EXACT), "H[{j}][{k}]: forward-over-symbolic {fw} vs tape {tp}");
-                let fdv = 0.5 * (fd[j][k] + fd[k][j]);
-                prop_assert!(close(tp, fdv, FD_HESSIAN), "H[{j}][{k}]: tape {tp} vs central difference {fdv}");
+                let fdv = fd.value[j][k];
+                prop_assert!(fd.agrees(j, k, tp, FD_HESSIAN) && fd.agrees(k, j, tp, FD_HESSIAN), "H[{j}][{k}]: tape {tp} vs central difference {fdv}");
                 if fw != 0.0 {
                     prop_assert!(c.hessian_pattern().position(j, k).is_some(), "H[{j}][{k}] = {fw} missing from the pattern");
                 }

@@ -24,6 +24,13 @@ enum Code {
     Div,
     Neg,
     Square,
+    /// `work[a] * work[b] + work[c]` (a product used once, fused into its sum; rounded
+    /// as two operations, exactly like the unfused pair)
+    MulAdd,
+    /// `work[a] * work[b] - work[c]`
+    MulSub,
+    /// `work[c] - work[a] * work[b]`
+    NegMulAdd,
     /// `work[a]^n`, `n = b as i32`
     PowI,
     /// `work[a]^constants[b]`
@@ -44,6 +51,7 @@ struct Instr {
     code: Code,
     a: u32,
     b: u32,
+    c: u32,
     out: u32,
 }
 
@@ -110,19 +118,23 @@ impl Tape {
             arg_position[arg.index()] = pos as u32;
         }
         let needed = graph.cone(outputs);
-
-        // Liveness: the last node (in id order) that reads each node.
-        const NEVER: u32 = u32::MAX;
-        let mut last_use = vec![NEVER; n];
         for i in (0..n).filter(|&i| needed[i]) {
-            let node = graph.nodes()[i];
-            for arg in node_args(graph, i) {
-                last_use[arg.index()] = i as u32;
-            }
-            if let Op::Input(_) = node.op
+            if let Op::Input(_) = graph.nodes()[i].op
                 && arg_position[i] == NOT_ARG
             {
                 return Err(CompileError::MissingArgument(NodeId(i as u32)));
+            }
+        }
+        let plan = plan_instructions(graph, &needed, outputs);
+
+        // Liveness: the last instruction (by node id) that reads each node.
+        const NEVER: u32 = u32::MAX;
+        let mut last_use = vec![NEVER; n];
+        for (i, step) in plan.iter().enumerate() {
+            if let Some(step) = step {
+                for r in step.reads() {
+                    last_use[r.index()] = i as u32;
+                }
             }
         }
         // Outputs computed by each node (a node may be several outputs).
@@ -139,14 +151,14 @@ impl Tape {
         let mut free: Vec<u32> = Vec::new();
         let mut work_len = 0u32;
         let mut next_store = 0;
-        for i in (0..n).filter(|&i| needed[i]) {
-            let node = graph.nodes()[i];
+        for (i, step) in plan.iter().enumerate() {
+            let Some(step) = step else { continue };
+            let [ra, rb, rc] = step.reads.map(|r| slot(&slot_of, r));
             // Free arguments read for the last time here before choosing the result slot:
             // an instruction reads its arguments before writing its result.
-            let (a_slot, b_slot) = (slot(&slot_of, node.a), slot(&slot_of, node.b));
-            for arg in node_args(graph, i) {
-                if last_use[arg.index()] == i as u32 {
-                    free.push(slot_of[arg.index()]);
+            for r in step.reads() {
+                if last_use[r.index()] == i as u32 {
+                    free.push(slot_of[r.index()]);
                 }
             }
             let out = free.pop().unwrap_or_else(|| {
@@ -154,39 +166,38 @@ impl Tape {
                 work_len - 1
             });
             slot_of[i] = out;
-            let (code, a, b) = match node.op {
-                Op::Const(bits) => {
+            let (a, b, c) = match step.code {
+                Code::Const => {
+                    let Op::Const(bits) = graph.nodes()[i].op else {
+                        unreachable!()
+                    };
                     constants.push(f64::from_bits(bits));
-                    (Code::Const, (constants.len() - 1) as u32, 0)
+                    ((constants.len() - 1) as u32, 0, 0)
                 }
-                Op::Input(_) => (Code::Input, arg_position[i], 0),
-                Op::Add => (Code::Add, a_slot, b_slot),
-                Op::Sub => (Code::Sub, a_slot, b_slot),
-                Op::Mul => (Code::Mul, a_slot, b_slot),
-                Op::Div => (Code::Div, a_slot, b_slot),
-                Op::Pow => (Code::Pow, a_slot, b_slot),
-                Op::Neg => (Code::Neg, a_slot, 0),
-                Op::PowI(2) => (Code::Square, a_slot, 0),
-                Op::PowI(k) => (Code::PowI, a_slot, k as u32),
-                Op::PowC(bits) => {
+                Code::Input => (arg_position[i], 0, 0),
+                Code::PowI => (ra, step.immediate, 0),
+                Code::PowC => {
+                    let Op::PowC(bits) = graph.nodes()[i].op else {
+                        unreachable!()
+                    };
                     constants.push(f64::from_bits(bits));
-                    (Code::PowC, a_slot, (constants.len() - 1) as u32)
+                    (ra, (constants.len() - 1) as u32, 0)
                 }
-                Op::Sin => (Code::Sin, a_slot, 0),
-                Op::Cos => (Code::Cos, a_slot, 0),
-                Op::Tan => (Code::Tan, a_slot, 0),
-                Op::Exp => (Code::Exp, a_slot, 0),
-                Op::Log => (Code::Log, a_slot, 0),
-                Op::Sqrt => (Code::Sqrt, a_slot, 0),
-                Op::Abs => (Code::Abs, a_slot, 0),
-                Op::Sign => (Code::Sign, a_slot, 0),
+                _ => (ra, rb, rc),
             };
-            instrs.push(Instr { code, a, b, out });
+            instrs.push(Instr {
+                code: step.code,
+                a,
+                b,
+                c,
+                out,
+            });
             while next_store < stores.len() && stores[next_store].0 == i as u32 {
                 instrs.push(Instr {
                     code: Code::Store,
                     a: out,
                     b: 0,
+                    c: 0,
                     out: stores[next_store].1,
                 });
                 next_store += 1;
@@ -254,6 +265,9 @@ impl Tape {
                 Code::Div => work[a] / work[b],
                 Code::Neg => -work[a],
                 Code::Square => work[a] * work[a],
+                Code::MulAdd => work[a] * work[b] + work[ins.c as usize],
+                Code::MulSub => work[a] * work[b] - work[ins.c as usize],
+                Code::NegMulAdd => work[ins.c as usize] - work[a] * work[b],
                 Code::PowI => work[a].powi(ins.b as i32),
                 Code::PowC => work[a].powf(c[b]),
                 Code::Pow => work[a].powf(work[b]),
@@ -287,10 +301,117 @@ fn slot(slot_of: &[u32], arg: NodeId) -> u32 {
     }
 }
 
-/// The distinct arguments of node `i`.
-fn node_args(graph: &Graph, i: usize) -> impl Iterator<Item = NodeId> {
-    let node = graph.nodes()[i];
-    let a = (node.op.arity() != Arity::Leaf).then_some(node.a);
-    let b = (node.op.arity() == Arity::Binary && node.b != node.a).then_some(node.b);
-    [a, b].into_iter().flatten()
+/// What one needed node compiles to: an instruction code, the nodes it reads (up to
+/// three, [`NodeId::NONE`]-padded) and an immediate (the integer power).
+#[derive(Clone, Copy)]
+struct Step {
+    code: Code,
+    reads: [NodeId; 3],
+    immediate: u32,
+}
+
+impl Step {
+    /// The distinct nodes read.
+    fn reads(&self) -> impl Iterator<Item = NodeId> + '_ {
+        let r = self.reads;
+        (0..3)
+            .filter(move |&k| r[k] != NodeId::NONE && !r[..k].contains(&r[k]))
+            .map(move |k| r[k])
+    }
+}
+
+/// One step per needed node, `None` for nodes not needed or fused into their only user.
+/// A product used exactly once (and not an output) is fused into the sum or difference
+/// that uses it; this halves the instructions of adjoint accumulation `adj += bar * d`.
+fn plan_instructions(graph: &Graph, needed: &[bool], outputs: &[NodeId]) -> Vec<Option<Step>> {
+    let n = graph.len();
+    let nodes = graph.nodes();
+    let mut uses = vec![0u32; n];
+    for i in (0..n).filter(|&i| needed[i]) {
+        let node = nodes[i];
+        match node.op.arity() {
+            Arity::Leaf => {}
+            Arity::Unary => uses[node.a.index()] += 1,
+            Arity::Binary => {
+                uses[node.a.index()] += 1;
+                uses[node.b.index()] += 1;
+            }
+        }
+    }
+    for o in outputs {
+        uses[o.index()] += 1;
+    }
+    let fusable = |id: NodeId| nodes[id.index()].op == Op::Mul && uses[id.index()] == 1;
+    let none = NodeId::NONE;
+    let mut plan: Vec<Option<Step>> = vec![None; n];
+    for i in (0..n).filter(|&i| needed[i]) {
+        let node = nodes[i];
+        let unary = |code| Step {
+            code,
+            reads: [node.a, none, none],
+            immediate: 0,
+        };
+        let binary = |code| Step {
+            code,
+            reads: [node.a, node.b, none],
+            immediate: 0,
+        };
+        let fused = |code, product: NodeId, other: NodeId| {
+            let p = nodes[product.index()];
+            Step {
+                code,
+                reads: [p.a, p.b, other],
+                immediate: 0,
+            }
+        };
+        let fused_product = match node.op {
+            Op::Add | Op::Sub if fusable(node.a) && !(node.op == Op::Sub && fusable(node.b)) => {
+                Some(node.a)
+            }
+            Op::Add | Op::Sub if fusable(node.b) => Some(node.b),
+            _ => None,
+        };
+        let step = match node.op {
+            Op::Const(_) => Step {
+                code: Code::Const,
+                reads: [none; 3],
+                immediate: 0,
+            },
+            Op::Input(_) => Step {
+                code: Code::Input,
+                reads: [none; 3],
+                immediate: 0,
+            },
+            Op::Add if fused_product == Some(node.a) => fused(Code::MulAdd, node.a, node.b),
+            Op::Add if fused_product == Some(node.b) => fused(Code::MulAdd, node.b, node.a),
+            Op::Sub if fused_product == Some(node.b) => fused(Code::NegMulAdd, node.b, node.a),
+            Op::Sub if fused_product == Some(node.a) => fused(Code::MulSub, node.a, node.b),
+            Op::Add => binary(Code::Add),
+            Op::Sub => binary(Code::Sub),
+            Op::Mul => binary(Code::Mul),
+            Op::Div => binary(Code::Div),
+            Op::Pow => binary(Code::Pow),
+            Op::Neg => unary(Code::Neg),
+            Op::PowI(2) => unary(Code::Square),
+            Op::PowI(k) => Step {
+                immediate: k as u32,
+                ..unary(Code::PowI)
+            },
+            Op::PowC(_) => unary(Code::PowC),
+            Op::Sin => unary(Code::Sin),
+            Op::Cos => unary(Code::Cos),
+            Op::Tan => unary(Code::Tan),
+            Op::Exp => unary(Code::Exp),
+            Op::Log => unary(Code::Log),
+            Op::Sqrt => unary(Code::Sqrt),
+            Op::Abs => unary(Code::Abs),
+            Op::Sign => unary(Code::Sign),
+        };
+        if let Some(product) = fused_product {
+            // The product is computed inside this instruction instead.
+            plan[product.index()] = None;
+        }
+        plan[i] = Some(step);
+    }
+    plan
 }

@@ -185,3 +185,22 @@ pub fn point(n: usize, seed: u64) -> Vec<f64> {
 pub fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
 }
+
+/// Whether finite differences are informative for `f` at `x`: every node value and every
+/// node tangent (numeric forward mode) is moderate. Random compositions occasionally
+/// build fast oscillations (sin of values ~1e3) where any finite difference is noise.
+pub fn well_conditioned(f: &Function, x: &[f64]) -> bool {
+    let g = f.graph();
+    let inputs = f.graph_inputs(x);
+    let values = g.eval_all(&inputs);
+    if values.iter().any(|v| !v.is_finite() || v.abs() > 1e6) {
+        return false;
+    }
+    (0..g.n_inputs()).all(|k| {
+        let mut seed = vec![0.0; g.n_inputs()];
+        seed[k] = 1.0;
+        brace_dsl::ad::numeric::forward(g, &values, &seed)
+            .iter()
+            .all(|t| t.abs() < 1e3)
+    })
+}
