@@ -13,6 +13,8 @@
 //!
 //! Cases use a fixed seed so CI is reproducible; set `PROPTEST_RNG_SEED` to explore.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix notation
+
 mod graph_common;
 
 use brace_dsl::ad::numeric;
@@ -35,7 +37,7 @@ fn config() -> ProptestConfig {
         ..ProptestConfig::default()
     };
     if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        config.rng_seed = RngSeed::Fixed(0x6272_6163_65);
+        config.rng_seed = RngSeed::Fixed(0x0062_7261_6365);
     }
     config
 }
