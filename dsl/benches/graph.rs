@@ -120,14 +120,15 @@ fn build(links: usize) -> Function {
     .expect("synthetic chain is well formed")
 }
 
-/// Median time of one call, over batches of calls lasting at least ~20 ms each.
+/// Time of one call: the fastest of 15 batches of calls lasting ~20 ms each (the minimum
+/// is the least disturbed by other processes on a shared machine).
 fn time_per_call(mut f: impl FnMut()) -> Duration {
     let start = Instant::now();
     f();
     let once = start.elapsed().max(Duration::from_nanos(20));
     let per_batch =
         (Duration::from_millis(20).as_nanos() / once.as_nanos()).clamp(1, 1_000_000) as u32;
-    let mut samples: Vec<Duration> = (0..9)
+    let samples: Vec<Duration> = (0..15)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..per_batch {
@@ -136,8 +137,7 @@ fn time_per_call(mut f: impl FnMut()) -> Duration {
             t.elapsed() / per_batch
         })
         .collect();
-    samples.sort();
-    samples[samples.len() / 2]
+    samples.into_iter().min().expect("at least one sample")
 }
 
 fn ns(d: Duration) -> f64 {
@@ -156,6 +156,10 @@ fn main() {
     let mut g = f.clone();
     let d = differentiate(&mut g);
     let t_diff = t.elapsed();
+    let t = Instant::now();
+    let x_nodes = g.input_nodes();
+    let jac_tape = Tape::compile(g.graph(), &x_nodes, &d.jacobian_nodes).expect("compiles");
+    let t_compile_jac = t.elapsed();
     let t = Instant::now();
     let c = CompiledFunction::new(f.clone()).expect("compiles");
     let t_all = t.elapsed();
@@ -178,6 +182,11 @@ fn main() {
     println!(
         "  differentiate (J and H)       {:>9.2} ms",
         t_diff.as_secs_f64() * 1e3
+    );
+    println!(
+        "  compile jacobian tape         {:>9.2} ms ({} instr)",
+        t_compile_jac.as_secs_f64() * 1e3,
+        jac_tape.len()
     );
     println!(
         "  differentiate + compile all   {:>9.2} ms",
@@ -291,7 +300,7 @@ fn main() {
 
     // Scaling: a ~100,000-node function graph, build + value tape compile (the issue's
     // target is 1 s), then full differentiation and compilation.
-    let big_links = 400;
+    let big_links = 650;
     let t = Instant::now();
     let big = build(big_links);
     let t_big_build = t.elapsed();

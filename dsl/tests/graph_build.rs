@@ -277,3 +277,99 @@ fn batch_layout_errors_are_reported() {
         .unwrap();
     assert_eq!(out, vec![3.0, 0.0, 7.0]);
 }
+
+#[test]
+fn undeclared_input_error_names_the_output() {
+    let (mut g, x, y) = two_inputs();
+    let sx = g.sin(x);
+    let sy = g.sin(y);
+    let only_x = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![x],
+    }];
+    let err = Function::from_graph("f", g, only_x, vec![sx, sy]).unwrap_err();
+    assert_eq!(
+        err,
+        brace_dsl::graph::FunctionError::UndeclaredInput { output: 1, node: y }
+    );
+    assert!(err.to_string().contains("output 1"));
+}
+
+#[test]
+fn node_matrix_product_and_transpose() {
+    use brace_dsl::graph::NodeMatrix;
+    let mut g = Graph::new();
+    let a: Vec<NodeId> = (0..6).map(|_| g.input()).collect();
+    // A is 2x3 column-major: [[a0 a2 a4], [a1 a3 a5]].
+    let m = NodeMatrix {
+        rows: 2,
+        cols: 3,
+        ids: a.clone(),
+    };
+    let v = NodeMatrix::vector(vec![g.one(), g.zero(), g.constant(2.0)]);
+    let p = m.matmul(&mut g, &v);
+    assert_eq!((p.rows, p.cols), (2, 1));
+    let values = g.eval_all(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    assert_eq!(values[p.get(0, 0).index()], 1.0 + 2.0 * 5.0);
+    assert_eq!(values[p.get(1, 0).index()], 2.0 + 2.0 * 6.0);
+    let t = m.transpose();
+    assert_eq!((t.rows, t.cols), (3, 2));
+    assert_eq!(t.get(2, 1), m.get(1, 2));
+    // Structural zeros are skipped: the middle column contributes no node.
+    let n_before = g.len();
+    let _ = m.matmul(&mut g, &v);
+    assert_eq!(g.len(), n_before, "the same product is hash-consed");
+}
+
+#[test]
+fn jacobian_by_forward_and_reverse_sweeps_agree_with_numeric_modes() {
+    use brace_dsl::ad::numeric;
+    // More outputs than inputs (forward sweeps) and fewer (reverse sweeps).
+    for (n, m) in [(2usize, 5usize), (5, 2)] {
+        let mut g = Graph::new();
+        let x: Vec<NodeId> = (0..n).map(|_| g.input()).collect();
+        let outputs: Vec<NodeId> = (0..m)
+            .map(|i| {
+                let a = x[i % n];
+                let b = x[(i + 1) % n];
+                let s = g.sin(a);
+                let p = g.mul(s, b);
+                let e = g.exp(p);
+                g.add(e, a)
+            })
+            .collect();
+        let f = Function::from_graph(
+            "f",
+            g,
+            vec![InputVector {
+                name: "x".into(),
+                nodes: x,
+            }],
+            outputs,
+        )
+        .unwrap();
+        let point: Vec<f64> = (0..n).map(|i| 0.3 + 0.2 * i as f64).collect();
+        let reference = numeric::jacobian_reverse(&f, &point);
+        let forward = numeric::jacobian_forward(&f, &point);
+        for (rf, rr) in forward.iter().flatten().zip(reference.iter().flatten()) {
+            assert!((rf - rr).abs() <= 1e-14 * (1.0 + rr.abs()));
+        }
+        let c = CompiledFunction::new(f).unwrap();
+        let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
+        let mut work = vec![0.0; c.work_len()];
+        c.jacobian(&point, &mut jac, &mut work);
+        let dense = c.jacobian_pattern().to_dense(&jac);
+        for i in 0..m {
+            for j in 0..n {
+                let (a, b) = (dense[i][j], reference[i][j]);
+                assert!(
+                    (a - b).abs() <= 1e-14 * (1.0 + b.abs()),
+                    "({n},{m}) J[{i}][{j}] {a} vs {b}"
+                );
+                // Structure: output i depends on x[i % n] and x[(i+1) % n] only.
+                let depends = j == i % n || j == (i + 1) % n;
+                assert_eq!(c.jacobian_pattern().position(i, j).is_some(), depends);
+            }
+        }
+    }
+}

@@ -47,7 +47,7 @@ pub fn differentiate(f: &mut Function) -> SparseDerivatives {
     let mut forward = ForwardSweep::new(g, &lagrangian_gradient);
     for (k, &xk) in x.iter().enumerate() {
         // Column k of the Hessian: d grad_j / d x_k for j >= k.
-        let column = forward.directional(g, xk, &lagrangian_gradient[k..]);
+        let column = forward.directional(g, xk, k);
         for (offset, node) in column.into_iter().enumerate() {
             if g.constant_value(node) != Some(0.0) {
                 entries.push(((k + offset) as u32, k as u32, node));

@@ -95,31 +95,56 @@ impl ReverseSweep {
 }
 
 /// Forward propagation of tangent nodes from one input at a time, restricted to the cone
-/// of a set of target nodes (nodes outside it are never differentiated).
+/// of a list of target nodes (nodes outside it are never differentiated). A sweep may ask
+/// only for the targets from some index on (the lower triangle of a Hessian column), and
+/// then skips nodes that only earlier targets depend on.
 pub struct ForwardSweep {
+    targets: Vec<NodeId>,
+    /// The largest index `t` such that the node is in the cone of `targets[t]`.
+    last_target: Vec<u32>,
     /// `users[user_start[i]..user_start[i+1]]`: nodes of the cone that take node `i` as
     /// an argument.
     user_start: Vec<u32>,
     users: Vec<u32>,
     tangents: Vec<NodeId>,
+    /// Partial derivative nodes `[dy/da, dy/db]`, built on first use and shared by all
+    /// sweeps (saves a hash lookup per edge and sweep).
+    partials: Vec<[NodeId; 2]>,
     queued: Vec<bool>,
     touched: Vec<u32>,
     heap: BinaryHeap<Reverse<u32>>,
 }
 
+const OUTSIDE: u32 = u32::MAX;
+
 impl ForwardSweep {
     /// Prepares sweeps whose results are read at `targets`.
     pub fn new(g: &Graph, targets: &[NodeId]) -> ForwardSweep {
         let n = g.len();
-        let cone = g.cone(targets);
-        let mut count = vec![0u32; n + 1];
+        let mut last_target = vec![OUTSIDE; n];
+        for (t, target) in targets.iter().enumerate() {
+            last_target[target.index()] = t as u32;
+        }
         let args = |i: usize| {
             let node = g.nodes()[i];
             let a = (node.op.arity() != Arity::Leaf).then_some(node.a);
             let b = (node.op.arity() == Arity::Binary && node.b != node.a).then_some(node.b);
             [a, b].into_iter().flatten()
         };
-        for i in (0..n).filter(|&i| cone[i]) {
+        for i in (0..n).rev() {
+            let t = last_target[i];
+            if t != OUTSIDE {
+                for arg in args(i) {
+                    let slot = &mut last_target[arg.index()];
+                    if *slot == OUTSIDE || *slot < t {
+                        *slot = t;
+                    }
+                }
+            }
+        }
+        let in_cone = |i: usize| last_target[i] != OUTSIDE;
+        let mut count = vec![0u32; n + 1];
+        for i in (0..n).filter(|&i| in_cone(i)) {
             for arg in args(i) {
                 count[arg.index() + 1] += 1;
             }
@@ -129,28 +154,31 @@ impl ForwardSweep {
         }
         let mut fill = count.clone();
         let mut users = vec![0u32; count[n] as usize];
-        for i in (0..n).filter(|&i| cone[i]) {
+        for i in (0..n).filter(|&i| in_cone(i)) {
             for arg in args(i) {
                 users[fill[arg.index()] as usize] = i as u32;
                 fill[arg.index()] += 1;
             }
         }
         ForwardSweep {
+            targets: targets.to_vec(),
+            last_target,
             user_start: count,
             users,
             tangents: vec![NodeId::NONE; n],
+            partials: vec![[NodeId::NONE; 2]; n],
             queued: vec![false; n],
             touched: Vec::new(),
             heap: BinaryHeap::new(),
         }
     }
 
-    /// Tangent nodes `d target / d seed` of the given targets (targets must be among
-    /// those given to [`ForwardSweep::new`]).
-    pub fn directional(&mut self, g: &mut Graph, seed: NodeId, targets: &[NodeId]) -> Vec<NodeId> {
+    /// Tangent nodes `d targets[t] / d seed` for `t >= from`.
+    pub fn directional(&mut self, g: &mut Graph, seed: NodeId, from: usize) -> Vec<NodeId> {
+        let from = from as u32;
         self.tangents[seed.index()] = g.one();
         self.touched.push(seed.0);
-        self.push_users(seed);
+        self.push_users(seed, from);
         while let Some(Reverse(i)) = self.heap.pop() {
             let i = NodeId(i);
             let node = g.node(i);
@@ -164,17 +192,20 @@ impl ForwardSweep {
                 if t_arg == NodeId::NONE {
                     continue;
                 }
-                let d = node.op.partial_symbolic(g, wrt_b, node.a, node.b, i);
-                let term = g.mul(d, t_arg);
+                let cached = &mut self.partials[i.index()][usize::from(wrt_b)];
+                if *cached == NodeId::NONE {
+                    *cached = node.op.partial_symbolic(g, wrt_b, node.a, node.b, i);
+                }
+                let term = g.mul(*cached, t_arg);
                 tangent = g.add(tangent, term);
             }
             if !is_zero(g, tangent) {
                 self.tangents[i.index()] = tangent;
                 self.touched.push(i.0);
-                self.push_users(i);
+                self.push_users(i, from);
             }
         }
-        let result = targets
+        let result = self.targets[from as usize..]
             .iter()
             .map(|t| match self.tangents[t.index()] {
                 NodeId::NONE => g.zero(),
@@ -189,17 +220,15 @@ impl ForwardSweep {
         result
     }
 
-    fn push_users(&mut self, i: NodeId) {
+    fn push_users(&mut self, i: NodeId, from: u32) {
         let (start, end) = (self.user_start[i.index()], self.user_start[i.index() + 1]);
         for k in start..end {
-            let user = self.users[k as usize];
-            if !self.queued[user as usize] {
-                self.queued[user as usize] = true;
-                self.heap.push(Reverse(user));
+            let user = self.users[k as usize] as usize;
+            if !self.queued[user] && self.last_target[user] >= from {
+                self.queued[user] = true;
+                self.heap.push(Reverse(user as u32));
                 // Remember to clear the flag even if the user's tangent turns out zero.
-                if self.tangents[user as usize] == NodeId::NONE {
-                    self.touched.push(user);
-                }
+                self.touched.push(user as u32);
             }
         }
     }

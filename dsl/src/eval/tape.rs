@@ -206,13 +206,15 @@ impl Tape {
                 free.push(out);
             }
         }
-        Ok(Tape {
+        let tape = Tape {
             instrs,
             constants,
             n_inputs: args.len(),
             n_outputs: outputs.len(),
             work_len: work_len as usize,
-        })
+        };
+        tape.validate();
+        Ok(tape)
     }
 
     pub fn n_inputs(&self) -> usize {
@@ -249,38 +251,84 @@ impl Tape {
             "tape output slice too short"
         );
         assert!(work.len() >= self.work_len, "tape work buffer too short");
-        let c = &self.constants;
+        let c = self.constants.as_ptr();
+        let x = inputs.as_ptr();
+        let y = outputs.as_mut_ptr();
+        let w = work.as_mut_ptr();
         for ins in &self.instrs {
             let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out as usize);
-            let value = match ins.code {
-                Code::Const => c[a],
-                Code::Input => inputs[a],
-                Code::Store => {
-                    outputs[out] = work[a];
-                    continue;
+            // SAFETY: `Tape::validate` (run once by `compile`; fields are private and never
+            // changed afterwards) proved every index below is within `constants`,
+            // `n_inputs`, `n_outputs` or `work_len`, and the slices were checked above to
+            // be at least that long. `work` does not alias `inputs` or `outputs` (`&mut`).
+            unsafe {
+                let r = |k: usize| *w.add(k);
+                let value = match ins.code {
+                    Code::Const => *c.add(a),
+                    Code::Input => *x.add(a),
+                    Code::Store => {
+                        *y.add(out) = r(a);
+                        continue;
+                    }
+                    Code::Add => r(a) + r(b),
+                    Code::Sub => r(a) - r(b),
+                    Code::Mul => r(a) * r(b),
+                    Code::Div => r(a) / r(b),
+                    Code::Neg => -r(a),
+                    Code::Square => r(a) * r(a),
+                    Code::MulAdd => r(a) * r(b) + r(ins.c as usize),
+                    Code::MulSub => r(a) * r(b) - r(ins.c as usize),
+                    Code::NegMulAdd => r(ins.c as usize) - r(a) * r(b),
+                    Code::PowI => r(a).powi(ins.b as i32),
+                    Code::PowC => r(a).powf(*c.add(b)),
+                    Code::Pow => r(a).powf(r(b)),
+                    Code::Sin => r(a).sin(),
+                    Code::Cos => r(a).cos(),
+                    Code::Tan => r(a).tan(),
+                    Code::Exp => r(a).exp(),
+                    Code::Log => r(a).ln(),
+                    Code::Sqrt => r(a).sqrt(),
+                    Code::Abs => r(a).abs(),
+                    Code::Sign => crate::graph::op::sign(r(a)),
+                };
+                *w.add(out) = value;
+            }
+        }
+    }
+
+    /// Checks that every index of every instruction is in range: the precondition of the
+    /// unchecked indexing in [`Tape::eval`]. A failure is a compiler bug.
+    fn validate(&self) {
+        let work = self.work_len as u32;
+        let constants = self.constants.len() as u32;
+        for ins in &self.instrs {
+            let ok = match ins.code {
+                Code::Const => ins.a < constants && ins.out < work,
+                Code::Input => (ins.a as usize) < self.n_inputs && ins.out < work,
+                Code::Store => ins.a < work && (ins.out as usize) < self.n_outputs,
+                Code::PowC => ins.a < work && ins.b < constants && ins.out < work,
+                Code::PowI
+                | Code::Neg
+                | Code::Square
+                | Code::Sin
+                | Code::Cos
+                | Code::Tan
+                | Code::Exp
+                | Code::Log
+                | Code::Sqrt
+                | Code::Abs
+                | Code::Sign => ins.a < work && ins.out < work,
+                Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
+                    ins.a < work && ins.b < work && ins.out < work
                 }
-                Code::Add => work[a] + work[b],
-                Code::Sub => work[a] - work[b],
-                Code::Mul => work[a] * work[b],
-                Code::Div => work[a] / work[b],
-                Code::Neg => -work[a],
-                Code::Square => work[a] * work[a],
-                Code::MulAdd => work[a] * work[b] + work[ins.c as usize],
-                Code::MulSub => work[a] * work[b] - work[ins.c as usize],
-                Code::NegMulAdd => work[ins.c as usize] - work[a] * work[b],
-                Code::PowI => work[a].powi(ins.b as i32),
-                Code::PowC => work[a].powf(c[b]),
-                Code::Pow => work[a].powf(work[b]),
-                Code::Sin => work[a].sin(),
-                Code::Cos => work[a].cos(),
-                Code::Tan => work[a].tan(),
-                Code::Exp => work[a].exp(),
-                Code::Log => work[a].ln(),
-                Code::Sqrt => work[a].sqrt(),
-                Code::Abs => work[a].abs(),
-                Code::Sign => crate::graph::op::sign(work[a]),
+                Code::MulAdd | Code::MulSub | Code::NegMulAdd => {
+                    ins.a < work && ins.b < work && ins.c < work && ins.out < work
+                }
             };
-            work[out] = value;
+            assert!(
+                ok,
+                "tape compiler produced an out-of-range instruction {ins:?}"
+            );
         }
     }
 

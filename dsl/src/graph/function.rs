@@ -100,16 +100,19 @@ impl Function {
                 return Err(FunctionError::NodeOutOfRange(out));
             }
         }
-        for (k, &out) in outputs.iter().enumerate() {
-            let cone = graph.cone(&[out]);
-            for (i, &needed) in cone.iter().enumerate() {
-                if needed && matches!(graph.nodes()[i].op, Op::Input(_)) && !declared[i] {
-                    return Err(FunctionError::UndeclaredInput {
-                        output: k,
-                        node: NodeId(i as u32),
-                    });
-                }
-            }
+        let undeclared = |cone: &[bool]| {
+            (0..cone.len())
+                .find(|&i| cone[i] && matches!(graph.nodes()[i].op, Op::Input(_)) && !declared[i])
+        };
+        // One pass over the cone of all outputs; only on error find the culprit output.
+        if let Some(node) = undeclared(&graph.cone(&outputs)) {
+            let output = (0..outputs.len())
+                .find(|&k| undeclared(&graph.cone(&outputs[k..=k])).is_some())
+                .unwrap_or(0);
+            return Err(FunctionError::UndeclaredInput {
+                output,
+                node: NodeId(node as u32),
+            });
         }
         Ok(Function {
             name: name.into(),
