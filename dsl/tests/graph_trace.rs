@@ -134,3 +134,26 @@ fn trace_stack_recovers_after_a_panic() {
     assert!(result.is_err());
     assert!(!is_tracing(), "the stack was unwound");
 }
+
+#[test]
+fn inputs_created_inside_the_body_are_rejected() {
+    let err = Function::trace("f", &[("x", 1)], |a| vec![a[0][0] * Sym::input()]).unwrap_err();
+    assert!(matches!(
+        err,
+        brace_dsl::graph::FunctionError::UndeclaredInput { output: 0, .. }
+    ));
+}
+
+#[test]
+fn named_inputs_are_concatenated_in_declaration_order() {
+    let f = Function::trace("f", &[("q", 2), ("v", 1)], |a| {
+        vec![a[0][0] - a[0][1] * a[1][0]]
+    })
+    .unwrap();
+    assert_eq!(f.n_inputs(), 3);
+    let names: Vec<&str> = f.inputs().iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["q", "v"]);
+    assert_eq!(f.input_offset("v"), Some(2));
+    assert_eq!(f.input_offset("w"), None);
+    assert_eq!(f.eval(&[5.0, 2.0, 3.0]), vec![-1.0]);
+}

@@ -46,13 +46,48 @@ enum Code {
     Sign,
 }
 
+/// Every code, indexed by its discriminant (decoding without `transmute`).
+const CODES: [Code; 23] = {
+    use Code::*;
+    [
+        Const, Input, Store, Add, Sub, Mul, Div, Neg, Square, MulAdd, MulSub, NegMulAdd, PowI,
+        PowC, Pow, Sin, Cos, Tan, Exp, Log, Sqrt, Abs, Sign,
+    ]
+};
+
+/// Largest slot or output index an instruction can hold (24 bits; the code takes 8).
+const MAX_INDEX: u32 = (1 << 24) - 1;
+
+/// One instruction in 16 bytes: operands `a`, `b`, `c` and the destination packed with the
+/// code (`out << 8 | code`), so a tape streams through the cache a fifth faster.
 #[derive(Clone, Copy, Debug)]
 struct Instr {
-    code: Code,
     a: u32,
     b: u32,
     c: u32,
-    out: u32,
+    out_code: u32,
+}
+
+impl Instr {
+    fn new(code: Code, a: u32, b: u32, c: u32, out: u32) -> Instr {
+        assert!(out <= MAX_INDEX, "tape exceeds 2^24 work slots or outputs");
+        Instr {
+            a,
+            b,
+            c,
+            out_code: (out << 8) | code as u32,
+        }
+    }
+
+    #[inline(always)]
+    fn code(self) -> Code {
+        CODES[(self.out_code & 0xff) as usize]
+    }
+
+    #[inline(always)]
+    fn out(self) -> u32 {
+        self.out_code >> 8
+    }
 }
 
 /// Why a tape could not be compiled.
@@ -185,21 +220,9 @@ impl Tape {
                 }
                 _ => (ra, rb, rc),
             };
-            instrs.push(Instr {
-                code: step.code,
-                a,
-                b,
-                c,
-                out,
-            });
+            instrs.push(Instr::new(step.code, a, b, c, out));
             while next_store < stores.len() && stores[next_store].0 == i as u32 {
-                instrs.push(Instr {
-                    code: Code::Store,
-                    a: out,
-                    b: 0,
-                    c: 0,
-                    out: stores[next_store].1,
-                });
+                instrs.push(Instr::new(Code::Store, out, 0, 0, stores[next_store].1));
                 next_store += 1;
             }
             if last_use[i] == NEVER {
@@ -256,14 +279,14 @@ impl Tape {
         let y = outputs.as_mut_ptr();
         let w = work.as_mut_ptr();
         for ins in &self.instrs {
-            let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out as usize);
+            let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out() as usize);
             // SAFETY: `Tape::validate` (run once by `compile`; fields are private and never
             // changed afterwards) proved every index below is within `constants`,
             // `n_inputs`, `n_outputs` or `work_len`, and the slices were checked above to
             // be at least that long. `work` does not alias `inputs` or `outputs` (`&mut`).
             unsafe {
                 let r = |k: usize| *w.add(k);
-                let value = match ins.code {
+                let value = match ins.code() {
                     Code::Const => *c.add(a),
                     Code::Input => *x.add(a),
                     Code::Store => {
@@ -302,11 +325,12 @@ impl Tape {
         let work = self.work_len as u32;
         let constants = self.constants.len() as u32;
         for ins in &self.instrs {
-            let ok = match ins.code {
-                Code::Const => ins.a < constants && ins.out < work,
-                Code::Input => (ins.a as usize) < self.n_inputs && ins.out < work,
-                Code::Store => ins.a < work && (ins.out as usize) < self.n_outputs,
-                Code::PowC => ins.a < work && ins.b < constants && ins.out < work,
+            let out = ins.out();
+            let ok = match ins.code() {
+                Code::Const => ins.a < constants && out < work,
+                Code::Input => (ins.a as usize) < self.n_inputs && out < work,
+                Code::Store => ins.a < work && (out as usize) < self.n_outputs,
+                Code::PowC => ins.a < work && ins.b < constants && out < work,
                 Code::PowI
                 | Code::Neg
                 | Code::Square
@@ -317,12 +341,12 @@ impl Tape {
                 | Code::Log
                 | Code::Sqrt
                 | Code::Abs
-                | Code::Sign => ins.a < work && ins.out < work,
+                | Code::Sign => ins.a < work && out < work,
                 Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
-                    ins.a < work && ins.b < work && ins.out < work
+                    ins.a < work && ins.b < work && out < work
                 }
                 Code::MulAdd | Code::MulSub | Code::NegMulAdd => {
-                    ins.a < work && ins.b < work && ins.c < work && ins.out < work
+                    ins.a < work && ins.b < work && ins.c < work && out < work
                 }
             };
             assert!(
@@ -462,4 +486,20 @@ fn plan_instructions(graph: &Graph, needed: &[bool], outputs: &[NodeId]) -> Vec<
         plan[i] = Some(step);
     }
     plan
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn code_table_matches_discriminants() {
+        for (k, code) in CODES.iter().enumerate() {
+            assert_eq!(*code as usize, k);
+        }
+        assert_eq!(Code::Sign as usize, CODES.len() - 1);
+        let ins = Instr::new(Code::NegMulAdd, 1, 2, 3, MAX_INDEX);
+        assert_eq!((ins.code(), ins.out()), (Code::NegMulAdd, MAX_INDEX));
+        assert_eq!(std::mem::size_of::<Instr>(), 16);
+    }
 }

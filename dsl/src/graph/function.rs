@@ -188,6 +188,18 @@ impl Function {
             .collect()
     }
 
+    /// Where the named input vector starts in the concatenated `x`.
+    pub fn input_offset(&self, name: &str) -> Option<usize> {
+        let mut offset = 0;
+        for v in &self.inputs {
+            if v.name == name {
+                return Some(offset);
+            }
+            offset += v.nodes.len();
+        }
+        None
+    }
+
     /// Length of the concatenated input `x`.
     pub fn n_inputs(&self) -> usize {
         self.inputs.iter().map(|v| v.nodes.len()).sum()
