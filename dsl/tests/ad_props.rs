@@ -222,3 +222,26 @@ proptest! {
         }
     }
 }
+
+/// Guards the property tests against becoming vacuous: most generated cases must pass the
+/// size and conditioning filters, and the sizes must span the intended 50-500 nodes.
+#[test]
+fn generated_cases_are_mostly_usable() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::new(config());
+    let strategy = recipe(40, 250);
+    let (mut usable, mut smallest, mut largest) = (0, usize::MAX, 0);
+    let total = 100;
+    for seed in 0..total {
+        let f = build(&strategy.new_tree(&mut runner).unwrap().current());
+        let size = f.graph().len();
+        smallest = smallest.min(size);
+        largest = largest.max(size);
+        if graph_size_ok(&f) && well_conditioned(&f, &point(f.n_inputs(), seed)) {
+            usable += 1;
+        }
+    }
+    assert!(usable >= 70, "only {usable} of {total} random cases usable");
+    assert!(smallest < 150 && largest > 400, "sizes {smallest}..{largest}");
+}
