@@ -156,6 +156,15 @@ fn main() {
     let mut g = f.clone();
     let d = differentiate(&mut g);
     let t_diff = t.elapsed();
+    if std::env::var_os("BRACE_BENCH_DIFFERENTIATE_ONLY").is_some() {
+        // For profiling the symbolic differentiation alone.
+        println!(
+            "differentiate: {:.1} ms, {} nodes",
+            t_diff.as_secs_f64() * 1e3,
+            g.graph().len()
+        );
+        return;
+    }
     let t = Instant::now();
     let x_nodes = g.input_nodes();
     let jac_tape = Tape::compile(g.graph(), &x_nodes, &d.jacobian_nodes).expect("compiles");

@@ -7,8 +7,9 @@
 //! - no operation node has only constant arguments (it is folded to a constant), so every
 //!   non-constant node depends on at least one input.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::Hasher;
+
+use super::intern::NodeTable;
 
 use super::op::{Arity, Op};
 
@@ -68,8 +69,6 @@ impl Hasher for NodeHasher {
     }
 }
 
-type NodeMap = HashMap<Node, NodeId, BuildHasherDefault<NodeHasher>>;
-
 /// Default smoothing of [`Graph::smooth_norm`]: `sqrt(x'x + eps^2)` over-estimates `|x|` by
 /// at most `eps` (so a robust constraint `a + rho |c| <= b` stays conservative) and has
 /// curvature at most `1/eps` at `x = 0`. 1e-6 (in the units of `x`, newtons for the SUF
@@ -81,7 +80,7 @@ pub const SMOOTH_NORM_EPS: f64 = 1e-6;
 #[derive(Clone, Debug)]
 pub struct Graph {
     nodes: Vec<Node>,
-    lookup: NodeMap,
+    lookup: NodeTable,
     n_inputs: u32,
 }
 
@@ -96,7 +95,7 @@ impl Graph {
     pub fn new() -> Graph {
         let mut g = Graph {
             nodes: Vec::new(),
-            lookup: NodeMap::default(),
+            lookup: NodeTable::default(),
             n_inputs: 0,
         };
         g.constant(0.0);
@@ -147,16 +146,7 @@ impl Graph {
 
     /// Inserts `node` unless an identical node exists (hash-consing).
     fn intern(&mut self, node: Node) -> NodeId {
-        if let Some(&id) = self.lookup.get(&node) {
-            return id;
-        }
-        let id = u32::try_from(self.nodes.len())
-            .ok()
-            .filter(|&i| i != u32::MAX)
-            .expect("expression graph exceeds u32::MAX - 1 nodes");
-        self.nodes.push(node);
-        self.lookup.insert(node, NodeId(id));
-        NodeId(id)
+        self.lookup.find_or_insert(&mut self.nodes, node)
     }
 
     /// A constant node. `-0.0` is stored as `0.0` so that both are one node.

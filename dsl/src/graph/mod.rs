@@ -21,6 +21,7 @@
 
 mod build;
 mod function;
+mod intern;
 mod matrix;
 pub mod op;
 mod trace;
