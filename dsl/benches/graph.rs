@@ -244,6 +244,18 @@ fn main() {
         t_hess,
         function_nodes,
     );
+    let mut all = vec![0.0; c.all_tape().n_outputs()];
+    let t_every = time_per_call(|| c.all_tape().eval(black_box(&x_lambda), &mut all, &mut work));
+    report(
+        "all (f, J, H) in one",
+        c.all_tape(),
+        t_every,
+        function_nodes,
+    );
+    println!(
+        "  one shared tape vs value+jacobian and hessian tapes: x{:.2}",
+        (ns(t_both) + ns(t_hess)) / ns(t_every)
+    );
 
     println!("baselines:");
     let inputs = f.graph_inputs(&x);

@@ -165,6 +165,19 @@ proptest! {
         c.hessian(&x_lambda, &mut hess, &mut work);
         let tape = c.hessian_pattern().to_dense(&hess);
         prop_assume!(all_finite(&tape));
+        // The all-in-one tape gives the same values, Jacobian and Hessian bit for bit.
+        let mut all = vec![0.0; c.all_tape().n_outputs()];
+        c.all_tape().eval(&x_lambda, &mut all, &mut work);
+        let (nj, nh) = (c.jacobian_pattern().nnz(), hess.len());
+        let mut values = vec![0.0; m];
+        c.value(&x, &mut values, &mut work);
+        let mut jac = vec![0.0; nj];
+        c.jacobian(&x, &mut jac, &mut work);
+        let expected: Vec<f64> = values.iter().chain(&jac).chain(&hess).copied().collect();
+        prop_assert_eq!(all.len(), m + nj + nh);
+        for (a, e) in all.iter().zip(&expected) {
+            prop_assert!(a.to_bits() == e.to_bits(), "all-in-one tape {} vs separate {}", a, e);
+        }
 
         // Reference 1: central differences of the exact reverse-mode gradient of lambda' f.
         let fd = central_differences(&x, n, |x| numeric::weighted_gradient(&f, x, &lambda));
@@ -243,5 +256,8 @@ fn generated_cases_are_mostly_usable() {
         }
     }
     assert!(usable >= 70, "only {usable} of {total} random cases usable");
-    assert!(smallest < 150 && largest > 400, "sizes {smallest}..{largest}");
+    assert!(
+        smallest < 150 && largest > 400,
+        "sizes {smallest}..{largest}"
+    );
 }

@@ -14,6 +14,7 @@ pub struct CompiledFunction {
     jacobian: Tape,
     value_and_jacobian: Tape,
     hessian: Tape,
+    all: Tape,
 }
 
 impl CompiledFunction {
@@ -34,6 +35,12 @@ impl CompiledFunction {
             .collect();
         let value_and_jacobian = Tape::compile(g, &x, &both)?;
         let hessian = Tape::compile(g, &x_lambda, &derivatives.hessian_nodes)?;
+        let everything: Vec<NodeId> = both
+            .iter()
+            .chain(&derivatives.hessian_nodes)
+            .copied()
+            .collect();
+        let all = Tape::compile(g, &x_lambda, &everything)?;
         Ok(CompiledFunction {
             function,
             derivatives,
@@ -41,6 +48,7 @@ impl CompiledFunction {
             jacobian,
             value_and_jacobian,
             hessian,
+            all,
         })
     }
 
@@ -87,6 +95,13 @@ impl CompiledFunction {
         &self.hessian
     }
 
+    /// Inputs `[x, lambda]`; outputs the values, then the Jacobian values, then the
+    /// Hessian values, all from one tape that computes each shared subexpression once
+    /// (for callers that need everything at the same point).
+    pub fn all_tape(&self) -> &Tape {
+        &self.all
+    }
+
     /// A work buffer length sufficient for every tape of this function.
     pub fn work_len(&self) -> usize {
         [
@@ -94,6 +109,7 @@ impl CompiledFunction {
             &self.jacobian,
             &self.value_and_jacobian,
             &self.hessian,
+            &self.all,
         ]
         .iter()
         .map(|t| t.work_len())
