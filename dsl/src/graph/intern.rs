@@ -28,7 +28,15 @@ impl Default for NodeTable {
 fn tag_of(node: &Node) -> u32 {
     let mut hasher = NodeHasher::default();
     node.hash(&mut hasher);
-    (hasher.finish() >> 32) as u32
+    // A final avalanche (murmur3's fmix64) so that the sequential small integers of node
+    // ids spread over the table and linear probing does not cluster.
+    let mut h = hasher.finish();
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    h ^= h >> 33;
+    (h >> 32) as u32
 }
 
 impl NodeTable {
