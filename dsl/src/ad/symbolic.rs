@@ -9,7 +9,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::graph::op::{Arity, Op};
+use crate::graph::op::Arity;
 use crate::graph::{Graph, NodeId};
 
 fn is_zero(g: &Graph, id: NodeId) -> bool {
@@ -232,9 +232,4 @@ impl ForwardSweep {
             }
         }
     }
-}
-
-/// Whether `id` is an input node.
-pub fn is_input(g: &Graph, id: NodeId) -> bool {
-    matches!(g.node(id).op, Op::Input(_))
 }

@@ -46,13 +46,25 @@ enum Code {
     Sign,
 }
 
-/// Every code, indexed by its discriminant (decoding without `transmute`).
-const CODES: [Code; 23] = {
+/// The codes in discriminant order.
+const CODE_LIST: [Code; 23] = {
     use Code::*;
     [
         Const, Input, Store, Add, Sub, Mul, Div, Neg, Square, MulAdd, MulSub, NegMulAdd, PowI,
         PowC, Pow, Sin, Cos, Tan, Exp, Log, Sqrt, Abs, Sign,
     ]
+};
+
+/// Decoding table for the code byte of an instruction: 256 entries so that indexing by a
+/// byte needs no bounds check (entries past the last code are never produced).
+const CODES: [Code; 256] = {
+    let mut table = [Code::Sign; 256];
+    let mut k = 0;
+    while k < CODE_LIST.len() {
+        table[k] = CODE_LIST[k];
+        k += 1;
+    }
+    table
 };
 
 /// Largest slot or output index an instruction can hold (24 bits; the code takes 8).
@@ -494,10 +506,11 @@ mod tests {
 
     #[test]
     fn code_table_matches_discriminants() {
-        for (k, code) in CODES.iter().enumerate() {
+        for (k, code) in CODE_LIST.iter().enumerate() {
             assert_eq!(*code as usize, k);
+            assert_eq!(CODES[k], *code);
         }
-        assert_eq!(Code::Sign as usize, CODES.len() - 1);
+        assert_eq!(Code::Sign as usize, CODE_LIST.len() - 1);
         let ins = Instr::new(Code::NegMulAdd, 1, 2, 3, MAX_INDEX);
         assert_eq!((ins.code(), ins.out()), (Code::NegMulAdd, MAX_INDEX));
         assert_eq!(std::mem::size_of::<Instr>(), 16);
