@@ -177,6 +177,11 @@ fn main() {
     println!("synthetic chain, {links} links: {n} inputs, {m} outputs");
     println!("  function graph nodes          {function_nodes:>9}");
     println!("  graph nodes with derivatives  {total_nodes:>9}");
+    let mut roots: Vec<_> = c.function().outputs().to_vec();
+    roots.extend(&c.derivatives().jacobian_nodes);
+    roots.extend(&c.derivatives().hessian_nodes);
+    let used = c.function().graph().cone(&roots).iter().filter(|&&u| u).count();
+    println!("  ... of which used by tapes    {used:>9}");
     println!(
         "  jacobian nnz {} of {} ; hessian (lower) nnz {} of {}",
         d.jacobian.nnz(),

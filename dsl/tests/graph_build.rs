@@ -373,3 +373,13 @@ fn jacobian_by_forward_and_reverse_sweeps_agree_with_numeric_modes() {
         }
     }
 }
+
+#[test]
+fn batch_of_a_tape_without_inputs_fills_every_block() {
+    let mut g = Graph::new();
+    let c = g.constant(2.5);
+    let tape = Tape::compile(&g, &[], &[c]).unwrap();
+    let mut out = vec![0.0; 3];
+    tape.eval_points(&[], &mut out, &[0, 1, 2]).unwrap();
+    assert_eq!(out, vec![2.5; 3]);
+}

@@ -87,13 +87,12 @@ impl Tape {
             rest = tail;
             consumed = needed;
         }
-        let input_rows = inputs.chunks(n_in.max(1));
         blocks
             .into_par_iter()
-            .zip(input_rows.collect::<Vec<_>>())
+            .enumerate()
             .for_each_init(
                 || vec![0.0; self.work_len()],
-                |work, (block, x)| self.eval(x, block, work),
+                |work, (k, block)| self.eval(&inputs[k * n_in..(k + 1) * n_in], block, work),
             );
         Ok(())
     }
