@@ -94,6 +94,29 @@ fn cheap_simplifications() {
     assert_eq!(g.pow(x, two), sq);
     let root = g.sqrt(x);
     assert_eq!(g.powc(x, 0.5), root);
+    // Signs move outward and constant factors gather.
+    let xy = g.mul(x, y);
+    let neg_xy = g.neg(xy);
+    assert_eq!(g.mul(nx, y), neg_xy);
+    assert_eq!(g.mul(nx, ny), xy);
+    let x_over_y = g.div(x, y);
+    let neg_x_over_y = g.neg(x_over_y);
+    assert_eq!(g.div(x, ny), neg_x_over_y);
+    let three = g.constant(3.0);
+    let three_x = g.mul(three, x);
+    let six_x = g.mul(two, three_x);
+    let six = g.constant(6.0);
+    assert_eq!(six_x, g.mul(six, x));
+    let minus_three = g.constant(-3.0);
+    let neg_three_x = g.neg(three_x);
+    assert_eq!(g.mul(minus_three, x), neg_three_x);
+    let cube = g.powi(x, 3);
+    let neg_cube = g.neg(cube);
+    assert_eq!(g.powi(nx, 3), neg_cube);
+    assert_eq!(g.powi(nx, 2), sq);
+    let x_plus_y = g.add(x, y);
+    let neg_sum = g.neg(x_plus_y);
+    assert_eq!(g.sub(nx, y), neg_sum);
     // |(-x)| = |x|, ||x|| = |x|.
     let ax = g.abs(x);
     assert_eq!(g.abs(nx), ax);

@@ -140,6 +140,12 @@ impl Graph {
         }
     }
 
+    /// `Some(x)` when node `id` is `-x`.
+    fn negated(&self, id: NodeId) -> Option<NodeId> {
+        let node = self.nodes[id.index()];
+        (node.op == Op::Neg).then_some(node.a)
+    }
+
     fn is_const(&self, id: NodeId, value: f64) -> bool {
         self.constant_value(id) == Some(value)
     }
@@ -190,6 +196,11 @@ impl Graph {
             (Op::Neg, Op::Sub) => return self.sub(arg.b, arg.a),
             (Op::Abs, Op::Abs | Op::Neg) => return self.abs(arg.a),
             (Op::Sign, Op::Sign) => return a,
+            (Op::PowI(n), Op::Neg) => {
+                // (-x)^n = x^n for even n, -(x^n) for odd n.
+                let p = self.powi(arg.a, n);
+                return if n % 2 == 0 { p } else { self.neg(p) };
+            }
             (Op::PowI(0), _) => return self.one(),
             (Op::PowI(1), _) => return a,
             (Op::PowC(c), _) => {
@@ -245,6 +256,11 @@ impl Graph {
                     let nb = self.nodes[b.index()].a;
                     return self.add(a, nb);
                 }
+                if let Some(inner) = self.negated(a) {
+                    // -a - b = -(a + b)
+                    let sum = self.add(inner, b);
+                    return self.neg(sum);
+                }
             }
             Op::Mul => {
                 if self.is_const(a, 0.0) || self.is_const(b, 0.0) {
@@ -265,6 +281,35 @@ impl Graph {
                 if a == b {
                     return self.powi(a, 2);
                 }
+                // Signs move outward, where sums absorb them: (-a) b = -(a b).
+                if let Some(inner) = self.negated(a) {
+                    let p = self.mul(inner, b);
+                    return self.neg(p);
+                }
+                if let Some(inner) = self.negated(b) {
+                    let p = self.mul(a, inner);
+                    return self.neg(p);
+                }
+                for (c, x) in [(a, b), (b, a)] {
+                    let Some(c) = self.constant_value(c) else {
+                        continue;
+                    };
+                    if c < 0.0 {
+                        let positive = self.constant(-c);
+                        let p = self.mul(positive, x);
+                        return self.neg(p);
+                    }
+                    // Constant factors gather: c1 (c2 x) = (c1 c2) x.
+                    let inner = self.nodes[x.index()];
+                    if inner.op == Op::Mul {
+                        for (c2, y) in [(inner.a, inner.b), (inner.b, inner.a)] {
+                            if let Some(c2) = self.constant_value(c2) {
+                                let product = self.constant(c * c2);
+                                return self.mul(product, y);
+                            }
+                        }
+                    }
+                }
             }
             Op::Div => {
                 if self.is_const(b, 1.0) {
@@ -275,6 +320,14 @@ impl Graph {
                 }
                 if self.is_const(a, 0.0) {
                     return self.zero();
+                }
+                if let Some(inner) = self.negated(a) {
+                    let q = self.div(inner, b);
+                    return self.neg(q);
+                }
+                if let Some(inner) = self.negated(b) {
+                    let q = self.div(a, inner);
+                    return self.neg(q);
                 }
             }
             Op::Pow => {
