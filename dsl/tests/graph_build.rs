@@ -406,3 +406,27 @@ fn batch_of_a_tape_without_inputs_fills_every_block() {
     tape.eval_points(&[], &mut out, &[0, 1, 2]).unwrap();
     assert_eq!(out, vec![2.5; 3]);
 }
+
+#[test]
+fn batch_with_gather_matches_contiguous_batch() {
+    let (mut g, x, y) = two_inputs();
+    let p = g.mul(x, y);
+    let s = g.sin(x);
+    let tape = Tape::compile(&g, &[x, y], &[p, s]).unwrap();
+    // Point k uses variables (k, k+1) of a shared vector, as mesh points do.
+    let vars: Vec<f64> = (0..6).map(|i| 0.5 + i as f64).collect();
+    let contiguous: Vec<f64> = (0..5).flat_map(|k| [vars[k], vars[k + 1]]).collect();
+    let offsets: Vec<usize> = (0..5).map(|k| 3 * k).collect();
+    let mut a = vec![0.0; 15];
+    let mut b = vec![0.0; 15];
+    tape.eval_points(&contiguous, &mut a, &offsets).unwrap();
+    tape.eval_points_with(
+        |k, buf| buf.copy_from_slice(&vars[k..k + 2]),
+        &mut b,
+        &offsets,
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a[3], vars[1] * vars[2]);
+    assert_eq!(a[4], vars[1].sin());
+}

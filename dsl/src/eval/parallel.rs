@@ -67,33 +67,61 @@ impl Tape {
                 got: inputs.len(),
             });
         }
-        let mut blocks: Vec<&mut [f64]> = Vec::with_capacity(points);
-        let mut rest = outputs;
-        let mut consumed = 0;
-        for (k, &offset) in output_offsets.iter().enumerate() {
-            if offset < consumed {
-                return Err(BatchError::OverlappingOutputs { point: k });
-            }
-            let needed = offset + n_out;
-            if needed > consumed + rest.len() {
-                return Err(BatchError::OutputTooShort {
-                    needed,
-                    got: consumed + rest.len(),
-                });
-            }
-            let (_, tail) = std::mem::take(&mut rest).split_at_mut(offset - consumed);
-            let (block, tail) = tail.split_at_mut(n_out);
-            blocks.push(block);
-            rest = tail;
-            consumed = needed;
-        }
-        blocks
-            .into_par_iter()
-            .enumerate()
-            .for_each_init(
-                || vec![0.0; self.work_len()],
-                |work, (k, block)| self.eval(&inputs[k * n_in..(k + 1) * n_in], block, work),
-            );
+        let blocks = split_blocks(outputs, output_offsets, n_out)?;
+        blocks.into_par_iter().enumerate().for_each_init(
+            || vec![0.0; self.work_len()],
+            |work, (k, block)| self.eval(&inputs[k * n_in..(k + 1) * n_in], block, work),
+        );
         Ok(())
     }
+
+    /// Like [`Tape::eval_points`], but point `k`'s inputs are written by
+    /// `gather(k, buffer)` into a per-task buffer of `n_inputs` values (e.g. copied from
+    /// the slices of an NLP's variable vector that mesh point `k` uses), so no batch input
+    /// array is needed.
+    pub fn eval_points_with(
+        &self,
+        gather: impl Fn(usize, &mut [f64]) + Sync,
+        outputs: &mut [f64],
+        output_offsets: &[usize],
+    ) -> Result<(), BatchError> {
+        let blocks = split_blocks(outputs, output_offsets, self.n_outputs())?;
+        blocks.into_par_iter().enumerate().for_each_init(
+            || (vec![0.0; self.n_inputs()], vec![0.0; self.work_len()]),
+            |(x, work), (k, block)| {
+                gather(k, x);
+                self.eval(x, block, work);
+            },
+        );
+        Ok(())
+    }
+}
+
+/// Splits `outputs` into disjoint blocks of `n_out` values at increasing `offsets`.
+fn split_blocks<'a>(
+    outputs: &'a mut [f64],
+    offsets: &[usize],
+    n_out: usize,
+) -> Result<Vec<&'a mut [f64]>, BatchError> {
+    let mut blocks: Vec<&mut [f64]> = Vec::with_capacity(offsets.len());
+    let mut rest = outputs;
+    let mut consumed = 0;
+    for (k, &offset) in offsets.iter().enumerate() {
+        if offset < consumed {
+            return Err(BatchError::OverlappingOutputs { point: k });
+        }
+        let needed = offset + n_out;
+        if needed > consumed + rest.len() {
+            return Err(BatchError::OutputTooShort {
+                needed,
+                got: consumed + rest.len(),
+            });
+        }
+        let (_, tail) = std::mem::take(&mut rest).split_at_mut(offset - consumed);
+        let (block, tail) = tail.split_at_mut(n_out);
+        blocks.push(block);
+        rest = tail;
+        consumed = needed;
+    }
+    Ok(blocks)
 }
