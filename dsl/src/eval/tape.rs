@@ -67,6 +67,34 @@ const CODES: [Code; 256] = {
     table
 };
 
+/// The code bytes as constants, for matching in the evaluation loop.
+mod byte {
+    use super::Code;
+    pub const CONST: u8 = Code::Const as u8;
+    pub const INPUT: u8 = Code::Input as u8;
+    pub const STORE: u8 = Code::Store as u8;
+    pub const ADD: u8 = Code::Add as u8;
+    pub const SUB: u8 = Code::Sub as u8;
+    pub const MUL: u8 = Code::Mul as u8;
+    pub const DIV: u8 = Code::Div as u8;
+    pub const NEG: u8 = Code::Neg as u8;
+    pub const SQUARE: u8 = Code::Square as u8;
+    pub const MUL_ADD: u8 = Code::MulAdd as u8;
+    pub const MUL_SUB: u8 = Code::MulSub as u8;
+    pub const NEG_MUL_ADD: u8 = Code::NegMulAdd as u8;
+    pub const POW_I: u8 = Code::PowI as u8;
+    pub const POW_C: u8 = Code::PowC as u8;
+    pub const POW: u8 = Code::Pow as u8;
+    pub const SIN: u8 = Code::Sin as u8;
+    pub const COS: u8 = Code::Cos as u8;
+    pub const TAN: u8 = Code::Tan as u8;
+    pub const EXP: u8 = Code::Exp as u8;
+    pub const LOG: u8 = Code::Log as u8;
+    pub const SQRT: u8 = Code::Sqrt as u8;
+    pub const ABS: u8 = Code::Abs as u8;
+    pub const SIGN: u8 = Code::Sign as u8;
+}
+
 /// Largest slot or output index an instruction can hold (24 bits; the code takes 8).
 const MAX_INDEX: u32 = (1 << 24) - 1;
 
@@ -94,6 +122,11 @@ impl Instr {
     #[inline(always)]
     fn code(self) -> Code {
         CODES[(self.out_code & 0xff) as usize]
+    }
+
+    #[inline(always)]
+    fn code_byte(self) -> u8 {
+        self.out_code as u8
     }
 
     #[inline(always)]
@@ -293,38 +326,42 @@ impl Tape {
         for ins in &self.instrs {
             let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out() as usize);
             // SAFETY: `Tape::validate` (run once by `compile`; fields are private and never
-            // changed afterwards) proved every index below is within `constants`,
-            // `n_inputs`, `n_outputs` or `work_len`, and the slices were checked above to
-            // be at least that long. `work` does not alias `inputs` or `outputs` (`&mut`).
+            // changed afterwards) proved every code byte is a `Code` and every index below
+            // is within `constants`, `n_inputs`, `n_outputs` or `work_len`, and the slices
+            // were checked above to be at least that long. `work` does not alias `inputs`
+            // or `outputs` (`&mut`).
             unsafe {
                 let r = |k: usize| *w.add(k);
-                let value = match ins.code() {
-                    Code::Const => *c.add(a),
-                    Code::Input => *x.add(a),
-                    Code::Store => {
+                // Matching on the code byte itself keeps one load off the dispatch path.
+                let value = match ins.code_byte() {
+                    byte::CONST => *c.add(a),
+                    byte::INPUT => *x.add(a),
+                    byte::STORE => {
                         *y.add(out) = r(a);
                         continue;
                     }
-                    Code::Add => r(a) + r(b),
-                    Code::Sub => r(a) - r(b),
-                    Code::Mul => r(a) * r(b),
-                    Code::Div => r(a) / r(b),
-                    Code::Neg => -r(a),
-                    Code::Square => r(a) * r(a),
-                    Code::MulAdd => r(a) * r(b) + r(ins.c as usize),
-                    Code::MulSub => r(a) * r(b) - r(ins.c as usize),
-                    Code::NegMulAdd => r(ins.c as usize) - r(a) * r(b),
-                    Code::PowI => r(a).powi(ins.b as i32),
-                    Code::PowC => r(a).powf(*c.add(b)),
-                    Code::Pow => r(a).powf(r(b)),
-                    Code::Sin => r(a).sin(),
-                    Code::Cos => r(a).cos(),
-                    Code::Tan => r(a).tan(),
-                    Code::Exp => r(a).exp(),
-                    Code::Log => r(a).ln(),
-                    Code::Sqrt => r(a).sqrt(),
-                    Code::Abs => r(a).abs(),
-                    Code::Sign => crate::graph::op::sign(r(a)),
+                    byte::ADD => r(a) + r(b),
+                    byte::SUB => r(a) - r(b),
+                    byte::MUL => r(a) * r(b),
+                    byte::DIV => r(a) / r(b),
+                    byte::NEG => -r(a),
+                    byte::SQUARE => r(a) * r(a),
+                    byte::MUL_ADD => r(a) * r(b) + r(ins.c as usize),
+                    byte::MUL_SUB => r(a) * r(b) - r(ins.c as usize),
+                    byte::NEG_MUL_ADD => r(ins.c as usize) - r(a) * r(b),
+                    byte::POW_I => r(a).powi(ins.b as i32),
+                    byte::POW_C => r(a).powf(*c.add(b)),
+                    byte::POW => r(a).powf(r(b)),
+                    byte::SIN => r(a).sin(),
+                    byte::COS => r(a).cos(),
+                    byte::TAN => r(a).tan(),
+                    byte::EXP => r(a).exp(),
+                    byte::LOG => r(a).ln(),
+                    byte::SQRT => r(a).sqrt(),
+                    byte::ABS => r(a).abs(),
+                    byte::SIGN => crate::graph::op::sign(r(a)),
+                    // Every instruction is made by `Instr::new` from a `Code`.
+                    _ => std::hint::unreachable_unchecked(),
                 };
                 *w.add(out) = value;
             }
@@ -337,6 +374,10 @@ impl Tape {
         let work = self.work_len as u32;
         let constants = self.constants.len() as u32;
         for ins in &self.instrs {
+            assert!(
+                usize::from(ins.code_byte()) < CODE_LIST.len(),
+                "tape compiler produced an unknown code {ins:?}"
+            );
             let out = ins.out();
             let ok = match ins.code() {
                 Code::Const => ins.a < constants && out < work,
