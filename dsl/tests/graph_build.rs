@@ -430,3 +430,38 @@ fn batch_with_gather_matches_contiguous_batch() {
     assert_eq!(a[3], vars[1] * vars[2]);
     assert_eq!(a[4], vars[1].sin());
 }
+
+#[test]
+fn degenerate_functions_compile_and_evaluate() {
+    // No outputs, constant outputs, no inputs: nothing panics, patterns are empty.
+    let (mut g, x, y) = two_inputs();
+    let c = g.constant(4.0);
+    let args = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![x, y],
+    }];
+    for outputs in [vec![], vec![c], vec![c, x]] {
+        let f = Function::from_graph("f", g.clone(), args.clone(), outputs.clone()).unwrap();
+        let compiled = CompiledFunction::new(f).unwrap();
+        let mut work = vec![0.0; compiled.work_len()];
+        let mut out = vec![0.0; outputs.len()];
+        compiled.value(&[1.0, 2.0], &mut out, &mut work);
+        let expected: Vec<f64> = outputs
+            .iter()
+            .map(|&o| if o == c { 4.0 } else { 1.0 })
+            .collect();
+        assert_eq!(out, expected);
+        let nnz = compiled.jacobian_pattern().nnz();
+        assert_eq!(nnz, usize::from(outputs.contains(&x)));
+        assert_eq!(compiled.hessian_pattern().nnz(), 0);
+    }
+    let mut g0 = Graph::new();
+    let k = g0.constant(-2.0);
+    let s = g0.abs(k);
+    let f = Function::from_graph("constant", g0, vec![], vec![s]).unwrap();
+    let compiled = CompiledFunction::new(f).unwrap();
+    let mut work = vec![0.0; compiled.work_len()];
+    let mut out = [0.0];
+    compiled.value(&[], &mut out, &mut work);
+    assert_eq!(out, [2.0]);
+}
