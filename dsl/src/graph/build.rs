@@ -6,6 +6,13 @@
 //!   operations store their arguments sorted by id);
 //! - no operation node has only constant arguments (it is folded to a constant), so every
 //!   non-constant node depends on at least one input.
+//!
+//! Simplifications are the algebraic identities `x*0 = 0`, `0/x = 0`, `x-x = 0`, `x*1 = x`,
+//! `x+0 = x`, `x/1 = x`, `--x = x`, `x*x = x^2`, `(-a) b = -(a b)`, `c1 (c2 x) = (c1 c2) x`,
+//! `x + (-y) = x - y`, ... As in other symbolic tools they hold for finite `x` only: a
+//! structural zero stays zero even where `x` would evaluate to NaN or Inf (which is what
+//! makes sparsity patterns structural). Constant folding itself follows IEEE arithmetic
+//! (`log(-1)` folds to a NaN constant, reported at evaluation).
 
 use std::hash::Hasher;
 
