@@ -31,7 +31,7 @@ const H: f64 = 1e-4;
 
 fn config() -> ProptestConfig {
     let mut config = ProptestConfig {
-        cases: 24,
+        cases: 64,
         max_shrink_iters: 200,
         failure_persistence: None,
         ..ProptestConfig::default()
