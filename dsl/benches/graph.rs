@@ -172,15 +172,15 @@ fn main() {
     let t = Instant::now();
     let c = CompiledFunction::new(f.clone()).expect("compiles");
     let t_all = t.elapsed();
-    let total_nodes = c.function().graph().len();
+    let total_nodes = g.graph().len();
 
     println!("synthetic chain, {links} links: {n} inputs, {m} outputs");
     println!("  function graph nodes          {function_nodes:>9}");
     println!("  graph nodes with derivatives  {total_nodes:>9}");
-    let mut roots: Vec<_> = c.function().outputs().to_vec();
-    roots.extend(&c.derivatives().jacobian_nodes);
-    roots.extend(&c.derivatives().hessian_nodes);
-    let used = c.function().graph().cone(&roots).iter().filter(|&&u| u).count();
+    let mut roots: Vec<_> = g.outputs().to_vec();
+    roots.extend(&d.jacobian_nodes);
+    roots.extend(&d.hessian_nodes);
+    let used = g.graph().cone(&roots).iter().filter(|&&u| u).count();
     println!("  ... of which used by tapes    {used:>9}");
     println!(
         "  jacobian nnz {} of {} ; hessian (lower) nnz {} of {}",
@@ -275,7 +275,7 @@ fn main() {
         ns(t_interp) / function_nodes as f64,
         ns(t_interp) / ns(t_value)
     );
-    let full = c.function().graph();
+    let full = g.graph();
     let full_inputs = {
         let mut v = vec![0.0; full.n_inputs()];
         v[..inputs.len()].copy_from_slice(&inputs);

@@ -17,7 +17,7 @@
 
 mod graph_common;
 
-use brace_dsl::ad::numeric;
+use brace_dsl::ad::{differentiate, numeric};
 use brace_dsl::eval::CompiledFunction;
 use brace_dsl::graph::{Function, Op};
 use graph_common::{build, close, point, recipe, well_conditioned};
@@ -157,7 +157,9 @@ proptest! {
         let x = point(n, seed);
         let lambda = point(m, seed ^ 0x5eed);
         prop_assume!(well_conditioned(&f, &x));
-        let c = CompiledFunction::new(f.clone()).unwrap();
+        let mut differentiated = f.clone();
+        let d = differentiate(&mut differentiated);
+        let c = CompiledFunction::compile(f.clone(), &differentiated, &d).unwrap();
         let mut x_lambda = x.clone();
         x_lambda.extend_from_slice(&lambda);
         let mut hess = vec![0.0; c.hessian_pattern().nnz()];
@@ -183,8 +185,7 @@ proptest! {
         let fd = central_differences(&x, n, |x| numeric::weighted_gradient(&f, x, &lambda));
         prop_assume!(fd.finite());
         // Reference 2: numeric forward mode through the symbolic gradient nodes.
-        let d = c.derivatives();
-        let g = c.function().graph();
+        let g = differentiated.graph();
         let mut graph_inputs = vec![0.0; g.n_inputs()];
         for (&node, &v) in c.function().input_nodes().iter().chain(&d.multipliers).zip(&x_lambda) {
             let Op::Input(k) = g.node(node).op else { unreachable!() };

@@ -6,10 +6,15 @@ use crate::graph::{Function, NodeId};
 
 /// `out = f(x)`, its Jacobian values and the values of the lower triangle of the Hessian
 /// of `L = lambda' out`, each a tape; patterns give the positions of the values.
+///
+/// Only the tapes, the patterns and the (small) original function are kept: the graph
+/// with the derivative nodes, often a hundred times the function's size, is dropped
+/// after compilation.
 #[derive(Clone, Debug)]
 pub struct CompiledFunction {
     function: Function,
-    derivatives: SparseDerivatives,
+    jacobian_pattern: SparsityPattern,
+    hessian_pattern: SparsityPattern,
     value: Tape,
     jacobian: Tape,
     value_and_jacobian: Tape,
@@ -19,16 +24,27 @@ pub struct CompiledFunction {
 
 impl CompiledFunction {
     /// Differentiates and compiles `f` (done once per stage function).
-    pub fn new(mut function: Function) -> Result<CompiledFunction, CompileError> {
-        let derivatives = differentiate(&mut function);
-        let x = function.input_nodes();
+    pub fn new(function: Function) -> Result<CompiledFunction, CompileError> {
+        let mut differentiated = function.clone();
+        let derivatives = differentiate(&mut differentiated);
+        CompiledFunction::compile(function, &differentiated, &derivatives)
+    }
+
+    /// Compiles the tapes of `function` from its differentiated copy and derivatives (for
+    /// callers that also want the derivative graph, e.g. to inspect or check it).
+    pub fn compile(
+        function: Function,
+        differentiated: &Function,
+        derivatives: &SparseDerivatives,
+    ) -> Result<CompiledFunction, CompileError> {
+        let x = differentiated.input_nodes();
         let mut x_lambda = x.clone();
         x_lambda.extend_from_slice(&derivatives.multipliers);
-        let g = function.graph();
-        let value = Tape::compile(g, &x, function.outputs())?;
+        let g = differentiated.graph();
+        let outputs = differentiated.outputs();
+        let value = Tape::compile(g, &x, outputs)?;
         let jacobian = Tape::compile(g, &x, &derivatives.jacobian_nodes)?;
-        let both: Vec<NodeId> = function
-            .outputs()
+        let both: Vec<NodeId> = outputs
             .iter()
             .chain(&derivatives.jacobian_nodes)
             .copied()
@@ -43,7 +59,8 @@ impl CompiledFunction {
         let all = Tape::compile(g, &x_lambda, &everything)?;
         Ok(CompiledFunction {
             function,
-            derivatives,
+            jacobian_pattern: derivatives.jacobian.clone(),
+            hessian_pattern: derivatives.hessian.clone(),
             value,
             jacobian,
             value_and_jacobian,
@@ -52,13 +69,9 @@ impl CompiledFunction {
         })
     }
 
-    /// The function, its graph now holding the derivative nodes too.
+    /// The function as given (without derivative nodes).
     pub fn function(&self) -> &Function {
         &self.function
-    }
-
-    pub fn derivatives(&self) -> &SparseDerivatives {
-        &self.derivatives
     }
 
     pub fn n_inputs(&self) -> usize {
@@ -70,11 +83,11 @@ impl CompiledFunction {
     }
 
     pub fn jacobian_pattern(&self) -> &SparsityPattern {
-        &self.derivatives.jacobian
+        &self.jacobian_pattern
     }
 
     pub fn hessian_pattern(&self) -> &SparsityPattern {
-        &self.derivatives.hessian
+        &self.hessian_pattern
     }
 
     pub fn value_tape(&self) -> &Tape {
