@@ -6,6 +6,13 @@
 //! symbolically once; [`crate::eval`] compiles them to tapes. [`numeric`] holds plain
 //! forward and reverse mode on the graph, the reference for checks. No finite differences.
 //!
+//! Costs, for `m` outputs and `n` inputs: the Jacobian takes `min(m, n)` sweeps (reverse
+//! per output when `m <= n`, else forward per input), each limited to the cone it
+//! touches, so its tape is roughly `min(m, n)` times the function's size for dense
+//! Jacobians and much less for sparse ones. The Hessian takes `n` forward sweeps over the
+//! gradient graph, each skipping the nodes only upper-triangle entries need. Hash-consing
+//! shares every partial derivative (`cos x`, `1/b`, ...) between sweeps.
+//!
 //! ```
 //! use brace_dsl::ad::differentiate;
 //! use brace_dsl::graph::Function;
