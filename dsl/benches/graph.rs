@@ -312,6 +312,21 @@ fn main() {
             jt.eval(xk, &mut batch_out[offsets[k]..offsets[k] + nnz], &mut work);
         }
     });
+    let mut lanes_work = vec![[0.0; 4]; jt.work_len()];
+    let t_lanes = time_per_call(|| {
+        for (g4, group) in batch_out.chunks_mut(4 * nnz).enumerate() {
+            let xs: [&[f64]; 4] =
+                std::array::from_fn(|l| &batch_inputs[(4 * g4 + l) * n..(4 * g4 + l + 1) * n]);
+            let mut blocks = group.chunks_mut(nnz);
+            let outs: [&mut [f64]; 4] = std::array::from_fn(|_| blocks.next().unwrap());
+            jt.eval_lanes(xs, outs, &mut lanes_work);
+        }
+    });
+    println!(
+        "batch jacobian at {points} points, one thread: 4 lanes per instruction {:.1} us vs scalar x{:.2}",
+        ns(t_lanes) / 1e3,
+        ns(t_seq) / ns(t_lanes)
+    );
     let t_par = time_per_call(|| {
         jt.eval_points(&batch_inputs, &mut batch_out, &offsets)
             .unwrap()

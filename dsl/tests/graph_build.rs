@@ -465,3 +465,55 @@ fn degenerate_functions_compile_and_evaluate() {
     compiled.value(&[], &mut out, &mut work);
     assert_eq!(out, [2.0]);
 }
+
+#[test]
+fn lane_evaluation_matches_scalar_evaluation_bit_for_bit() {
+    let (mut g, x, y) = two_inputs();
+    let mut outs = Vec::new();
+    let s = g.sin(x);
+    let p = g.mul(s, y);
+    let q = g.add(p, x);
+    outs.push(q);
+    let half = g.constant(0.5);
+    outs.push(g.powc(y, 1.5));
+    outs.push(g.pow(x, y));
+    outs.push(g.powi(q, -3));
+    let e = g.exp(p);
+    outs.push(g.sub(e, p));
+    outs.push(g.div(half, q));
+    outs.push(g.log(x));
+    outs.push(g.sqrt(y));
+    let t = g.tan(p);
+    outs.push(g.abs(t));
+    outs.push(g.cos(q));
+    let pq = g.mul(p, q);
+    outs.push(g.sub(x, pq));
+    let tape = Tape::compile(&g, &[x, y], &outs).unwrap();
+    let points = [[0.3, 1.2], [-0.7, 0.4], [2.0, 3.0], [-1.0, 0.5]];
+    let mut lanes_out = vec![vec![0.0; outs.len()]; 4];
+    let mut work = vec![[0.0; 4]; tape.work_len()];
+    let [o0, o1, o2, o3] = &mut lanes_out[..] else {
+        unreachable!()
+    };
+    tape.eval_lanes(
+        [
+            &points[0][..],
+            &points[1][..],
+            &points[2][..],
+            &points[3][..],
+        ],
+        [&mut o0[..], &mut o1[..], &mut o2[..], &mut o3[..]],
+        &mut work,
+    );
+    for (l, point) in points.iter().enumerate() {
+        let scalar = tape.eval_to_vec(point);
+        for (a, b) in lanes_out[l].iter().zip(&scalar) {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "lane {l}: {a} vs {b}"
+            );
+        }
+    }
+    // log(-0.7) and (-0.7)^0.4 are NaN in lane 1, as in scalar evaluation.
+    assert!(lanes_out[1][6].is_nan());
+}

@@ -51,7 +51,8 @@ impl Tape {
     /// Evaluates the tape at `output_offsets.len()` points: point `k` reads
     /// `inputs[k * n_inputs..(k + 1) * n_inputs]` and writes its `n_outputs` values to
     /// `outputs[output_offsets[k]..]`. Offsets must be increasing and non-overlapping;
-    /// values of `outputs` outside the blocks are left untouched. Work buffers are
+    /// values of `outputs` outside the blocks are left untouched. Points are evaluated
+    /// four at a time ([`Tape::eval_lanes`]) and in parallel (rayon); work buffers are
     /// allocated once per rayon task, not per point.
     pub fn eval_points(
         &self,
@@ -59,7 +60,7 @@ impl Tape {
         outputs: &mut [f64],
         output_offsets: &[usize],
     ) -> Result<(), BatchError> {
-        let (n_in, n_out) = (self.n_inputs(), self.n_outputs());
+        let n_in = self.n_inputs();
         let points = output_offsets.len();
         if inputs.len() != points * n_in {
             return Err(BatchError::InputLength {
@@ -67,12 +68,11 @@ impl Tape {
                 got: inputs.len(),
             });
         }
-        let blocks = split_blocks(outputs, output_offsets, n_out)?;
-        blocks.into_par_iter().enumerate().for_each_init(
-            || vec![0.0; self.work_len()],
-            |work, (k, block)| self.eval(&inputs[k * n_in..(k + 1) * n_in], block, work),
-        );
-        Ok(())
+        self.eval_points_with(
+            |k, x| x.copy_from_slice(&inputs[k * n_in..(k + 1) * n_in]),
+            outputs,
+            output_offsets,
+        )
     }
 
     /// Like [`Tape::eval_points`], but point `k`'s inputs are written by
@@ -85,17 +85,40 @@ impl Tape {
         outputs: &mut [f64],
         output_offsets: &[usize],
     ) -> Result<(), BatchError> {
-        let blocks = split_blocks(outputs, output_offsets, self.n_outputs())?;
-        blocks.into_par_iter().enumerate().for_each_init(
-            || (vec![0.0; self.n_inputs()], vec![0.0; self.work_len()]),
-            |(x, work), (k, block)| {
-                gather(k, x);
-                self.eval(x, block, work);
+        let mut blocks = split_blocks(outputs, output_offsets, self.n_outputs())?;
+        let n_in = self.n_inputs();
+        // Points go in groups of `LANES` through the lane evaluator; a last partial group
+        // point by point.
+        blocks.par_chunks_mut(LANES).enumerate().for_each_init(
+            || {
+                let lanes_work = vec![[0.0; LANES]; self.work_len()];
+                (
+                    vec![0.0; LANES * n_in],
+                    lanes_work,
+                    vec![0.0; self.work_len()],
+                )
+            },
+            |(x, lanes_work, work), (group, chunk)| {
+                let first = group * LANES;
+                for (l, xl) in x.chunks_mut(n_in.max(1)).take(chunk.len()).enumerate() {
+                    gather(first + l, &mut xl[..n_in]);
+                }
+                if let [b0, b1, b2, b3] = chunk {
+                    let xs: [&[f64]; LANES] = std::array::from_fn(|l| &x[l * n_in..(l + 1) * n_in]);
+                    self.eval_lanes(xs, [&mut **b0, &mut **b1, &mut **b2, &mut **b3], lanes_work);
+                } else {
+                    for (l, block) in chunk.iter_mut().enumerate() {
+                        self.eval(&x[l * n_in..(l + 1) * n_in], block, work);
+                    }
+                }
             },
         );
         Ok(())
     }
 }
+
+/// Points evaluated together by [`Tape::eval_lanes`] in batch evaluation.
+const LANES: usize = 4;
 
 /// Splits `outputs` into disjoint blocks of `n_out` values at increasing `offsets`.
 fn split_blocks<'a>(

@@ -409,6 +409,91 @@ impl Tape {
         }
     }
 
+    /// Evaluates the tape at `L` points at once: every instruction is decoded once and
+    /// applied to `L` lanes (vectorised for the arithmetic), which amortises the dispatch
+    /// that dominates scalar evaluation. Lane `l` gives bit-for-bit the result of
+    /// [`Tape::eval`] on `inputs[l]`. Allocates nothing.
+    ///
+    /// # Panics
+    /// If a slice is shorter than [`Tape::n_inputs`] or [`Tape::n_outputs`], or `work`
+    /// has fewer than [`Tape::work_len`] entries.
+    pub fn eval_lanes<const L: usize>(
+        &self,
+        inputs: [&[f64]; L],
+        mut outputs: [&mut [f64]; L],
+        work: &mut [[f64; L]],
+    ) {
+        for l in 0..L {
+            assert!(
+                inputs[l].len() >= self.n_inputs,
+                "tape input slice too short"
+            );
+            assert!(
+                outputs[l].len() >= self.n_outputs,
+                "tape output slice too short"
+            );
+        }
+        assert!(work.len() >= self.work_len, "tape work buffer too short");
+        let c = self.constants.as_ptr();
+        let xs: [*const f64; L] = std::array::from_fn(|l| inputs[l].as_ptr());
+        let ys: [*mut f64; L] = std::array::from_fn(|l| outputs[l].as_mut_ptr());
+        let w = work.as_mut_ptr();
+        let map = |v: [f64; L], f: fn(f64) -> f64| -> [f64; L] { v.map(f) };
+        for ins in &self.instrs {
+            let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out() as usize);
+            // SAFETY: as in `Tape::eval`: `validate` proved every index in range of the
+            // tape's sizes, and the slices were checked above to be at least that long.
+            unsafe {
+                let r = |k: usize| *w.add(k);
+                let zip = |f: fn(f64, f64) -> f64| -> [f64; L] {
+                    let (p, q) = (r(a), r(b));
+                    std::array::from_fn(|l| f(p[l], q[l]))
+                };
+                let fused = |f: fn(f64, f64, f64) -> f64| -> [f64; L] {
+                    let (p, q, s) = (r(a), r(b), r(ins.c as usize));
+                    std::array::from_fn(|l| f(p[l], q[l], s[l]))
+                };
+                let value: [f64; L] = match ins.code_byte() {
+                    byte::CONST => [*c.add(a); L],
+                    byte::INPUT => std::array::from_fn(|l| *xs[l].add(a)),
+                    byte::STORE => {
+                        let v = r(a);
+                        for l in 0..L {
+                            *ys[l].add(out) = v[l];
+                        }
+                        continue;
+                    }
+                    byte::ADD => zip(|p, q| p + q),
+                    byte::SUB => zip(|p, q| p - q),
+                    byte::MUL => zip(|p, q| p * q),
+                    byte::DIV => zip(|p, q| p / q),
+                    byte::NEG => map(r(a), |p| -p),
+                    byte::SQUARE => map(r(a), |p| p * p),
+                    byte::MUL_ADD => fused(|p, q, s| p * q + s),
+                    byte::MUL_SUB => fused(|p, q, s| p * q - s),
+                    byte::NEG_MUL_ADD => fused(|p, q, s| s - p * q),
+                    byte::POW_I => r(a).map(|p| p.powi(ins.b as i32)),
+                    byte::POW_C => {
+                        let e = *c.add(b);
+                        r(a).map(|p| p.powf(e))
+                    }
+                    byte::POW => zip(f64::powf),
+                    byte::SIN => map(r(a), f64::sin),
+                    byte::COS => map(r(a), f64::cos),
+                    byte::TAN => map(r(a), f64::tan),
+                    byte::EXP => map(r(a), f64::exp),
+                    byte::LOG => map(r(a), f64::ln),
+                    byte::SQRT => map(r(a), f64::sqrt),
+                    byte::ABS => map(r(a), f64::abs),
+                    byte::SIGN => map(r(a), crate::graph::op::sign),
+                    // Every instruction is made by `Instr::new` from a `Code`.
+                    _ => std::hint::unreachable_unchecked(),
+                };
+                *w.add(out) = value;
+            }
+        }
+    }
+
     /// Convenience: evaluates into a fresh vector (allocates; for tests and tools).
     pub fn eval_to_vec(&self, inputs: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.n_outputs];
