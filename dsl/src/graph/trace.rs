@@ -4,8 +4,9 @@
 //!
 //! Rules (programmer errors, not user input, so they panic with a message saying what
 //! went wrong):
-//! - a `Sym` is only valid inside the [`trace`] call that created it; using it after the
-//!   trace ended, or inside another (nested) trace, panics;
+//! - a `Sym` is only valid inside the [`trace`] call that created it, on its thread; using
+//!   it after the trace ended, inside another (nested) trace or on another thread (e.g.
+//!   in a rayon closure) panics with a message;
 //! - nested traces are independent: `trace` inside `trace` records a fresh graph, and the
 //!   outer trace resumes when the inner one returns (a stack of active graphs).
 
