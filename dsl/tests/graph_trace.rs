@@ -157,3 +157,23 @@ fn named_inputs_are_concatenated_in_declaration_order() {
     assert_eq!(f.input_offset("w"), None);
     assert_eq!(f.eval(&[5.0, 2.0, 3.0]), vec![-1.0]);
 }
+
+#[test]
+fn handle_sent_to_another_thread_panics_there_with_a_message() {
+    trace(|| {
+        let x = Sym::input();
+        let joined = std::thread::spawn(move || {
+            trace(|| {
+                let _ = x.cos();
+            })
+        })
+        .join();
+        let message = joined.unwrap_err();
+        let text = message
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| message.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        assert!(text.contains("from another trace"), "{text}");
+    });
+}
