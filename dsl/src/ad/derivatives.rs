@@ -69,23 +69,124 @@ pub fn differentiate(f: &mut Function) -> SparseDerivatives {
     }
 }
 
-/// The Jacobian of `outputs` with respect to `x`: one reverse sweep per output.
+/// The Jacobian of `outputs` with respect to `x`: one reverse sweep per output, or one
+/// forward sweep per input, whichever touches fewer nodes (counted first, without
+/// building anything).
 fn jacobian(g: &mut Graph, outputs: &[NodeId], x: &[NodeId]) -> (SparsityPattern, Vec<NodeId>) {
-    let one = g.one();
-    let mut sweep = ReverseSweep::default();
+    let mut forward = ForwardSweep::new(g, outputs);
+    let reverse_cost: usize = cone_sizes(g, outputs).iter().sum();
+    let forward_cost: usize = x.iter().map(|&xj| forward.influence(xj)).sum();
+    let direction = if reverse_cost <= forward_cost {
+        Direction::Reverse
+    } else {
+        Direction::Forward
+    };
+    jacobian_by(g, outputs, x, direction)
+}
+
+/// How a Jacobian is accumulated: by rows (reverse) or by columns (forward).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Direction {
+    Reverse,
+    Forward,
+}
+
+fn jacobian_by(
+    g: &mut Graph,
+    outputs: &[NodeId],
+    x: &[NodeId],
+    direction: Direction,
+) -> (SparsityPattern, Vec<NodeId>) {
     let mut entries = Vec::new();
-    let mut nodes = Vec::new();
-    for (i, &out) in outputs.iter().enumerate() {
-        let row = sweep.gradient(g, &[(out, one)], x);
-        for (j, node) in row.into_iter().enumerate() {
-            if g.constant_value(node) != Some(0.0) {
-                entries.push((i as u32, j as u32));
-                nodes.push(node);
-            }
+    if direction == Direction::Reverse {
+        let one = g.one();
+        let mut sweep = ReverseSweep::default();
+        for (i, &out) in outputs.iter().enumerate() {
+            let row = sweep.gradient(g, &[(out, one)], x);
+            entries.extend(
+                row.into_iter()
+                    .enumerate()
+                    .map(|(j, node)| (i as u32, j as u32, node)),
+            );
+        }
+    } else {
+        let mut forward = ForwardSweep::new(g, outputs);
+        for (j, &xj) in x.iter().enumerate() {
+            let column = forward.directional(g, xj, 0);
+            entries.extend(
+                column
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, node)| (i as u32, j as u32, node)),
+            );
         }
     }
-    (
-        SparsityPattern::from_entries(outputs.len(), x.len(), entries),
-        nodes,
-    )
+    entries.retain(|&(_, _, node)| g.constant_value(node) != Some(0.0));
+    entries.sort_unstable_by_key(|&(r, c, _)| (r, c));
+    let nodes = entries.iter().map(|&(_, _, node)| node).collect();
+    let pattern = SparsityPattern::from_entries(
+        outputs.len(),
+        x.len(),
+        entries.iter().map(|&(r, c, _)| (r, c)).collect(),
+    );
+    (pattern, nodes)
+}
+
+/// The number of nodes each root depends on (itself included).
+fn cone_sizes(g: &Graph, roots: &[NodeId]) -> Vec<usize> {
+    let mut stamp = vec![u32::MAX; g.len()];
+    let mut stack = Vec::new();
+    roots
+        .iter()
+        .enumerate()
+        .map(|(r, &root)| {
+            let r = r as u32;
+            let mut size = 0;
+            stamp[root.index()] = r;
+            stack.push(root);
+            while let Some(id) = stack.pop() {
+                size += 1;
+                let node = g.node(id);
+                for arg in [node.a, node.b] {
+                    if arg != NodeId::NONE && stamp[arg.index()] != r {
+                        stamp[arg.index()] = r;
+                        stack.push(arg);
+                    }
+                }
+            }
+            size
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both accumulation directions give the same pattern and values.
+    #[test]
+    fn forward_and_reverse_jacobians_agree() {
+        let mut g = Graph::new();
+        let x: Vec<NodeId> = (0..4).map(|_| g.input()).collect();
+        let mut outputs = Vec::new();
+        for i in 0..3 {
+            let s = g.sin(x[i]);
+            let p = g.mul(s, x[i + 1]);
+            let e = g.exp(p);
+            let q = g.powi(x[0], 3);
+            outputs.push(g.add(e, q));
+        }
+        let zero_row = g.constant(2.0);
+        outputs.push(zero_row);
+        let (rp, rn) = jacobian_by(&mut g, &outputs, &x, Direction::Reverse);
+        let (fp, fn_) = jacobian_by(&mut g, &outputs, &x, Direction::Forward);
+        assert_eq!(rp, fp);
+        // Row i depends on x0, x_i and x_{i+1}; the constant row on nothing.
+        assert_eq!(rp.nnz(), 2 + 3 + 3);
+        let values = g.eval_all(&[0.3, -0.4, 0.8, 1.1]);
+        for (r, f) in rn.iter().zip(&fn_) {
+            let (a, b) = (values[r.index()], values[f.index()]);
+            assert!((a - b).abs() <= 1e-15 * (1.0 + a.abs()), "{a} vs {b}");
+        }
+    }
 }

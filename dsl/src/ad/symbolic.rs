@@ -220,6 +220,29 @@ impl ForwardSweep {
         result
     }
 
+    /// How many nodes of the cone depend on `seed`: the cost of one sweep from it,
+    /// counted without building nodes.
+    pub fn influence(&mut self, seed: NodeId) -> usize {
+        let mut stack = vec![seed.0];
+        while let Some(i) = stack.pop() {
+            let (start, end) = (self.user_start[i as usize], self.user_start[i as usize + 1]);
+            for k in start..end {
+                let user = self.users[k as usize];
+                if !self.queued[user as usize] {
+                    self.queued[user as usize] = true;
+                    self.touched.push(user);
+                    stack.push(user);
+                }
+            }
+        }
+        let count = self.touched.len();
+        for &t in &self.touched {
+            self.queued[t as usize] = false;
+        }
+        self.touched.clear();
+        count
+    }
+
     fn push_users(&mut self, i: NodeId, from: u32) {
         let (start, end) = (self.user_start[i.index()], self.user_start[i.index() + 1]);
         for k in start..end {
