@@ -30,7 +30,7 @@ pub struct SparseDerivatives {
 pub fn differentiate(f: &mut Function) -> SparseDerivatives {
     let x = f.input_nodes();
     let outputs = f.outputs().to_vec();
-    let (n, m) = (x.len(), outputs.len());
+    let m = outputs.len();
     let g = f.graph_mut();
 
     let (jacobian, jacobian_nodes) = jacobian(g, &outputs, &x);
@@ -43,21 +43,7 @@ pub fn differentiate(f: &mut Function) -> SparseDerivatives {
         .collect();
     let lagrangian_gradient = ReverseSweep::default().gradient(g, &seeds, &x);
 
-    let mut entries = Vec::new();
-    let mut forward = ForwardSweep::new(g, &lagrangian_gradient);
-    for (k, &xk) in x.iter().enumerate() {
-        // Column k of the Hessian: d grad_j / d x_k for j >= k.
-        let column = forward.directional(g, xk, k);
-        for (offset, node) in column.into_iter().enumerate() {
-            if g.constant_value(node) != Some(0.0) {
-                entries.push(((k + offset) as u32, k as u32, node));
-            }
-        }
-    }
-    entries.sort_unstable_by_key(|&(r, c, _)| (r, c));
-    let hessian_nodes = entries.iter().map(|&(_, _, node)| node).collect();
-    let hessian =
-        SparsityPattern::from_entries(n, n, entries.iter().map(|&(r, c, _)| (r, c)).collect());
+    let (hessian, hessian_nodes) = hessian(g, &lagrangian_gradient, &x);
 
     SparseDerivatives {
         jacobian,
@@ -67,6 +53,57 @@ pub fn differentiate(f: &mut Function) -> SparseDerivatives {
         hessian,
         hessian_nodes,
     }
+}
+
+/// The lower triangle of `d gradient / d x`, a symmetric matrix: one forward sweep per
+/// input. Sweeping `x_k` yields `d gradient_j / d x_k` for the inputs `j` not swept yet,
+/// and skips nodes that only swept inputs' entries need, so the order of the sweeps
+/// matters (a serial chain is 1.5x cheaper one way round than the other): of the natural
+/// and the reversed order, the one that touches fewer nodes is used (counted first).
+fn hessian(g: &mut Graph, gradient: &[NodeId], x: &[NodeId]) -> (SparsityPattern, Vec<NodeId>) {
+    let natural: Vec<usize> = (0..x.len()).collect();
+    let reversed: Vec<usize> = (0..x.len()).rev().collect();
+    let cost = |order: &[usize]| {
+        let targets: Vec<NodeId> = order.iter().map(|&j| gradient[j]).collect();
+        let mut sweep = ForwardSweep::new(g, &targets);
+        order
+            .iter()
+            .enumerate()
+            .map(|(t, &k)| sweep.influence_from(x[k], t))
+            .sum::<usize>()
+    };
+    let order = if cost(&reversed) < cost(&natural) {
+        reversed
+    } else {
+        natural
+    };
+    hessian_in_order(g, gradient, x, &order)
+}
+
+fn hessian_in_order(
+    g: &mut Graph,
+    gradient: &[NodeId],
+    x: &[NodeId],
+    order: &[usize],
+) -> (SparsityPattern, Vec<NodeId>) {
+    let targets: Vec<NodeId> = order.iter().map(|&j| gradient[j]).collect();
+    let mut forward = ForwardSweep::new(g, &targets);
+    let mut entries = Vec::new();
+    for (t, &k) in order.iter().enumerate() {
+        let column = forward.directional(g, x[k], t);
+        for (offset, node) in column.into_iter().enumerate() {
+            if g.constant_value(node) != Some(0.0) {
+                let j = order[t + offset];
+                entries.push((j.max(k) as u32, j.min(k) as u32, node));
+            }
+        }
+    }
+    entries.sort_unstable_by_key(|&(r, c, _)| (r, c));
+    let nodes = entries.iter().map(|&(_, _, node)| node).collect();
+    let n = x.len();
+    let pattern =
+        SparsityPattern::from_entries(n, n, entries.iter().map(|&(r, c, _)| (r, c)).collect());
+    (pattern, nodes)
 }
 
 /// The Jacobian of `outputs` with respect to `x`: one reverse sweep per output, or one
@@ -181,6 +218,21 @@ mod tests {
         let (rp, rn) = jacobian_by(&mut g, &outputs, &x, Direction::Reverse);
         let (fp, fn_) = jacobian_by(&mut g, &outputs, &x, Direction::Forward);
         assert_eq!(rp, fp);
+        // The two Hessian sweep orders agree too (on the gradient of output 1).
+        let one = g.one();
+        let grad = ReverseSweep::default().gradient(&mut g, &[(outputs[1], one)], &x);
+        let (hp, hn) = hessian_in_order(&mut g, &grad, &x, &[0, 1, 2, 3]);
+        let (hq, hm) = hessian_in_order(&mut g, &grad, &x, &[3, 2, 1, 0]);
+        assert_eq!(hp, hq);
+        assert_eq!(
+            hp.entries().collect::<Vec<_>>(),
+            [(0, 0), (1, 1), (2, 1), (2, 2)]
+        );
+        let hv = g.eval_all(&[0.3, -0.4, 0.8, 1.1]);
+        for (a, b) in hn.iter().zip(&hm) {
+            let (a, b) = (hv[a.index()], hv[b.index()]);
+            assert!((a - b).abs() <= 1e-14 * (1.0 + a.abs()), "{a} vs {b}");
+        }
         // Row i depends on x0, x_i and x_{i+1}; the constant row on nothing.
         assert_eq!(rp.nnz(), 2 + 3 + 3);
         let values = g.eval_all(&[0.3, -0.4, 0.8, 1.1]);

@@ -223,12 +223,18 @@ impl ForwardSweep {
     /// How many nodes of the cone depend on `seed`: the cost of one sweep from it,
     /// counted without building nodes.
     pub fn influence(&mut self, seed: NodeId) -> usize {
+        self.influence_from(seed, 0)
+    }
+
+    /// [`ForwardSweep::influence`] of a sweep that reads only `targets[from..]`.
+    pub fn influence_from(&mut self, seed: NodeId, from: usize) -> usize {
+        let from = from as u32;
         let mut stack = vec![seed.0];
         while let Some(i) = stack.pop() {
             let (start, end) = (self.user_start[i as usize], self.user_start[i as usize + 1]);
             for k in start..end {
                 let user = self.users[k as usize];
-                if !self.queued[user as usize] {
+                if !self.queued[user as usize] && self.last_target[user as usize] >= from {
                     self.queued[user as usize] = true;
                     self.touched.push(user);
                     stack.push(user);
