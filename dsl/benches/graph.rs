@@ -2,11 +2,14 @@
 //! function (a serial chain: rotations, positions, velocities forward, forces and joint
 //! torques backward), traced through the generic `Scalar` interface.
 //!
-//! Prints, for a graph of about 10,000 nodes: build / differentiate / compile times,
-//! nanoseconds per evaluation and per node for the value, Jacobian and Hessian tapes, and
-//! baselines in the same run: interpreting the graph node by node, and numeric reverse
-//! mode. Then the build + compile time of a ~100,000-node graph, and batch evaluation at
-//! 40 points with rayon. Run: `cargo bench -p brace-dsl --bench graph`.
+//! Prints, for a function graph of about 10,000 nodes (64 links, 192 inputs, 70 outputs):
+//! build / differentiate / compile times, nanoseconds per evaluation, per instruction and
+//! per function node for the value, Jacobian and Hessian tapes, and baselines in the same
+//! run: interpreting the graph node by node, and numeric reverse mode. Then batch
+//! evaluation at 40 points (scalar, 4 lanes per instruction, rayon) and the build +
+//! compile time of a ~100,000-node graph. Timings are the fastest of 15 batches, the least
+//! disturbed on a shared machine. Run: `cargo bench -p brace-dsl --bench graph`
+//! (`BRACE_BENCH_DIFFERENTIATE_ONLY=1` stops after differentiation, for profiling).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -145,7 +148,7 @@ fn ns(d: Duration) -> f64 {
 }
 
 fn main() {
-    let links = 40;
+    let links = 64;
     let t = Instant::now();
     let f = build(links);
     let t_build = t.elapsed();
