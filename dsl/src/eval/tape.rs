@@ -143,6 +143,8 @@ pub enum CompileError {
     /// An argument node is not an input node of the graph, or appears twice.
     BadArgument(NodeId),
     NodeOutOfRange(NodeId),
+    /// More than 2^24 outputs or live values: beyond what an instruction can address.
+    TooLarge,
 }
 
 impl fmt::Display for CompileError {
@@ -159,6 +161,9 @@ impl fmt::Display for CompileError {
                 write!(f, "argument node #{} is not a distinct input node", n.0)
             }
             CompileError::NodeOutOfRange(n) => write!(f, "node #{} is not in the graph", n.0),
+            CompileError::TooLarge => {
+                write!(f, "tape needs more than 2^24 outputs or live values")
+            }
         }
     }
 }
@@ -205,6 +210,9 @@ impl Tape {
                 return Err(CompileError::MissingArgument(NodeId(i as u32)));
             }
         }
+        if outputs.len() > MAX_INDEX as usize {
+            return Err(CompileError::TooLarge);
+        }
         let plan = plan_instructions(graph, &needed, outputs);
 
         // Liveness: the last instruction (by node id) that reads each node.
@@ -241,10 +249,14 @@ impl Tape {
                     free.push(slot_of[r.index()]);
                 }
             }
-            let out = free.pop().unwrap_or_else(|| {
-                work_len += 1;
-                work_len - 1
-            });
+            let out = match free.pop() {
+                Some(slot) => slot,
+                None if work_len < MAX_INDEX => {
+                    work_len += 1;
+                    work_len - 1
+                }
+                None => return Err(CompileError::TooLarge),
+            };
             slot_of[i] = out;
             let (a, b, c) = match step.code {
                 Code::Const => {
