@@ -69,6 +69,19 @@ impl SparsityPattern {
         None
     }
 
+    /// Compressed-row offsets: the entries of row `r` are `row_offsets[r]..row_offsets[r + 1]`
+    /// (length `nrows + 1`).
+    pub fn row_offsets(&self) -> Vec<usize> {
+        let mut offsets = vec![0; self.nrows + 1];
+        for &r in &self.rows {
+            offsets[r as usize + 1] += 1;
+        }
+        for r in 0..self.nrows {
+            offsets[r + 1] += offsets[r];
+        }
+        offsets
+    }
+
     /// The dense matrix (rows of columns) with `values` at the pattern's entries.
     pub fn to_dense(&self, values: &[f64]) -> Vec<Vec<f64>> {
         assert_eq!(values.len(), self.nnz(), "one value per pattern entry");
@@ -77,5 +90,24 @@ impl SparsityPattern {
             dense[r][c] = v;
         }
         dense
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_are_sorted_deduplicated_and_indexed() {
+        let p = SparsityPattern::from_entries(3, 3, vec![(2, 0), (0, 1), (2, 0), (0, 0), (2, 2)]);
+        assert_eq!(
+            p.entries().collect::<Vec<_>>(),
+            [(0, 0), (0, 1), (2, 0), (2, 2)]
+        );
+        assert_eq!(p.row_offsets(), [0, 2, 2, 4]);
+        assert_eq!(p.position(2, 0), Some(2));
+        assert_eq!(p.position(1, 1), None);
+        let dense = p.to_dense(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(dense, [[1.0, 2.0, 0.0], [0.0, 0.0, 0.0], [3.0, 0.0, 4.0]]);
     }
 }

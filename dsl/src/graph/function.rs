@@ -210,6 +210,9 @@ impl Function {
     }
 
     /// Graph input values (indexed by `Input(i)`) for the argument vector `x`.
+    ///
+    /// # Panics
+    /// If `x` does not have [`Function::n_inputs`] values (a programmer error).
     pub fn graph_inputs(&self, x: &[f64]) -> Vec<f64> {
         assert_eq!(
             x.len(),
