@@ -2,11 +2,14 @@
 //! function (a serial chain: rotations, positions, velocities forward, forces and joint
 //! torques backward), traced through the generic `Scalar` interface.
 //!
-//! Prints, for a graph of about 10,000 nodes: build / differentiate / compile times,
-//! nanoseconds per evaluation and per node for the value, Jacobian and Hessian tapes, and
-//! baselines in the same run: interpreting the graph node by node, and numeric reverse
-//! mode. Then the build + compile time of a ~100,000-node graph, and batch evaluation at
-//! 40 points with rayon. Run: `cargo bench -p brace-dsl --bench graph`.
+//! Prints, for a function graph of about 10,000 nodes (64 links, 192 inputs, 70 outputs):
+//! build / differentiate / compile times, nanoseconds per evaluation, per instruction and
+//! per function node for the value, Jacobian and Hessian tapes, and baselines in the same
+//! run: interpreting the graph node by node, and numeric reverse mode. Then batch
+//! evaluation at 40 points (scalar, 4 lanes per instruction, rayon) and the build +
+//! compile time of a ~100,000-node graph. Timings are the fastest of 15 batches, the least
+//! disturbed on a shared machine. Run: `cargo bench -p brace-dsl --bench graph`
+//! (`BRACE_BENCH_DIFFERENTIATE_ONLY=1` stops after differentiation, for profiling).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -120,14 +123,15 @@ fn build(links: usize) -> Function {
     .expect("synthetic chain is well formed")
 }
 
-/// Median time of one call, over batches of calls lasting at least ~20 ms each.
+/// Time of one call: the fastest of 15 batches of calls lasting ~20 ms each (the minimum
+/// is the least disturbed by other processes on a shared machine).
 fn time_per_call(mut f: impl FnMut()) -> Duration {
     let start = Instant::now();
     f();
     let once = start.elapsed().max(Duration::from_nanos(20));
     let per_batch =
         (Duration::from_millis(20).as_nanos() / once.as_nanos()).clamp(1, 1_000_000) as u32;
-    let mut samples: Vec<Duration> = (0..9)
+    let samples: Vec<Duration> = (0..15)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..per_batch {
@@ -136,8 +140,7 @@ fn time_per_call(mut f: impl FnMut()) -> Duration {
             t.elapsed() / per_batch
         })
         .collect();
-    samples.sort();
-    samples[samples.len() / 2]
+    samples.into_iter().min().expect("at least one sample")
 }
 
 fn ns(d: Duration) -> f64 {
@@ -145,7 +148,7 @@ fn ns(d: Duration) -> f64 {
 }
 
 fn main() {
-    let links = 40;
+    let links = 64;
     let t = Instant::now();
     let f = build(links);
     let t_build = t.elapsed();
@@ -156,14 +159,32 @@ fn main() {
     let mut g = f.clone();
     let d = differentiate(&mut g);
     let t_diff = t.elapsed();
+    if std::env::var_os("BRACE_BENCH_DIFFERENTIATE_ONLY").is_some() {
+        // For profiling the symbolic differentiation alone.
+        println!(
+            "differentiate: {:.1} ms, {} nodes",
+            t_diff.as_secs_f64() * 1e3,
+            g.graph().len()
+        );
+        return;
+    }
+    let t = Instant::now();
+    let x_nodes = g.input_nodes();
+    let jac_tape = Tape::compile(g.graph(), &x_nodes, &d.jacobian_nodes).expect("compiles");
+    let t_compile_jac = t.elapsed();
     let t = Instant::now();
     let c = CompiledFunction::new(f.clone()).expect("compiles");
     let t_all = t.elapsed();
-    let total_nodes = c.function().graph().len();
+    let total_nodes = g.graph().len();
 
     println!("synthetic chain, {links} links: {n} inputs, {m} outputs");
     println!("  function graph nodes          {function_nodes:>9}");
     println!("  graph nodes with derivatives  {total_nodes:>9}");
+    let mut roots: Vec<_> = g.outputs().to_vec();
+    roots.extend(&d.jacobian_nodes);
+    roots.extend(&d.hessian_nodes);
+    let used = g.graph().cone(&roots).iter().filter(|&&u| u).count();
+    println!("  ... of which used by tapes    {used:>9}");
     println!(
         "  jacobian nnz {} of {} ; hessian (lower) nnz {} of {}",
         d.jacobian.nnz(),
@@ -178,6 +199,11 @@ fn main() {
     println!(
         "  differentiate (J and H)       {:>9.2} ms",
         t_diff.as_secs_f64() * 1e3
+    );
+    println!(
+        "  compile jacobian tape         {:>9.2} ms ({} instr)",
+        t_compile_jac.as_secs_f64() * 1e3,
+        jac_tape.len()
     );
     println!(
         "  differentiate + compile all   {:>9.2} ms",
@@ -226,6 +252,18 @@ fn main() {
         t_hess,
         function_nodes,
     );
+    let mut all = vec![0.0; c.all_tape().n_outputs()];
+    let t_every = time_per_call(|| c.all_tape().eval(black_box(&x_lambda), &mut all, &mut work));
+    report(
+        "all (f, J, H) in one",
+        c.all_tape(),
+        t_every,
+        function_nodes,
+    );
+    println!(
+        "  one shared tape vs value+jacobian and hessian tapes: x{:.2}",
+        (ns(t_both) + ns(t_hess)) / ns(t_every)
+    );
 
     println!("baselines:");
     let inputs = f.graph_inputs(&x);
@@ -240,7 +278,7 @@ fn main() {
         ns(t_interp) / function_nodes as f64,
         ns(t_interp) / ns(t_value)
     );
-    let full = c.function().graph();
+    let full = g.graph();
     let full_inputs = {
         let mut v = vec![0.0; full.n_inputs()];
         v[..inputs.len()].copy_from_slice(&inputs);
@@ -277,6 +315,21 @@ fn main() {
             jt.eval(xk, &mut batch_out[offsets[k]..offsets[k] + nnz], &mut work);
         }
     });
+    let mut lanes_work = vec![[0.0; 4]; jt.work_len()];
+    let t_lanes = time_per_call(|| {
+        for (g4, group) in batch_out.chunks_mut(4 * nnz).enumerate() {
+            let xs: [&[f64]; 4] =
+                std::array::from_fn(|l| &batch_inputs[(4 * g4 + l) * n..(4 * g4 + l + 1) * n]);
+            let mut blocks = group.chunks_mut(nnz);
+            let outs: [&mut [f64]; 4] = std::array::from_fn(|_| blocks.next().unwrap());
+            jt.eval_lanes(xs, outs, &mut lanes_work);
+        }
+    });
+    println!(
+        "batch jacobian at {points} points, one thread: 4 lanes per instruction {:.1} us vs scalar x{:.2}",
+        ns(t_lanes) / 1e3,
+        ns(t_seq) / ns(t_lanes)
+    );
     let t_par = time_per_call(|| {
         jt.eval_points(&batch_inputs, &mut batch_out, &offsets)
             .unwrap()
@@ -291,7 +344,7 @@ fn main() {
 
     // Scaling: a ~100,000-node function graph, build + value tape compile (the issue's
     // target is 1 s), then full differentiation and compilation.
-    let big_links = 400;
+    let big_links = 650;
     let t = Instant::now();
     let big = build(big_links);
     let t_big_build = t.elapsed();

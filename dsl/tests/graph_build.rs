@@ -94,6 +94,29 @@ fn cheap_simplifications() {
     assert_eq!(g.pow(x, two), sq);
     let root = g.sqrt(x);
     assert_eq!(g.powc(x, 0.5), root);
+    // Signs move outward and constant factors gather.
+    let xy = g.mul(x, y);
+    let neg_xy = g.neg(xy);
+    assert_eq!(g.mul(nx, y), neg_xy);
+    assert_eq!(g.mul(nx, ny), xy);
+    let x_over_y = g.div(x, y);
+    let neg_x_over_y = g.neg(x_over_y);
+    assert_eq!(g.div(x, ny), neg_x_over_y);
+    let three = g.constant(3.0);
+    let three_x = g.mul(three, x);
+    let six_x = g.mul(two, three_x);
+    let six = g.constant(6.0);
+    assert_eq!(six_x, g.mul(six, x));
+    let minus_three = g.constant(-3.0);
+    let neg_three_x = g.neg(three_x);
+    assert_eq!(g.mul(minus_three, x), neg_three_x);
+    let cube = g.powi(x, 3);
+    let neg_cube = g.neg(cube);
+    assert_eq!(g.powi(nx, 3), neg_cube);
+    assert_eq!(g.powi(nx, 2), sq);
+    let x_plus_y = g.add(x, y);
+    let neg_sum = g.neg(x_plus_y);
+    assert_eq!(g.sub(nx, y), neg_sum);
     // |(-x)| = |x|, ||x|| = |x|.
     let ax = g.abs(x);
     assert_eq!(g.abs(nx), ax);
@@ -276,4 +299,221 @@ fn batch_layout_errors_are_reported() {
     tape.eval_points(&[1.0, 2.0, 3.0, 4.0], &mut out, &[0, 2])
         .unwrap();
     assert_eq!(out, vec![3.0, 0.0, 7.0]);
+}
+
+#[test]
+fn undeclared_input_error_names_the_output() {
+    let (mut g, x, y) = two_inputs();
+    let sx = g.sin(x);
+    let sy = g.sin(y);
+    let only_x = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![x],
+    }];
+    let err = Function::from_graph("f", g, only_x, vec![sx, sy]).unwrap_err();
+    assert_eq!(
+        err,
+        brace_dsl::graph::FunctionError::UndeclaredInput { output: 1, node: y }
+    );
+    assert!(err.to_string().contains("output 1"));
+}
+
+#[test]
+fn node_matrix_product_and_transpose() {
+    use brace_dsl::graph::NodeMatrix;
+    let mut g = Graph::new();
+    let a: Vec<NodeId> = (0..6).map(|_| g.input()).collect();
+    // A is 2x3 column-major: [[a0 a2 a4], [a1 a3 a5]].
+    let m = NodeMatrix {
+        rows: 2,
+        cols: 3,
+        ids: a.clone(),
+    };
+    let v = NodeMatrix::vector(vec![g.one(), g.zero(), g.constant(2.0)]);
+    let p = m.matmul(&mut g, &v);
+    assert_eq!((p.rows, p.cols), (2, 1));
+    let values = g.eval_all(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    assert_eq!(values[p.get(0, 0).index()], 1.0 + 2.0 * 5.0);
+    assert_eq!(values[p.get(1, 0).index()], 2.0 + 2.0 * 6.0);
+    let t = m.transpose();
+    assert_eq!((t.rows, t.cols), (3, 2));
+    assert_eq!(t.get(2, 1), m.get(1, 2));
+    // Structural zeros are skipped: the middle column contributes no node.
+    let n_before = g.len();
+    let _ = m.matmul(&mut g, &v);
+    assert_eq!(g.len(), n_before, "the same product is hash-consed");
+}
+
+#[test]
+fn jacobian_by_forward_and_reverse_sweeps_agree_with_numeric_modes() {
+    use brace_dsl::ad::numeric;
+    // More outputs than inputs (forward sweeps) and fewer (reverse sweeps).
+    for (n, m) in [(2usize, 5usize), (5, 2)] {
+        let mut g = Graph::new();
+        let x: Vec<NodeId> = (0..n).map(|_| g.input()).collect();
+        let outputs: Vec<NodeId> = (0..m)
+            .map(|i| {
+                let a = x[i % n];
+                let b = x[(i + 1) % n];
+                let s = g.sin(a);
+                let p = g.mul(s, b);
+                let e = g.exp(p);
+                g.add(e, a)
+            })
+            .collect();
+        let f = Function::from_graph(
+            "f",
+            g,
+            vec![InputVector {
+                name: "x".into(),
+                nodes: x,
+            }],
+            outputs,
+        )
+        .unwrap();
+        let point: Vec<f64> = (0..n).map(|i| 0.3 + 0.2 * i as f64).collect();
+        let reference = numeric::jacobian_reverse(&f, &point);
+        let forward = numeric::jacobian_forward(&f, &point);
+        for (rf, rr) in forward.iter().flatten().zip(reference.iter().flatten()) {
+            assert!((rf - rr).abs() <= 1e-14 * (1.0 + rr.abs()));
+        }
+        let c = CompiledFunction::new(f).unwrap();
+        let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
+        let mut work = vec![0.0; c.work_len()];
+        c.jacobian(&point, &mut jac, &mut work);
+        let dense = c.jacobian_pattern().to_dense(&jac);
+        for i in 0..m {
+            for j in 0..n {
+                let (a, b) = (dense[i][j], reference[i][j]);
+                assert!(
+                    (a - b).abs() <= 1e-14 * (1.0 + b.abs()),
+                    "({n},{m}) J[{i}][{j}] {a} vs {b}"
+                );
+                // Structure: output i depends on x[i % n] and x[(i+1) % n] only.
+                let depends = j == i % n || j == (i + 1) % n;
+                assert_eq!(c.jacobian_pattern().position(i, j).is_some(), depends);
+            }
+        }
+    }
+}
+
+#[test]
+fn batch_of_a_tape_without_inputs_fills_every_block() {
+    let mut g = Graph::new();
+    let c = g.constant(2.5);
+    let tape = Tape::compile(&g, &[], &[c]).unwrap();
+    let mut out = vec![0.0; 3];
+    tape.eval_points(&[], &mut out, &[0, 1, 2]).unwrap();
+    assert_eq!(out, vec![2.5; 3]);
+}
+
+#[test]
+fn batch_with_gather_matches_contiguous_batch() {
+    let (mut g, x, y) = two_inputs();
+    let p = g.mul(x, y);
+    let s = g.sin(x);
+    let tape = Tape::compile(&g, &[x, y], &[p, s]).unwrap();
+    // Point k uses variables (k, k+1) of a shared vector, as mesh points do.
+    let vars: Vec<f64> = (0..6).map(|i| 0.5 + i as f64).collect();
+    let contiguous: Vec<f64> = (0..5).flat_map(|k| [vars[k], vars[k + 1]]).collect();
+    let offsets: Vec<usize> = (0..5).map(|k| 3 * k).collect();
+    let mut a = vec![0.0; 15];
+    let mut b = vec![0.0; 15];
+    tape.eval_points(&contiguous, &mut a, &offsets).unwrap();
+    tape.eval_points_with(
+        |k, buf| buf.copy_from_slice(&vars[k..k + 2]),
+        &mut b,
+        &offsets,
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a[3], vars[1] * vars[2]);
+    assert_eq!(a[4], vars[1].sin());
+}
+
+#[test]
+fn degenerate_functions_compile_and_evaluate() {
+    // No outputs, constant outputs, no inputs: nothing panics, patterns are empty.
+    let (mut g, x, y) = two_inputs();
+    let c = g.constant(4.0);
+    let args = vec![InputVector {
+        name: "x".into(),
+        nodes: vec![x, y],
+    }];
+    for outputs in [vec![], vec![c], vec![c, x]] {
+        let f = Function::from_graph("f", g.clone(), args.clone(), outputs.clone()).unwrap();
+        let compiled = CompiledFunction::new(f).unwrap();
+        let mut work = vec![0.0; compiled.work_len()];
+        let mut out = vec![0.0; outputs.len()];
+        compiled.value(&[1.0, 2.0], &mut out, &mut work);
+        let expected: Vec<f64> = outputs
+            .iter()
+            .map(|&o| if o == c { 4.0 } else { 1.0 })
+            .collect();
+        assert_eq!(out, expected);
+        let nnz = compiled.jacobian_pattern().nnz();
+        assert_eq!(nnz, usize::from(outputs.contains(&x)));
+        assert_eq!(compiled.hessian_pattern().nnz(), 0);
+    }
+    let mut g0 = Graph::new();
+    let k = g0.constant(-2.0);
+    let s = g0.abs(k);
+    let f = Function::from_graph("constant", g0, vec![], vec![s]).unwrap();
+    let compiled = CompiledFunction::new(f).unwrap();
+    let mut work = vec![0.0; compiled.work_len()];
+    let mut out = [0.0];
+    compiled.value(&[], &mut out, &mut work);
+    assert_eq!(out, [2.0]);
+}
+
+#[test]
+fn lane_evaluation_matches_scalar_evaluation_bit_for_bit() {
+    let (mut g, x, y) = two_inputs();
+    let mut outs = Vec::new();
+    let s = g.sin(x);
+    let p = g.mul(s, y);
+    let q = g.add(p, x);
+    outs.push(q);
+    let half = g.constant(0.5);
+    outs.push(g.powc(y, 1.5));
+    outs.push(g.pow(x, y));
+    outs.push(g.powi(q, -3));
+    let e = g.exp(p);
+    outs.push(g.sub(e, p));
+    outs.push(g.div(half, q));
+    outs.push(g.log(x));
+    outs.push(g.sqrt(y));
+    let t = g.tan(p);
+    outs.push(g.abs(t));
+    outs.push(g.cos(q));
+    let pq = g.mul(p, q);
+    outs.push(g.sub(x, pq));
+    let tape = Tape::compile(&g, &[x, y], &outs).unwrap();
+    let points = [[0.3, 1.2], [-0.7, 0.4], [2.0, 3.0], [-1.0, 0.5]];
+    let mut lanes_out = vec![vec![0.0; outs.len()]; 4];
+    let mut work = vec![[0.0; 4]; tape.work_len()];
+    let [o0, o1, o2, o3] = &mut lanes_out[..] else {
+        unreachable!()
+    };
+    tape.eval_lanes(
+        [
+            &points[0][..],
+            &points[1][..],
+            &points[2][..],
+            &points[3][..],
+        ],
+        [&mut o0[..], &mut o1[..], &mut o2[..], &mut o3[..]],
+        &mut work,
+    );
+    for (l, point) in points.iter().enumerate() {
+        let scalar = tape.eval_to_vec(point);
+        for (a, b) in lanes_out[l].iter().zip(&scalar) {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "lane {l}: {a} vs {b}"
+            );
+        }
+    }
+    // log(-0.7) and (-0.7)^0.4 are NaN in lane 1, as in scalar evaluation.
+    assert!(lanes_out[1][6].is_nan());
 }

@@ -51,7 +51,8 @@ impl Tape {
     /// Evaluates the tape at `output_offsets.len()` points: point `k` reads
     /// `inputs[k * n_inputs..(k + 1) * n_inputs]` and writes its `n_outputs` values to
     /// `outputs[output_offsets[k]..]`. Offsets must be increasing and non-overlapping;
-    /// values of `outputs` outside the blocks are left untouched. Work buffers are
+    /// values of `outputs` outside the blocks are left untouched. Points are evaluated
+    /// four at a time ([`Tape::eval_lanes`]) and in parallel (rayon); work buffers are
     /// allocated once per rayon task, not per point.
     pub fn eval_points(
         &self,
@@ -59,7 +60,7 @@ impl Tape {
         outputs: &mut [f64],
         output_offsets: &[usize],
     ) -> Result<(), BatchError> {
-        let (n_in, n_out) = (self.n_inputs(), self.n_outputs());
+        let n_in = self.n_inputs();
         let points = output_offsets.len();
         if inputs.len() != points * n_in {
             return Err(BatchError::InputLength {
@@ -67,34 +68,83 @@ impl Tape {
                 got: inputs.len(),
             });
         }
-        let mut blocks: Vec<&mut [f64]> = Vec::with_capacity(points);
-        let mut rest = outputs;
-        let mut consumed = 0;
-        for (k, &offset) in output_offsets.iter().enumerate() {
-            if offset < consumed {
-                return Err(BatchError::OverlappingOutputs { point: k });
-            }
-            let needed = offset + n_out;
-            if needed > consumed + rest.len() {
-                return Err(BatchError::OutputTooShort {
-                    needed,
-                    got: consumed + rest.len(),
-                });
-            }
-            let (_, tail) = std::mem::take(&mut rest).split_at_mut(offset - consumed);
-            let (block, tail) = tail.split_at_mut(n_out);
-            blocks.push(block);
-            rest = tail;
-            consumed = needed;
-        }
-        let input_rows = inputs.chunks(n_in.max(1));
-        blocks
-            .into_par_iter()
-            .zip(input_rows.collect::<Vec<_>>())
-            .for_each_init(
-                || vec![0.0; self.work_len()],
-                |work, (block, x)| self.eval(x, block, work),
-            );
+        self.eval_points_with(
+            |k, x| x.copy_from_slice(&inputs[k * n_in..(k + 1) * n_in]),
+            outputs,
+            output_offsets,
+        )
+    }
+
+    /// Like [`Tape::eval_points`], but point `k`'s inputs are written by
+    /// `gather(k, buffer)` into a per-task buffer of `n_inputs` values (e.g. copied from
+    /// the slices of an NLP's variable vector that mesh point `k` uses), so no batch input
+    /// array is needed.
+    pub fn eval_points_with(
+        &self,
+        gather: impl Fn(usize, &mut [f64]) + Sync,
+        outputs: &mut [f64],
+        output_offsets: &[usize],
+    ) -> Result<(), BatchError> {
+        let mut blocks = split_blocks(outputs, output_offsets, self.n_outputs())?;
+        let n_in = self.n_inputs();
+        // Points go in groups of `LANES` through the lane evaluator; a last partial group
+        // point by point.
+        blocks.par_chunks_mut(LANES).enumerate().for_each_init(
+            || {
+                let lanes_work = vec![[0.0; LANES]; self.work_len()];
+                (
+                    vec![0.0; LANES * n_in],
+                    lanes_work,
+                    vec![0.0; self.work_len()],
+                )
+            },
+            |(x, lanes_work, work), (group, chunk)| {
+                let first = group * LANES;
+                for (l, xl) in x.chunks_mut(n_in.max(1)).take(chunk.len()).enumerate() {
+                    gather(first + l, &mut xl[..n_in]);
+                }
+                if let [b0, b1, b2, b3] = chunk {
+                    let xs: [&[f64]; LANES] = std::array::from_fn(|l| &x[l * n_in..(l + 1) * n_in]);
+                    self.eval_lanes(xs, [&mut **b0, &mut **b1, &mut **b2, &mut **b3], lanes_work);
+                } else {
+                    for (l, block) in chunk.iter_mut().enumerate() {
+                        self.eval(&x[l * n_in..(l + 1) * n_in], block, work);
+                    }
+                }
+            },
+        );
         Ok(())
     }
+}
+
+/// Points evaluated together by [`Tape::eval_lanes`] in batch evaluation.
+const LANES: usize = 4;
+
+/// Splits `outputs` into disjoint blocks of `n_out` values at increasing `offsets`.
+fn split_blocks<'a>(
+    outputs: &'a mut [f64],
+    offsets: &[usize],
+    n_out: usize,
+) -> Result<Vec<&'a mut [f64]>, BatchError> {
+    let mut blocks: Vec<&mut [f64]> = Vec::with_capacity(offsets.len());
+    let mut rest = outputs;
+    let mut consumed = 0;
+    for (k, &offset) in offsets.iter().enumerate() {
+        if offset < consumed {
+            return Err(BatchError::OverlappingOutputs { point: k });
+        }
+        let needed = offset + n_out;
+        if needed > consumed + rest.len() {
+            return Err(BatchError::OutputTooShort {
+                needed,
+                got: consumed + rest.len(),
+            });
+        }
+        let (_, tail) = std::mem::take(&mut rest).split_at_mut(offset - consumed);
+        let (block, tail) = tail.split_at_mut(n_out);
+        blocks.push(block);
+        rest = tail;
+        consumed = needed;
+    }
+    Ok(blocks)
 }

@@ -6,9 +6,17 @@
 //!   operations store their arguments sorted by id);
 //! - no operation node has only constant arguments (it is folded to a constant), so every
 //!   non-constant node depends on at least one input.
+//!
+//! Simplifications are the algebraic identities `x*0 = 0`, `0/x = 0`, `x-x = 0`, `x*1 = x`,
+//! `x+0 = x`, `x/1 = x`, `--x = x`, `x*x = x^2`, `(-a) b = -(a b)`, `c1 (c2 x) = (c1 c2) x`,
+//! `x + (-y) = x - y`, ... As in other symbolic tools they hold for finite `x` only: a
+//! structural zero stays zero even where `x` would evaluate to NaN or Inf (which is what
+//! makes sparsity patterns structural). Constant folding itself follows IEEE arithmetic
+//! (`log(-1)` folds to a NaN constant, reported at evaluation).
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::Hasher;
+
+use super::intern::NodeTable;
 
 use super::op::{Arity, Op};
 
@@ -68,8 +76,6 @@ impl Hasher for NodeHasher {
     }
 }
 
-type NodeMap = HashMap<Node, NodeId, BuildHasherDefault<NodeHasher>>;
-
 /// Default smoothing of [`Graph::smooth_norm`]: `sqrt(x'x + eps^2)` over-estimates `|x|` by
 /// at most `eps` (so a robust constraint `a + rho |c| <= b` stays conservative) and has
 /// curvature at most `1/eps` at `x = 0`. 1e-6 (in the units of `x`, newtons for the SUF
@@ -81,7 +87,7 @@ pub const SMOOTH_NORM_EPS: f64 = 1e-6;
 #[derive(Clone, Debug)]
 pub struct Graph {
     nodes: Vec<Node>,
-    lookup: NodeMap,
+    lookup: NodeTable,
     n_inputs: u32,
 }
 
@@ -96,7 +102,7 @@ impl Graph {
     pub fn new() -> Graph {
         let mut g = Graph {
             nodes: Vec::new(),
-            lookup: NodeMap::default(),
+            lookup: NodeTable::default(),
             n_inputs: 0,
         };
         g.constant(0.0);
@@ -141,22 +147,19 @@ impl Graph {
         }
     }
 
+    /// `Some(x)` when node `id` is `-x`.
+    fn negated(&self, id: NodeId) -> Option<NodeId> {
+        let node = self.nodes[id.index()];
+        (node.op == Op::Neg).then_some(node.a)
+    }
+
     fn is_const(&self, id: NodeId, value: f64) -> bool {
         self.constant_value(id) == Some(value)
     }
 
     /// Inserts `node` unless an identical node exists (hash-consing).
     fn intern(&mut self, node: Node) -> NodeId {
-        if let Some(&id) = self.lookup.get(&node) {
-            return id;
-        }
-        let id = u32::try_from(self.nodes.len())
-            .ok()
-            .filter(|&i| i != u32::MAX)
-            .expect("expression graph exceeds u32::MAX - 1 nodes");
-        self.nodes.push(node);
-        self.lookup.insert(node, NodeId(id));
-        NodeId(id)
+        self.lookup.find_or_insert(&mut self.nodes, node)
     }
 
     /// A constant node. `-0.0` is stored as `0.0` so that both are one node.
@@ -200,6 +203,11 @@ impl Graph {
             (Op::Neg, Op::Sub) => return self.sub(arg.b, arg.a),
             (Op::Abs, Op::Abs | Op::Neg) => return self.abs(arg.a),
             (Op::Sign, Op::Sign) => return a,
+            (Op::PowI(n), Op::Neg) => {
+                // (-x)^n = x^n for even n, -(x^n) for odd n.
+                let p = self.powi(arg.a, n);
+                return if n % 2 == 0 { p } else { self.neg(p) };
+            }
             (Op::PowI(0), _) => return self.one(),
             (Op::PowI(1), _) => return a,
             (Op::PowC(c), _) => {
@@ -255,6 +263,11 @@ impl Graph {
                     let nb = self.nodes[b.index()].a;
                     return self.add(a, nb);
                 }
+                if let Some(inner) = self.negated(a) {
+                    // -a - b = -(a + b)
+                    let sum = self.add(inner, b);
+                    return self.neg(sum);
+                }
             }
             Op::Mul => {
                 if self.is_const(a, 0.0) || self.is_const(b, 0.0) {
@@ -275,6 +288,35 @@ impl Graph {
                 if a == b {
                     return self.powi(a, 2);
                 }
+                // Signs move outward, where sums absorb them: (-a) b = -(a b).
+                if let Some(inner) = self.negated(a) {
+                    let p = self.mul(inner, b);
+                    return self.neg(p);
+                }
+                if let Some(inner) = self.negated(b) {
+                    let p = self.mul(a, inner);
+                    return self.neg(p);
+                }
+                for (c, x) in [(a, b), (b, a)] {
+                    let Some(c) = self.constant_value(c) else {
+                        continue;
+                    };
+                    if c < 0.0 {
+                        let positive = self.constant(-c);
+                        let p = self.mul(positive, x);
+                        return self.neg(p);
+                    }
+                    // Constant factors gather: c1 (c2 x) = (c1 c2) x.
+                    let inner = self.nodes[x.index()];
+                    if inner.op == Op::Mul {
+                        for (c2, y) in [(inner.a, inner.b), (inner.b, inner.a)] {
+                            if let Some(c2) = self.constant_value(c2) {
+                                let product = self.constant(c * c2);
+                                return self.mul(product, y);
+                            }
+                        }
+                    }
+                }
             }
             Op::Div => {
                 if self.is_const(b, 1.0) {
@@ -285,6 +327,14 @@ impl Graph {
                 }
                 if self.is_const(a, 0.0) {
                     return self.zero();
+                }
+                if let Some(inner) = self.negated(a) {
+                    let q = self.div(inner, b);
+                    return self.neg(q);
+                }
+                if let Some(inner) = self.negated(b) {
+                    let q = self.div(a, inner);
+                    return self.neg(q);
                 }
             }
             Op::Pow => {

@@ -100,16 +100,19 @@ impl Function {
                 return Err(FunctionError::NodeOutOfRange(out));
             }
         }
-        for (k, &out) in outputs.iter().enumerate() {
-            let cone = graph.cone(&[out]);
-            for (i, &needed) in cone.iter().enumerate() {
-                if needed && matches!(graph.nodes()[i].op, Op::Input(_)) && !declared[i] {
-                    return Err(FunctionError::UndeclaredInput {
-                        output: k,
-                        node: NodeId(i as u32),
-                    });
-                }
-            }
+        let undeclared = |cone: &[bool]| {
+            (0..cone.len())
+                .find(|&i| cone[i] && matches!(graph.nodes()[i].op, Op::Input(_)) && !declared[i])
+        };
+        // One pass over the cone of all outputs; only on error find the culprit output.
+        if let Some(node) = undeclared(&graph.cone(&outputs)) {
+            let output = (0..outputs.len())
+                .find(|&k| undeclared(&graph.cone(&outputs[k..=k])).is_some())
+                .unwrap_or(0);
+            return Err(FunctionError::UndeclaredInput {
+                output,
+                node: NodeId(node as u32),
+            });
         }
         Ok(Function {
             name: name.into(),
@@ -185,6 +188,18 @@ impl Function {
             .collect()
     }
 
+    /// Where the named input vector starts in the concatenated `x`.
+    pub fn input_offset(&self, name: &str) -> Option<usize> {
+        let mut offset = 0;
+        for v in &self.inputs {
+            if v.name == name {
+                return Some(offset);
+            }
+            offset += v.nodes.len();
+        }
+        None
+    }
+
     /// Length of the concatenated input `x`.
     pub fn n_inputs(&self) -> usize {
         self.inputs.iter().map(|v| v.nodes.len()).sum()
@@ -195,6 +210,9 @@ impl Function {
     }
 
     /// Graph input values (indexed by `Input(i)`) for the argument vector `x`.
+    ///
+    /// # Panics
+    /// If `x` does not have [`Function::n_inputs`] values (a programmer error).
     pub fn graph_inputs(&self, x: &[f64]) -> Vec<f64> {
         assert_eq!(
             x.len(),
