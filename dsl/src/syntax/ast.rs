@@ -1,0 +1,348 @@
+//! The abstract syntax tree. Every node carries the [`Span`] of the text it came from;
+//! nothing here is resolved or evaluated.
+
+pub use crate::diagnostics::Span;
+
+/// A name as written, with its span.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+/// A parsed source file: its top-level items in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct File {
+    pub items: Vec<Item>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Item {
+    Import(Import),
+    Const(ConstDecl),
+    Param(ParamDecl),
+    Fn(FnDecl),
+    Robot(RobotDecl),
+    Problem(Problem),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImportTarget {
+    /// `import std.rotations`: a file of the embedded standard library.
+    Std(Vec<Ident>),
+    /// `import "other.brace"`: relative to the importing file.
+    Path(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Import {
+    pub target: ImportTarget,
+    /// The span of the target (the string or the `std.NAME` path).
+    pub target_span: Span,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstDecl {
+    pub name: Ident,
+    pub value: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamDecl {
+    pub name: Ident,
+    pub ty: TypeExpr,
+    pub value: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FnParam {
+    pub name: Ident,
+    pub ty: TypeExpr,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Let {
+    pub name: Ident,
+    pub value: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FnDecl {
+    pub name: Ident,
+    pub params: Vec<FnParam>,
+    pub ret: TypeExpr,
+    pub lets: Vec<Let>,
+    pub body: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum RobotSource {
+    /// `urdf("path/to.urdf")`: relative to the problem file, or `std:NAME` for a robot of
+    /// the standard library.
+    Path(String),
+    /// `urdf(std.anymal_kinova)`.
+    Std(Vec<Ident>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotDecl {
+    pub name: Ident,
+    pub source: RobotSource,
+    pub source_span: Span,
+    /// `base = fixed | floating_mrp`; `None` means fixed.
+    pub base: Option<Ident>,
+    pub span: Span,
+}
+
+/// `real`, `vec[n]` or `mat[r, c]`, sizes as unevaluated expressions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TypeKind {
+    Real,
+    Vec(Box<Expr>),
+    Mat(Box<Expr>, Box<Expr>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct TypeExpr {
+    pub kind: TypeKind,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub name: Ident,
+    pub items: Vec<ProblemItem>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProblemItem {
+    Horizon(Horizon),
+    Mesh(Expr, Span),
+    Integrator(Ident, Span),
+    Decl(Decl),
+    Let(Let),
+    Dynamics(Vec<Relation>, Span),
+    Objective(Objective),
+    Constraint(ConstraintStmt),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Horizon {
+    /// `horizon 2.5`: a fixed duration.
+    Fixed { duration: Expr, span: Span },
+    /// `horizon free T in [lo, hi] init g`: the final time is a decision variable.
+    Free {
+        name: Ident,
+        bounds: Bounds,
+        init: Option<Expr>,
+        span: Span,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeclKind {
+    State,
+    Control,
+    Var,
+}
+
+impl DeclKind {
+    pub fn word(self) -> &'static str {
+        match self {
+            DeclKind::State => "state",
+            DeclKind::Control => "control",
+            DeclKind::Var => "var",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bounds {
+    pub lo: Expr,
+    pub hi: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decl {
+    pub kind: DeclKind,
+    pub name: Ident,
+    pub ty: TypeExpr,
+    pub bounds: Option<Bounds>,
+    pub init: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObjectiveKind {
+    Minimize(Expr),
+    Maximize(Expr),
+    Feasible,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objective {
+    pub kind: ObjectiveKind,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RelOp {
+    Eq,
+    Le,
+    Ge,
+}
+
+impl RelOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            RelOp::Eq => "==",
+            RelOp::Le => "<=",
+            RelOp::Ge => ">=",
+        }
+    }
+}
+
+/// `a op b` or the chained `a op b op c`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Relation {
+    pub first: Expr,
+    pub rest: Vec<(RelOp, Span, Expr)>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Timing {
+    Start,
+    End,
+    Always,
+    /// `at K`: the mesh point with index K (0 is the start, N the end).
+    Index(Expr),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConstraintStmt {
+    Relation(Relation),
+    Timed {
+        timing: Timing,
+        timing_span: Span,
+        body: Vec<ConstraintStmt>,
+        span: Span,
+    },
+    For {
+        var: Ident,
+        lo: Expr,
+        hi: Expr,
+        body: Vec<ConstraintStmt>,
+        span: Span,
+    },
+    Robust(Robust),
+}
+
+impl ConstraintStmt {
+    pub fn span(&self) -> Span {
+        match self {
+            ConstraintStmt::Relation(r) => r.span,
+            ConstraintStmt::Timed { span, .. } | ConstraintStmt::For { span, .. } => *span,
+            ConstraintStmt::Robust(r) => r.span,
+        }
+    }
+}
+
+/// `robust for f: TYPE in SET(radius) with u += G * f, ... { constraints }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robust {
+    pub var: Ident,
+    pub ty: TypeExpr,
+    pub set: Ident,
+    pub radius: Expr,
+    pub recourse: Vec<Recourse>,
+    pub body: Vec<ConstraintStmt>,
+    pub span: Span,
+}
+
+/// `target += gain_expression` inside a robust block's `with` list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recourse {
+    pub target: Ident,
+    pub delta: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    /// `*`: matrix product, or scaling when one side is a scalar.
+    Mul,
+    /// `/`: division by a scalar.
+    Div,
+    /// `.*` element-wise product.
+    ElemMul,
+    /// `./` element-wise division.
+    ElemDiv,
+    /// `^` power with a scalar exponent (element-wise on a base array).
+    Pow,
+}
+
+impl BinOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinOp::Add => "+",
+            BinOp::Sub => "-",
+            BinOp::Mul => "*",
+            BinOp::Div => "/",
+            BinOp::ElemMul => ".*",
+            BinOp::ElemDiv => "./",
+            BinOp::Pow => "^",
+        }
+    }
+}
+
+/// One argument inside `x[...]`: a single index or a half-open range `a..b`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IndexArg {
+    At(Expr),
+    Range(Expr, Expr, Span),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExprKind {
+    Number(f64),
+    Str(String),
+    /// A name, or a dotted path such as `anymal.nv`.
+    Path(Vec<Ident>),
+    Call {
+        callee: Vec<Ident>,
+        args: Vec<Expr>,
+    },
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Index(Box<Expr>, Vec<IndexArg>),
+    Transpose(Box<Expr>),
+    /// `[a, b, c]` (a vector, vector entries concatenated) or `[a, b; c, d]` (a matrix,
+    /// rows separated by `;`; a trailing `;` makes a one-row matrix).
+    Matrix {
+        rows: Vec<Vec<Expr>>,
+        is_matrix: bool,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+impl Expr {
+    pub fn new(kind: ExprKind, span: Span) -> Expr {
+        Expr { kind, span }
+    }
+}
