@@ -1,9 +1,69 @@
 //! The `brace` command line.
+//!
+//! Each subcommand is a module with an `Args` struct (clap) and a `run` function; adding
+//! one means adding a variant to [`Command`] and a line to [`dispatch`].
+//!
+//! Exit codes: [`SUCCESS`] 0, [`USER_ERROR`] 1 (the program or its data is wrong),
+//! [`USAGE_ERROR`] 2 (bad arguments, missing files), [`FAILURE`] 3 (the work could not be
+//! done, e.g. a solver failed).
 
+mod check;
+
+use std::io::IsTerminal;
 use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub const SUCCESS: u8 = 0;
+pub const USER_ERROR: u8 = 1;
+pub const USAGE_ERROR: u8 = 2;
+pub const FAILURE: u8 = 3;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "brace",
+    version,
+    about = "Robust optimal control: model, check, transcribe and solve"
+)]
+pub struct Cli {
+    /// Colour diagnostics: auto (when stderr is a terminal), always or never.
+    #[arg(long, global = true, default_value = "auto", value_parser = ["auto", "always", "never"])]
+    pub color: String,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Parse and check a problem file; print its size or the diagnostics.
+    Check(check::Args),
+}
+
+/// Whether diagnostics should be coloured.
+pub fn use_color(choice: &str) -> bool {
+    match choice {
+        "always" => true,
+        "never" => false,
+        _ => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+    }
+}
+
+fn dispatch(cli: Cli) -> u8 {
+    let color = use_color(&cli.color);
+    match cli.command {
+        Command::Check(args) => check::run(&args, color),
+    }
+}
 
 /// Entry point of the `brace` binary.
 pub fn main() -> ExitCode {
-    eprintln!("brace: no commands yet");
-    ExitCode::from(2)
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { USAGE_ERROR } else { SUCCESS };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    ExitCode::from(dispatch(cli))
 }

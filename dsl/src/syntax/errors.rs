@@ -93,7 +93,7 @@ fn rule_name(rule: Rule) -> String {
         Rule::ty | Rule::ty_real | Rule::ty_vec | Rule::ty_mat => {
             "a type (`real`, `vec[n]` or `mat[r, c]`)"
         }
-        Rule::relop => "`==`, `<=` or `>=`",
+        Rule::relop => "a comparison (`==`, `<=`, `>=`)",
         Rule::decl_kind => "`state`, `control` or `var`",
         Rule::bounds => "bounds `in [lo, hi]`",
         Rule::init => "`init`",

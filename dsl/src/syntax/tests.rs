@@ -81,7 +81,11 @@ fn syntax_errors_name_expected_tokens() {
     let d = err("const = 3");
     assert_eq!(d.message, "syntax error: expected a name, found `=`");
     let d = err("problem p {\n  always: x = 1\n}");
-    assert!(d.message.contains("`==`, `<=` or `>=`"), "{}", d.message);
+    assert!(
+        d.message.contains("a comparison (`==`, `<=`, `>=`)"),
+        "{}",
+        d.message
+    );
     assert_eq!(
         d.help.as_deref(),
         Some("constraints and equations use `==`")

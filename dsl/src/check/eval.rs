@@ -1,0 +1,108 @@
+//! Evaluation of constant expressions, including calls of user functions with constant
+//! arguments. Used for folding; trajectories are evaluated by later stages.
+
+use super::Checker;
+use super::ir::*;
+use super::ops;
+
+/// Values of the parameters and lets of the function being evaluated.
+#[derive(Debug, Default)]
+pub struct Env {
+    pub params: Vec<Value>,
+    pub lets: Vec<Value>,
+}
+
+/// Calls of user functions may nest this deep while folding (recursion is an error).
+const MAX_CALL_DEPTH: usize = 64;
+
+impl Checker<'_> {
+    /// The value of `e`, if it depends only on constants and `env`. `None` without a
+    /// diagnostic means "not constant" or an error already reported.
+    pub(super) fn eval(&mut self, e: &Expr, env: &Env) -> Option<Value> {
+        Some(match &e.kind {
+            ExprKind::Const(v) => v.clone(),
+            ExprKind::Param(i) => env.params.get(*i)?.clone(),
+            ExprKind::FnLet(i) => env.lets.get(*i)?.clone(),
+            ExprKind::Neg(x) => {
+                let v = self.eval(x, env)?;
+                Value {
+                    shape: v.shape,
+                    data: v.data.iter().map(|x| -x).collect(),
+                }
+            }
+            ExprKind::Binary(op, a, b) => {
+                let a = self.eval(a, env)?;
+                let b = self.eval(b, env)?;
+                ops::binary_value(*op, &a, &b)?
+            }
+            ExprKind::Transpose(x) => ops::transpose_value(&self.eval(x, env)?),
+            ExprKind::Slice { base, rows, cols } => {
+                ops::slice_value(&self.eval(base, env)?, *rows, *cols)
+            }
+            ExprKind::Concat(xs) => {
+                let mut data = Vec::new();
+                for x in xs {
+                    data.extend(self.eval(x, env)?.data);
+                }
+                Value {
+                    shape: e.shape,
+                    data,
+                }
+            }
+            ExprKind::Matrix { entries, .. } => {
+                let mut data = Vec::new();
+                for x in entries {
+                    data.extend(self.eval(x, env)?.data);
+                }
+                Value {
+                    shape: e.shape,
+                    data,
+                }
+            }
+            ExprKind::Unary(f, x) => ops::unary_value(*f, &self.eval(x, env)?),
+            ExprKind::Builtin(b, xs) => {
+                let mut vs = Vec::new();
+                for x in xs {
+                    vs.push(self.eval(x, env)?);
+                }
+                ops::builtin_value(*b, &vs)?
+            }
+            ExprKind::Call(f, xs) => {
+                let mut params = Vec::new();
+                for x in xs {
+                    params.push(self.eval(x, env)?);
+                }
+                self.eval_call(f.0, params)?
+            }
+            _ => return None,
+        })
+    }
+
+    fn eval_call(&mut self, f: usize, params: Vec<Value>) -> Option<Value> {
+        if self.eval_depth >= MAX_CALL_DEPTH {
+            return None;
+        }
+        let function = self.fn_body(f)?;
+        self.eval_depth += 1;
+        let mut env = Env {
+            params,
+            lets: Vec::new(),
+        };
+        let mut result = None;
+        let mut ok = true;
+        for l in &function.lets {
+            match self.eval(l, &env) {
+                Some(v) => env.lets.push(v),
+                None => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            result = self.eval(&function.body, &env);
+        }
+        self.eval_depth -= 1;
+        result
+    }
+}

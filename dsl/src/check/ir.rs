@@ -1,0 +1,582 @@
+//! The checked model: what later stages (expression graph, transcription, robust
+//! counterpart) consume. Names are resolved to ids, every expression carries its shape and
+//! span, constants are folded, loops are unrolled.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use crate::diagnostics::Span;
+use crate::robot::{BaseKind, RobotSummary};
+pub use crate::syntax::ast::{BinOp, RelOp};
+
+/// The shape of a value: `real` is 1 x 1, `vec[n]` is n x 1 (a column), `mat[r, c]` is r x c.
+/// A `vec[1]` and a `mat[1, 1]` are the same as `real`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shape {
+    pub rows: usize,
+    pub cols: usize,
+}
+
+impl Shape {
+    pub const SCALAR: Shape = Shape { rows: 1, cols: 1 };
+
+    pub fn vec(n: usize) -> Shape {
+        Shape { rows: n, cols: 1 }
+    }
+
+    pub fn mat(rows: usize, cols: usize) -> Shape {
+        Shape { rows, cols }
+    }
+
+    pub fn len(self) -> usize {
+        self.rows * self.cols
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn is_scalar(self) -> bool {
+        self.rows == 1 && self.cols == 1
+    }
+
+    /// A column vector (a scalar counts as `vec[1]`).
+    pub fn is_vec(self) -> bool {
+        self.cols == 1
+    }
+
+    pub fn transposed(self) -> Shape {
+        Shape {
+            rows: self.cols,
+            cols: self.rows,
+        }
+    }
+}
+
+impl fmt::Display for Shape {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.rows, self.cols) {
+            (1, 1) => f.write_str("real"),
+            (n, 1) => write!(f, "vec[{n}]"),
+            (r, c) => write!(f, "mat[{r}, {c}]"),
+        }
+    }
+}
+
+/// A constant: a shape and its entries in row-major order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Value {
+    pub shape: Shape,
+    pub data: Vec<f64>,
+}
+
+impl Value {
+    pub fn scalar(x: f64) -> Value {
+        Value {
+            shape: Shape::SCALAR,
+            data: vec![x],
+        }
+    }
+
+    pub fn filled(shape: Shape, x: f64) -> Value {
+        Value {
+            shape,
+            data: vec![x; shape.len()],
+        }
+    }
+
+    pub fn get(&self, r: usize, c: usize) -> f64 {
+        self.data[r * self.shape.cols + c]
+    }
+
+    pub fn as_scalar(&self) -> Option<f64> {
+        self.shape.is_scalar().then(|| self.data[0])
+    }
+
+    /// The same entries with the shape broadcast to `shape` (a scalar fills it).
+    pub fn broadcast(&self, shape: Shape) -> Option<Value> {
+        if self.shape == shape {
+            Some(self.clone())
+        } else if self.shape.is_scalar() {
+            Some(Value::filled(shape, self.data[0]))
+        } else {
+            None
+        }
+    }
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let num = |x: f64| {
+            if x == f64::INFINITY {
+                "inf".to_string()
+            } else if x == f64::NEG_INFINITY {
+                "-inf".to_string()
+            } else {
+                format!("{x}")
+            }
+        };
+        if self.shape.is_scalar() {
+            return f.write_str(&num(self.data[0]));
+        }
+        f.write_str("[")?;
+        for r in 0..self.shape.rows {
+            if r > 0 {
+                f.write_str(if self.shape.cols == 1 { ", " } else { "; " })?;
+            }
+            for c in 0..self.shape.cols {
+                if c > 0 {
+                    f.write_str(", ")?;
+                }
+                f.write_str(&num(self.get(r, c)))?;
+            }
+        }
+        f.write_str("]")
+    }
+}
+
+/// What an expression depends on, as bit flags; computed bottom-up while checking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct Uses(pub u16);
+
+impl Uses {
+    pub const NONE: Uses = Uses(0);
+    pub const STATE: Uses = Uses(1);
+    pub const CONTROL: Uses = Uses(2);
+    pub const VAR: Uses = Uses(4);
+    pub const TIME: Uses = Uses(8);
+    pub const DER: Uses = Uses(16);
+    pub const DISTURBANCE: Uses = Uses(32);
+    pub const AGGREGATE: Uses = Uses(64);
+    /// A function parameter: the value is known only at a call.
+    pub const LOCAL: Uses = Uses(128);
+    /// A robot function: numerics come from the rigid-body module, never folded here.
+    pub const ROBOT: Uses = Uses(256);
+
+    pub fn has(self, other: Uses) -> bool {
+        self.0 & other.0 != 0
+    }
+
+    /// Depends on nothing that varies: can be folded to a constant.
+    pub fn is_constant(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Varies along the trajectory (states, controls, time or derivatives).
+    pub fn is_time_varying(self) -> bool {
+        self.has(Uses(
+            Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0 | Uses::DER.0,
+        ))
+    }
+}
+
+impl std::ops::BitOr for Uses {
+    type Output = Uses;
+    fn bitor(self, rhs: Uses) -> Uses {
+        Uses(self.0 | rhs.0)
+    }
+}
+
+impl std::ops::BitOrAssign for Uses {
+    fn bitor_assign(&mut self, rhs: Uses) {
+        self.0 |= rhs.0;
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct StateId(pub usize);
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ControlId(pub usize);
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct VarId(pub usize);
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct LetId(pub usize);
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FnId(pub usize);
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RobotId(pub usize);
+
+/// Element-wise functions of one argument.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unary {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Log,
+    Sqrt,
+    Abs,
+}
+
+impl Unary {
+    pub fn name(self) -> &'static str {
+        match self {
+            Unary::Sin => "sin",
+            Unary::Cos => "cos",
+            Unary::Tan => "tan",
+            Unary::Asin => "asin",
+            Unary::Acos => "acos",
+            Unary::Atan => "atan",
+            Unary::Sinh => "sinh",
+            Unary::Cosh => "cosh",
+            Unary::Tanh => "tanh",
+            Unary::Exp => "exp",
+            Unary::Log => "log",
+            Unary::Sqrt => "sqrt",
+            Unary::Abs => "abs",
+        }
+    }
+
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Unary::Sin => x.sin(),
+            Unary::Cos => x.cos(),
+            Unary::Tan => x.tan(),
+            Unary::Asin => x.asin(),
+            Unary::Acos => x.acos(),
+            Unary::Atan => x.atan(),
+            Unary::Sinh => x.sinh(),
+            Unary::Cosh => x.cosh(),
+            Unary::Tanh => x.tanh(),
+            Unary::Exp => x.exp(),
+            Unary::Log => x.ln(),
+            Unary::Sqrt => x.sqrt(),
+            Unary::Abs => x.abs(),
+        }
+    }
+
+    pub const ALL: [Unary; 13] = [
+        Unary::Sin,
+        Unary::Cos,
+        Unary::Tan,
+        Unary::Asin,
+        Unary::Acos,
+        Unary::Atan,
+        Unary::Sinh,
+        Unary::Cosh,
+        Unary::Tanh,
+        Unary::Exp,
+        Unary::Log,
+        Unary::Sqrt,
+        Unary::Abs,
+    ];
+}
+
+/// Built-in functions other than the element-wise ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Builtin {
+    /// Element-wise `atan2(y, x)`.
+    Atan2,
+    /// `dot(a, b)`: the sum of the element-wise product (same shapes).
+    Dot,
+    /// `norm(a)`: the Euclidean (Frobenius) norm.
+    Norm,
+    /// `cross(a, b)` of two `vec[3]`.
+    Cross,
+    /// `sum(a)`: the sum of the entries.
+    Sum,
+    /// `diag(v)`: the square matrix with `v` on its diagonal.
+    Diag,
+}
+
+/// A function of a robot model: numerics come from the rigid-body module.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RobotFn {
+    /// `M(q)`: mat[nv, nv].
+    MassMatrix,
+    /// `h(q, v)`: Coriolis, centrifugal and gravity terms, vec[nv].
+    Bias,
+    /// `g(q)`: gravity terms, vec[nv].
+    Gravity,
+    /// `M(q) a + h(q, v)`: vec[nv].
+    InverseDynamics,
+    /// The world position of a frame's origin, vec[3].
+    Position,
+    /// The world orientation of a frame, mat[3, 3].
+    Rotation,
+    /// The linear velocity Jacobian of a frame's origin in world axes, mat[3, nv].
+    Jacobian,
+    /// The angular velocity Jacobian of a frame in world axes, mat[3, nv].
+    AngularJacobian,
+    /// The actuation selection matrix S (tau enters as S' tau), mat[nu, nv].
+    Selection,
+}
+
+/// Sums over time, allowed only in the objective.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Aggregate {
+    /// `sum(e)`: sum of e over the intervals k = 0..N-1, no step size (eq. 6, 31).
+    MeshSum,
+    /// `integral(e)`: the integrator's quadrature of e over the horizon.
+    Integral,
+    /// `final(e)`: e at the last mesh point.
+    Final,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExprKind {
+    Const(Value),
+    State(StateId),
+    Control(ControlId),
+    Var(VarId),
+    /// A problem-level `let`, shared by every use.
+    Let(LetId),
+    /// The time t at the current mesh point.
+    Time,
+    /// `der(x)`: the time derivative of a whole state; `der(x[i])` is an index of it.
+    Der(StateId),
+    /// The disturbance of the enclosing robust block.
+    Disturbance,
+    /// A parameter of the enclosing function (index into its parameters).
+    Param(usize),
+    /// A `let` of the enclosing function (index into its lets).
+    FnLet(usize),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Transpose(Box<Expr>),
+    /// Rows `rows.0..rows.1` and columns `cols.0..cols.1` of the base; the result has the
+    /// shape of the selected block (a single entry is a scalar).
+    Slice {
+        base: Box<Expr>,
+        rows: (usize, usize),
+        cols: (usize, usize),
+    },
+    /// Vertical concatenation of vectors and scalars (`[a, b, c]`).
+    Concat(Vec<Expr>),
+    /// A matrix literal of scalars, row-major.
+    Matrix {
+        rows: usize,
+        cols: usize,
+        entries: Vec<Expr>,
+    },
+    Unary(Unary, Box<Expr>),
+    Builtin(Builtin, Vec<Expr>),
+    Call(FnId, Vec<Expr>),
+    Robot {
+        robot: RobotId,
+        func: RobotFn,
+        args: Vec<Expr>,
+        /// The frame named by the call, for kinematic functions.
+        frame: Option<String>,
+    },
+    Aggregate(Aggregate, Box<Expr>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub shape: Shape,
+    pub uses: Uses,
+    pub span: Span,
+}
+
+impl Expr {
+    pub fn constant(value: Value, span: Span) -> Expr {
+        Expr {
+            shape: value.shape,
+            kind: ExprKind::Const(value),
+            uses: Uses::NONE,
+            span,
+        }
+    }
+
+    pub fn as_const(&self) -> Option<&Value> {
+        match &self.kind {
+            ExprKind::Const(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    Euler,
+    BackwardEuler,
+    Trapezoidal,
+    HermiteSimpson,
+}
+
+impl Integrator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::BackwardEuler => "backward_euler",
+            Integrator::Trapezoidal => "trapezoidal",
+            Integrator::HermiteSimpson => "hermite_simpson",
+        }
+    }
+
+    pub const ALL: [Integrator; 4] = [
+        Integrator::Euler,
+        Integrator::BackwardEuler,
+        Integrator::Trapezoidal,
+        Integrator::HermiteSimpson,
+    ];
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Horizon {
+    Fixed(f64),
+    /// The final time is the given `var`.
+    Free(VarId),
+}
+
+/// An initial guess.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Init {
+    Const(Value),
+    /// Linear from the first value at t = 0 to the second at the final time.
+    Linspace(Value, Value),
+    /// An expression in the time `t` (and constants).
+    OfTime(Expr),
+}
+
+/// A decision: a state, control or var, with element-wise bounds (already broadcast to
+/// its shape; `inf` where unbounded).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decl {
+    pub name: String,
+    pub shape: Shape,
+    pub lower: Value,
+    pub upper: Value,
+    pub init: Init,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LetDef {
+    pub name: String,
+    pub value: Expr,
+    pub span: Span,
+}
+
+/// `lhs == rhs` with at least one `der`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equation {
+    pub lhs: Expr,
+    pub rhs: Expr,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timing {
+    Start,
+    End,
+    /// Every mesh point where the constraint's variables exist: 0..=N with only states
+    /// and vars, 0..N with controls.
+    Always,
+    /// The mesh point with this index (0..=N).
+    At(usize),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConstraintKind {
+    /// `lhs op rhs`; one side may be a scalar broadcast to the other's shape.
+    Compare { lhs: Expr, op: RelOp, rhs: Expr },
+    /// `lower <= body <= upper` (a `>=` chain is stored in this order too).
+    Between {
+        lower: Expr,
+        body: Expr,
+        upper: Expr,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constraint {
+    pub timing: Timing,
+    pub kind: ConstraintKind,
+    /// Number of scalar rows (the larger side's size).
+    pub rows: usize,
+    pub uses: Uses,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum UncertaintySet {
+    /// The Euclidean ball of the given radius.
+    Ball(Expr),
+}
+
+/// `target += gain * f`: affine recourse of a control.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recourse {
+    pub target: ControlId,
+    pub delta: Expr,
+    pub span: Span,
+}
+
+/// A robust block: its constraints hold at every interval for every disturbance of the
+/// set, with the recourse applied. Its `equations` may use `der`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustBlock {
+    pub disturbance: String,
+    pub shape: Shape,
+    pub set: UncertaintySet,
+    pub recourse: Vec<Recourse>,
+    pub constraints: Vec<Constraint>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sense {
+    Minimize,
+    Maximize,
+    Feasible,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objective {
+    pub sense: Sense,
+    /// `None` for `find feasible`.
+    pub expr: Option<Expr>,
+    pub span: Span,
+}
+
+/// A checked user function: parameters with their shapes, lets, and the body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Function {
+    pub name: String,
+    pub params: Vec<(String, Shape)>,
+    pub lets: Vec<Expr>,
+    pub body: Expr,
+    pub ret: Shape,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    pub name: String,
+    pub path: PathBuf,
+    pub base: BaseKind,
+    pub summary: RobotSummary,
+    pub span: Span,
+}
+
+/// A checked problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub name: String,
+    pub horizon: Horizon,
+    /// N, the number of intervals; there are N + 1 mesh points.
+    pub intervals: usize,
+    pub integrator: Integrator,
+    pub states: Vec<Decl>,
+    pub controls: Vec<Decl>,
+    pub vars: Vec<Decl>,
+    pub lets: Vec<LetDef>,
+    pub dynamics: Vec<Equation>,
+    pub constraints: Vec<Constraint>,
+    pub robust: Vec<RobustBlock>,
+    pub objective: Objective,
+    pub functions: Vec<Function>,
+    pub robots: Vec<Robot>,
+    /// Final values of every `param` (after `--set` overrides), in declaration order.
+    pub params: Vec<(String, Value)>,
+    pub span: Span,
+}

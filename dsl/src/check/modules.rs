@@ -1,0 +1,259 @@
+//! Loading a file with its imports: `import std.NAME` from the embedded standard library,
+//! `import "relative.brace"` from disk relative to the importing file. Cycles and missing
+//! files are reported at the import that caused them.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::diagnostics::{Diagnostic, FileId, SourceMap, Span};
+use crate::syntax::{self, ast};
+
+/// The standard library, written in brace and embedded in the binary.
+pub const STD_FILES: &[(&str, &str)] = &[
+    (
+        "rotations",
+        include_str!("../../../std-lib/rotations.brace"),
+    ),
+    ("contact", include_str!("../../../std-lib/contact.brace")),
+];
+
+/// Robots of the standard library: `urdf(std.NAME)` resolves to this path under the
+/// std-lib directory.
+pub const STD_ROBOTS: &[(&str, &str)] =
+    &[("anymal_kinova", "robots/anymal_kinova/anymal_kinova.urdf")];
+
+/// The std-lib directory on disk (robot files live there): `$BRACE_STD_LIB`, else the
+/// directory this crate was built from.
+pub fn std_lib_dir() -> PathBuf {
+    match std::env::var_os("BRACE_STD_LIB") {
+        Some(dir) => PathBuf::from(dir),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../std-lib"),
+    }
+}
+
+/// Imports may nest at most this deep.
+const MAX_IMPORT_DEPTH: usize = 64;
+
+/// One parsed file and the modules it imports.
+#[derive(Debug)]
+pub struct Module {
+    pub file: FileId,
+    pub ast: ast::File,
+    pub imports: Vec<(usize, Span)>,
+    /// Directory that relative paths in this file resolve against.
+    pub dir: Option<PathBuf>,
+    pub is_std: bool,
+}
+
+pub struct Loader<'a> {
+    pub sources: &'a mut SourceMap,
+    pub diagnostics: Vec<Diagnostic>,
+    pub modules: Vec<Module>,
+    by_key: HashMap<String, usize>,
+    /// Keys of the modules being loaded, outermost first, for cycle reports.
+    stack: Vec<(String, String)>,
+}
+
+impl<'a> Loader<'a> {
+    pub fn new(sources: &'a mut SourceMap) -> Loader<'a> {
+        Loader {
+            sources,
+            diagnostics: Vec::new(),
+            modules: Vec::new(),
+            by_key: HashMap::new(),
+            stack: Vec::new(),
+        }
+    }
+
+    /// Loads the main file (already in the source map) and everything it imports.
+    /// Returns the index of the main module, or `None` if it did not parse.
+    pub fn load_main(&mut self, file: FileId, dir: Option<PathBuf>) -> Option<usize> {
+        let key = match self.sources.get(file).and_then(|f| f.path.clone()) {
+            Some(p) => canonical_key(&p),
+            None => format!("<main {}>", file.0),
+        };
+        let name = self
+            .sources
+            .get(file)
+            .map_or_else(String::new, |f| f.name.clone());
+        self.visit(key, name, file, dir, false)
+    }
+
+    fn visit(
+        &mut self,
+        key: String,
+        name: String,
+        file: FileId,
+        dir: Option<PathBuf>,
+        is_std: bool,
+    ) -> Option<usize> {
+        let text = self
+            .sources
+            .get(file)
+            .map(|f| f.text.clone())
+            .unwrap_or_default();
+        let parsed = match syntax::parse(file, &text) {
+            Ok(ast) => ast,
+            Err(d) => {
+                self.diagnostics.push(d);
+                return None;
+            }
+        };
+        let index = self.modules.len();
+        self.modules.push(Module {
+            file,
+            ast: parsed,
+            imports: Vec::new(),
+            dir: dir.clone(),
+            is_std,
+        });
+        self.by_key.insert(key.clone(), index);
+        self.stack.push((key, name));
+        let imports: Vec<ast::Import> = self.modules[index]
+            .ast
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                ast::Item::Import(imp) => Some(imp.clone()),
+                _ => None,
+            })
+            .collect();
+        for imp in imports {
+            if let Some(target) = self.import(&imp, dir.as_deref()) {
+                self.modules[index].imports.push((target, imp.span));
+            }
+        }
+        self.stack.pop();
+        Some(index)
+    }
+
+    fn import(&mut self, imp: &ast::Import, dir: Option<&Path>) -> Option<usize> {
+        if self.stack.len() >= MAX_IMPORT_DEPTH {
+            self.diagnostics.push(
+                Diagnostic::error(
+                    imp.target_span,
+                    format!("imports nest more than {MAX_IMPORT_DEPTH} deep"),
+                )
+                .with_label("one import too many"),
+            );
+            return None;
+        }
+        let (key, name, path, text, is_std) = match &imp.target {
+            ast::ImportTarget::Std(parts) => {
+                let joined: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
+                let joined = joined.join(".");
+                let Some((_, text)) = STD_FILES.iter().find(|(n, _)| *n == joined) else {
+                    let known: Vec<String> =
+                        STD_FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
+                    self.diagnostics.push(
+                        Diagnostic::error(
+                            imp.target_span,
+                            format!("the standard library has no module `std.{joined}`"),
+                        )
+                        .with_label("unknown module")
+                        .with_help(format!("available: {}", known.join(", "))),
+                    );
+                    return None;
+                };
+                (
+                    format!("<std {joined}>"),
+                    format!("std/{joined}.brace"),
+                    None,
+                    text.to_string(),
+                    true,
+                )
+            }
+            ast::ImportTarget::Path(rel) => {
+                let path = match dir {
+                    Some(d) => d.join(rel),
+                    None => PathBuf::from(rel),
+                };
+                let text = match std::fs::read(&path) {
+                    Ok(bytes) => match String::from_utf8(bytes) {
+                        Ok(t) => t,
+                        Err(e) => {
+                            self.diagnostics.push(
+                                Diagnostic::error(
+                                    imp.target_span,
+                                    format!(
+                                        "`{}` is not UTF-8 text (invalid byte at offset {})",
+                                        path.display(),
+                                        e.utf8_error().valid_up_to()
+                                    ),
+                                )
+                                .with_label("imported here"),
+                            );
+                            return None;
+                        }
+                    },
+                    Err(e) => {
+                        self.diagnostics.push(
+                            Diagnostic::error(imp.target_span, format!("cannot read imported file `{}`: {e}", path.display()))
+                                .with_label("imported here")
+                                .with_note("relative imports resolve against the directory of the importing file"),
+                        );
+                        return None;
+                    }
+                };
+                let name = display_name(&path);
+                (canonical_key(&path), name, Some(path), text, false)
+            }
+        };
+        if let Some(pos) = self.stack.iter().position(|(k, _)| *k == key) {
+            let mut chain: Vec<&str> = self.stack[pos..].iter().map(|(_, n)| n.as_str()).collect();
+            chain.push(&self.stack[pos].1);
+            self.diagnostics.push(
+                Diagnostic::error(
+                    imp.target_span,
+                    format!("import cycle: {}", chain.join(" -> ")),
+                )
+                .with_label("this import closes the cycle")
+                .with_help("move the shared declarations into a file that both import"),
+            );
+            return None;
+        }
+        if let Some(&index) = self.by_key.get(&key) {
+            return Some(index);
+        }
+        let dir = path
+            .as_ref()
+            .and_then(|p| p.parent().map(Path::to_path_buf));
+        let file = self.sources.add(name.clone(), path, text);
+        self.visit(key, name, file, dir, is_std)
+    }
+}
+
+fn canonical_key(path: &Path) -> String {
+    std::fs::canonicalize(path)
+        .unwrap_or_else(|_| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+/// A path as shown in diagnostics: relative to the working directory when it can be.
+pub fn display_name(path: &Path) -> String {
+    let cleaned = normalize(path);
+    if let Ok(cwd) = std::env::current_dir() {
+        if let Ok(rel) = cleaned.strip_prefix(normalize(&cwd)) {
+            return rel.display().to_string();
+        }
+    }
+    cleaned.display().to_string()
+}
+
+/// Removes `.` and resolves `..` lexically (no file system access).
+fn normalize(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                if !out.pop() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}

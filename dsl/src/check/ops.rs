@@ -1,0 +1,289 @@
+//! Shape rules of the operators and their constant evaluation, side by side so that
+//! folding and checking can never disagree.
+
+use super::ir::{BinOp, Builtin, Shape, Unary, Value};
+
+/// The result shape of `a op b`, or what is wrong (naming both shapes) and a hint.
+pub fn binary_shape(op: BinOp, a: Shape, b: Shape) -> Result<Shape, (String, Option<String>)> {
+    let same_or_scalar = |verb: &str| {
+        if a == b || b.is_scalar() {
+            Ok(a)
+        } else if a.is_scalar() {
+            Ok(b)
+        } else {
+            Err((format!("cannot {verb} {a} and {b}"), None))
+        }
+    };
+    match op {
+        BinOp::Add => same_or_scalar("add"),
+        BinOp::Sub => same_or_scalar("subtract"),
+        BinOp::ElemMul => same_or_scalar("multiply element-wise"),
+        BinOp::ElemDiv => same_or_scalar("divide element-wise"),
+        BinOp::Mul => {
+            if a.is_scalar() {
+                Ok(b)
+            } else if b.is_scalar() {
+                Ok(a)
+            } else if a.cols == b.rows {
+                Ok(Shape::mat(a.rows, b.cols))
+            } else {
+                let hint = if a == b {
+                    Some("for the element-wise product write `.*`; for the inner product `dot(a, b)` or `a' * b`".to_string())
+                } else if a.rows == b.rows {
+                    Some("did you mean to transpose the left side (`a' * b`)?".to_string())
+                } else {
+                    None
+                };
+                Err((
+                    format!(
+                        "cannot multiply {a} by {b}: the left has {} columns, the right {} rows",
+                        a.cols, b.rows
+                    ),
+                    hint,
+                ))
+            }
+        }
+        BinOp::Div => {
+            if b.is_scalar() {
+                Ok(a)
+            } else {
+                Err((
+                    format!("cannot divide {a} by {b}: the divisor must be a scalar"),
+                    Some("for element-wise division write `./`".to_string()),
+                ))
+            }
+        }
+        BinOp::Pow => {
+            if b.is_scalar() {
+                Ok(a)
+            } else {
+                Err((format!("the exponent must be a scalar, found {b}"), None))
+            }
+        }
+    }
+}
+
+/// Evaluates `a op b` on constants whose shapes passed [`binary_shape`].
+pub fn binary_value(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
+    let shape = binary_shape(op, a.shape, b.shape).ok()?;
+    if op == BinOp::Mul && !a.shape.is_scalar() && !b.shape.is_scalar() {
+        let (n, m, p) = (a.shape.rows, a.shape.cols, b.shape.cols);
+        let mut data = vec![0.0; n * p];
+        for i in 0..n {
+            for j in 0..p {
+                data[i * p + j] = (0..m).map(|k| a.get(i, k) * b.get(k, j)).sum();
+            }
+        }
+        return Some(Value { shape, data });
+    }
+    let a = a.broadcast(shape)?;
+    let b = b.broadcast(shape)?;
+    let f = |x: f64, y: f64| match op {
+        BinOp::Add => x + y,
+        BinOp::Sub => x - y,
+        BinOp::Mul | BinOp::ElemMul => x * y,
+        BinOp::Div | BinOp::ElemDiv => x / y,
+        BinOp::Pow => x.powf(y),
+    };
+    Some(Value {
+        shape,
+        data: a.data.iter().zip(&b.data).map(|(&x, &y)| f(x, y)).collect(),
+    })
+}
+
+pub fn unary_value(f: Unary, a: &Value) -> Value {
+    Value {
+        shape: a.shape,
+        data: a.data.iter().map(|&x| f.apply(x)).collect(),
+    }
+}
+
+pub fn transpose_value(a: &Value) -> Value {
+    let s = a.shape;
+    let mut data = Vec::with_capacity(s.len());
+    for c in 0..s.cols {
+        for r in 0..s.rows {
+            data.push(a.get(r, c));
+        }
+    }
+    Value {
+        shape: s.transposed(),
+        data,
+    }
+}
+
+pub fn slice_value(a: &Value, rows: (usize, usize), cols: (usize, usize)) -> Value {
+    let mut data = Vec::new();
+    for r in rows.0..rows.1 {
+        for c in cols.0..cols.1 {
+            data.push(a.get(r, c));
+        }
+    }
+    Value {
+        shape: Shape::mat(rows.1 - rows.0, cols.1 - cols.0),
+        data,
+    }
+}
+
+/// The result shape of a built-in, or what is wrong with its arguments.
+pub fn builtin_shape(f: Builtin, args: &[Shape]) -> Result<Shape, String> {
+    let arity = match f {
+        Builtin::Atan2 | Builtin::Dot | Builtin::Cross => 2,
+        Builtin::Norm | Builtin::Sum | Builtin::Diag => 1,
+    };
+    if args.len() != arity {
+        return Err(format!(
+            "`{}` takes {arity} argument{}, found {}",
+            builtin_name(f),
+            if arity == 1 { "" } else { "s" },
+            args.len()
+        ));
+    }
+    match f {
+        Builtin::Atan2 => binary_shape(BinOp::ElemMul, args[0], args[1]).map_err(|_| {
+            format!(
+                "`atan2` needs equal shapes, found {} and {}",
+                args[0], args[1]
+            )
+        }),
+        Builtin::Dot => {
+            if args[0] == args[1] {
+                Ok(Shape::SCALAR)
+            } else {
+                Err(format!(
+                    "`dot` needs equal shapes, found {} and {}",
+                    args[0], args[1]
+                ))
+            }
+        }
+        Builtin::Cross => {
+            if args[0] == Shape::vec(3) && args[1] == Shape::vec(3) {
+                Ok(Shape::vec(3))
+            } else {
+                Err(format!(
+                    "`cross` needs two vec[3], found {} and {}",
+                    args[0], args[1]
+                ))
+            }
+        }
+        Builtin::Norm | Builtin::Sum => Ok(Shape::SCALAR),
+        Builtin::Diag => {
+            if args[0].is_vec() {
+                Ok(Shape::mat(args[0].rows, args[0].rows))
+            } else {
+                Err(format!("`diag` needs a vector, found {}", args[0]))
+            }
+        }
+    }
+}
+
+pub fn builtin_name(f: Builtin) -> &'static str {
+    match f {
+        Builtin::Atan2 => "atan2",
+        Builtin::Dot => "dot",
+        Builtin::Norm => "norm",
+        Builtin::Cross => "cross",
+        Builtin::Sum => "sum",
+        Builtin::Diag => "diag",
+    }
+}
+
+pub fn builtin_value(f: Builtin, args: &[Value]) -> Option<Value> {
+    let shapes: Vec<Shape> = args.iter().map(|a| a.shape).collect();
+    let shape = builtin_shape(f, &shapes).ok()?;
+    Some(match f {
+        Builtin::Atan2 => {
+            let y = args[0].broadcast(shape)?;
+            let x = args[1].broadcast(shape)?;
+            Value {
+                shape,
+                data: y
+                    .data
+                    .iter()
+                    .zip(&x.data)
+                    .map(|(y, x)| y.atan2(*x))
+                    .collect(),
+            }
+        }
+        Builtin::Dot => Value::scalar(
+            args[0]
+                .data
+                .iter()
+                .zip(&args[1].data)
+                .map(|(a, b)| a * b)
+                .sum(),
+        ),
+        Builtin::Norm => Value::scalar(args[0].data.iter().map(|a| a * a).sum::<f64>().sqrt()),
+        Builtin::Sum => Value::scalar(args[0].data.iter().sum()),
+        Builtin::Cross => {
+            let (a, b) = (&args[0].data, &args[1].data);
+            Value {
+                shape,
+                data: vec![
+                    a[1] * b[2] - a[2] * b[1],
+                    a[2] * b[0] - a[0] * b[2],
+                    a[0] * b[1] - a[1] * b[0],
+                ],
+            }
+        }
+        Builtin::Diag => {
+            let n = shape.rows;
+            let mut data = vec![0.0; n * n];
+            for i in 0..n {
+                data[i * n + i] = args[0].data[i];
+            }
+            Value { shape, data }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(rows: usize, cols: usize, data: &[f64]) -> Value {
+        Value {
+            shape: Shape::mat(rows, cols),
+            data: data.to_vec(),
+        }
+    }
+
+    #[test]
+    fn matrix_product_and_transpose() {
+        let a = v(2, 3, &[1., 2., 3., 4., 5., 6.]);
+        let b = v(3, 1, &[1., 0., -1.]);
+        assert_eq!(
+            binary_value(BinOp::Mul, &a, &b).unwrap(),
+            v(2, 1, &[-2., -2.])
+        );
+        assert_eq!(transpose_value(&a), v(3, 2, &[1., 4., 2., 5., 3., 6.]));
+        let at_a = binary_value(BinOp::Mul, &transpose_value(&a), &a).unwrap();
+        assert_eq!(at_a.shape, Shape::mat(3, 3));
+        assert_eq!(at_a.get(0, 0), 17.0);
+    }
+
+    #[test]
+    fn shape_errors_name_both_shapes() {
+        let (msg, _) = binary_shape(BinOp::Add, Shape::vec(3), Shape::vec(4)).unwrap_err();
+        assert_eq!(msg, "cannot add vec[3] and vec[4]");
+        let (msg, hint) = binary_shape(BinOp::Mul, Shape::vec(3), Shape::vec(3)).unwrap_err();
+        assert!(msg.contains("vec[3] by vec[3]"));
+        assert!(hint.unwrap().contains(".*"));
+    }
+
+    #[test]
+    fn cross_and_slices() {
+        let x = v(3, 1, &[1., 0., 0.]);
+        let y = v(3, 1, &[0., 1., 0.]);
+        assert_eq!(
+            builtin_value(Builtin::Cross, &[x.clone(), y]).unwrap(),
+            v(3, 1, &[0., 0., 1.])
+        );
+        let m = v(2, 2, &[1., 2., 3., 4.]);
+        assert_eq!(slice_value(&m, (1, 2), (0, 2)), v(1, 2, &[3., 4.]));
+        assert_eq!(
+            builtin_value(Builtin::Norm, &[v(2, 1, &[3., 4.])]).unwrap(),
+            Value::scalar(5.)
+        );
+    }
+}

@@ -1,0 +1,1256 @@
+//! Checking of a `problem` block: horizon, mesh and integrator; declarations with their
+//! bounds and guesses; lets; dynamics; constraints (loops unrolled); robust blocks; the
+//! objective.
+
+use super::Checker;
+use super::ir::*;
+use super::scope::{Place, Sym};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::syntax::ast;
+
+/// `for` loops may generate at most this many iterations in one problem.
+const MAX_UNROLLED: usize = 100_000;
+/// At most this many mesh intervals.
+const MAX_INTERVALS: usize = 1_000_000;
+
+/// Settings collected from the problem's items.
+struct Setup {
+    horizon: Option<Horizon>,
+    intervals: Option<usize>,
+    integrator: Integrator,
+}
+
+/// The timing in force for a group of constraints, with where it was written.
+#[derive(Clone, Copy)]
+struct TimingCtx {
+    timing: Timing,
+    span: Span,
+}
+
+impl Checker<'_> {
+    pub(super) fn problem(&mut self, p: &ast::Problem) -> Option<Model> {
+        self.in_problem = true;
+        let setup = self.setup(p);
+        self.declarations(p);
+        for item in &p.items {
+            if let ast::ProblemItem::Let(l) = item {
+                self.problem_let(l);
+            }
+        }
+        let dynamics = self.dynamics(p);
+        let n = setup.intervals;
+        let mut constraints = Vec::new();
+        let mut robust = Vec::new();
+        let mut budget = MAX_UNROLLED;
+        for item in &p.items {
+            if let ast::ProblemItem::Constraint(c) = item {
+                self.constraint_stmt(c, None, None, n, &mut budget, &mut constraints, &mut robust);
+            }
+        }
+        let objective = self.objective(p);
+        let (Some(horizon), Some(intervals), Some(objective)) =
+            (setup.horizon, setup.intervals, objective)
+        else {
+            return None;
+        };
+        let dynamics = dynamics?;
+        Some(Model {
+            name: p.name.name.clone(),
+            horizon,
+            intervals,
+            integrator: setup.integrator,
+            states: std::mem::take(&mut self.states),
+            controls: std::mem::take(&mut self.controls),
+            vars: std::mem::take(&mut self.vars),
+            lets: std::mem::take(&mut self.lets),
+            dynamics,
+            constraints,
+            robust,
+            objective,
+            functions: self
+                .fns
+                .iter()
+                .filter_map(|f| f.body.as_ref().map(|b| (**b).clone()))
+                .collect(),
+            robots: self.robots.clone(),
+            params: self.params_out.clone(),
+            span: p.span,
+        })
+    }
+
+    /// Reports a second occurrence of a one-per-problem item.
+    fn duplicate(&mut self, what: &str, span: Span, first: Span) {
+        self.error(
+            Diagnostic::error(span, format!("`{what}` is given twice"))
+                .with_label("second one")
+                .with_secondary(first, "first one here"),
+        );
+    }
+
+    fn setup(&mut self, p: &ast::Problem) -> Setup {
+        let mut setup = Setup {
+            horizon: None,
+            intervals: None,
+            integrator: Integrator::Euler,
+        };
+        let (mut horizon_span, mut mesh_span, mut integrator_span) = (None, None, None);
+        for item in &p.items {
+            match item {
+                ast::ProblemItem::Horizon(h) => {
+                    let span = match h {
+                        ast::Horizon::Fixed { span, .. } | ast::Horizon::Free { span, .. } => *span,
+                    };
+                    if let Some(first) = horizon_span {
+                        self.duplicate("horizon", span, first);
+                        continue;
+                    }
+                    horizon_span = Some(span);
+                    setup.horizon = self.horizon(h);
+                }
+                ast::ProblemItem::Mesh(e, span) => {
+                    if let Some(first) = mesh_span {
+                        self.duplicate("mesh", *span, first);
+                        continue;
+                    }
+                    mesh_span = Some(*span);
+                    if let Some(n) = self.const_int(e, "the number of mesh intervals") {
+                        if n == 0 || n > MAX_INTERVALS {
+                            self.error(
+                                Diagnostic::error(e.span, format!("the mesh needs between 1 and {MAX_INTERVALS} intervals, found {n}"))
+                                    .with_label("bad mesh size"),
+                            );
+                        } else {
+                            setup.intervals = Some(n);
+                        }
+                    }
+                }
+                ast::ProblemItem::Integrator(id, span) => {
+                    if let Some(first) = integrator_span {
+                        self.duplicate("integrator", *span, first);
+                        continue;
+                    }
+                    integrator_span = Some(*span);
+                    match Integrator::ALL.iter().find(|i| i.name() == id.name) {
+                        Some(i) => setup.integrator = *i,
+                        None => {
+                            let names: Vec<&str> =
+                                Integrator::ALL.iter().map(|i| i.name()).collect();
+                            let mut d = Diagnostic::error(
+                                id.span,
+                                format!("unknown integrator `{}`", id.name),
+                            )
+                            .with_label("not an integrator")
+                            .with_note(format!("integrators: {}", names.join(", ")));
+                            if let Some(s) = super::closest(&id.name, names.iter().copied()) {
+                                d = d.with_help(format!("did you mean `{s}`?"));
+                            }
+                            self.error(d);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        if horizon_span.is_none() {
+            self.error(
+                Diagnostic::error(p.name.span, format!("problem `{}` has no horizon", p.name.name))
+                    .with_label("no `horizon`")
+                    .with_help("add `horizon 2.0` (a fixed duration) or `horizon free T in [0.1, 10]` (a free final time)"),
+            );
+        }
+        if mesh_span.is_none() {
+            self.error(
+                Diagnostic::error(
+                    p.name.span,
+                    format!("problem `{}` has no mesh", p.name.name),
+                )
+                .with_label("no `mesh`")
+                .with_help(
+                    "add `mesh 50`: the number of intervals N (there are N + 1 mesh points)",
+                ),
+            );
+        }
+        setup
+    }
+
+    fn horizon(&mut self, h: &ast::Horizon) -> Option<Horizon> {
+        match h {
+            ast::Horizon::Fixed { duration, .. } => {
+                let x = self.expr(duration, Place::Constant)?;
+                let v = self.constant_of(&x, "the horizon")?;
+                match v.as_scalar() {
+                    Some(d) if d > 0.0 && d.is_finite() => Some(Horizon::Fixed(d)),
+                    _ => {
+                        self.error(
+                            Diagnostic::error(
+                                duration.span,
+                                format!(
+                                    "the horizon must be a positive finite duration, found {v}"
+                                ),
+                            )
+                            .with_label("not a positive duration"),
+                        );
+                        None
+                    }
+                }
+            }
+            ast::Horizon::Free {
+                name,
+                bounds,
+                init,
+                span,
+            } => {
+                let decl = ast::Decl {
+                    kind: ast::DeclKind::Var,
+                    name: name.clone(),
+                    ty: ast::TypeExpr {
+                        kind: ast::TypeKind::Real,
+                        span: name.span,
+                    },
+                    bounds: Some(bounds.clone()),
+                    init: init.clone(),
+                    span: *span,
+                };
+                let id = self.register_decl(&decl)?;
+                let Sym::Var(var) = id else { return None };
+                // The final time counts as used: it scales every step.
+                self.used.insert(name.span);
+                let checked = self.decl_details(&decl, Shape::SCALAR)?;
+                let lo = checked.lower.data[0];
+                if lo <= 0.0 {
+                    self.error(
+                        Diagnostic::error(
+                            bounds.lo.span,
+                            format!("the free final time needs a positive lower bound, found {lo}"),
+                        )
+                        .with_label("must be > 0")
+                        .with_note("the step h = T / N must stay positive"),
+                    );
+                    return None;
+                }
+                self.vars[var.0] = checked;
+                Some(Horizon::Free(var))
+            }
+        }
+    }
+
+    /// Registers a declaration's name; its details are filled by [`Self::declarations`].
+    fn register_decl(&mut self, d: &ast::Decl) -> Option<Sym> {
+        if let Some(prev) = self.visible_span(&d.name.name) {
+            self.error(
+                Diagnostic::error(d.name.span, format!("`{}` is already defined", d.name.name))
+                    .with_label("redefined here")
+                    .with_secondary(prev, "first defined here"),
+            );
+            return None;
+        }
+        if super::BUILTIN_NAMES.contains(&d.name.name.as_str()) {
+            self.error(
+                Diagnostic::error(d.name.span, format!("`{}` is a built-in name", d.name.name))
+                    .with_label("cannot be redefined"),
+            );
+            return None;
+        }
+        let placeholder = Decl {
+            name: d.name.name.clone(),
+            shape: Shape::SCALAR,
+            lower: Value::scalar(f64::NEG_INFINITY),
+            upper: Value::scalar(f64::INFINITY),
+            init: Init::Const(Value::scalar(0.0)),
+            span: d.span,
+        };
+        let sym = match d.kind {
+            ast::DeclKind::State => {
+                self.states.push(placeholder);
+                Sym::State(StateId(self.states.len() - 1))
+            }
+            ast::DeclKind::Control => {
+                self.controls.push(placeholder);
+                Sym::Control(ControlId(self.controls.len() - 1))
+            }
+            ast::DeclKind::Var => {
+                self.vars.push(placeholder);
+                Sym::Var(VarId(self.vars.len() - 1))
+            }
+        };
+        self.problem_names
+            .insert(d.name.name.clone(), (sym.clone(), d.name.span));
+        self.decl_spans.push((sym.clone(), d.name.span));
+        Some(sym)
+    }
+
+    fn declarations(&mut self, p: &ast::Problem) {
+        let decls: Vec<(&ast::Decl, Sym)> = p
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                ast::ProblemItem::Decl(d) => Some(d),
+                _ => None,
+            })
+            .filter_map(|d| self.register_decl(d).map(|s| (d, s)))
+            .collect();
+        for (d, sym) in decls {
+            let checked = self
+                .shape_of(&d.ty)
+                .and_then(|shape| self.decl_details(d, shape));
+            let Some(checked) = checked else {
+                // Uses of a broken declaration must not cascade into more errors.
+                self.bad_decls.insert(d.name.span);
+                continue;
+            };
+            match sym {
+                Sym::State(id) => self.states[id.0] = checked,
+                Sym::Control(id) => self.controls[id.0] = checked,
+                Sym::Var(id) => self.vars[id.0] = checked,
+                _ => {}
+            }
+        }
+    }
+
+    /// Bounds (broadcast, lower <= upper) and the initial guess of a declaration.
+    fn decl_details(&mut self, d: &ast::Decl, shape: Shape) -> Option<Decl> {
+        let name = &d.name.name;
+        let kind = d.kind.word();
+        let (lower, upper) = match &d.bounds {
+            None => (
+                Value::filled(shape, f64::NEG_INFINITY),
+                Value::filled(shape, f64::INFINITY),
+            ),
+            Some(b) => {
+                let lo = self.bound(&b.lo, shape, name, kind, "lower");
+                let hi = self.bound(&b.hi, shape, name, kind, "upper");
+                let (lo, hi) = (lo?, hi?);
+                if let Some(i) = (0..shape.len()).find(|&i| lo.data[i] > hi.data[i]) {
+                    let at = if shape.is_scalar() {
+                        String::new()
+                    } else {
+                        format!(" at entry {i}")
+                    };
+                    self.error(
+                        Diagnostic::error(
+                            b.span,
+                            format!(
+                                "the bounds of {kind} `{name}` are empty{at}: lower {} > upper {}",
+                                fmt_num(lo.data[i]),
+                                fmt_num(hi.data[i])
+                            ),
+                        )
+                        .with_label("lower bound above upper bound"),
+                    );
+                    return None;
+                }
+                if let Some(i) = (0..shape.len())
+                    .find(|&i| lo.data[i] == f64::INFINITY || hi.data[i] == f64::NEG_INFINITY)
+                {
+                    self.error(
+                        Diagnostic::error(
+                            b.span,
+                            format!(
+                                "the bounds of {kind} `{name}` leave no finite value at entry {i}"
+                            ),
+                        )
+                        .with_label("a lower bound of inf or an upper bound of -inf"),
+                    );
+                    return None;
+                }
+                (lo, hi)
+            }
+        };
+        let init = match &d.init {
+            Some(e) => self.init(e, shape, d.kind, name)?,
+            None => {
+                // Zero, moved into the bounds.
+                let data = (0..shape.len())
+                    .map(|i| 0f64.clamp(lower.data[i], upper.data[i]))
+                    .collect();
+                Init::Const(Value { shape, data })
+            }
+        };
+        Some(Decl {
+            name: name.clone(),
+            shape,
+            lower,
+            upper,
+            init,
+            span: d.span,
+        })
+    }
+
+    fn bound(
+        &mut self,
+        e: &ast::Expr,
+        shape: Shape,
+        name: &str,
+        kind: &str,
+        which: &str,
+    ) -> Option<Value> {
+        let x = self.expr(e, Place::Constant)?;
+        let v = self.constant_of(&x, &format!("a {which} bound"))?;
+        match v.broadcast(shape) {
+            Some(v) => Some(v),
+            None => {
+                self.error(
+                    Diagnostic::error(
+                        e.span,
+                        format!(
+                            "the {which} bound of {kind} `{name}` is {}, but `{name}` is {shape}",
+                            v.shape
+                        ),
+                    )
+                    .with_label(format!("this is {}", v.shape))
+                    .with_help(
+                        "a bound is a scalar (applied to every entry) or has the declared shape",
+                    ),
+                );
+                None
+            }
+        }
+    }
+
+    fn init(
+        &mut self,
+        e: &ast::Expr,
+        shape: Shape,
+        kind: ast::DeclKind,
+        name: &str,
+    ) -> Option<Init> {
+        let fits = |c: &mut Self, v: Value, span: Span| -> Option<Value> {
+            let vs = v.shape;
+            let out = v.broadcast(shape);
+            if out.is_none() {
+                c.error(
+                    Diagnostic::error(
+                        span,
+                        format!("the initial guess of `{name}` is {vs}, but `{name}` is {shape}"),
+                    )
+                    .with_label(format!("this is {vs}")),
+                );
+            }
+            out
+        };
+        if let ast::ExprKind::Call { callee, args } = &e.kind {
+            if callee.len() == 1 && callee[0].name == "linspace" {
+                if kind == ast::DeclKind::Var {
+                    self.error(
+                        Diagnostic::error(
+                            e.span,
+                            format!("var `{name}` is a single value; it cannot follow `linspace`"),
+                        )
+                        .with_label("not time-varying"),
+                    );
+                    return None;
+                }
+                if args.len() != 2 {
+                    self.error(Diagnostic::error(
+                        e.span,
+                        "`linspace` takes 2 arguments: the values at t = 0 and at the final time",
+                    ));
+                    return None;
+                }
+                let a = self.expr(&args[0], Place::Constant);
+                let b = self.expr(&args[1], Place::Constant);
+                let (a, b) = (a?, b?);
+                let va = self.constant_of(&a, "a linspace end")?;
+                let vb = self.constant_of(&b, "a linspace end")?;
+                let va = fits(self, va, a.span);
+                let vb = fits(self, vb, b.span);
+                return Some(Init::Linspace(va?, vb?));
+            }
+        }
+        let x = self.expr(e, Place::Init)?;
+        if let Some(v) = x.as_const() {
+            return Some(Init::Const(fits(self, v.clone(), x.span)?));
+        }
+        if kind == ast::DeclKind::Var {
+            self.error(
+                Diagnostic::error(
+                    e.span,
+                    format!("var `{name}` is a single value; its guess cannot depend on `t`"),
+                )
+                .with_label("time-varying guess"),
+            );
+            return None;
+        }
+        if x.shape != shape && !x.shape.is_scalar() {
+            self.error(
+                Diagnostic::error(
+                    x.span,
+                    format!(
+                        "the initial guess of `{name}` is {}, but `{name}` is {shape}",
+                        x.shape
+                    ),
+                )
+                .with_label(format!("this is {}", x.shape)),
+            );
+            return None;
+        }
+        Some(Init::OfTime(x))
+    }
+
+    fn problem_let(&mut self, l: &ast::Let) {
+        let Some(value) = self.expr(&l.value, Place::Stage) else {
+            // Names that depend on a broken let stay silent.
+            let sym = Sym::Let(LetId(usize::MAX), Shape::SCALAR);
+            self.problem_names
+                .insert(l.name.name.clone(), (sym, l.name.span));
+            self.bad_decls.insert(l.name.span);
+            return;
+        };
+        if let Some(prev) = self.visible_span(&l.name.name) {
+            self.error(
+                Diagnostic::error(l.name.span, format!("`{}` is already defined", l.name.name))
+                    .with_label("redefined here")
+                    .with_secondary(prev, "first defined here"),
+            );
+            return;
+        }
+        if super::BUILTIN_NAMES.contains(&l.name.name.as_str()) {
+            self.error(
+                Diagnostic::error(l.name.span, format!("`{}` is a built-in name", l.name.name))
+                    .with_label("cannot be redefined"),
+            );
+            return;
+        }
+        let id = LetId(self.lets.len());
+        let shape = value.shape;
+        self.lets.push(LetDef {
+            name: l.name.name.clone(),
+            value,
+            span: l.span,
+        });
+        let sym = Sym::Let(id, shape);
+        self.problem_names
+            .insert(l.name.name.clone(), (sym.clone(), l.name.span));
+        self.decl_spans.push((sym, l.name.span));
+    }
+
+    fn dynamics(&mut self, p: &ast::Problem) -> Option<Vec<Equation>> {
+        let mut equations = Vec::new();
+        let mut ok = true;
+        let mut rows = 0;
+        let mut any_block = None;
+        let mut with_der = vec![false; self.states.len()];
+        for item in &p.items {
+            let ast::ProblemItem::Dynamics(eqs, span) = item else {
+                continue;
+            };
+            any_block.get_or_insert(*span);
+            for rel in eqs {
+                match self.equation(rel) {
+                    Some(eq) => {
+                        rows += eq.lhs.shape.len().max(eq.rhs.shape.len());
+                        mark_der(&eq.lhs, &mut with_der);
+                        mark_der(&eq.rhs, &mut with_der);
+                        equations.push(eq);
+                    }
+                    None => ok = false,
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let nx: usize = self.states.iter().map(|s| s.shape.len()).sum();
+        let Some(block) = any_block else {
+            if nx > 0 {
+                self.error(
+                    Diagnostic::error(
+                        p.name.span,
+                        format!("problem `{}` has states but no dynamics", p.name.name),
+                    )
+                    .with_label("no `dynamics { ... }`")
+                    .with_help("add `dynamics { der(x) == f(x, u) }`"),
+                );
+                return None;
+            }
+            return Some(equations);
+        };
+        let mut missing = false;
+        for (i, has) in with_der.iter().enumerate() {
+            if !has
+                && !self
+                    .bad_decls
+                    .contains(&self.problem_span_of(Sym::State(StateId(i))))
+            {
+                let s = &self.states[i];
+                self.diags.push(
+                    Diagnostic::error(s.span, format!("state `{}` has no dynamics", s.name))
+                        .with_label(format!("no `der({})` in the dynamics", s.name))
+                        .with_secondary(block, "dynamics here")
+                        .with_help("every state needs an equation with its derivative; a constant decision is a `var`"),
+                );
+                missing = true;
+            }
+        }
+        if missing {
+            return None;
+        }
+        if rows != nx {
+            self.error(
+                Diagnostic::error(
+                    block,
+                    format!(
+                        "the dynamics have {rows} equation rows, but the states have {nx} entries"
+                    ),
+                )
+                .with_label(format!("{rows} rows"))
+                .with_note("each state entry needs exactly one equation row"),
+            );
+            return None;
+        }
+        Some(equations)
+    }
+
+    fn problem_span_of(&self, sym: Sym) -> Span {
+        self.decl_spans
+            .iter()
+            .find(|(s, _)| *s == sym)
+            .map(|(_, sp)| *sp)
+            .unwrap_or_default()
+    }
+
+    fn equation(&mut self, rel: &ast::Relation) -> Option<Equation> {
+        let [(op, op_span, rhs)] = rel.rest.as_slice() else {
+            self.error(
+                Diagnostic::error(rel.span, "a dynamics equation has one `==`")
+                    .with_label("chained relation")
+                    .with_help("bounds go in `always:` constraints"),
+            );
+            return None;
+        };
+        if *op != RelOp::Eq {
+            self.error(
+                Diagnostic::error(
+                    *op_span,
+                    format!("dynamics are equations, found `{}`", op.symbol()),
+                )
+                .with_label("expected `==`")
+                .with_help("inequalities go in `always:` constraints"),
+            );
+            return None;
+        }
+        let lhs = self.expr(&rel.first, Place::Dynamics);
+        let rhs = self.expr(rhs, Place::Dynamics);
+        let (lhs, rhs) = (lhs?, rhs?);
+        if lhs.shape != rhs.shape && !lhs.shape.is_scalar() && !rhs.shape.is_scalar() {
+            self.error(self.relation_mismatch(&lhs, &rhs, rel.span));
+            return None;
+        }
+        if !(lhs.uses | rhs.uses).has(Uses::DER) {
+            self.error(
+                Diagnostic::error(rel.span, "this dynamics equation has no `der`")
+                    .with_label("no derivative")
+                    .with_help("algebraic conditions go in `always:` constraints"),
+            );
+            return None;
+        }
+        Some(Equation {
+            lhs,
+            rhs,
+            span: rel.span,
+        })
+    }
+
+    fn relation_mismatch(&self, a: &Expr, b: &Expr, span: Span) -> Diagnostic {
+        Diagnostic::error(span, format!("cannot compare {} with {}", a.shape, b.shape))
+            .with_label("the sides differ in shape")
+            .with_secondary(a.span, format!("this is {}", a.shape))
+            .with_secondary(b.span, format!("this is {}", b.shape))
+            .with_help("both sides need the same shape, or one side is a scalar")
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn constraint_stmt(
+        &mut self,
+        c: &ast::ConstraintStmt,
+        timing: Option<TimingCtx>,
+        robust_span: Option<Span>,
+        n: Option<usize>,
+        budget: &mut usize,
+        out: &mut Vec<Constraint>,
+        robust_out: &mut Vec<RobustBlock>,
+    ) {
+        match c {
+            ast::ConstraintStmt::Relation(rel) => {
+                if timing.is_none() && robust_span.is_none() {
+                    self.error(
+                        Diagnostic::error(rel.span, "this constraint has no timing")
+                            .with_label("when must it hold?")
+                            .with_help("write `always: ...`, `at start: ...`, `at end: ...` or `at K: ...` (K a mesh index)"),
+                    );
+                    return;
+                }
+                let place = if robust_span.is_some() {
+                    Place::Dynamics
+                } else {
+                    Place::Stage
+                };
+                let t = timing.map_or(Timing::Always, |t| t.timing);
+                if let Some(con) = self.constraint(rel, t, timing.map(|t| t.span), place, n) {
+                    out.push(con);
+                }
+            }
+            ast::ConstraintStmt::Timed {
+                timing: t,
+                timing_span,
+                body,
+                ..
+            } => {
+                if let Some(outer) = timing {
+                    self.error(
+                        Diagnostic::error(*timing_span, "timings cannot be nested")
+                            .with_label("inner timing")
+                            .with_secondary(outer.span, "already inside this timing"),
+                    );
+                    return;
+                }
+                if let Some(rs) = robust_span {
+                    self.error(
+                        Diagnostic::error(*timing_span, "constraints of a robust block hold at every interval; they take no timing")
+                            .with_label("timing inside a robust block")
+                            .with_secondary(rs, "robust block here"),
+                    );
+                    return;
+                }
+                let Some(timing) = self.timing(t, *timing_span, n) else {
+                    return;
+                };
+                let ctx = TimingCtx {
+                    timing,
+                    span: *timing_span,
+                };
+                for s in body {
+                    self.constraint_stmt(s, Some(ctx), robust_span, n, budget, out, robust_out);
+                }
+            }
+            ast::ConstraintStmt::For {
+                var,
+                lo,
+                hi,
+                body,
+                span,
+            } => {
+                let lo_v = self.const_int(lo, "a loop start");
+                let hi_v = self.const_int(hi, "a loop end");
+                let (Some(a), Some(b)) = (lo_v, hi_v) else {
+                    return;
+                };
+                if b < a {
+                    self.error(
+                        Diagnostic::error(
+                            lo.span.to(hi.span),
+                            format!("the loop range {a}..{b} runs backwards"),
+                        )
+                        .with_label("end before start"),
+                    );
+                    return;
+                }
+                if b - a > *budget {
+                    self.error(
+                        Diagnostic::error(*span, format!("`for` loops may unroll at most {MAX_UNROLLED} iterations in a problem"))
+                            .with_label("too many iterations"),
+                    );
+                    return;
+                }
+                *budget -= b - a;
+                if b == a {
+                    self.diags.push(
+                        Diagnostic::warning(lo.span.to(hi.span), "this loop runs zero times")
+                            .with_label("empty range"),
+                    );
+                }
+                for i in a..b {
+                    if !self.declare_local(var, Sym::Loop(i as f64)) {
+                        return;
+                    }
+                    for s in body {
+                        self.constraint_stmt(s, timing, robust_span, n, budget, out, robust_out);
+                    }
+                    self.locals.pop();
+                }
+            }
+            ast::ConstraintStmt::Robust(r) => {
+                if let Some(outer) = robust_span {
+                    self.error(
+                        Diagnostic::error(r.span, "robust blocks cannot be nested")
+                            .with_label("inner robust block")
+                            .with_secondary(outer, "outer robust block"),
+                    );
+                    return;
+                }
+                if let Some(t) = timing {
+                    self.error(
+                        Diagnostic::error(
+                            r.span,
+                            "a robust block holds at every interval; it cannot be timed",
+                        )
+                        .with_label("robust block inside a timing")
+                        .with_secondary(t.span, "timing here"),
+                    );
+                    return;
+                }
+                if let Some(block) = self.robust(r, n, budget, robust_out) {
+                    robust_out.push(block);
+                }
+            }
+        }
+    }
+
+    fn timing(&mut self, t: &ast::Timing, span: Span, n: Option<usize>) -> Option<Timing> {
+        Some(match t {
+            ast::Timing::Start => Timing::Start,
+            ast::Timing::End => Timing::End,
+            ast::Timing::Always => Timing::Always,
+            ast::Timing::Index(e) => {
+                let k = self.const_int(e, "a mesh index")?;
+                if let Some(n) = n {
+                    if k > n {
+                        self.error(
+                            Diagnostic::error(
+                                e.span,
+                                format!("mesh index {k} is beyond the last mesh point {n}"),
+                            )
+                            .with_label("out of range")
+                            .with_secondary(span, "in this timing")
+                            .with_note(format!("with `mesh {n}` the mesh points are 0..={n}")),
+                        );
+                        return None;
+                    }
+                    if k == n {
+                        return Some(Timing::End);
+                    }
+                }
+                if k == 0 { Timing::Start } else { Timing::At(k) }
+            }
+        })
+    }
+
+    fn constraint(
+        &mut self,
+        rel: &ast::Relation,
+        timing: Timing,
+        timing_span: Option<Span>,
+        place: Place,
+        n: Option<usize>,
+    ) -> Option<Constraint> {
+        let first = self.expr(&rel.first, place);
+        let mut rest = Vec::new();
+        let mut ok = first.is_some();
+        for (op, _, e) in &rel.rest {
+            match self.expr(e, place) {
+                Some(x) => rest.push((*op, x)),
+                None => ok = false,
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let first = first?;
+        let kind = match rest.len() {
+            1 => {
+                let (op, rhs) = rest.pop()?;
+                ConstraintKind::Compare {
+                    lhs: first,
+                    op,
+                    rhs,
+                }
+            }
+            _ => {
+                let (op1, mid) = rest.remove(0);
+                let (op2, last) = rest.remove(0);
+                match (op1, op2) {
+                    (RelOp::Le, RelOp::Le) => ConstraintKind::Between {
+                        lower: first,
+                        body: mid,
+                        upper: last,
+                    },
+                    (RelOp::Ge, RelOp::Ge) => ConstraintKind::Between {
+                        lower: last,
+                        body: mid,
+                        upper: first,
+                    },
+                    _ => {
+                        self.error(
+                            Diagnostic::error(
+                                rel.span,
+                                format!("cannot chain `{}` with `{}`", op1.symbol(), op2.symbol()),
+                            )
+                            .with_label("unsupported chain")
+                            .with_help(
+                                "a chained constraint is `lo <= e <= hi` or `hi >= e >= lo`",
+                            ),
+                        );
+                        return None;
+                    }
+                }
+            }
+        };
+        let sides: Vec<&Expr> = match &kind {
+            ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
+            ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
+        };
+        let big = sides
+            .iter()
+            .map(|e| e.shape)
+            .max_by_key(|s| s.len())
+            .unwrap_or(Shape::SCALAR);
+        for (i, a) in sides.iter().enumerate() {
+            for b in &sides[i + 1..] {
+                if a.shape != b.shape && !a.shape.is_scalar() && !b.shape.is_scalar() {
+                    let d = self.relation_mismatch(a, b, rel.span);
+                    self.error(d);
+                    return None;
+                }
+            }
+        }
+        let uses = sides.iter().fold(Uses::NONE, |u, e| u | e.uses);
+        let decisions = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::VAR.0 | Uses::DISTURBANCE.0);
+        if !uses.has(decisions) {
+            self.error(
+                Diagnostic::error(rel.span, "this constraint involves no decision variable")
+                    .with_label("nothing to decide here")
+                    .with_help("constraints restrict states, controls or vars"),
+            );
+            return None;
+        }
+        let at_last = match timing {
+            Timing::End => true,
+            Timing::At(k) => Some(k) == n,
+            _ => false,
+        };
+        if at_last && uses.has(Uses::CONTROL) {
+            let (what, span) = sides
+                .iter()
+                .find_map(|e| self.find_control(e))
+                .unwrap_or_default();
+            let mut d = Diagnostic::error(span, format!("{what} does not exist at the last mesh point"))
+                .with_label("used at the last mesh point")
+                .with_note("controls are defined on the N intervals (mesh points 0..N-1), states on all N + 1 points")
+                .with_help("constrain a state at the end, or the control at `at K` with K < N");
+            if let Some(ts) = timing_span {
+                d = d.with_secondary(ts, "the constraint holds here");
+            }
+            self.error(d);
+            return None;
+        }
+        Some(Constraint {
+            timing,
+            kind,
+            rows: big.len(),
+            uses,
+            span: rel.span,
+        })
+    }
+
+    fn robust(
+        &mut self,
+        r: &ast::Robust,
+        n: Option<usize>,
+        budget: &mut usize,
+        robust_out: &mut Vec<RobustBlock>,
+    ) -> Option<RobustBlock> {
+        let shape = self.shape_of(&r.ty);
+        if r.set.name != "ball" {
+            self.error(
+                Diagnostic::error(
+                    r.set.span,
+                    format!("unknown uncertainty set `{}`", r.set.name),
+                )
+                .with_label("not a set")
+                .with_help(
+                    "brace knows `ball(radius)`: every disturbance with Euclidean norm <= radius",
+                ),
+            );
+            return None;
+        }
+        let radius = self.expr(&r.radius, Place::Stage);
+        let shape = shape?;
+        let radius = radius?;
+        if !radius.shape.is_scalar() {
+            self.error(
+                Diagnostic::error(
+                    radius.span,
+                    format!("the radius of a ball is a scalar, found {}", radius.shape),
+                )
+                .with_label("not a scalar"),
+            );
+            return None;
+        }
+        if let Some(v) = radius.as_const().and_then(Value::as_scalar) {
+            if v < 0.0 {
+                self.error(
+                    Diagnostic::error(radius.span, format!("the radius must be >= 0, found {v}"))
+                        .with_label("negative radius"),
+                );
+                return None;
+            }
+        }
+        if !self.declare_local(&r.var, Sym::Disturbance(shape)) {
+            return None;
+        }
+        self.used.insert(r.var.span);
+        let mut recourse = Vec::new();
+        let mut ok = true;
+        for rc in &r.recourse {
+            match self.recourse(rc, &r.var.name) {
+                Some(x) => recourse.push(x),
+                None => ok = false,
+            }
+        }
+        let mut constraints = Vec::new();
+        for s in &r.body {
+            self.constraint_stmt(
+                s,
+                None,
+                Some(r.span),
+                n,
+                budget,
+                &mut constraints,
+                robust_out,
+            );
+        }
+        self.locals.pop();
+        for c in &constraints {
+            let sides: Vec<&Expr> = match &c.kind {
+                ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
+                ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
+            };
+            for e in sides {
+                if let Err(span) = affine_degree(e) {
+                    self.error(
+                        Diagnostic::error(
+                            span,
+                            format!(
+                                "a robust constraint must be affine in the disturbance `{}`",
+                                r.var.name
+                            ),
+                        )
+                        .with_label(format!("nonlinear in `{}`", r.var.name))
+                        .with_note("the robust counterpart needs each row as a(x) + c(x)' f"),
+                    );
+                    ok = false;
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        Some(RobustBlock {
+            disturbance: r.var.name.clone(),
+            shape,
+            set: UncertaintySet::Ball(radius),
+            recourse,
+            constraints,
+            span: r.span,
+        })
+    }
+
+    fn recourse(&mut self, rc: &ast::Recourse, dist: &str) -> Option<Recourse> {
+        let target = match self.lookup(&rc.target, Place::Stage) {
+            Some(Sym::Control(id)) => id,
+            Some(other) => {
+                self.error(
+                    Diagnostic::error(
+                        rc.target.span,
+                        format!(
+                            "recourse acts on controls; `{}` is a {}",
+                            rc.target.name,
+                            other.kind_word()
+                        ),
+                    )
+                    .with_label("not a control"),
+                );
+                return None;
+            }
+            None => {
+                self.unknown_name(&rc.target, Place::Stage);
+                return None;
+            }
+        };
+        let delta = self.expr(&rc.delta, Place::Stage)?;
+        let want = self.controls[target.0].shape;
+        if delta.shape != want {
+            self.error(
+                Diagnostic::error(
+                    delta.span,
+                    format!(
+                        "the recourse of `{}` is {}, but `{}` is {want}",
+                        rc.target.name, delta.shape, rc.target.name
+                    ),
+                )
+                .with_label(format!("this is {}", delta.shape)),
+            );
+            return None;
+        }
+        match affine_degree(&delta) {
+            Ok(1) => {}
+            Ok(_) => {
+                self.error(
+                    Diagnostic::error(
+                        delta.span,
+                        format!("the recourse must depend on the disturbance `{dist}`"),
+                    )
+                    .with_label(format!("no `{dist}` here"))
+                    .with_help(format!(
+                        "affine recourse is `{} += K * {dist}` with a gain K",
+                        rc.target.name
+                    )),
+                );
+                return None;
+            }
+            Err(span) => {
+                self.error(
+                    Diagnostic::error(
+                        span,
+                        format!("the recourse must be linear in the disturbance `{dist}`"),
+                    )
+                    .with_label(format!("nonlinear in `{dist}`")),
+                );
+                return None;
+            }
+        }
+        Some(Recourse {
+            target,
+            delta,
+            span: rc.span,
+        })
+    }
+
+    fn objective(&mut self, p: &ast::Problem) -> Option<Objective> {
+        let mut found: Option<(Objective, Span)> = None;
+        let mut failed = false;
+        for item in &p.items {
+            let ast::ProblemItem::Objective(o) = item else {
+                continue;
+            };
+            if let Some((_, first)) = &found {
+                let first = *first;
+                self.error(
+                    Diagnostic::error(o.span, "a problem has one objective")
+                        .with_label("second objective")
+                        .with_secondary(first, "first objective here"),
+                );
+                continue;
+            }
+            let (sense, e) = match &o.kind {
+                ast::ObjectiveKind::Minimize(e) => (Sense::Minimize, Some(e)),
+                ast::ObjectiveKind::Maximize(e) => (Sense::Maximize, Some(e)),
+                ast::ObjectiveKind::Feasible => (Sense::Feasible, None),
+            };
+            let expr = match e {
+                None => None,
+                Some(e) => match self.expr(e, Place::Objective) {
+                    Some(x) if !x.shape.is_scalar() => {
+                        self.error(
+                            Diagnostic::error(
+                                x.span,
+                                format!("the objective must be a scalar, found {}", x.shape),
+                            )
+                            .with_label("not a scalar")
+                            .with_help("sum the entries, e.g. `sum(dot(u, u))`"),
+                        );
+                        failed = true;
+                        None
+                    }
+                    Some(x) => {
+                        if x.uses.is_constant() {
+                            self.diags.push(
+                                Diagnostic::warning(x.span, "the objective is a constant")
+                                    .with_label("does not depend on any decision")
+                                    .with_help(
+                                        "write `find feasible` if any feasible point will do",
+                                    ),
+                            );
+                        }
+                        Some(x)
+                    }
+                    None => {
+                        failed = true;
+                        None
+                    }
+                },
+            };
+            found = Some((
+                Objective {
+                    sense,
+                    expr,
+                    span: o.span,
+                },
+                o.span,
+            ));
+        }
+        if failed {
+            return None;
+        }
+        match found {
+            Some((o, _)) => Some(o),
+            None => {
+                self.error(
+                    Diagnostic::error(
+                        p.name.span,
+                        format!("problem `{}` has no objective", p.name.name),
+                    )
+                    .with_label("no objective")
+                    .with_help("add `minimize ...`, `maximize ...` or `find feasible`"),
+                );
+                None
+            }
+        }
+    }
+}
+
+fn fmt_num(x: f64) -> String {
+    Value::scalar(x).to_string()
+}
+
+/// Marks the states whose derivative an expression contains.
+fn mark_der(e: &Expr, seen: &mut [bool]) {
+    let mut stack = vec![e];
+    while let Some(x) = stack.pop() {
+        if !x.uses.has(Uses::DER) {
+            continue;
+        }
+        if let ExprKind::Der(id) = x.kind {
+            if let Some(s) = seen.get_mut(id.0) {
+                *s = true;
+            }
+        }
+        super::expr::children(x, &mut stack);
+    }
+}
+
+/// The degree of an expression in the disturbance: 0 or 1, or the span of a nonlinear
+/// part.
+fn affine_degree(e: &Expr) -> Result<u8, Span> {
+    if !e.uses.has(Uses::DISTURBANCE) {
+        return Ok(0);
+    }
+    let one = |x: &Expr| affine_degree(x);
+    match &e.kind {
+        ExprKind::Disturbance => Ok(1),
+        ExprKind::Neg(x) | ExprKind::Transpose(x) => one(x),
+        ExprKind::Slice { base, .. } => one(base),
+        ExprKind::Binary(op, a, b) => {
+            let (da, db) = (one(a)?, one(b)?);
+            match op {
+                BinOp::Add | BinOp::Sub => Ok(da.max(db)),
+                BinOp::Mul | BinOp::ElemMul if da + db <= 1 => Ok(da + db),
+                BinOp::Div | BinOp::ElemDiv if db == 0 => Ok(da),
+                _ => Err(e.span),
+            }
+        }
+        ExprKind::Concat(xs) | ExprKind::Matrix { entries: xs, .. } => {
+            let mut d = 0;
+            for x in xs {
+                d = d.max(one(x)?);
+            }
+            Ok(d)
+        }
+        ExprKind::Builtin(Builtin::Sum, xs) => one(&xs[0]),
+        ExprKind::Builtin(Builtin::Dot | Builtin::Cross, xs) => {
+            let d = one(&xs[0])? + one(&xs[1])?;
+            if d <= 1 { Ok(d) } else { Err(e.span) }
+        }
+        _ => Err(e.span),
+    }
+}

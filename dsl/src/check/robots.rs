@@ -1,0 +1,129 @@
+//! What the checker knows about robots: their members (sizes and limits, constants from
+//! the URDF) and the signatures of the rigid-body functions. The numerics live in
+//! `crate::robot`.
+
+use super::ir::{RobotFn, Shape, Value};
+use crate::robot::RobotSummary;
+
+/// One argument of a robot function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arg {
+    /// Generalised coordinates, vec[nq].
+    Q,
+    /// Generalised velocities (or accelerations), vec[nv].
+    V,
+    /// A frame (link) name: a string constant.
+    Frame,
+}
+
+pub struct RobotFnSig {
+    pub name: &'static str,
+    pub func: RobotFn,
+    pub args: &'static [Arg],
+    pub doc: &'static str,
+}
+
+pub const ROBOT_FUNCTIONS: &[RobotFnSig] = &[
+    RobotFnSig {
+        name: "mass_matrix",
+        func: RobotFn::MassMatrix,
+        args: &[Arg::Q],
+        doc: "M(q): mat[nv, nv]",
+    },
+    RobotFnSig {
+        name: "bias",
+        func: RobotFn::Bias,
+        args: &[Arg::Q, Arg::V],
+        doc: "h(q, v): vec[nv]",
+    },
+    RobotFnSig {
+        name: "gravity",
+        func: RobotFn::Gravity,
+        args: &[Arg::Q],
+        doc: "g(q): vec[nv]",
+    },
+    RobotFnSig {
+        name: "inverse_dynamics",
+        func: RobotFn::InverseDynamics,
+        args: &[Arg::Q, Arg::V, Arg::V],
+        doc: "M(q) a + h(q, v): vec[nv]",
+    },
+    RobotFnSig {
+        name: "position",
+        func: RobotFn::Position,
+        args: &[Arg::Q, Arg::Frame],
+        doc: "frame origin: vec[3]",
+    },
+    RobotFnSig {
+        name: "rotation",
+        func: RobotFn::Rotation,
+        args: &[Arg::Q, Arg::Frame],
+        doc: "frame orientation: mat[3, 3]",
+    },
+    RobotFnSig {
+        name: "jacobian",
+        func: RobotFn::Jacobian,
+        args: &[Arg::Q, Arg::Frame],
+        doc: "linear Jacobian: mat[3, nv]",
+    },
+    RobotFnSig {
+        name: "angular_jacobian",
+        func: RobotFn::AngularJacobian,
+        args: &[Arg::Q, Arg::Frame],
+        doc: "angular Jacobian: mat[3, nv]",
+    },
+    RobotFnSig {
+        name: "selection",
+        func: RobotFn::Selection,
+        args: &[],
+        doc: "S: mat[nu, nv]",
+    },
+];
+
+pub fn result_shape(func: RobotFn, s: &RobotSummary) -> Shape {
+    match func {
+        RobotFn::MassMatrix => Shape::mat(s.nv, s.nv),
+        RobotFn::Bias | RobotFn::Gravity | RobotFn::InverseDynamics => Shape::vec(s.nv),
+        RobotFn::Position => Shape::vec(3),
+        RobotFn::Rotation => Shape::mat(3, 3),
+        RobotFn::Jacobian | RobotFn::AngularJacobian => Shape::mat(3, s.nv),
+        RobotFn::Selection => Shape::mat(s.nu, s.nv),
+    }
+}
+
+pub fn arg_shape(arg: Arg, s: &RobotSummary) -> Option<Shape> {
+    match arg {
+        Arg::Q => Some(Shape::vec(s.nq)),
+        Arg::V => Some(Shape::vec(s.nv)),
+        Arg::Frame => None,
+    }
+}
+
+/// Names of the constant members, for messages.
+pub const MEMBERS: &[&str] = &[
+    "nq",
+    "nv",
+    "nu",
+    "q_lower",
+    "q_upper",
+    "v_limit",
+    "tau_limit",
+];
+
+/// A constant member: sizes, and the joint limits of the actuated joints (vec[nu]).
+pub fn member(name: &str, s: &RobotSummary) -> Option<Value> {
+    let vector = |xs: &[f64]| Value {
+        shape: Shape::vec(xs.len()),
+        data: xs.to_vec(),
+    };
+    Some(match name {
+        "nq" => Value::scalar(s.nq as f64),
+        "nv" => Value::scalar(s.nv as f64),
+        "nu" => Value::scalar(s.nu as f64),
+        "q_lower" => vector(&s.position_lower),
+        "q_upper" => vector(&s.position_upper),
+        "v_limit" => vector(&s.velocity_limit),
+        "tau_limit" => vector(&s.effort_limit),
+        _ => return None,
+    })
+}
