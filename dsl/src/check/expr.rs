@@ -270,6 +270,14 @@ impl Checker<'_> {
                 uses: Uses::DISTURBANCE,
                 span,
             }),
+            Sym::Frame(..) => {
+                self.error(
+                    Diagnostic::error(span, format!("frame name `{}` is not a value", id.name))
+                        .with_label("a frame name")
+                        .with_help("pass it to a robot function, e.g. `robot.position(q, foot)`"),
+                );
+                None
+            }
             Sym::Fn(_) => {
                 self.error(
                     Diagnostic::error(span, format!("function `{}` is not a value", id.name))
@@ -474,23 +482,25 @@ impl Checker<'_> {
         }
         let uses = checked.iter().flatten().fold(Uses::NONE, |u, e| u | e.uses);
         if !is_matrix {
+            // Entries are stacked vertically: scalars and vectors into a vector, matrices
+            // with equal column counts into a taller matrix.
             let entries = checked.pop().unwrap_or_default();
+            let cols = entries.first().map_or(1, |e| e.shape.cols);
             let mut n = 0;
             for e in &entries {
-                if !e.shape.is_vec() {
+                if e.shape.cols != cols {
+                    let first = &entries[0];
                     self.error(
-                        Diagnostic::error(
-                            e.span,
-                            format!("a vector literal cannot contain a {}", e.shape),
-                        )
-                        .with_label("not a scalar or vector")
-                        .with_help("write a matrix row by row: `[a, b; c, d]`"),
+                        Diagnostic::error(e.span, format!("cannot stack {} under {}: the column counts differ", e.shape, first.shape))
+                            .with_label(format!("this is {}", e.shape))
+                            .with_secondary(first.span, format!("this is {}", first.shape))
+                            .with_help("entries of `[a, b, ...]` are stacked vertically; write a matrix row by row: `[a, b; c, d]`"),
                     );
                     return None;
                 }
                 n += e.shape.rows;
             }
-            return self.node(ExprKind::Concat(entries), Shape::vec(n), uses, span);
+            return self.node(ExprKind::Concat(entries), Shape::mat(n, cols), uses, span);
         }
         let cols = checked[0].len();
         for (r, row) in checked.iter().enumerate() {
@@ -972,28 +982,37 @@ impl Checker<'_> {
         let mut ok = true;
         for (a, kind) in args.iter().zip(sig.args) {
             if *kind == robots::Arg::Frame {
-                match &a.kind {
-                    ast::ExprKind::Str(s) => {
-                        if !summary.frame_names.iter().any(|f| f == s) {
+                let named = match &a.kind {
+                    ast::ExprKind::Str(s) => Some((s.clone(), a.span)),
+                    ast::ExprKind::Path(p) if p.len() == 1 => match self.lookup(&p[0], place) {
+                        Some(Sym::Frame(s, _)) => Some((s, a.span)),
+                        _ => None,
+                    },
+                    _ => None,
+                };
+                match named {
+                    Some((s, fspan)) => {
+                        if !summary.frame_names.iter().any(|f| *f == s) {
                             let mut d = Diagnostic::error(
-                                a.span,
+                                fspan,
                                 format!("robot `{}` has no frame \"{s}\"", base.name),
                             )
                             .with_label("unknown frame");
                             if let Some(c) =
-                                super::closest(s, summary.frame_names.iter().map(String::as_str))
+                                super::closest(&s, summary.frame_names.iter().map(String::as_str))
                             {
                                 d = d.with_help(format!("did you mean \"{c}\"?"));
                             }
                             self.error(d);
                             ok = false;
                         }
-                        frame = Some(s.clone());
+                        frame = Some(s);
                     }
-                    _ => {
+                    None => {
                         self.error(
                             Diagnostic::error(a.span, "a frame is named by a string")
-                                .with_label("expected a string such as \"LF_FOOT\""),
+                                .with_label("expected a frame name such as \"LF_FOOT\"")
+                                .with_help("write the name in quotes, or loop over names: `for foot in [\"LF_FOOT\", \"RF_FOOT\"]`"),
                         );
                         ok = false;
                     }

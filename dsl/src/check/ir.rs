@@ -347,7 +347,8 @@ pub enum ExprKind {
         rows: (usize, usize),
         cols: (usize, usize),
     },
-    /// Vertical concatenation of vectors and scalars (`[a, b, c]`).
+    /// Vertical stacking (`[a, b, c]`): scalars and vectors into a vector, matrices with
+    /// equal column counts into a taller matrix. Row-major data simply concatenates.
     Concat(Vec<Expr>),
     /// A matrix literal of scalars, row-major.
     Matrix {

@@ -824,9 +824,21 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// Declares a local name; shadowing anything visible is an error.
+    /// Declares a local name. Locals may shadow globals (a function parameter `mu` is
+    /// fine next to a `param mu`), but not other locals or the problem's declarations.
     fn declare_local(&mut self, name: &ast::Ident, sym: Sym) -> bool {
-        if let Some(prev) = self.visible_span(&name.name) {
+        let local = self
+            .locals
+            .iter()
+            .rev()
+            .find(|l| l.name == name.name)
+            .map(|l| l.span);
+        let problem = if self.in_problem {
+            self.problem_names.get(&name.name).map(|p| p.1)
+        } else {
+            None
+        };
+        if let Some(prev) = local.or(problem) {
             self.error(
                 Diagnostic::error(name.span, format!("`{}` is already defined", name.name))
                     .with_label("redefined here")
@@ -900,9 +912,15 @@ impl<'a> Checker<'a> {
         }
         let mut d = Diagnostic::error(id.span, format!("unknown name `{}`", id.name))
             .with_label("not defined");
-        if self.in_problem && !place.problem_names() && self.problem_names.contains_key(&id.name) {
-            d = d.with_note("problem declarations are not visible here: this must be a constant");
-        } else {
+        if self.in_problem && !place.problem_names() {
+            if let Some((sym, _)) = self.problem_names.get(&id.name) {
+                let what = format!("{} `{}`", sym.kind_word(), id.name);
+                let d = self.trajectory_misuse(id.span, &what, place);
+                self.error(d);
+                return;
+            }
+        }
+        {
             let mut names: Vec<String> = self.locals.iter().map(|l| l.name.clone()).collect();
             if self.in_problem {
                 names.extend(self.problem_names.keys().cloned());

@@ -585,12 +585,17 @@ impl Checker<'_> {
         if missing {
             return None;
         }
-        if rows != nx {
+        if rows != nx && self.bad_decls.is_empty() {
+            let plural = |n: usize, one: &str, many: &str| {
+                format!("{n} {}", if n == 1 { one } else { many })
+            };
             self.error(
                 Diagnostic::error(
                     block,
                     format!(
-                        "the dynamics have {rows} equation rows, but the states have {nx} entries"
+                        "the dynamics have {}, but the states have {}",
+                        plural(rows, "equation row", "equation rows"),
+                        plural(nx, "entry", "entries")
                     ),
                 )
                 .with_label(format!("{rows} rows"))
@@ -724,27 +729,39 @@ impl Checker<'_> {
                 }
             }
             ast::ConstraintStmt::For {
+                index,
                 var,
-                lo,
-                hi,
+                iter,
                 body,
                 span,
             } => {
-                let lo_v = self.const_int(lo, "a loop start");
-                let hi_v = self.const_int(hi, "a loop end");
-                let (Some(a), Some(b)) = (lo_v, hi_v) else {
-                    return;
+                let (count, names, range_span) = match iter {
+                    ast::ForIter::Range(lo, hi) => {
+                        let lo_v = self.const_int(lo, "a loop start");
+                        let hi_v = self.const_int(hi, "a loop end");
+                        let (Some(a), Some(b)) = (lo_v, hi_v) else {
+                            return;
+                        };
+                        if b < a {
+                            self.error(
+                                Diagnostic::error(
+                                    lo.span.to(hi.span),
+                                    format!("the loop range {a}..{b} runs backwards"),
+                                )
+                                .with_label("end before start"),
+                            );
+                            return;
+                        }
+                        ((a, b), None, lo.span.to(hi.span))
+                    }
+                    ast::ForIter::Names(list) => {
+                        let span = list
+                            .first()
+                            .map_or(*span, |f| f.1.to(list[list.len() - 1].1));
+                        ((0, list.len()), Some(list), span)
+                    }
                 };
-                if b < a {
-                    self.error(
-                        Diagnostic::error(
-                            lo.span.to(hi.span),
-                            format!("the loop range {a}..{b} runs backwards"),
-                        )
-                        .with_label("end before start"),
-                    );
-                    return;
-                }
+                let (a, b) = count;
                 if b - a > *budget {
                     self.error(
                         Diagnostic::error(*span, format!("`for` loops may unroll at most {MAX_UNROLLED} iterations in a problem"))
@@ -755,18 +772,31 @@ impl Checker<'_> {
                 *budget -= b - a;
                 if b == a {
                     self.diags.push(
-                        Diagnostic::warning(lo.span.to(hi.span), "this loop runs zero times")
+                        Diagnostic::warning(range_span, "this loop runs zero times")
                             .with_label("empty range"),
                     );
                 }
                 for i in a..b {
-                    if !self.declare_local(var, Sym::Loop(i as f64)) {
-                        return;
+                    let mut declared = 0;
+                    if let Some(ix) = index {
+                        if !self.declare_local(ix, Sym::Loop(i as f64)) {
+                            break;
+                        }
+                        self.used.insert(ix.span);
+                        declared += 1;
+                    }
+                    if let (Some(v), Some(list)) = (var, names) {
+                        if !self.declare_local(v, Sym::Frame(list[i].0.clone(), list[i].1)) {
+                            self.locals.truncate(self.locals.len() - declared);
+                            break;
+                        }
+                        self.used.insert(v.span);
+                        declared += 1;
                     }
                     for s in body {
                         self.constraint_stmt(s, timing, robust_span, n, budget, out, robust_out);
                     }
-                    self.locals.pop();
+                    self.locals.truncate(self.locals.len() - declared);
                 }
             }
             ast::ConstraintStmt::Robust(r) => {

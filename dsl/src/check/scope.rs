@@ -19,6 +19,8 @@ pub enum Sym {
     /// A `for` loop variable: a constant integer within one unrolled iteration.
     Loop(f64),
     Disturbance(Shape),
+    /// A frame name bound by `for foot in ["A", "B"]`, with the span of its string.
+    Frame(String, Span),
 }
 
 impl Sym {
@@ -35,6 +37,7 @@ impl Sym {
             Sym::FnParam(..) => "function parameter",
             Sym::Loop(_) => "loop variable",
             Sym::Disturbance(_) => "disturbance",
+            Sym::Frame(..) => "frame name",
         }
     }
 }

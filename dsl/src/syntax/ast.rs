@@ -236,10 +236,12 @@ pub enum ConstraintStmt {
         body: Vec<ConstraintStmt>,
         span: Span,
     },
+    /// `for i in a..b { ... }`, `for foot in ["A", "B"] { ... }` or
+    /// `for i, foot in ["A", "B"] { ... }` (index and name).
     For {
-        var: Ident,
-        lo: Expr,
-        hi: Expr,
+        index: Option<Ident>,
+        var: Option<Ident>,
+        iter: ForIter,
         body: Vec<ConstraintStmt>,
         span: Span,
     },
@@ -254,6 +256,15 @@ impl ConstraintStmt {
             ConstraintStmt::Robust(r) => r.span,
         }
     }
+}
+
+/// What a `for` loop iterates over.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ForIter {
+    /// The integers a, a + 1, ..., b - 1.
+    Range(Expr, Expr),
+    /// Frame names, each with its span.
+    Names(Vec<(String, Span)>),
 }
 
 /// `robust for f: TYPE in SET(radius) with u += G * f, ... { constraints }`.

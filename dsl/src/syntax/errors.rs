@@ -271,6 +271,23 @@ fn hint_for(text: &str, pos: usize, positives: &[Rule]) -> Option<String> {
             "`{word}` is a keyword and cannot be used as a name"
         ));
     }
+    if rest.is_empty() {
+        let open = text.matches('{').count();
+        let close = text.matches('}').count();
+        if open > close {
+            return Some("a `{` is not closed: add the matching `}`".into());
+        }
+    }
+    let line_start = text[..pos.min(text.len())]
+        .rsplit('\n')
+        .next()
+        .is_some_and(|l| l.trim().is_empty());
+    if line_start && rest.starts_with(['+', '-', '*', '/', '^', '.']) {
+        return Some(
+            "a line break ends a statement; to continue an expression, end the previous line with the operator"
+                .into(),
+        );
+    }
     if rest.starts_with("**") {
         return Some("powers are written `x^2`".into());
     }

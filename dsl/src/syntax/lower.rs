@@ -486,18 +486,52 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
             }
         }
         Rule::for_stmt => {
-            let mut it = cx.children(p);
-            let var = ident(cx, cx.next(&mut it, span, "loop variable")?);
-            let range = cx.next(&mut it, span, "loop range")?;
-            let rspan = cx.span(&range);
-            let mut rit = cx.children(range);
-            let lo = expr(cx, cx.next(&mut rit, rspan, "range start")?)?.0;
-            let hi = expr(cx, cx.next(&mut rit, rspan, "range end")?)?.0;
-            let body = constraint_block(cx, cx.next(&mut it, span, "loop body")?)?;
+            let mut names = Vec::new();
+            let mut iter = None;
+            let mut body = Vec::new();
+            for c in cx.children(p) {
+                match c.as_rule() {
+                    Rule::ident => names.push(ident(cx, c)),
+                    Rule::range => {
+                        let rspan = cx.span(&c);
+                        let mut rit = cx.children(c);
+                        let lo = expr(cx, cx.next(&mut rit, rspan, "range start")?)?.0;
+                        let hi = expr(cx, cx.next(&mut rit, rspan, "range end")?)?.0;
+                        iter = Some(ForIter::Range(lo, hi));
+                    }
+                    Rule::name_list => {
+                        let list = cx
+                            .children(c)
+                            .map(|s| (string_value(&s), cx.span(&s)))
+                            .collect();
+                        iter = Some(ForIter::Names(list));
+                    }
+                    _ => body = constraint_block(cx, c)?,
+                }
+            }
+            let iter = iter.ok_or_else(|| cx.broken(span, "loop range"))?;
+            let mut names = names.into_iter();
+            let first = names.next();
+            let second = names.next();
+            let (index, var) = match (&iter, second) {
+                (ForIter::Range(..), None) => (first, None),
+                (ForIter::Range(..), Some(extra)) => {
+                    return Err(Diagnostic::error(
+                        extra.span,
+                        "a loop over a range has one variable",
+                    )
+                    .with_label("extra loop variable")
+                    .with_help(
+                        "`for i, name in [...]` pairs an index with names; a range gives only `i`",
+                    ));
+                }
+                (ForIter::Names(_), None) => (None, first),
+                (ForIter::Names(_), Some(second)) => (first, Some(second)),
+            };
             ConstraintStmt::For {
+                index,
                 var,
-                lo,
-                hi,
+                iter,
                 body,
                 span,
             }
