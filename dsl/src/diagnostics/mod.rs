@@ -237,10 +237,14 @@ fn render_one(sources: &SourceMap, d: &Diagnostic, color: bool) -> String {
             .get(id)
             .map_or_else(|| "<unknown>".to_string(), |f| f.name.clone())
     };
+    // Spans are snapped to character boundaries: ariadne slices lines at them.
     let clamp = |span: Span| {
-        let len = sources.get(span.file).map_or(0, |f| f.text.len());
-        let start = (span.start as usize).min(len);
-        let end = (span.end as usize).clamp(start, len);
+        let text = sources.get(span.file).map_or("", |f| f.text.as_str());
+        let start = floor_char_boundary(text, (span.start as usize).min(text.len()));
+        let mut end = (span.end as usize).clamp(start, text.len());
+        while !text.is_char_boundary(end) {
+            end += 1;
+        }
         (name(span.file), start..end)
     };
     let config = Config::default()

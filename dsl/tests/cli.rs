@@ -1,0 +1,145 @@
+//! The `brace` binary: exit codes 0 (ok), 1 (the program is wrong), 2 (usage, missing
+//! file), the summary line, diagnostics on stderr, `--set` overrides.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn brace(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run brace")
+}
+
+fn repo(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn temp_file(name: &str, contents: &[u8]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brace-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}
+
+#[test]
+fn check_of_a_good_file_prints_the_summary_and_exits_0() {
+    let out = brace(&["check", &repo("examples/cart_pole.brace")]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    // 4 states at 41 points + 1 control on 40 intervals; 160 defects + 4 + 4 boundary rows.
+    assert_eq!(
+        text(&out.stdout).trim(),
+        "cart_pole: 1 states (4 entries), 1 controls (1), 0 vars (0), 40 intervals (trapezoidal); \
+         NLP: 204 variables, 168 constraints"
+    );
+}
+
+#[test]
+fn every_example_checks() {
+    for name in [
+        "brachistochrone",
+        "cart_pole",
+        "goddard",
+        "pendulum",
+        "two_link_arm",
+    ] {
+        let out = brace(&["check", &repo(&format!("examples/{name}.brace"))]);
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", text(&out.stderr));
+        assert!(text(&out.stdout).starts_with(&format!("{name}: ")));
+        assert!(
+            out.stderr.is_empty(),
+            "{name} has warnings: {}",
+            text(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn check_of_a_bad_file_prints_diagnostics_and_exits_1() {
+    let path = temp_file("shape.brace", b"problem p {\n  horizon 1\n  mesh 4\n  state x: vec[3]\n  control u: vec[4]\n  dynamics { der(x) == x + u }\n  find feasible\n}\n");
+    let out = brace(&["check", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("cannot add vec[3] and vec[4]"), "{err}");
+    assert!(
+        err.contains("shape.brace:6:"),
+        "file:line:col missing: {err}"
+    );
+    assert!(err.contains("has 1 error"), "{err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn garbage_and_empty_files_exit_1_without_crashing() {
+    let garbage: Vec<u8> = (0..2000u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
+    for (name, bytes) in [
+        ("garbage.brace", garbage.as_slice()),
+        ("empty.brace", b"".as_slice()),
+    ] {
+        let path = temp_file(name, bytes);
+        let out = brace(&["check", path.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{name}: {}", text(&out.stderr));
+        assert!(text(&out.stderr).contains("Error"), "{name}");
+    }
+    let deep = format!("const a = {}1{}", "(".repeat(100_000), ")".repeat(100_000));
+    let path = temp_file("deep.brace", deep.as_bytes());
+    let out = brace(&["check", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("brackets nest more than 100 deep"));
+}
+
+#[test]
+fn usage_errors_and_missing_files_exit_2() {
+    assert_eq!(brace(&[]).status.code(), Some(2));
+    assert_eq!(brace(&["check"]).status.code(), Some(2));
+    assert_eq!(brace(&["frobnicate"]).status.code(), Some(2));
+    assert_eq!(
+        brace(&["check", "x.brace", "--set", "novalue"])
+            .status
+            .code(),
+        Some(2)
+    );
+    let out = brace(&["check", "/definitely/not/here.brace"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("cannot read"));
+    assert_eq!(brace(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn set_overrides_a_param() {
+    let path = temp_file("mesh.brace", b"param n: real = 10\nproblem p {\n  horizon 1\n  mesh n\n  state x: real\n  control u: real\n  dynamics { der(x) == u }\n  minimize integral(u^2)\n}\n");
+    let out = brace(&["check", path.to_str().unwrap(), "--set", "n=25"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    // 26 state points + 25 control intervals; 25 defects.
+    assert!(
+        text(&out.stdout).contains("25 intervals (euler); NLP: 51 variables, 25 constraints"),
+        "{}",
+        text(&out.stdout)
+    );
+    let out = brace(&["check", path.to_str().unwrap(), "--set", "m=3"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("there is no param `m`"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = brace(&["check", path.to_str().unwrap(), "--set", "n=[1, 2]"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("is vec[2], but its type is real"),
+        "{}",
+        text(&out.stderr)
+    );
+}

@@ -1,0 +1,246 @@
+//! Parsing and checking never panic: on random bytes, on mutated examples, and on deep
+//! nesting. Bounded in time (a few hundred cases each), so it runs in CI.
+
+use std::path::Path;
+
+use brace_dsl::{Options, compile_with};
+use proptest::prelude::*;
+
+const EXAMPLES: &[&str] = &[
+    include_str!("../../examples/cart_pole.brace"),
+    include_str!("../../examples/brachistochrone.brace"),
+    include_str!("../../examples/goddard.brace"),
+    include_str!("../../examples/pendulum.brace"),
+    include_str!("../../examples/two_link_arm.brace"),
+    include_str!("../inputs/ok/imports_and_loops.brace"),
+];
+
+/// Tokens spliced into sources: keywords, operators, brackets, odd numbers.
+const TOKENS: &[&str] = &[
+    "der(",
+    ")",
+    "(",
+    "[",
+    "]",
+    "{",
+    "}",
+    ";",
+    ",",
+    "\n",
+    "==",
+    "<=",
+    ">=",
+    "..",
+    "'",
+    ".*",
+    "./",
+    "^",
+    "-",
+    "+",
+    "*",
+    "/",
+    "state",
+    "control",
+    "var",
+    "at end:",
+    "at start:",
+    "always:",
+    "for i in 0..3 {",
+    "robust",
+    "with",
+    "ball(",
+    "sum(",
+    "integral(",
+    "final(",
+    "linspace(",
+    "inf",
+    "-inf",
+    "1e308",
+    "1e999",
+    "0",
+    "-0",
+    "0.5",
+    "\"",
+    "#",
+    "fn",
+    "let",
+    "problem q {",
+    "import \"x.brace\"",
+    "import std.rotations",
+    "mesh",
+    "horizon",
+    "free",
+    "vec[",
+    "mat[",
+    "real",
+    "x",
+    "u",
+    "t",
+    "zeros(",
+    "eye(",
+    "sqrt(-1)",
+    "1/0",
+    "\u{0}",
+    "\u{feff}",
+    "é",
+];
+
+fn options() -> Options {
+    Options {
+        base_dir: Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("inputs/ok")),
+        ..Options::default()
+    }
+}
+
+/// Compiles and renders: rendering must not panic either.
+fn survive(src: &str) {
+    match compile_with(src, &options()) {
+        Ok(c) => {
+            let _ = c.summary().to_string();
+            let _ = c.render_warnings(false);
+        }
+        Err(e) => {
+            let _ = e.to_string();
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Edit {
+    Delete(usize, usize),
+    Insert(usize, usize),
+    Duplicate(usize, usize),
+    Swap(usize, usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), 0usize..40).prop_map(|(a, n)| Edit::Delete(a, n)),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(a, t)| Edit::Insert(a, t)),
+        (any::<usize>(), 0usize..60).prop_map(|(a, n)| Edit::Duplicate(a, n)),
+        (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Edit::Swap(a, b)),
+    ]
+}
+
+/// Applies an edit at char boundaries.
+fn apply(src: &mut String, e: &Edit) {
+    let boundary = |s: &str, i: usize| {
+        let mut i = if s.is_empty() { 0 } else { i % (s.len() + 1) };
+        while !s.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    match *e {
+        Edit::Delete(a, n) => {
+            let a = boundary(src, a);
+            let b = boundary(src, (a + n).min(src.len()));
+            src.replace_range(a..b.max(a), "");
+        }
+        Edit::Insert(a, t) => {
+            let a = boundary(src, a);
+            src.insert_str(a, TOKENS[t]);
+        }
+        Edit::Duplicate(a, n) => {
+            let a = boundary(src, a);
+            let b = boundary(src, (a + n).min(src.len())).max(a);
+            let piece = src[a..b].to_string();
+            src.insert_str(b, &piece);
+        }
+        Edit::Swap(a, b) => {
+            let (a, b) = (boundary(src, a), boundary(src, b));
+            let (a, b) = (a.min(b), a.max(b));
+            let piece = src[a..b].to_string();
+            src.replace_range(a..b, "");
+            src.push_str(&piece);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        survive(&String::from_utf8_lossy(&bytes));
+    }
+
+    #[test]
+    fn random_files_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300), case in any::<u32>()) {
+        let path = std::env::temp_dir().join(format!("brace-fuzz-{}-{case}.brace", std::process::id()));
+        std::fs::write(&path, &bytes).unwrap();
+        match brace_dsl::load_file(&path) {
+            Ok(c) => { let _ = c.render_warnings(false); }
+            Err(e) => { let _ = e.to_string(); }
+        }
+        let _ = std::fs::remove_file(&path);
+    }
+
+    /// Any span over any text renders (spans are snapped to character boundaries).
+    #[test]
+    fn any_span_renders(text in "\\PC{0,60}(\r?\n\\PC{0,20}){0,3}", a in 0usize..200, b in 0usize..200) {
+        use brace_dsl::diagnostics::{Diagnostic, Report, SourceMap, Span};
+        let mut sources = SourceMap::new();
+        let file = sources.add("x.brace", None, text);
+        let d = Diagnostic::error(Span::new(file, a.min(b), a.max(b)), "m").with_label("l");
+        let report = Report { sources, diagnostics: vec![d] };
+        prop_assert!(report.render(false).contains("x.brace"));
+    }
+
+    #[test]
+    fn random_token_soup_never_panics(tokens in proptest::collection::vec(0..TOKENS.len(), 0..80)) {
+        let src: String = tokens.iter().map(|&t| TOKENS[t]).collect::<Vec<_>>().join(" ");
+        survive(&src);
+    }
+
+    #[test]
+    fn mutated_examples_never_panic(which in 0..EXAMPLES.len(), edits in proptest::collection::vec(edit(), 1..6)) {
+        let mut src = EXAMPLES[which].to_string();
+        for e in &edits {
+            apply(&mut src, e);
+        }
+        survive(&src);
+    }
+}
+
+/// 100,000 levels of every kind of nesting, and long flat chains: an error, not a crash.
+#[test]
+fn deep_nesting_is_an_error_not_a_crash() {
+    let n = 100_000;
+    let cases = [
+        format!("const a = {}1{}", "(".repeat(n), ")".repeat(n)),
+        format!("const a = {}1{}", "[".repeat(n), "]".repeat(n)),
+        format!("problem p {}", "{".repeat(n)),
+        format!("const a = {}1", "-".repeat(n)),
+        format!("const a = 1{}", " + 1".repeat(n)),
+        format!("const a = 2{}", "^2".repeat(n)),
+        format!("const a = x{}", "'".repeat(n)),
+        format!("const a = x{}", "[0]".repeat(n)),
+        format!("problem p {{ {} }}", "for i in 0..2 { ".repeat(n)),
+        "(".repeat(n),
+    ];
+    for src in &cases {
+        let err = compile_with(src, &options()).expect_err("deep input must be rejected");
+        assert!(err.report().is_some_and(|r| r.has_errors()));
+    }
+}
+
+/// Just under the limits, nesting is fine (so the limits are not absurdly low).
+#[test]
+fn moderate_nesting_compiles() {
+    let src = format!(
+        "const a = {}1{}\nproblem p {{\n horizon 1\n mesh 2\n state x: real\n dynamics {{ der(x) == a * x }}\n find feasible\n}}",
+        "(".repeat(60),
+        ")".repeat(60)
+    );
+    let c = compile_with(&src, &options()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.model.intervals, 2);
+}
+
+#[test]
+fn empty_and_whitespace_files_are_errors() {
+    for src in ["", "\n\n", "   # only a comment\n", "\u{feff}"] {
+        let err = compile_with(src, &options()).expect_err("no problem declared");
+        assert!(err.report().is_some_and(|r| r.has_errors()), "{err}");
+    }
+}
