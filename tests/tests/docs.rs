@@ -1,0 +1,95 @@
+//! Every ```brace block of docs/language.md compiles (```brace,items blocks after a tiny
+//! problem is added; ```brace,bad blocks must fail).
+
+use std::path::Path;
+
+use brace_dsl::compile;
+
+const TINY_PROBLEM: &str = "\nproblem tiny {\n horizon 1\n mesh 1\n state x: real\n dynamics { der(x) == 0 }\n find feasible\n}\n";
+
+/// (info string, first line number, code) of every fenced block.
+fn blocks(doc: &str) -> Vec<(String, usize, String)> {
+    let mut out = Vec::new();
+    let mut current: Option<(String, usize, String)> = None;
+    for (i, line) in doc.lines().enumerate() {
+        match (&mut current, line.strip_prefix("```")) {
+            (None, Some(info)) => current = Some((info.trim().to_string(), i + 2, String::new())),
+            (Some(_), Some(_)) => out.extend(current.take()),
+            (Some((_, _, code)), None) => {
+                code.push_str(line);
+                code.push('\n');
+            }
+            (None, None) => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn every_brace_block_of_the_language_reference_checks() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/language.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let mut counts = (0, 0, 0);
+    let mut failures = Vec::new();
+    for (info, line, code) in blocks(&doc) {
+        let result = match info.as_str() {
+            "brace" => {
+                counts.0 += 1;
+                compile(&code).err().map(|e| e.to_string())
+            }
+            "brace,items" => {
+                counts.1 += 1;
+                compile(&format!("{code}{TINY_PROBLEM}"))
+                    .err()
+                    .map(|e| e.to_string())
+            }
+            "brace,bad" => {
+                counts.2 += 1;
+                // A `# error: TEXT` comment names the error the block must produce.
+                let wanted = code
+                    .split("# error: ")
+                    .nth(1)
+                    .map(|r| r.lines().next().unwrap_or("").trim().to_string());
+                match compile(&code) {
+                    Ok(_) => Some("an intentionally bad block checked cleanly".to_string()),
+                    Err(e) => match (wanted, e.report()) {
+                        (Some(w), Some(r))
+                            if !r
+                                .diagnostics
+                                .iter()
+                                .any(|d| d.is_error() && d.message.contains(&w)) =>
+                        {
+                            Some(format!("expected an error containing `{w}`:\n{e}"))
+                        }
+                        _ => None,
+                    },
+                }
+            }
+            _ => None,
+        };
+        if let Some(why) = result {
+            failures.push(format!("docs/language.md:{line} ({info}):\n{why}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    assert!(
+        counts.0 >= 8 && counts.1 >= 6 && counts.2 >= 5,
+        "too few examples: {counts:?}"
+    );
+}
+
+#[test]
+fn the_first_example_prints_the_documented_summary() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/language.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let (_, _, code) = blocks(&doc)
+        .into_iter()
+        .find(|(i, _, _)| i == "brace")
+        .unwrap();
+    let documented = doc
+        .lines()
+        .find(|l| l.trim_start().starts_with("move: "))
+        .unwrap()
+        .trim();
+    assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
+}
