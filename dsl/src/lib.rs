@@ -169,22 +169,47 @@ pub fn load_file_with(path: &Path, options: &Options) -> Result<Compiled, Error>
     }
 }
 
+/// Stack for the compiler's recursive passes. They are bounded (brackets nest at most
+/// [`syntax::MAX_NESTING`] deep, expressions [`syntax::MAX_EXPR_DEPTH`]), but unoptimised
+/// builds use large frames (input at the limits needs about 4 MB unoptimised), so
+/// compilation runs on its own thread with room to spare whatever the caller's stack.
+/// Only the pages used are ever committed.
+const COMPILER_STACK: usize = 64 << 20;
+
 fn finish(
-    mut sources: SourceMap,
+    sources: SourceMap,
     file: diagnostics::FileId,
     dir: Option<PathBuf>,
     overrides: &[Override],
 ) -> Result<Compiled, Error> {
-    let checked = check::check(&mut sources, file, dir, overrides);
-    match checked.model {
+    let run = move |mut sources: SourceMap, dir: Option<PathBuf>| {
+        let checked = check::check(&mut sources, file, dir, overrides);
+        (sources, checked.model, checked.diagnostics)
+    };
+    let spare = (sources.clone(), dir.clone());
+    let outcome = std::thread::scope(|scope| {
+        let worker = std::thread::Builder::new()
+            .name("brace-compiler".into())
+            .stack_size(COMPILER_STACK)
+            .spawn_scoped(scope, move || run(sources, dir));
+        match worker {
+            Ok(handle) => handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            // No thread available: compile on the caller's stack.
+            Err(_) => run(spare.0, spare.1),
+        }
+    });
+    let (sources, model, diagnostics) = outcome;
+    match model {
         Some(model) => Ok(Compiled {
             model,
-            warnings: checked.diagnostics,
+            warnings: diagnostics,
             sources,
         }),
         None => Err(Error::Invalid(Report {
             sources,
-            diagnostics: checked.diagnostics,
+            diagnostics,
         })),
     }
 }

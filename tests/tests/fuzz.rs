@@ -244,3 +244,17 @@ fn empty_and_whitespace_files_are_errors() {
         assert!(err.report().is_some_and(|r| r.has_errors()), "{err}");
     }
 }
+
+/// Right at the limits (250-long chains, 99-deep brackets) every pass — parse, check,
+/// folding through a function body — completes.
+#[test]
+fn inputs_at_the_limits_check() {
+    let chain = format!("a{}", " + a".repeat(250));
+    let brackets = format!("{}a{}", "(1 + ".repeat(99), ")".repeat(99));
+    let src = format!(
+        "fn f(a: real) -> real {{ {chain} }}\nfn g(a: real) -> real {{ {brackets} }}\nconst c = f(1) + g(1)\n\
+         problem p {{\n horizon 1\n mesh 2\n state x: real\n dynamics {{ der(x) == c * x + f(x) }}\n find feasible\n}}"
+    );
+    let compiled = compile_with(&src, &options()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(compiled.model.intervals, 2);
+}
