@@ -10,7 +10,8 @@ use super::ast::*;
 use crate::diagnostics::{Diagnostic, FileId};
 
 type P<'i> = Pair<'i, Rule>;
-type R<T> = Result<T, Diagnostic>;
+/// Errors are boxed: results stay small, so deep recursion uses little stack.
+type R<T> = Result<T, Box<Diagnostic>>;
 
 const RESERVED: &[&str] = &[
     "import",
@@ -116,12 +117,12 @@ impl Ctx {
     }
 
     /// An internal error: the grammar and this lowering disagree. Reported, never a panic.
-    fn broken(&self, span: Span, what: &str) -> Diagnostic {
-        Diagnostic::error(
+    fn broken(&self, span: Span, what: &str) -> Box<Diagnostic> {
+        Box::new(Diagnostic::error(
             span,
             format!("internal error: malformed parse tree ({what})"),
         )
-        .with_note("this is a bug in brace; please report it with the input file")
+        .with_note("this is a bug in brace; please report it with the input file"))
     }
 
     fn next<'i>(&self, it: &mut Children<'i>, span: Span, what: &str) -> R<P<'i>> {
@@ -516,14 +517,14 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
             let (index, var) = match (&iter, second) {
                 (ForIter::Range(..), None) => (first, None),
                 (ForIter::Range(..), Some(extra)) => {
-                    return Err(Diagnostic::error(
+                    return Err(Box::new(Diagnostic::error(
                         extra.span,
                         "a loop over a range has one variable",
                     )
                     .with_label("extra loop variable")
                     .with_help(
                         "`for i, name in [...]` pairs an index with names; a range gives only `i`",
-                    ));
+                    )));
                 }
                 (ForIter::Names(_), None) => (None, first),
                 (ForIter::Names(_), Some(second)) => (first, Some(second)),
@@ -605,8 +606,8 @@ fn relation(cx: &Ctx, p: P<'_>) -> R<Relation> {
 /// An expression with its depth (the longest chain of nested nodes).
 type Deep = (Expr, u32);
 
-fn too_deep(span: Span) -> Diagnostic {
-    Diagnostic::error(
+fn too_deep(span: Span) -> Box<Diagnostic> {
+    Box::new(Diagnostic::error(
         span,
         format!(
             "expression nested more than {} levels deep",
@@ -614,7 +615,7 @@ fn too_deep(span: Span) -> Diagnostic {
         ),
     )
     .with_label("this expression is too deep")
-    .with_help("split it with `let` bindings or a function")
+    .with_help("split it with `let` bindings or a function"))
 }
 
 fn combine(kind: ExprKind, span: Span, depth: u32) -> R<Deep> {
@@ -806,13 +807,13 @@ fn number(cx: &Ctx, p: P<'_>) -> R<Deep> {
     let value: f64 = p
         .as_str()
         .parse()
-        .map_err(|_| Diagnostic::error(span, "malformed number"))?;
+        .map_err(|_| Box::new(Diagnostic::error(span, "malformed number")))?;
     if !value.is_finite() {
-        return Err(
+        return Err(Box::new(
             Diagnostic::error(span, "number is too large for a 64-bit float")
                 .with_label("overflows to infinity")
                 .with_help("write `inf` for an infinite bound"),
-        );
+        ));
     }
     Ok((Expr::new(ExprKind::Number(value), span), 1))
 }

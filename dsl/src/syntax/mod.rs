@@ -34,7 +34,7 @@ pub fn parse(file: FileId, text: &str) -> Result<ast::File, Diagnostic> {
     let Some(root) = pairs.next() else {
         return Err(Diagnostic::error(Span::new(file, 0, 0), "empty parse"));
     };
-    lower::file(file, root)
+    lower::file(file, root).map_err(|e| *e)
 }
 
 /// Parses a lone expression (a `--set NAME=VALUE` value).
@@ -46,7 +46,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
     let Some(root) = pairs.next() else {
         return Err(Diagnostic::error(Span::new(file, 0, 0), "empty parse"));
     };
-    lower::lone_expr(file, root)
+    lower::lone_expr(file, root).map_err(|e| *e)
 }
 
 /// Rejects bracket nesting deeper than [`MAX_NESTING`], skipping strings and comments.
