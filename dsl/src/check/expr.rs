@@ -584,9 +584,7 @@ impl Checker<'_> {
         if callee.len() == 2 {
             return self.robot_call(callee, args, span, place);
         }
-        let Some(name_id) = callee.first() else {
-            return None;
-        };
+        let name_id = callee.first()?;
         if callee.len() > 2 {
             self.error(
                 Diagnostic::error(span, "no such function")
@@ -844,11 +842,11 @@ impl Checker<'_> {
                 None
             }
             None => {
-                if let ast::ExprKind::Path(p) = &base.kind {
-                    if p.len() == 1 {
-                        self.unknown_name(&p[0], place);
-                        return None;
-                    }
+                if let ast::ExprKind::Path(p) = &base.kind
+                    && p.len() == 1
+                {
+                    self.unknown_name(&p[0], place);
+                    return None;
                 }
                 self.error(
                     Diagnostic::error(arg.span, "`der` applies to a state or entries of a state")
@@ -992,7 +990,7 @@ impl Checker<'_> {
                 };
                 match named {
                     Some((s, fspan)) => {
-                        if !summary.frame_names.iter().any(|f| *f == s) {
+                        if !summary.frame_names.contains(&s) {
                             let mut d = Diagnostic::error(
                                 fspan,
                                 format!("robot `{}` has no frame \"{s}\"", base.name),

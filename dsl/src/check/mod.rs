@@ -87,7 +87,7 @@ pub fn check(
         let id = sources.add(format!("--set {}", o.name), None, o.value.clone());
         match syntax::parse_expr(id, &o.value) {
             Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 0, o.value.len()))),
-            Err(d) => diagnostics.push(d),
+            Err(d) => diagnostics.push(*d),
         }
     }
     let mut checker = Checker::new(&modules_list, main);
@@ -700,21 +700,21 @@ impl<'a> Checker<'a> {
             }
         }
         let body = self.expr(&decl.body, Place::Function);
-        if let Some(b) = &body {
-            if b.shape != ret {
-                self.error(
-                    Diagnostic::error(
-                        b.span,
-                        format!(
-                            "`{}` must return {ret}, but its result is {}",
-                            decl.name.name, b.shape
-                        ),
-                    )
-                    .with_label(format!("this is {}", b.shape))
-                    .with_secondary(decl.ret.span, format!("declared to return {ret}")),
-                );
-                ok = false;
-            }
+        if let Some(b) = &body
+            && b.shape != ret
+        {
+            self.error(
+                Diagnostic::error(
+                    b.span,
+                    format!(
+                        "`{}` must return {ret}, but its result is {}",
+                        decl.name.name, b.shape
+                    ),
+                )
+                .with_label(format!("this is {}", b.shape))
+                .with_secondary(decl.ret.span, format!("declared to return {ret}")),
+            );
+            ok = false;
         }
         if self.modules[self.fns[f].module].file == self.modules[self.main].file {
             self.warn_unused_locals();
@@ -867,10 +867,10 @@ impl<'a> Checker<'a> {
         if let Some(l) = self.locals.iter().rev().find(|l| l.name == name) {
             return Some(l.span);
         }
-        if self.in_problem {
-            if let Some((_, span)) = self.problem_names.get(name) {
-                return Some(*span);
-            }
+        if self.in_problem
+            && let Some((_, span)) = self.problem_names.get(name)
+        {
+            return Some(*span);
         }
         self.global_names
             .get(name)
@@ -884,15 +884,16 @@ impl<'a> Checker<'a> {
             self.used.insert(l.span);
             return Some(l.sym.clone());
         }
-        if self.in_problem && place.problem_names() {
-            if let Some((sym, span)) = self.problem_names.get(&id.name) {
-                self.used.insert(*span);
-                if self.bad_decls.contains(span) {
-                    self.silenced_unknown = true;
-                    return None;
-                }
-                return Some(sym.clone());
+        if self.in_problem
+            && place.problem_names()
+            && let Some((sym, span)) = self.problem_names.get(&id.name)
+        {
+            self.used.insert(*span);
+            if self.bad_decls.contains(span) {
+                self.silenced_unknown = true;
+                return None;
             }
+            return Some(sym.clone());
         }
         let g = *self.global_names.get(id.name.as_str())?;
         self.used.insert(self.globals[g].name.span);
@@ -912,13 +913,14 @@ impl<'a> Checker<'a> {
         }
         let mut d = Diagnostic::error(id.span, format!("unknown name `{}`", id.name))
             .with_label("not defined");
-        if self.in_problem && !place.problem_names() {
-            if let Some((sym, _)) = self.problem_names.get(&id.name) {
-                let what = format!("{} `{}`", sym.kind_word(), id.name);
-                let d = self.trajectory_misuse(id.span, &what, place);
-                self.error(d);
-                return;
-            }
+        if self.in_problem
+            && !place.problem_names()
+            && let Some((sym, _)) = self.problem_names.get(&id.name)
+        {
+            let what = format!("{} `{}`", sym.kind_word(), id.name);
+            let d = self.trajectory_misuse(id.span, &what, place);
+            self.error(d);
+            return;
         }
         {
             let mut names: Vec<String> = self.locals.iter().map(|l| l.name.clone()).collect();

@@ -95,7 +95,7 @@ impl<'a> Loader<'a> {
         let parsed = match syntax::parse(file, &text) {
             Ok(ast) => ast,
             Err(d) => {
-                self.diagnostics.push(d);
+                self.diagnostics.push(*d);
                 return None;
             }
         };
@@ -233,10 +233,10 @@ fn canonical_key(path: &Path) -> String {
 /// A path as shown in diagnostics: relative to the working directory when it can be.
 pub fn display_name(path: &Path) -> String {
     let cleaned = normalize(path);
-    if let Ok(cwd) = std::env::current_dir() {
-        if let Ok(rel) = cleaned.strip_prefix(normalize(&cwd)) {
-            return rel.display().to_string();
-        }
+    if let Ok(cwd) = std::env::current_dir()
+        && let Ok(rel) = cleaned.strip_prefix(normalize(&cwd))
+    {
+        return rel.display().to_string();
     }
     cleaned.display().to_string()
 }

@@ -428,34 +428,35 @@ impl Checker<'_> {
             }
             out
         };
-        if let ast::ExprKind::Call { callee, args } = &e.kind {
-            if callee.len() == 1 && callee[0].name == "linspace" {
-                if kind == ast::DeclKind::Var {
-                    self.error(
-                        Diagnostic::error(
-                            e.span,
-                            format!("var `{name}` is a single value; it cannot follow `linspace`"),
-                        )
-                        .with_label("not time-varying"),
-                    );
-                    return None;
-                }
-                if args.len() != 2 {
-                    self.error(Diagnostic::error(
+        if let ast::ExprKind::Call { callee, args } = &e.kind
+            && callee.len() == 1
+            && callee[0].name == "linspace"
+        {
+            if kind == ast::DeclKind::Var {
+                self.error(
+                    Diagnostic::error(
                         e.span,
-                        "`linspace` takes 2 arguments: the values at t = 0 and at the final time",
-                    ));
-                    return None;
-                }
-                let a = self.expr(&args[0], Place::Constant);
-                let b = self.expr(&args[1], Place::Constant);
-                let (a, b) = (a?, b?);
-                let va = self.constant_of(&a, "a linspace end")?;
-                let vb = self.constant_of(&b, "a linspace end")?;
-                let va = fits(self, va, a.span);
-                let vb = fits(self, vb, b.span);
-                return Some(Init::Linspace(va?, vb?));
+                        format!("var `{name}` is a single value; it cannot follow `linspace`"),
+                    )
+                    .with_label("not time-varying"),
+                );
+                return None;
             }
+            if args.len() != 2 {
+                self.error(Diagnostic::error(
+                    e.span,
+                    "`linspace` takes 2 arguments: the values at t = 0 and at the final time",
+                ));
+                return None;
+            }
+            let a = self.expr(&args[0], Place::Constant);
+            let b = self.expr(&args[1], Place::Constant);
+            let (a, b) = (a?, b?);
+            let va = self.constant_of(&a, "a linspace end")?;
+            let vb = self.constant_of(&b, "a linspace end")?;
+            let va = fits(self, va, a.span);
+            let vb = fits(self, vb, b.span);
+            return Some(Init::Linspace(va?, vb?));
         }
         let x = self.expr(e, Place::Init)?;
         if let Some(v) = x.as_const() {
@@ -1006,14 +1007,14 @@ impl Checker<'_> {
             );
             return None;
         }
-        if let Some(v) = radius.as_const().and_then(Value::as_scalar) {
-            if v < 0.0 {
-                self.error(
-                    Diagnostic::error(radius.span, format!("the radius must be >= 0, found {v}"))
-                        .with_label("negative radius"),
-                );
-                return None;
-            }
+        if let Some(v) = radius.as_const().and_then(Value::as_scalar)
+            && v < 0.0
+        {
+            self.error(
+                Diagnostic::error(radius.span, format!("the radius must be >= 0, found {v}"))
+                    .with_label("negative radius"),
+            );
+            return None;
         }
         if !self.declare_local(&r.var, Sym::Disturbance(shape)) {
             return None;
@@ -1240,10 +1241,10 @@ fn mark_der(e: &Expr, seen: &mut [bool]) {
         if !x.uses.has(Uses::DER) {
             continue;
         }
-        if let ExprKind::Der(id) = x.kind {
-            if let Some(s) = seen.get_mut(id.0) {
-                *s = true;
-            }
+        if let ExprKind::Der(id) = x.kind
+            && let Some(s) = seen.get_mut(id.0)
+        {
+            *s = true;
         }
         super::expr::children(x, &mut stack);
     }

@@ -118,11 +118,13 @@ impl Ctx {
 
     /// An internal error: the grammar and this lowering disagree. Reported, never a panic.
     fn broken(&self, span: Span, what: &str) -> Box<Diagnostic> {
-        Box::new(Diagnostic::error(
-            span,
-            format!("internal error: malformed parse tree ({what})"),
+        Box::new(
+            Diagnostic::error(
+                span,
+                format!("internal error: malformed parse tree ({what})"),
+            )
+            .with_note("this is a bug in brace; please report it with the input file"),
         )
-        .with_note("this is a bug in brace; please report it with the input file"))
     }
 
     fn next<'i>(&self, it: &mut Children<'i>, span: Span, what: &str) -> R<P<'i>> {
@@ -607,15 +609,17 @@ fn relation(cx: &Ctx, p: P<'_>) -> R<Relation> {
 type Deep = (Expr, u32);
 
 fn too_deep(span: Span) -> Box<Diagnostic> {
-    Box::new(Diagnostic::error(
-        span,
-        format!(
-            "expression nested more than {} levels deep",
-            super::MAX_EXPR_DEPTH
-        ),
+    Box::new(
+        Diagnostic::error(
+            span,
+            format!(
+                "expression nested more than {} levels deep",
+                super::MAX_EXPR_DEPTH
+            ),
+        )
+        .with_label("this expression is too deep")
+        .with_help("split it with `let` bindings or a function"),
     )
-    .with_label("this expression is too deep")
-    .with_help("split it with `let` bindings or a function"))
 }
 
 fn combine(kind: ExprKind, span: Span, depth: u32) -> R<Deep> {

@@ -26,31 +26,37 @@ pub const MAX_EXPR_DEPTH: u32 = 256;
 struct BraceParser;
 
 /// Parses one source file.
-pub fn parse(file: FileId, text: &str) -> Result<ast::File, Diagnostic> {
+pub fn parse(file: FileId, text: &str) -> Result<ast::File, Box<Diagnostic>> {
     check_nesting(file, text)?;
     use pest::Parser as _;
-    let mut pairs =
-        BraceParser::parse(Rule::file, text).map_err(|e| errors::convert(file, text, e))?;
+    let mut pairs = BraceParser::parse(Rule::file, text)
+        .map_err(|e| Box::new(errors::convert(file, text, e)))?;
     let Some(root) = pairs.next() else {
-        return Err(Diagnostic::error(Span::new(file, 0, 0), "empty parse"));
+        return Err(Box::new(Diagnostic::error(
+            Span::new(file, 0, 0),
+            "empty parse",
+        )));
     };
-    lower::file(file, root).map_err(|e| *e)
+    lower::file(file, root)
 }
 
 /// Parses a lone expression (a `--set NAME=VALUE` value).
-pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
+pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Box<Diagnostic>> {
     check_nesting(file, text)?;
     use pest::Parser as _;
-    let mut pairs =
-        BraceParser::parse(Rule::lone_expr, text).map_err(|e| errors::convert(file, text, e))?;
+    let mut pairs = BraceParser::parse(Rule::lone_expr, text)
+        .map_err(|e| Box::new(errors::convert(file, text, e)))?;
     let Some(root) = pairs.next() else {
-        return Err(Diagnostic::error(Span::new(file, 0, 0), "empty parse"));
+        return Err(Box::new(Diagnostic::error(
+            Span::new(file, 0, 0),
+            "empty parse",
+        )));
     };
-    lower::lone_expr(file, root).map_err(|e| *e)
+    lower::lone_expr(file, root)
 }
 
 /// Rejects bracket nesting deeper than [`MAX_NESTING`], skipping strings and comments.
-fn check_nesting(file: FileId, text: &str) -> Result<(), Diagnostic> {
+fn check_nesting(file: FileId, text: &str) -> Result<(), Box<Diagnostic>> {
     let bytes = text.as_bytes();
     let mut depth = 0usize;
     let mut i = 0;
@@ -70,12 +76,14 @@ fn check_nesting(file: FileId, text: &str) -> Result<(), Diagnostic> {
             b'(' | b'[' | b'{' => {
                 depth += 1;
                 if depth > MAX_NESTING {
-                    return Err(Diagnostic::error(
-                        Span::new(file, i, i + 1),
-                        format!("brackets nest more than {MAX_NESTING} deep"),
-                    )
-                    .with_label("too deep here")
-                    .with_help("name intermediate results with `let` or `const`"));
+                    return Err(Box::new(
+                        Diagnostic::error(
+                            Span::new(file, i, i + 1),
+                            format!("brackets nest more than {MAX_NESTING} deep"),
+                        )
+                        .with_label("too deep here")
+                        .with_help("name intermediate results with `let` or `const`"),
+                    ));
                 }
             }
             b')' | b']' | b'}' => depth = depth.saturating_sub(1),

@@ -8,7 +8,7 @@ fn ok(src: &str) -> File {
     }
 }
 
-fn err(src: &str) -> Diagnostic {
+fn err(src: &str) -> Box<Diagnostic> {
     parse(FileId(0), src).expect_err("expected a syntax error")
 }
 
