@@ -39,7 +39,7 @@ fn check_of_a_good_file_prints_the_summary_and_exits_0() {
     // 4 states at 41 points + 1 control on 40 intervals; 160 defects + 4 + 4 boundary rows.
     assert_eq!(
         text(&out.stdout).trim(),
-        "cart_pole: 1 states (4 entries), 1 controls (1), 0 vars (0), 40 intervals (trapezoidal); \
+        "cart_pole: 1 state (4 entries), 1 control (1), 0 vars (0), 40 intervals (trapezoidal); \
          NLP: 204 variables, 168 constraints"
     );
 }

@@ -74,6 +74,16 @@ fn cart_pole_model() {
     );
     close(&m.controls[0].upper, &[20.0]);
     assert_eq!(m.dynamics.len(), 3);
+    // All three cart-pole equations are explicit, defining entries 0..2, 2 and 3 of x.
+    let explicit: Vec<_> = m.dynamics.iter().map(|e| e.explicit()).collect();
+    assert_eq!(
+        explicit,
+        [
+            Some((StateId(0), 0..2)),
+            Some((StateId(0), 2..3)),
+            Some((StateId(0), 3..4))
+        ]
+    );
     assert_eq!(
         m.lets.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(),
         ["theta", "dtheta", "den"]
@@ -242,7 +252,7 @@ fn mesh_sum_and_element_sum_are_distinguished() {
 #[test]
 fn unused_declarations_are_warned_about() {
     let c = ok(&with_problem(
-        "const spare = 1\nfn helper(a: real) -> real { let b = 2; a }",
+        "import std.contact\nconst spare = 1\nfn helper(a: real) -> real { let b = 2; a }",
         " let unused_let = x * 2",
     ));
     let w: Vec<&str> = c.warnings.iter().map(|d| d.message.as_str()).collect();
@@ -251,6 +261,7 @@ fn unused_declarations_are_warned_about() {
         "function `helper` is never used",
         "let binding `b` is never used",
         "let binding `unused_let` is never used",
+        "nothing from this import is used",
     ] {
         assert!(w.contains(&expected), "missing `{expected}` in {w:?}");
     }
@@ -268,6 +279,9 @@ fn robot_members_are_constants_and_functions_have_shapes() {
     );
     assert_eq!(m.states[0].shape, Shape::vec(24));
     close(&m.controls[0].upper, &robot.summary.effort_limit);
+    // der(q) == v is explicit; M(q) der(v) + h == S' tau + Jc' lambda is implicit.
+    assert_eq!(m.dynamics[0].explicit(), Some((StateId(0), 0..24)));
+    assert_eq!(m.dynamics[1].explicit(), None);
     let jc = m.lets.iter().find(|l| l.name == "Jc").unwrap();
     assert_eq!(jc.value.shape, Shape::mat(12, 24));
     // The robust block: f in a ball of radius rho, two recourse terms, the disturbed

@@ -465,6 +465,25 @@ pub struct Equation {
     pub span: Span,
 }
 
+impl Equation {
+    /// For an explicit equation `der(x) == f` or `der(x[a..b]) == f` (no `der` in f):
+    /// the state and the entries (row range) it defines. `None` for implicit forms such as
+    /// `M(q) * der(v) + h == tau`, which transcription keeps as residuals.
+    pub fn explicit(&self) -> Option<(StateId, std::ops::Range<usize>)> {
+        if self.rhs.uses.has(Uses::DER) {
+            return None;
+        }
+        match &self.lhs.kind {
+            ExprKind::Der(id) => Some((*id, 0..self.lhs.shape.rows)),
+            ExprKind::Slice { base, rows, cols } if cols.1 - cols.0 == 1 => match base.kind {
+                ExprKind::Der(id) => Some((id, rows.0..rows.1)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timing {
     Start,

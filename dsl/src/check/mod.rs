@@ -117,12 +117,14 @@ pub(crate) fn closest<'c>(
     name: &str,
     candidates: impl Iterator<Item = &'c str>,
 ) -> Option<&'c str> {
-    let limit = (name.chars().count() / 3).max(1);
+    // One edit per three characters: names of one or two characters get no guess.
+    let limit = name.chars().count() / 3;
     candidates
         .filter(|c| *c != name)
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
-        .min_by_key(|(d, _)| *d)
+        // Ties go to the alphabetically first name, so messages are deterministic.
+        .min_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(b.1)))
         .map(|(_, c)| c)
 }
 
@@ -218,6 +220,8 @@ pub(crate) struct Checker<'a> {
     silenced_unknown: bool,
     /// Name spans of declarations whose own checks failed; their uses stay silent.
     bad_decls: HashSet<Span>,
+    /// Globals used from the main file (an import is used if one of its names is).
+    used_from_main: HashSet<Span>,
 }
 
 impl<'a> Checker<'a> {
@@ -247,6 +251,7 @@ impl<'a> Checker<'a> {
             decl_spans: Vec::new(),
             silenced_unknown: false,
             bad_decls: HashSet::new(),
+            used_from_main: HashSet::new(),
         }
     }
 
@@ -897,6 +902,9 @@ impl<'a> Checker<'a> {
         }
         let g = *self.global_names.get(id.name.as_str())?;
         self.used.insert(self.globals[g].name.span);
+        if id.span.file == self.modules[self.main].file {
+            self.used_from_main.insert(self.globals[g].name.span);
+        }
         // A failed definition was reported already; `None` here must not report again.
         match self.resolve(g) {
             Some(s) => Some(s),
@@ -991,11 +999,19 @@ impl<'a> Checker<'a> {
             }
         }
         for &(target, span) in &self.modules[self.main].imports {
+            // The import brings its own names and those of its imports (imports are flat).
+            let mut reach = vec![false; self.modules.len()];
+            let mut stack = vec![target];
+            while let Some(m) = stack.pop() {
+                if !std::mem::replace(&mut reach[m], true) {
+                    stack.extend(self.modules[m].imports.iter().map(|&(i, _)| i));
+                }
+            }
             let any_used = self
                 .globals
                 .iter()
-                .filter(|g| g.module == target)
-                .any(|g| self.used.contains(&g.name.span));
+                .filter(|g| reach[g.module])
+                .any(|g| self.used_from_main.contains(&g.name.span));
             if !any_used {
                 warnings.push(
                     Diagnostic::warning(span, "nothing from this import is used")

@@ -63,29 +63,37 @@ pub fn summarize(m: &Model) -> Summary {
     }
 }
 
+/// `1 state`, `2 states`.
+fn count(n: usize, word: &str) -> String {
+    match (n, word) {
+        (1, _) => format!("1 {word}"),
+        (_, "entry") => format!("{n} entries"),
+        _ => format!("{n} {word}s"),
+    }
+}
+
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{}: {} states ({} entries), {} controls ({}), {} vars ({}), {} intervals ({}); \
-             NLP: {} variables, {} constraints",
+            "{}: {} ({}), {} ({}), {} ({}), {} ({}); NLP: {}, {}",
             self.name,
-            self.states,
-            self.state_entries,
-            self.controls,
+            count(self.states, "state"),
+            count(self.state_entries, "entry"),
+            count(self.controls, "control"),
             self.control_entries,
-            self.vars,
+            count(self.vars, "var"),
             self.var_entries,
-            self.intervals,
+            count(self.intervals, "interval"),
             self.integrator,
-            self.decision_variables,
-            self.constraints
+            count(self.decision_variables, "variable"),
+            count(self.constraints, "constraint"),
         )?;
         if self.robust_blocks > 0 {
             write!(
                 f,
-                " ({} robust blocks counted before the counterpart)",
-                self.robust_blocks
+                " ({} counted before the robust counterpart)",
+                count(self.robust_blocks, "robust block")
             )?;
         }
         Ok(())
