@@ -161,6 +161,14 @@ impl Checker<'_> {
                 }
                 return self.node(ExprKind::Time, Shape::SCALAR, Uses::TIME, span);
             }
+            "t" => {
+                self.error(
+                    Diagnostic::error(span, "the time `t` exists only inside a problem")
+                        .with_label("no time here")
+                        .with_help("pass the time to the function as an argument"),
+                );
+                return None;
+            }
             _ => {}
         }
         if BUILTIN_NAMES.contains(&name) {
