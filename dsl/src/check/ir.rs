@@ -358,6 +358,7 @@ pub enum ExprKind {
     },
     Unary(Unary, Box<Expr>),
     Builtin(Builtin, Vec<Expr>),
+    /// A call of a user function; the id indexes [`Model::functions`].
     Call(FnId, Vec<Expr>),
     Robot {
         robot: RobotId,

@@ -65,5 +65,14 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    ExitCode::from(dispatch(cli))
+    // A panic is a bug in brace, never the user's fault: say so and exit cleanly.
+    match std::panic::catch_unwind(|| dispatch(cli)) {
+        Ok(code) => ExitCode::from(code),
+        Err(_) => {
+            eprintln!(
+                "brace: internal error (this is a bug in brace; please report it with the input)"
+            );
+            ExitCode::from(FAILURE)
+        }
+    }
 }
