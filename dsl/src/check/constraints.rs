@@ -1,0 +1,543 @@
+//! Constraints: timings, relations and chains, `for` loops (unrolled), robust blocks with
+//! their recourse, and the affinity of robust constraints in the disturbance.
+
+use super::Checker;
+use super::ir::*;
+use super::scope::{Place, Sym};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::syntax::ast;
+
+/// `for` loops may generate at most this many iterations in one problem.
+pub(super) const MAX_UNROLLED: usize = 100_000;
+
+/// The timing in force for a group of constraints, with where it was written.
+#[derive(Clone, Copy)]
+pub(super) struct TimingCtx {
+    pub(super) timing: Timing,
+    pub(super) span: Span,
+}
+
+impl Checker<'_> {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn constraint_stmt(
+        &mut self,
+        c: &ast::ConstraintStmt,
+        timing: Option<TimingCtx>,
+        robust_span: Option<Span>,
+        n: Option<usize>,
+        budget: &mut usize,
+        out: &mut Vec<Constraint>,
+        robust_out: &mut Vec<RobustBlock>,
+    ) {
+        match c {
+            ast::ConstraintStmt::Relation(rel) => {
+                if timing.is_none() && robust_span.is_none() {
+                    self.error(
+                        Diagnostic::error(rel.span, "this constraint has no timing")
+                            .with_label("when must it hold?")
+                            .with_help("write `always: ...`, `at start: ...`, `at end: ...` or `at K: ...` (K a mesh index)"),
+                    );
+                    return;
+                }
+                let place = if robust_span.is_some() {
+                    Place::Dynamics
+                } else {
+                    Place::Stage
+                };
+                let t = timing.map_or(Timing::Always, |t| t.timing);
+                if let Some(con) = self.constraint(rel, t, timing.map(|t| t.span), place, n) {
+                    out.push(con);
+                }
+            }
+            ast::ConstraintStmt::Timed {
+                timing: t,
+                timing_span,
+                body,
+                ..
+            } => {
+                if let Some(outer) = timing {
+                    self.error(
+                        Diagnostic::error(*timing_span, "timings cannot be nested")
+                            .with_label("inner timing")
+                            .with_secondary(outer.span, "already inside this timing"),
+                    );
+                    return;
+                }
+                if let Some(rs) = robust_span {
+                    self.error(
+                        Diagnostic::error(*timing_span, "constraints of a robust block hold at every interval; they take no timing")
+                            .with_label("timing inside a robust block")
+                            .with_secondary(rs, "robust block here"),
+                    );
+                    return;
+                }
+                let Some(timing) = self.timing(t, *timing_span, n) else {
+                    return;
+                };
+                let ctx = TimingCtx {
+                    timing,
+                    span: *timing_span,
+                };
+                for s in body {
+                    self.constraint_stmt(s, Some(ctx), robust_span, n, budget, out, robust_out);
+                }
+            }
+            ast::ConstraintStmt::For {
+                index,
+                var,
+                iter,
+                body,
+                span,
+            } => {
+                let (count, names, range_span) = match iter {
+                    ast::ForIter::Range(lo, hi) => {
+                        let lo_v = self.const_int(lo, "a loop start");
+                        let hi_v = self.const_int(hi, "a loop end");
+                        let (Some(a), Some(b)) = (lo_v, hi_v) else {
+                            return;
+                        };
+                        if b < a {
+                            self.error(
+                                Diagnostic::error(
+                                    lo.span.to(hi.span),
+                                    format!("the loop range {a}..{b} runs backwards"),
+                                )
+                                .with_label("end before start"),
+                            );
+                            return;
+                        }
+                        ((a, b), None, lo.span.to(hi.span))
+                    }
+                    ast::ForIter::Names(list) => {
+                        let span = list
+                            .first()
+                            .map_or(*span, |f| f.1.to(list[list.len() - 1].1));
+                        ((0, list.len()), Some(list), span)
+                    }
+                };
+                let (a, b) = count;
+                if b - a > *budget {
+                    self.error(
+                        Diagnostic::error(*span, format!("`for` loops may unroll at most {MAX_UNROLLED} iterations in a problem"))
+                            .with_label("too many iterations"),
+                    );
+                    return;
+                }
+                *budget -= b - a;
+                if b == a {
+                    self.diags.push(
+                        Diagnostic::warning(range_span, "this loop runs zero times")
+                            .with_label("empty range"),
+                    );
+                }
+                for i in a..b {
+                    let mut declared = 0;
+                    if let Some(ix) = index {
+                        if !self.declare_local(ix, Sym::Loop(i as f64)) {
+                            break;
+                        }
+                        self.used.insert(ix.span);
+                        declared += 1;
+                    }
+                    if let (Some(v), Some(list)) = (var, names) {
+                        if !self.declare_local(v, Sym::Frame(list[i].0.clone(), list[i].1)) {
+                            self.locals.truncate(self.locals.len() - declared);
+                            break;
+                        }
+                        self.used.insert(v.span);
+                        declared += 1;
+                    }
+                    for s in body {
+                        self.constraint_stmt(s, timing, robust_span, n, budget, out, robust_out);
+                    }
+                    self.locals.truncate(self.locals.len() - declared);
+                }
+            }
+            ast::ConstraintStmt::Robust(r) => {
+                if let Some(outer) = robust_span {
+                    self.error(
+                        Diagnostic::error(r.span, "robust blocks cannot be nested")
+                            .with_label("inner robust block")
+                            .with_secondary(outer, "outer robust block"),
+                    );
+                    return;
+                }
+                if let Some(t) = timing {
+                    self.error(
+                        Diagnostic::error(
+                            r.span,
+                            "a robust block holds at every interval; it cannot be timed",
+                        )
+                        .with_label("robust block inside a timing")
+                        .with_secondary(t.span, "timing here"),
+                    );
+                    return;
+                }
+                if let Some(block) = self.robust(r, n, budget, robust_out) {
+                    robust_out.push(block);
+                }
+            }
+        }
+    }
+
+    pub(super) fn timing(
+        &mut self,
+        t: &ast::Timing,
+        span: Span,
+        n: Option<usize>,
+    ) -> Option<Timing> {
+        Some(match t {
+            ast::Timing::Start => Timing::Start,
+            ast::Timing::End => Timing::End,
+            ast::Timing::Always => Timing::Always,
+            ast::Timing::Index(e) => {
+                let k = self.const_int(e, "a mesh index")?;
+                if let Some(n) = n {
+                    if k > n {
+                        self.error(
+                            Diagnostic::error(
+                                e.span,
+                                format!("mesh index {k} is beyond the last mesh point {n}"),
+                            )
+                            .with_label("out of range")
+                            .with_secondary(span, "in this timing")
+                            .with_note(format!("with `mesh {n}` the mesh points are 0..={n}")),
+                        );
+                        return None;
+                    }
+                    if k == n {
+                        return Some(Timing::End);
+                    }
+                }
+                if k == 0 { Timing::Start } else { Timing::At(k) }
+            }
+        })
+    }
+
+    pub(super) fn constraint(
+        &mut self,
+        rel: &ast::Relation,
+        timing: Timing,
+        timing_span: Option<Span>,
+        place: Place,
+        n: Option<usize>,
+    ) -> Option<Constraint> {
+        let first = self.expr(&rel.first, place);
+        let mut rest = Vec::new();
+        let mut ok = first.is_some();
+        for (op, _, e) in &rel.rest {
+            match self.expr(e, place) {
+                Some(x) => rest.push((*op, x)),
+                None => ok = false,
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let first = first?;
+        let kind = match rest.len() {
+            1 => {
+                let (op, rhs) = rest.pop()?;
+                ConstraintKind::Compare {
+                    lhs: first,
+                    op,
+                    rhs,
+                }
+            }
+            _ => {
+                let (op1, mid) = rest.remove(0);
+                let (op2, last) = rest.remove(0);
+                match (op1, op2) {
+                    (RelOp::Le, RelOp::Le) => ConstraintKind::Between {
+                        lower: first,
+                        body: mid,
+                        upper: last,
+                    },
+                    (RelOp::Ge, RelOp::Ge) => ConstraintKind::Between {
+                        lower: last,
+                        body: mid,
+                        upper: first,
+                    },
+                    _ => {
+                        self.error(
+                            Diagnostic::error(
+                                rel.span,
+                                format!("cannot chain `{}` with `{}`", op1.symbol(), op2.symbol()),
+                            )
+                            .with_label("unsupported chain")
+                            .with_help(
+                                "a chained constraint is `lo <= e <= hi` or `hi >= e >= lo`",
+                            ),
+                        );
+                        return None;
+                    }
+                }
+            }
+        };
+        let sides: Vec<&Expr> = match &kind {
+            ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
+            ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
+        };
+        let big = sides
+            .iter()
+            .map(|e| e.shape)
+            .max_by_key(|s| s.len())
+            .unwrap_or(Shape::SCALAR);
+        for (i, a) in sides.iter().enumerate() {
+            for b in &sides[i + 1..] {
+                if a.shape != b.shape && !a.shape.is_scalar() && !b.shape.is_scalar() {
+                    let d = self.relation_mismatch(a, b, rel.span);
+                    self.error(d);
+                    return None;
+                }
+            }
+        }
+        let uses = sides.iter().fold(Uses::NONE, |u, e| u | e.uses);
+        let decisions = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::VAR.0 | Uses::DISTURBANCE.0);
+        if !uses.has(decisions) {
+            self.error(
+                Diagnostic::error(rel.span, "this constraint involves no decision variable")
+                    .with_label("nothing to decide here")
+                    .with_help("constraints restrict states, controls or vars"),
+            );
+            return None;
+        }
+        let at_last = match timing {
+            Timing::End => true,
+            Timing::At(k) => Some(k) == n,
+            _ => false,
+        };
+        if at_last && uses.has(Uses::CONTROL) {
+            let (what, span) = sides
+                .iter()
+                .find_map(|e| self.find_control(e))
+                .unwrap_or_default();
+            let mut d = Diagnostic::error(span, format!("{what} does not exist at the last mesh point"))
+                .with_label("used at the last mesh point")
+                .with_note("controls are defined on the N intervals (mesh points 0..N-1), states on all N + 1 points")
+                .with_help("constrain a state at the end, or the control at `at K` with K < N");
+            if let Some(ts) = timing_span {
+                d = d.with_secondary(ts, "the constraint holds here");
+            }
+            self.error(d);
+            return None;
+        }
+        Some(Constraint {
+            timing,
+            kind,
+            rows: big.len(),
+            uses,
+            span: rel.span,
+        })
+    }
+
+    pub(super) fn robust(
+        &mut self,
+        r: &ast::Robust,
+        n: Option<usize>,
+        budget: &mut usize,
+        robust_out: &mut Vec<RobustBlock>,
+    ) -> Option<RobustBlock> {
+        let shape = self.shape_of(&r.ty);
+        if r.set.name != "ball" {
+            self.error(
+                Diagnostic::error(
+                    r.set.span,
+                    format!("unknown uncertainty set `{}`", r.set.name),
+                )
+                .with_label("not a set")
+                .with_help(
+                    "brace knows `ball(radius)`: every disturbance with Euclidean norm <= radius",
+                ),
+            );
+            return None;
+        }
+        let radius = self.expr(&r.radius, Place::Stage);
+        let shape = shape?;
+        let radius = radius?;
+        if !radius.shape.is_scalar() {
+            self.error(
+                Diagnostic::error(
+                    radius.span,
+                    format!("the radius of a ball is a scalar, found {}", radius.shape),
+                )
+                .with_label("not a scalar"),
+            );
+            return None;
+        }
+        if let Some(v) = radius.as_const().and_then(Value::as_scalar)
+            && v < 0.0
+        {
+            self.error(
+                Diagnostic::error(radius.span, format!("the radius must be >= 0, found {v}"))
+                    .with_label("negative radius"),
+            );
+            return None;
+        }
+        if !self.declare_local(&r.var, Sym::Disturbance(shape)) {
+            return None;
+        }
+        self.used.insert(r.var.span);
+        let mut recourse = Vec::new();
+        let mut ok = true;
+        for rc in &r.recourse {
+            match self.recourse(rc, &r.var.name) {
+                Some(x) => recourse.push(x),
+                None => ok = false,
+            }
+        }
+        let mut constraints = Vec::new();
+        for s in &r.body {
+            self.constraint_stmt(
+                s,
+                None,
+                Some(r.span),
+                n,
+                budget,
+                &mut constraints,
+                robust_out,
+            );
+        }
+        self.locals.pop();
+        for c in &constraints {
+            let sides: Vec<&Expr> = match &c.kind {
+                ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
+                ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
+            };
+            for e in sides {
+                if let Err(span) = affine_degree(e) {
+                    self.error(
+                        Diagnostic::error(
+                            span,
+                            format!(
+                                "a robust constraint must be affine in the disturbance `{}`",
+                                r.var.name
+                            ),
+                        )
+                        .with_label(format!("nonlinear in `{}`", r.var.name))
+                        .with_note("the robust counterpart needs each row as a(x) + c(x)' f"),
+                    );
+                    ok = false;
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        Some(RobustBlock {
+            disturbance: r.var.name.clone(),
+            shape,
+            set: UncertaintySet::Ball(radius),
+            recourse,
+            constraints,
+            span: r.span,
+        })
+    }
+
+    pub(super) fn recourse(&mut self, rc: &ast::Recourse, dist: &str) -> Option<Recourse> {
+        let target = match self.lookup(&rc.target, Place::Stage) {
+            Some(Sym::Control(id)) => id,
+            Some(other) => {
+                self.error(
+                    Diagnostic::error(
+                        rc.target.span,
+                        format!(
+                            "recourse acts on controls; `{}` is a {}",
+                            rc.target.name,
+                            other.kind_word()
+                        ),
+                    )
+                    .with_label("not a control"),
+                );
+                return None;
+            }
+            None => {
+                self.unknown_name(&rc.target, Place::Stage);
+                return None;
+            }
+        };
+        let delta = self.expr(&rc.delta, Place::Stage)?;
+        let want = self.controls[target.0].shape;
+        if delta.shape != want {
+            self.error(
+                Diagnostic::error(
+                    delta.span,
+                    format!(
+                        "the recourse of `{}` is {}, but `{}` is {want}",
+                        rc.target.name, delta.shape, rc.target.name
+                    ),
+                )
+                .with_label(format!("this is {}", delta.shape)),
+            );
+            return None;
+        }
+        match affine_degree(&delta) {
+            Ok(1) => {}
+            Ok(_) => {
+                self.error(
+                    Diagnostic::error(
+                        delta.span,
+                        format!("the recourse must depend on the disturbance `{dist}`"),
+                    )
+                    .with_label(format!("no `{dist}` here"))
+                    .with_help(format!(
+                        "affine recourse is `{} += K * {dist}` with a gain K",
+                        rc.target.name
+                    )),
+                );
+                return None;
+            }
+            Err(span) => {
+                self.error(
+                    Diagnostic::error(
+                        span,
+                        format!("the recourse must be linear in the disturbance `{dist}`"),
+                    )
+                    .with_label(format!("nonlinear in `{dist}`")),
+                );
+                return None;
+            }
+        }
+        Some(Recourse {
+            target,
+            delta,
+            span: rc.span,
+        })
+    }
+}
+
+/// The degree of an expression in the disturbance: 0 or 1, or the span of a nonlinear
+/// part.
+fn affine_degree(e: &Expr) -> Result<u8, Span> {
+    if !e.uses.has(Uses::DISTURBANCE) {
+        return Ok(0);
+    }
+    let one = |x: &Expr| affine_degree(x);
+    match &e.kind {
+        ExprKind::Disturbance => Ok(1),
+        ExprKind::Neg(x) | ExprKind::Transpose(x) => one(x),
+        ExprKind::Slice { base, .. } => one(base),
+        ExprKind::Binary(op, a, b) => {
+            let (da, db) = (one(a)?, one(b)?);
+            match op {
+                BinOp::Add | BinOp::Sub => Ok(da.max(db)),
+                BinOp::Mul | BinOp::ElemMul if da + db <= 1 => Ok(da + db),
+                BinOp::Div | BinOp::ElemDiv if db == 0 => Ok(da),
+                _ => Err(e.span),
+            }
+        }
+        ExprKind::Concat(xs) | ExprKind::Matrix { entries: xs, .. } => {
+            let mut d = 0;
+            for x in xs {
+                d = d.max(one(x)?);
+            }
+            Ok(d)
+        }
+        ExprKind::Builtin(Builtin::Sum, xs) => one(&xs[0]),
+        ExprKind::Builtin(Builtin::Dot | Builtin::Cross, xs) => {
+            let d = one(&xs[0])? + one(&xs[1])?;
+            if d <= 1 { Ok(d) } else { Err(e.span) }
+        }
+        _ => Err(e.span),
+    }
+}
