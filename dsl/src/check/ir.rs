@@ -183,6 +183,25 @@ impl std::ops::BitOrAssign for Uses {
     }
 }
 
+impl std::ops::BitAnd for Uses {
+    type Output = Uses;
+    fn bitand(self, rhs: Uses) -> Uses {
+        Uses(self.0 & rhs.0)
+    }
+}
+
+impl std::ops::Not for Uses {
+    type Output = Uses;
+    fn not(self) -> Uses {
+        Uses(!self.0)
+    }
+}
+
+impl Uses {
+    /// States, controls and time: what an objective aggregate consumes.
+    pub const TIME_VARYING: Uses = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0);
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct StateId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

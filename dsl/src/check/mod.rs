@@ -5,6 +5,7 @@
 //! [`ir::Model`] — or every error of the program at once. Warnings (unused declarations)
 //! come back with the model.
 
+mod calls;
 mod constraints;
 mod eval;
 mod expr;

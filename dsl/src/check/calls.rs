@@ -1,0 +1,548 @@
+//! Calls: built-in functions, `der`, the objective's time aggregates, constant
+//! constructors, user functions and robot functions, each with its shape rule.
+
+use super::Checker;
+use super::ir::*;
+use super::ops;
+use super::robots;
+use super::scope::{Place, Sym};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::syntax::ast;
+
+impl Checker<'_> {
+    pub(super) fn args(&mut self, args: &[ast::Expr], place: Place) -> Option<Vec<Expr>> {
+        let mut out = Vec::new();
+        let mut failed = false;
+        for a in args {
+            match self.expr(a, place) {
+                Some(x) => out.push(x),
+                None => failed = true,
+            }
+        }
+        (!failed).then_some(out)
+    }
+
+    pub(super) fn arity(
+        &mut self,
+        name: &str,
+        args: &[ast::Expr],
+        n: usize,
+        span: Span,
+    ) -> Option<()> {
+        if args.len() == n {
+            return Some(());
+        }
+        self.error(
+            Diagnostic::error(
+                span,
+                format!(
+                    "`{name}` takes {n} argument{}, found {}",
+                    if n == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            )
+            .with_label("wrong number of arguments"),
+        );
+        None
+    }
+
+    pub(super) fn call(
+        &mut self,
+        callee: &[ast::Ident],
+        args: &[ast::Expr],
+        span: Span,
+        place: Place,
+    ) -> Option<Expr> {
+        if callee.len() == 2 {
+            return self.robot_call(callee, args, span, place);
+        }
+        let name_id = callee.first()?;
+        if callee.len() > 2 {
+            self.error(
+                Diagnostic::error(span, "no such function")
+                    .with_label("a call is `f(...)` or `robot.f(...)`"),
+            );
+            return None;
+        }
+        let name = name_id.name.as_str();
+        // User functions first: built-in names cannot be declared, so no ambiguity.
+        match self.lookup(name_id, place) {
+            Some(Sym::Fn(f)) => return self.user_call(f, name_id, args, span, place),
+            Some(other) => {
+                self.error(
+                    Diagnostic::error(
+                        name_id.span,
+                        format!("{} `{name}` is not a function", other.kind_word()),
+                    )
+                    .with_label("called here"),
+                );
+                return None;
+            }
+            None if self.silenced_unknown => return None,
+            None => {}
+        }
+        if let Some(f) = Unary::ALL.iter().find(|u| u.name() == name) {
+            self.arity(name, args, 1, span)?;
+            let x = self.args(args, place)?.pop()?;
+            let (shape, uses) = (x.shape, x.uses);
+            return self.node(ExprKind::Unary(*f, Box::new(x)), shape, uses, span);
+        }
+        let builtin = match name {
+            "atan2" => Some(Builtin::Atan2),
+            "dot" => Some(Builtin::Dot),
+            "norm" => Some(Builtin::Norm),
+            "cross" => Some(Builtin::Cross),
+            "diag" => Some(Builtin::Diag),
+            "sum" => Some(Builtin::Sum),
+            _ => None,
+        };
+        match name {
+            "sum" if place == Place::Objective => {
+                return self.aggregate(Aggregate::MeshSum, args, span);
+            }
+            "integral" | "final" => {
+                if place != Place::Objective {
+                    let why = if place == Place::Aggregated {
+                        "time aggregates cannot be nested".to_string()
+                    } else {
+                        format!("`{name}` is only allowed in the objective")
+                    };
+                    self.error(Diagnostic::error(span, why).with_label("not allowed here"));
+                    return None;
+                }
+                let agg = if name == "integral" {
+                    Aggregate::Integral
+                } else {
+                    Aggregate::Final
+                };
+                return self.aggregate(agg, args, span);
+            }
+            "der" => return self.der(args, span, place),
+            "linspace" => {
+                self.error(
+                    Diagnostic::error(span, "`linspace` is only allowed as an initial guess")
+                        .with_label("not allowed here")
+                        .with_help(
+                            "write `init linspace(a, b)` in a state, control or var declaration",
+                        ),
+                );
+                return None;
+            }
+            "zeros" | "ones" | "eye" => return self.constructor(name, args, span),
+            _ => {}
+        }
+        if let Some(b) = builtin {
+            let xs = self.args(args, place)?;
+            let shapes: Vec<Shape> = xs.iter().map(|x| x.shape).collect();
+            return match ops::builtin_shape(b, &shapes) {
+                Ok(shape) => {
+                    let uses = xs.iter().fold(Uses::NONE, |u, x| u | x.uses);
+                    self.node(ExprKind::Builtin(b, xs), shape, uses, span)
+                }
+                Err(msg) => {
+                    self.error(Diagnostic::error(span, msg).with_label("in this call"));
+                    None
+                }
+            };
+        }
+        let mut d = Diagnostic::error(name_id.span, format!("unknown function `{name}`"))
+            .with_label("not defined");
+        let candidates = self.function_names();
+        if let Some(s) = super::closest(name, candidates.iter().map(String::as_str)) {
+            d = d.with_help(format!("did you mean `{s}`?"));
+        }
+        self.error(d);
+        None
+    }
+
+    pub(super) fn constructor(
+        &mut self,
+        name: &str,
+        args: &[ast::Expr],
+        span: Span,
+    ) -> Option<Expr> {
+        let dims: Vec<usize> = {
+            let mut out = Vec::new();
+            for a in args {
+                out.push(self.const_int(a, "a size")?);
+            }
+            out
+        };
+        let shape = match (name, dims.as_slice()) {
+            ("eye", [n]) => Shape::mat(*n, *n),
+            ("zeros" | "ones", [n]) => Shape::vec(*n),
+            ("zeros" | "ones", [r, c]) => Shape::mat(*r, *c),
+            _ => {
+                let usage = if name == "eye" {
+                    "`eye(n)`"
+                } else {
+                    "`NAME(n)` or `NAME(rows, cols)`"
+                };
+                self.error(
+                    Diagnostic::error(span, format!("wrong arguments for `{name}`"))
+                        .with_label("wrong number of sizes")
+                        .with_help(format!("write {}", usage.replace("NAME", name))),
+                );
+                return None;
+            }
+        };
+        if shape.is_empty() {
+            self.error(Diagnostic::error(span, "sizes must be at least 1").with_label("empty"));
+            return None;
+        }
+        let mut v = Value::filled(shape, if name == "ones" { 1.0 } else { 0.0 });
+        if name == "eye" {
+            for i in 0..shape.rows {
+                v.data[i * shape.cols + i] = 1.0;
+            }
+        }
+        Some(Expr::constant(v, span))
+    }
+
+    pub(super) fn aggregate(
+        &mut self,
+        agg: Aggregate,
+        args: &[ast::Expr],
+        span: Span,
+    ) -> Option<Expr> {
+        let name = match agg {
+            Aggregate::MeshSum => "sum",
+            Aggregate::Integral => "integral",
+            Aggregate::Final => "final",
+        };
+        self.arity(name, args, 1, span)?;
+        let x = self.expr(&args[0], Place::Aggregated)?;
+        if agg == Aggregate::MeshSum && !x.uses.is_time_varying() {
+            // `sum(v)` of a constant or var vector in the objective is the element sum.
+            let shape = Shape::SCALAR;
+            let uses = x.uses;
+            return self.node(ExprKind::Builtin(Builtin::Sum, vec![x]), shape, uses, span);
+        }
+        if !x.shape.is_scalar() {
+            let hint = if agg == Aggregate::MeshSum {
+                "the sum over the intervals needs a scalar: sum the entries inside, e.g. `sum(dot(u, u))` or `sum(sum(u .* u))`"
+            } else {
+                "the argument must be a scalar, e.g. `dot(u, u)`"
+            };
+            self.error(
+                Diagnostic::error(
+                    x.span,
+                    format!("`{name}` needs a scalar, found {}", x.shape),
+                )
+                .with_label("not a scalar")
+                .with_help(hint),
+            );
+            return None;
+        }
+        if agg == Aggregate::Final && x.uses.has(Uses::CONTROL) {
+            let (what, cspan) = self.find_control(&x).unwrap_or_default();
+            self.error(
+                Diagnostic::error(
+                    cspan,
+                    format!("{what} does not exist at the last mesh point"),
+                )
+                .with_label("used inside `final`")
+                .with_secondary(span, "evaluated at the last mesh point")
+                .with_note(
+                    "controls are defined on the N intervals, states on the N + 1 mesh points",
+                ),
+            );
+            return None;
+        }
+        let uses = (x.uses | Uses::AGGREGATE) & !Uses::TIME_VARYING;
+        Some(Expr {
+            kind: ExprKind::Aggregate(agg, Box::new(x)),
+            shape: Shape::SCALAR,
+            uses,
+            span,
+        })
+    }
+
+    pub(super) fn der(&mut self, args: &[ast::Expr], span: Span, place: Place) -> Option<Expr> {
+        self.arity("der", args, 1, span)?;
+        if !place.allows_der() {
+            self.error(
+                Diagnostic::error(
+                    span,
+                    "`der` is only allowed in `dynamics` and robust blocks",
+                )
+                .with_label("not allowed here"),
+            );
+            return None;
+        }
+        let arg = &args[0];
+        // der(x) or der(x[...]): the derivative of a state or of some of its entries.
+        let (base, index) = match &arg.kind {
+            ast::ExprKind::Index(b, idx) => (b.as_ref(), Some(idx)),
+            _ => (arg, None),
+        };
+        let sym = match &base.kind {
+            ast::ExprKind::Path(p) if p.len() == 1 => {
+                self.lookup(&p[0], place).map(|s| (s, p[0].name.clone()))
+            }
+            _ => None,
+        };
+        match sym {
+            Some((Sym::State(id), _)) => {
+                self.mark_used_state(id);
+                let shape = self.states[id.0].shape;
+                let d = Expr {
+                    kind: ExprKind::Der(id),
+                    shape,
+                    uses: Uses::DER | Uses::STATE,
+                    span,
+                };
+                match index {
+                    Some(idx) => self.index(d, idx, span),
+                    None => Some(d),
+                }
+            }
+            Some((Sym::Control(_), name)) => {
+                self.error(
+                    Diagnostic::error(arg.span, format!("`der` of control `{name}`"))
+                        .with_label("a control has no derivative")
+                        .with_note("controls are piecewise constant on the intervals")
+                        .with_help(format!(
+                            "to shape `{name}` smoothly, make it a state and control its rate"
+                        )),
+                );
+                None
+            }
+            Some((Sym::Var(_), name)) => {
+                self.error(
+                    Diagnostic::error(arg.span, format!("`der` of var `{name}`"))
+                        .with_label("a var is constant in time"),
+                );
+                None
+            }
+            Some((other, name)) => {
+                self.error(
+                    Diagnostic::error(arg.span, format!("`der` of {} `{name}`", other.kind_word()))
+                        .with_label("not a state")
+                        .with_help("`der` applies to a state or entries of a state: `der(x)`, `der(x[0..2])`"),
+                );
+                None
+            }
+            None => {
+                if let ast::ExprKind::Path(p) = &base.kind
+                    && p.len() == 1
+                {
+                    self.unknown_name(&p[0], place);
+                    return None;
+                }
+                self.error(
+                    Diagnostic::error(arg.span, "`der` applies to a state or entries of a state")
+                        .with_label("not a state")
+                        .with_help("write `der(x)` or `der(x[i])`; expand derivatives of expressions by hand"),
+                );
+                None
+            }
+        }
+    }
+
+    pub(super) fn user_call(
+        &mut self,
+        f: usize,
+        name: &ast::Ident,
+        args: &[ast::Expr],
+        span: Span,
+        place: Place,
+    ) -> Option<Expr> {
+        if let Some(caller) = self.current_fn {
+            self.fns[caller].calls.push((f, name.span));
+        }
+        let (params, ret) = self.fns[f].sig.clone()?;
+        let fn_name = name.name.clone();
+        if args.len() != params.len() {
+            let decl_span = self.fns[f].decl.name.span;
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!(
+                        "`{fn_name}` takes {} arguments, found {}",
+                        params.len(),
+                        args.len()
+                    ),
+                )
+                .with_label("wrong number of arguments")
+                .with_secondary(decl_span, "declared here"),
+            );
+            return None;
+        }
+        let xs = self.args(args, place)?;
+        let mut ok = true;
+        for (i, (x, p)) in xs.iter().zip(&params).enumerate() {
+            if x.shape != *p {
+                let pname = self.fns[f].decl.params[i].name.name.clone();
+                let pspan = self.fns[f].decl.params[i].ty.span;
+                self.error(
+                    Diagnostic::error(
+                        x.span,
+                        format!(
+                            "argument `{pname}` of `{fn_name}` must be {p}, found {}",
+                            x.shape
+                        ),
+                    )
+                    .with_label(format!("this is {}", x.shape))
+                    .with_secondary(pspan, format!("declared as {p}")),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let uses = xs.iter().fold(Uses::NONE, |u, x| u | x.uses) | self.fns[f].body_uses;
+        self.node(ExprKind::Call(FnId(f), xs), ret, uses, span)
+    }
+
+    pub(super) fn robot_call(
+        &mut self,
+        callee: &[ast::Ident],
+        args: &[ast::Expr],
+        span: Span,
+        place: Place,
+    ) -> Option<Expr> {
+        let base = &callee[0];
+        let func_id = &callee[1];
+        let r = match self.lookup(base, place) {
+            Some(Sym::Robot(r)) => r,
+            Some(other) => {
+                self.error(
+                    Diagnostic::error(
+                        base.span,
+                        format!("{} `{}` has no functions", other.kind_word(), base.name),
+                    )
+                    .with_label("not a robot"),
+                );
+                return None;
+            }
+            None => {
+                self.unknown_name(base, place);
+                return None;
+            }
+        };
+        let Some(sig) = robots::ROBOT_FUNCTIONS
+            .iter()
+            .find(|f| f.name == func_id.name)
+        else {
+            let names: Vec<&str> = robots::ROBOT_FUNCTIONS.iter().map(|f| f.name).collect();
+            let mut d = Diagnostic::error(
+                func_id.span,
+                format!("robot `{}` has no function `{}`", base.name, func_id.name),
+            )
+            .with_label("unknown robot function")
+            .with_note(format!("robot functions: {}", names.join(", ")));
+            if let Some(s) = super::closest(&func_id.name, names.iter().copied()) {
+                d = d.with_help(format!("did you mean `{s}`?"));
+            }
+            self.error(d);
+            return None;
+        };
+        if args.len() != sig.args.len() {
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!(
+                        "`{}.{}` takes {} arguments, found {}",
+                        base.name,
+                        sig.name,
+                        sig.args.len(),
+                        args.len()
+                    ),
+                )
+                .with_label("wrong number of arguments")
+                .with_note(format!("{}: {}", sig.name, sig.doc)),
+            );
+            return None;
+        }
+        let summary = self.robots[r].summary.clone();
+        let mut xs = Vec::new();
+        let mut frame = None;
+        let mut ok = true;
+        for (a, kind) in args.iter().zip(sig.args) {
+            if *kind == robots::Arg::Frame {
+                let named = match &a.kind {
+                    ast::ExprKind::Str(s) => Some((s.clone(), a.span)),
+                    ast::ExprKind::Path(p) if p.len() == 1 => match self.lookup(&p[0], place) {
+                        Some(Sym::Frame(s, _)) => Some((s, a.span)),
+                        _ => None,
+                    },
+                    _ => None,
+                };
+                match named {
+                    Some((s, fspan)) => {
+                        if !summary.frame_names.contains(&s) {
+                            let mut d = Diagnostic::error(
+                                fspan,
+                                format!("robot `{}` has no frame \"{s}\"", base.name),
+                            )
+                            .with_label("unknown frame");
+                            if let Some(c) =
+                                super::closest(&s, summary.frame_names.iter().map(String::as_str))
+                            {
+                                d = d.with_help(format!("did you mean \"{c}\"?"));
+                            }
+                            self.error(d);
+                            ok = false;
+                        }
+                        frame = Some(s);
+                    }
+                    None => {
+                        self.error(
+                            Diagnostic::error(a.span, "a frame is named by a string")
+                                .with_label("expected a frame name such as \"LF_FOOT\"")
+                                .with_help("write the name in quotes, or loop over names: `for foot in [\"LF_FOOT\", \"RF_FOOT\"]`"),
+                        );
+                        ok = false;
+                    }
+                }
+                continue;
+            }
+            let Some(x) = self.expr(a, place) else {
+                ok = false;
+                continue;
+            };
+            let want = robots::arg_shape(*kind, &summary).unwrap_or(Shape::SCALAR);
+            if x.shape != want {
+                let which = if *kind == robots::Arg::Q {
+                    "q (nq)"
+                } else {
+                    "v (nv)"
+                };
+                self.error(
+                    Diagnostic::error(
+                        x.span,
+                        format!(
+                            "`{}.{}` needs {which} as {want}, found {}",
+                            base.name, sig.name, x.shape
+                        ),
+                    )
+                    .with_label(format!("this is {}", x.shape))
+                    .with_note(format!(
+                        "{}: nq = {}, nv = {}, nu = {}",
+                        base.name, summary.nq, summary.nv, summary.nu
+                    )),
+                );
+                ok = false;
+            }
+            xs.push(x);
+        }
+        if !ok {
+            return None;
+        }
+        let uses = xs.iter().fold(Uses::ROBOT, |u, x| u | x.uses);
+        let shape = robots::result_shape(sig.func, &summary);
+        Some(Expr {
+            kind: ExprKind::Robot {
+                robot: RobotId(r),
+                func: sig.func,
+                args: xs,
+                frame,
+            },
+            shape,
+            uses,
+            span,
+        })
+    }
+}
