@@ -85,6 +85,13 @@ const TOKENS: &[&str] = &[
     "é",
 ];
 
+fn fuzz_cases() -> u32 {
+    std::env::var("BRACE_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(300)
+}
+
 fn options() -> Options {
     Options {
         base_dir: Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("inputs/ok")),
@@ -105,8 +112,59 @@ fn survive(src: &str) {
     }
 }
 
+/// Words that keep the syntax valid but change meaning: names, numbers, sizes.
+const WORDS: &[&str] = &[
+    "x",
+    "u",
+    "p",
+    "v",
+    "q",
+    "dq",
+    "tau",
+    "theta",
+    "omega",
+    "T",
+    "h",
+    "m",
+    "pose",
+    "speed",
+    "turn",
+    "t",
+    "pi",
+    "inf",
+    "g",
+    "l",
+    "0",
+    "1",
+    "2",
+    "3",
+    "4",
+    "-1",
+    "0.5",
+    "1e9",
+    "1e-9",
+    "100000",
+    "sin",
+    "cos",
+    "sum",
+    "integral",
+    "final",
+    "der",
+    "dot",
+    "norm",
+    "real",
+    "vec",
+    "mat",
+    "euler",
+    "trapezoidal",
+    "hermite_simpson",
+    "backward_euler",
+];
+
 #[derive(Debug, Clone)]
 enum Edit {
+    /// Replace the word (name or number) around a position.
+    Word(usize, usize),
     Delete(usize, usize),
     Insert(usize, usize),
     Duplicate(usize, usize),
@@ -115,6 +173,8 @@ enum Edit {
 
 fn edit() -> impl Strategy<Value = Edit> {
     prop_oneof![
+        (any::<usize>(), 0..WORDS.len()).prop_map(|(a, w)| Edit::Word(a, w)),
+        (any::<usize>(), 0..WORDS.len()).prop_map(|(a, w)| Edit::Word(a, w)),
         (any::<usize>(), 0usize..40).prop_map(|(a, n)| Edit::Delete(a, n)),
         (any::<usize>(), 0..TOKENS.len()).prop_map(|(a, t)| Edit::Insert(a, t)),
         (any::<usize>(), 0usize..60).prop_map(|(a, n)| Edit::Duplicate(a, n)),
@@ -132,6 +192,19 @@ fn apply(src: &mut String, e: &Edit) {
         i
     };
     match *e {
+        Edit::Word(a, w) => {
+            let word = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '.';
+            let a = boundary(src, a);
+            let start = src[..a]
+                .char_indices()
+                .rev()
+                .find(|&(_, c)| !word(c))
+                .map_or(0, |(i, c)| i + c.len_utf8());
+            let end = src[a..]
+                .find(|c: char| !word(c))
+                .map_or(src.len(), |i| a + i);
+            src.replace_range(start..end, WORDS[w]);
+        }
         Edit::Delete(a, n) => {
             let a = boundary(src, a);
             let b = boundary(src, (a + n).min(src.len()));
@@ -158,7 +231,8 @@ fn apply(src: &mut String, e: &Edit) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    // BRACE_FUZZ_CASES=100000 fuzzes longer locally; CI runs the default 300.
+    #![proptest_config(ProptestConfig { cases: fuzz_cases(), ..ProptestConfig::default() })]
 
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
