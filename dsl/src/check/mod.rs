@@ -1,1 +1,331 @@
 //! Name resolution, shape inference and checking of a parsed model.
+//!
+//! [`check`] loads a file with its imports, resolves every name in its scope, infers and
+//! checks shapes, folds constants, unrolls `for` loops and returns the checked
+//! [`ir::Model`] — or every error of the program at once. Warnings (unused declarations)
+//! come back with the model.
+
+mod calls;
+mod constraints;
+mod eval;
+mod expr;
+mod functions;
+mod globals;
+pub mod ir;
+pub mod modules;
+mod names;
+mod ops;
+mod problem;
+pub mod robots;
+mod scope;
+pub mod summary;
+mod unused;
+
+use std::collections::{HashMap, HashSet};
+use std::path::PathBuf;
+use std::rc::Rc;
+
+use crate::diagnostics::{Diagnostic, FileId, SourceMap, Span};
+use crate::robot::BaseKind;
+use crate::syntax::{self, ast};
+use ir::*;
+use modules::Module;
+use scope::{Local, Place, Sym};
+
+pub use expr::BUILTIN_NAMES;
+
+/// `--set NAME=VALUE`: a new value for a `param`, as source text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub name: String,
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Override, String> {
+        match s.split_once('=') {
+            Some((name, value)) if !name.trim().is_empty() && !value.trim().is_empty() => {
+                Ok(Override {
+                    name: name.trim().to_string(),
+                    value: value.trim().to_string(),
+                })
+            }
+            _ => Err(format!("`{s}` is not of the form NAME=VALUE")),
+        }
+    }
+}
+
+/// The result of checking: the model if there were no errors, and every diagnostic
+/// (errors and warnings) in source order.
+pub struct Checked {
+    pub model: Option<Model>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// Loads the main file `file` (already in `sources`) with its imports and checks it.
+/// `dir` is where relative imports and robot files of the main file resolve.
+pub fn check(
+    sources: &mut SourceMap,
+    file: FileId,
+    dir: Option<PathBuf>,
+    overrides: &[Override],
+) -> Checked {
+    let mut loader = modules::Loader::new(sources);
+    let main = loader.load_main(file, dir);
+    let modules_list = std::mem::take(&mut loader.modules);
+    let mut diagnostics = std::mem::take(&mut loader.diagnostics);
+    let Some(main) = main else {
+        return Checked {
+            model: None,
+            diagnostics,
+        };
+    };
+    if diagnostics.iter().any(Diagnostic::is_error) {
+        return Checked {
+            model: None,
+            diagnostics,
+        };
+    }
+    // `--set` values are parsed as expressions from their own pseudo-files.
+    let mut override_exprs = Vec::new();
+    for o in overrides {
+        let id = sources.add(format!("--set {}", o.name), None, o.value.clone());
+        match syntax::parse_expr(id, &o.value) {
+            Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 0, o.value.len()))),
+            Err(d) => diagnostics.push(*d),
+        }
+    }
+    let mut checker = Checker::new(&modules_list, main);
+    checker.diags = diagnostics;
+    checker.overrides = override_exprs;
+    let model = checker.run();
+    let mut diagnostics = dedup(checker.diags);
+    let has_errors = diagnostics.iter().any(Diagnostic::is_error);
+    diagnostics.sort_by_key(|d| (d.span.file, d.span.start, !d.is_error()));
+    Checked {
+        model: if has_errors { None } else { model },
+        diagnostics,
+    }
+}
+
+/// An unrolled loop reports the same mistake once per iteration: keep one.
+fn dedup(diags: Vec<Diagnostic>) -> Vec<Diagnostic> {
+    let mut seen = HashSet::new();
+    diags
+        .into_iter()
+        .filter(|d| seen.insert((d.span, d.message.clone())))
+        .collect()
+}
+
+/// The closest candidate by edit distance, if it is close enough to be a likely typo.
+pub(crate) fn closest<'c>(
+    name: &str,
+    candidates: impl Iterator<Item = &'c str>,
+) -> Option<&'c str> {
+    // One edit per three characters: names of one or two characters get no guess.
+    let limit = name.chars().count() / 3;
+    candidates
+        .filter(|c| *c != name)
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|(d, _)| *d <= limit)
+        // Ties go to the alphabetically first name, so messages are deterministic.
+        .min_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(b.1)))
+        .map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for j in 0..b.len() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == b[j] {
+                prev
+            } else {
+                1 + prev.min(row[j]).min(row[j + 1])
+            };
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum GlobalKind {
+    Const,
+    Param,
+    Fn,
+    Robot,
+}
+
+#[derive(Debug, Clone)]
+enum Resolution {
+    Pending,
+    InProgress,
+    Done(Sym),
+    Failed,
+}
+
+struct Global<'a> {
+    kind: GlobalKind,
+    module: usize,
+    name: &'a ast::Ident,
+    index: usize,
+    resolution: Resolution,
+}
+
+struct FnSlot<'a> {
+    decl: &'a ast::FnDecl,
+    module: usize,
+    sig: Option<(Vec<Shape>, Shape)>,
+    body: Option<Rc<Function>>,
+    body_state: u8,
+    /// What the body depends on besides its parameters (ROBOT if it calls robot code).
+    body_uses: Uses,
+    calls: Vec<(usize, Span)>,
+}
+
+/// Body states of a function: not checked, being checked, checked, failed.
+const BODY_PENDING: u8 = 0;
+const BODY_IN_PROGRESS: u8 = 1;
+const BODY_DONE: u8 = 2;
+const BODY_FAILED: u8 = 3;
+
+/// Global definitions may depend on later ones this deep.
+const MAX_RESOLVE_DEPTH: usize = 100;
+
+pub(crate) struct Checker<'a> {
+    modules: &'a [Module],
+    main: usize,
+    pub(crate) diags: Vec<Diagnostic>,
+    overrides: Vec<(String, ast::Expr, Span)>,
+    globals: Vec<Global<'a>>,
+    global_names: HashMap<&'a str, usize>,
+    fns: Vec<FnSlot<'a>>,
+    robots: Vec<Robot>,
+    params_out: Vec<(String, Value)>,
+    used: HashSet<Span>,
+    resolve_depth: usize,
+    eval_depth: usize,
+    /// The function whose body is being checked (for the call graph).
+    current_fn: Option<usize>,
+    fn_lets: Vec<Expr>,
+    locals: Vec<Local>,
+    // The problem being checked.
+    in_problem: bool,
+    problem_names: HashMap<String, (Sym, Span)>,
+    states: Vec<Decl>,
+    controls: Vec<Decl>,
+    vars: Vec<Decl>,
+    lets: Vec<LetDef>,
+    decl_spans: Vec<(Sym, Span)>,
+    /// Set when a lookup failed because the definition had an error already reported.
+    silenced_unknown: bool,
+    /// Name spans of declarations whose own checks failed; their uses stay silent.
+    bad_decls: HashSet<Span>,
+    /// Globals used from the main file (an import is used if one of its names is).
+    used_from_main: HashSet<Span>,
+}
+
+impl<'a> Checker<'a> {
+    fn new(modules: &'a [Module], main: usize) -> Checker<'a> {
+        Checker {
+            modules,
+            main,
+            diags: Vec::new(),
+            overrides: Vec::new(),
+            globals: Vec::new(),
+            global_names: HashMap::new(),
+            fns: Vec::new(),
+            robots: Vec::new(),
+            params_out: Vec::new(),
+            used: HashSet::new(),
+            resolve_depth: 0,
+            eval_depth: 0,
+            current_fn: None,
+            fn_lets: Vec::new(),
+            locals: Vec::new(),
+            in_problem: false,
+            problem_names: HashMap::new(),
+            states: Vec::new(),
+            controls: Vec::new(),
+            vars: Vec::new(),
+            lets: Vec::new(),
+            decl_spans: Vec::new(),
+            silenced_unknown: false,
+            bad_decls: HashSet::new(),
+            used_from_main: HashSet::new(),
+        }
+    }
+
+    pub(crate) fn error(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    fn run(&mut self) -> Option<Model> {
+        self.register_globals();
+        self.check_overrides();
+        for g in 0..self.globals.len() {
+            self.resolve(g);
+        }
+        for f in 0..self.fns.len() {
+            self.fn_body(f);
+        }
+        self.report_recursion();
+        let problems: Vec<&'a ast::Problem> = self
+            .modules
+            .iter()
+            .enumerate()
+            .flat_map(|(m, module)| module.ast.items.iter().map(move |i| (m, i)))
+            .filter_map(|(m, i)| match i {
+                ast::Item::Problem(p) => Some((m, p)),
+                _ => None,
+            })
+            .filter_map(|(m, p)| {
+                if m == self.main {
+                    Some(p)
+                } else {
+                    self.diags.push(
+                        Diagnostic::error(p.name.span, "an imported file may not declare a problem")
+                            .with_label("problem in an imported file")
+                            .with_help("keep shared constants and functions in the imported file; the problem in the main file"),
+                    );
+                    None
+                }
+            })
+            .collect();
+        let model = match problems.as_slice() {
+            [] => {
+                let file = self.modules[self.main].file;
+                let span = self.modules[self.main].ast.span;
+                self.error(
+                    Diagnostic::error(
+                        Span::new(file, span.start as usize, span.start as usize),
+                        "this file declares no problem",
+                    )
+                    .with_label("expected `problem NAME { ... }`")
+                    .with_help(
+                        "a problem file needs one `problem NAME { horizon ...; mesh ...; ... }`",
+                    ),
+                );
+                None
+            }
+            [p] => self.problem(p),
+            [first, rest @ ..] => {
+                for p in rest {
+                    self.error(
+                        Diagnostic::error(p.name.span, "a file may declare only one problem")
+                            .with_label("second problem")
+                            .with_secondary(first.name.span, "first problem here"),
+                    );
+                }
+                self.problem(first)
+            }
+        };
+        self.warn_unused();
+        model
+    }
+}
