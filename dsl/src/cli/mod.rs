@@ -8,6 +8,7 @@
 //! done, e.g. a solver failed).
 
 mod check;
+mod robot;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -37,6 +38,8 @@ pub struct Cli {
 pub enum Command {
     /// Parse and check a problem file; print its size or the diagnostics.
     Check(check::Args),
+    /// Robot facts and rigid-body values from a URDF.
+    Robot(robot::Args),
 }
 
 /// Whether diagnostics should be coloured.
@@ -52,6 +55,7 @@ fn dispatch(cli: Cli) -> u8 {
     let color = use_color(&cli.color);
     match cli.command {
         Command::Check(args) => check::run(&args, color),
+        Command::Robot(args) => robot::run(&args),
     }
 }
 

@@ -184,7 +184,10 @@ impl<const N: usize> DualN<N> {
     }
     #[inline]
     fn chain(self, value: f64, slope: f64) -> Self {
-        DualN { re: value, eps: self.eps.map(|e| e * slope) }
+        DualN {
+            re: value,
+            eps: self.eps.map(|e| e * slope),
+        }
     }
 }
 
@@ -192,21 +195,30 @@ impl<const N: usize> Add for DualN<N> {
     type Output = Self;
     #[inline]
     fn add(self, o: Self) -> Self {
-        DualN { re: self.re + o.re, eps: std::array::from_fn(|k| self.eps[k] + o.eps[k]) }
+        DualN {
+            re: self.re + o.re,
+            eps: std::array::from_fn(|k| self.eps[k] + o.eps[k]),
+        }
     }
 }
 impl<const N: usize> Sub for DualN<N> {
     type Output = Self;
     #[inline]
     fn sub(self, o: Self) -> Self {
-        DualN { re: self.re - o.re, eps: std::array::from_fn(|k| self.eps[k] - o.eps[k]) }
+        DualN {
+            re: self.re - o.re,
+            eps: std::array::from_fn(|k| self.eps[k] - o.eps[k]),
+        }
     }
 }
 impl<const N: usize> Mul for DualN<N> {
     type Output = Self;
     #[inline]
     fn mul(self, o: Self) -> Self {
-        DualN { re: self.re * o.re, eps: std::array::from_fn(|k| self.eps[k] * o.re + self.re * o.eps[k]) }
+        DualN {
+            re: self.re * o.re,
+            eps: std::array::from_fn(|k| self.eps[k] * o.re + self.re * o.eps[k]),
+        }
     }
 }
 impl<const N: usize> Div for DualN<N> {
@@ -214,14 +226,20 @@ impl<const N: usize> Div for DualN<N> {
     #[inline]
     fn div(self, o: Self) -> Self {
         let re = self.re / o.re;
-        DualN { re, eps: std::array::from_fn(|k| (self.eps[k] - re * o.eps[k]) / o.re) }
+        DualN {
+            re,
+            eps: std::array::from_fn(|k| (self.eps[k] - re * o.eps[k]) / o.re),
+        }
     }
 }
 impl<const N: usize> Neg for DualN<N> {
     type Output = Self;
     #[inline]
     fn neg(self) -> Self {
-        DualN { re: -self.re, eps: self.eps.map(|e| -e) }
+        DualN {
+            re: -self.re,
+            eps: self.eps.map(|e| -e),
+        }
     }
 }
 impl<const N: usize> AddAssign for DualN<N> {
@@ -246,14 +264,20 @@ impl<const N: usize> Add<f64> for DualN<N> {
     type Output = Self;
     #[inline]
     fn add(self, o: f64) -> Self {
-        DualN { re: self.re + o, eps: self.eps }
+        DualN {
+            re: self.re + o,
+            eps: self.eps,
+        }
     }
 }
 impl<const N: usize> Mul<f64> for DualN<N> {
     type Output = Self;
     #[inline]
     fn mul(self, o: f64) -> Self {
-        DualN { re: self.re * o, eps: self.eps.map(|e| e * o) }
+        DualN {
+            re: self.re * o,
+            eps: self.eps.map(|e| e * o),
+        }
     }
 }
 
@@ -291,11 +315,22 @@ impl<const N: usize> Scalar for DualN<N> {
     fn powf(self, exponent: Self) -> Self {
         let value = self.re.powf(exponent.re);
         let slope = exponent.re * self.re.powf(exponent.re - 1.0);
-        let log = if exponent.eps.iter().any(|&e| e != 0.0) { value * self.re.ln() } else { 0.0 };
-        DualN { re: value, eps: std::array::from_fn(|k| slope * self.eps[k] + log * exponent.eps[k]) }
+        let log = if exponent.eps.iter().any(|&e| e != 0.0) {
+            value * self.re.ln()
+        } else {
+            0.0
+        };
+        DualN {
+            re: value,
+            eps: std::array::from_fn(|k| slope * self.eps[k] + log * exponent.eps[k]),
+        }
     }
     fn powi(self, exponent: i32) -> Self {
-        let slope = if exponent == 0 { 0.0 } else { exponent as f64 * self.re.powi(exponent - 1) };
+        let slope = if exponent == 0 {
+            0.0
+        } else {
+            exponent as f64 * self.re.powi(exponent - 1)
+        };
         self.chain(self.re.powi(exponent), slope)
     }
 }
@@ -340,7 +375,9 @@ mod tests {
     /// Every lane of DualN agrees with a single-direction Dual.
     #[test]
     fn lanes_agree_with_single_duals() {
-        let f = |x: DualN<3>, y: DualN<3>| ((x * y).sin() + x.exp() / (y * y + 1.0)).sqrt().powf(y) * 0.5;
+        let f = |x: DualN<3>, y: DualN<3>| {
+            ((x * y).sin() + x.exp() / (y * y + 1.0)).sqrt().powf(y) * 0.5
+        };
         let g = |x: Dual, y: Dual| ((x * y).sin() + x.exp() / (y * y + 1.0)).sqrt().powf(y) * 0.5;
         let (x0, y0) = (0.4, 1.3);
         let mut x = DualN::<3>::variable(x0, 0);
@@ -353,7 +390,12 @@ mod tests {
         let dz = g(Dual::new(x0, 2.0), Dual::new(y0, -1.0));
         assert_eq!(r.re, dx.re);
         for (lane, d) in [dx, dy, dz].iter().enumerate() {
-            assert!((r.eps[lane] - d.eps).abs() < 1e-14, "lane {lane}: {} vs {}", r.eps[lane], d.eps);
+            assert!(
+                (r.eps[lane] - d.eps).abs() < 1e-14,
+                "lane {lane}: {} vs {}",
+                r.eps[lane],
+                d.eps
+            );
         }
     }
 }

@@ -1,0 +1,110 @@
+//! `brace robot info|eval`: the command prints Pinocchio's numbers for a golden state, and
+//! bad input gets the documented exit codes.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn brace(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .output()
+        .expect("run brace")
+}
+
+fn shared(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/models/anymal_kinova")
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn robot_info_lists_sizes_and_joints_in_order() {
+    let out = brace(&["robot", "info", &shared("anymal_kinova.urdf")]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("nq = 24") || text.contains("nq: 24") || text.contains("nq 24"),
+        "{text}"
+    );
+    let lf = text.find("LF_HAA").expect("LF_HAA listed");
+    let rh = text.find("RH_KFE").expect("RH_KFE listed");
+    assert!(lf < rh, "joints in the order of v");
+}
+
+#[test]
+fn robot_eval_reproduces_the_golden_tau_and_mass_matrix() {
+    let golden: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shared("golden_rbd.json")).unwrap()).unwrap();
+    let state = &golden["states"][0];
+    let input = serde_json::json!({ "q": state["q"], "v": state["v"], "a": state["a"] });
+    let dir = std::env::temp_dir().join(format!("brace-cli-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state.json");
+    std::fs::write(&path, input.to_string()).unwrap();
+
+    let out = brace(&[
+        "robot",
+        "eval",
+        &shared("anymal_kinova.urdf"),
+        "--state",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ours: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let expect = &state["outputs"];
+    let flat = |v: &serde_json::Value| -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut stack = vec![v];
+        while let Some(v) = stack.pop() {
+            match v {
+                serde_json::Value::Array(a) => stack.extend(a.iter().rev()),
+                serde_json::Value::Number(n) => out.push(n.as_f64().unwrap()),
+                _ => panic!("unexpected {v}"),
+            }
+        }
+        out
+    };
+    for key in ["tau", "M", "h", "g", "com"] {
+        let (a, b) = (flat(&ours[key]), flat(&expect[key]));
+        assert_eq!(a.len(), b.len(), "{key}");
+        let scale = b.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-9 * scale, "{key}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn robot_commands_reject_missing_and_bad_files() {
+    let out = brace(&["robot", "info", "/nonexistent/robot.urdf"]);
+    assert_eq!(out.status.code(), Some(2));
+    let dir = std::env::temp_dir().join(format!("brace-cli-robot-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, "<robot name=\"x\"><link name=").unwrap();
+    let out = brace(&["robot", "info", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("error"));
+    let state = dir.join("state.json");
+    std::fs::write(&state, "{ not json").unwrap();
+    let out = brace(&[
+        "robot",
+        "eval",
+        &shared("anymal_kinova.urdf"),
+        "--state",
+        state.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+}
