@@ -5,15 +5,18 @@
 //! first and second derivatives can be solved here.
 //!
 //! - [`ipm`]: brace's own primal-dual interior-point method (pure Rust, the default).
-//! - `ipopt`: FFI to the system Ipopt (cargo feature `ipopt`).
-//! - `nlopt`: NLopt's algorithms for small dense problems (cargo feature `nlopt`).
+//! - [`ipopt`]: the system Ipopt through its C interface, loaded at run time.
+//! - [`nlopt`]: NLopt's algorithms for small dense problems, loaded at run time.
 //! - [`testset`]: classic NLPs with known optima, the conformance suite of every backend.
 
 pub mod nlp;
 pub mod solution;
 pub mod solver;
 
+mod backend;
 pub mod ipm;
+pub mod ipopt;
+pub mod nlopt;
 pub mod testset;
 
 pub use nlp::{EvalError, Nlp};

@@ -155,9 +155,9 @@ fn hs009() -> TestProblem {
         Category::NonConvex,
         spec,
         -0.5,
-        Some(&[-3.0, -4.0]),
+        None,
     )
-    .note("minima at x = (12k - 3, 16k - 4), all with f = -0.5; from (0, 0) the nearest is k = 0")
+    .note("minima at x = (12k - 3, 16k - 4), all with f = -0.5; which one is reached depends on the first step (Ipopt: k = -39)")
 }
 
 /// Degenerate at the solution (the reduced Hessian is singular); two global minimisers

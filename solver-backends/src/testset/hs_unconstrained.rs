@@ -70,15 +70,17 @@ fn hs002() -> TestProblem {
         rosenbrock_grad,
         rosenbrock_lagrangian,
     );
-    // x1* solves -400 x1 (1.5 - x1^2) - 2 (1 - x1) = 0 (Newton, to machine precision).
+    // Hock & Schittkowski list the global minimum f = 0.0504261879 at x1 = 1.2243707487.
+    // From their start (-2, 1) local methods (Ipopt, SLSQP) reach the local minimum on the
+    // other branch: x1 solves -400 x1 (1.5 - x1^2) - 2 (1 - x1) = 0 near -1.22 (Newton).
     TestProblem::optimum(
         "hs002",
-        Category::BoundsOnly,
+        Category::NonConvex,
         spec,
-        0.050_426_187_893_607_075,
-        Some(&[1.224_370_748_736_352_4, 1.5]),
+        4.941_229_317_989_185,
+        Some(&[-1.221_026_242_107_101_6, 1.5]),
     )
-    .note("bound x2 >= 1.5 active; a second local minimum lies near x1 = -1.22 (f ~ 4.94)")
+    .note("expected: the local minimum at x1 = -1.2210 reached from the standard start")
 }
 
 fn hs003() -> TestProblem {

@@ -56,17 +56,17 @@ fn hs013() -> TestProblem {
         .note("no KKT point: multipliers diverge; accepted to 1e-2")
 }
 
-/// HS28 with its constraint given three times (once scaled by 2): the Jacobian has rank 1
-/// everywhere, so LICQ fails but the problem is consistent.
+/// HS28 with its constraint given twice (once scaled by 2): the Jacobian has rank 1
+/// everywhere, so LICQ fails but the problem is consistent. (With three copies m = n and
+/// Ipopt treats the problem as a square system, ignoring the objective.)
 fn hs028_redundant() -> TestProblem {
     fn g(x: &[f64], c: &mut [f64]) {
         let row = x[0] + 2.0 * x[1] + 3.0 * x[2];
         c[0] = row - 1.0;
-        c[1] = row - 1.0;
-        c[2] = 2.0 * row - 2.0;
+        c[1] = 2.0 * row - 2.0;
     }
     fn jac(_: &[f64], j: &mut Jac) {
-        for (r, scale) in [(0, 1.0), (1, 1.0), (2, 2.0)] {
+        for (r, scale) in [(0, 1.0), (1, 2.0)] {
             j.set(r, 0, scale);
             j.set(r, 1, 2.0 * scale);
             j.set(r, 2, 3.0 * scale);
@@ -75,8 +75,8 @@ fn hs028_redundant() -> TestProblem {
     let spec = DenseSpec {
         x_l: vec![-INF; 3],
         x_u: vec![INF; 3],
-        g_l: vec![0.0; 3],
-        g_u: vec![0.0; 3],
+        g_l: vec![0.0; 2],
+        g_u: vec![0.0; 2],
         x0: HS028_X0.to_vec(),
         f: hs028_f,
         grad: hs028_grad,

@@ -1,0 +1,245 @@
+//! One runner, every backend, every problem of the conformance suite.
+//!
+//! Each backend must reach the known optimum of every feasible problem (within that
+//! problem's tolerance, with a feasible x) and call the infeasible ones infeasible. A
+//! backend whose system library is missing is skipped with a message, unless
+//! `BRACE_REQUIRE_BACKENDS=1` (set by scripts/test.sh and CI), where that is a failure.
+//!
+//! Adding a backend is one entry in [`backends`].
+
+use brace_solvers::ipopt::Ipopt;
+use brace_solvers::nlopt::Nlopt;
+use brace_solvers::testset::{self, Expected, TestProblem, Tolerance};
+use brace_solvers::{IterationInfo, Nlp, Solution, Solver, Status};
+
+/// A backend under test.
+struct Backend {
+    /// Label in reports (a backend may appear with several algorithms).
+    label: &'static str,
+    make: fn() -> Box<dyn Solver>,
+    /// `Err(reason)` when the backend cannot run on this machine.
+    available: fn() -> Result<(), String>,
+    /// Dense methods: only problems with `is_small()`.
+    small_only: bool,
+    /// Does the backend return Lagrange multipliers (checked for stationarity)?
+    multipliers: bool,
+    /// Problems this backend is known not to solve, with the reason (reported, not hidden).
+    known_failures: &'static [(&'static str, &'static str)],
+}
+
+fn ipopt_available() -> Result<(), String> {
+    Ipopt::unavailable_reason().map_or(Ok(()), Err)
+}
+fn nlopt_available() -> Result<(), String> {
+    Nlopt::unavailable_reason().map_or(Ok(()), Err)
+}
+
+fn nlopt_with(algorithm: &'static str) -> Box<dyn Solver> {
+    let mut s = Nlopt::new();
+    s.set_option("algorithm", algorithm).unwrap();
+    Box::new(s)
+}
+
+fn backends() -> Vec<Backend> {
+    vec![
+        Backend {
+            label: "ipopt",
+            make: || Box::new(Ipopt::new()),
+            available: ipopt_available,
+            small_only: false,
+            multipliers: true,
+            known_failures: &[],
+        },
+        Backend {
+            label: "nlopt-slsqp",
+            make: || nlopt_with("slsqp"),
+            available: nlopt_available,
+            small_only: true,
+            multipliers: false,
+            known_failures: &[(
+                "hs028_redundant",
+                "SLSQP's least-squares subproblem stalls on linearly dependent equalities \
+                 and reports convergence at a feasible, non-optimal point",
+            )],
+        },
+    ]
+}
+
+/// `BRACE_REQUIRE_BACKENDS=1`: a missing backend fails instead of being skipped.
+fn backends_required() -> bool {
+    std::env::var("BRACE_REQUIRE_BACKENDS").is_ok_and(|v| v == "1")
+}
+
+/// The available backends; prints a skip line (or panics, when required) for the others.
+fn runnable_backends() -> Vec<Backend> {
+    let mut runnable = Vec::new();
+    for b in backends() {
+        match (b.available)() {
+            Ok(()) => runnable.push(b),
+            Err(reason) if backends_required() => {
+                panic!(
+                    "backend {} is required (BRACE_REQUIRE_BACKENDS=1): {reason}",
+                    b.label
+                )
+            }
+            Err(reason) => eprintln!("SKIPPED backend {}: {reason}", b.label),
+        }
+    }
+    runnable
+}
+
+/// Why `sol` does not meet `p`'s expectation, if it does not.
+fn judge(p: &mut TestProblem, sol: &Solution, multipliers: bool) -> Option<String> {
+    match &p.expected {
+        Expected::Infeasible => (sol.status != Status::LocallyInfeasible)
+            .then(|| format!("status {} (expected locally_infeasible)", sol.status)),
+        Expected::Optimum { objective, x } => {
+            if !sol.status.is_success() {
+                return Some(format!("status {} (f = {:.9})", sol.status, sol.objective));
+            }
+            if !Tolerance::matches(p.tolerance.objective, sol.objective, *objective) {
+                return Some(format!(
+                    "f = {:.10}, expected {objective:.10}",
+                    sol.objective
+                ));
+            }
+            if sol.constraint_violation > 1e-6 {
+                return Some(format!(
+                    "constraint violation {:.2e}",
+                    sol.constraint_violation
+                ));
+            }
+            if let Some(x_star) = x {
+                let worst = sol
+                    .x
+                    .iter()
+                    .zip(x_star)
+                    .enumerate()
+                    .find(|(_, (v, r))| !Tolerance::matches(p.tolerance.x, **v, **r));
+                if let Some((j, (v, r))) = worst {
+                    return Some(format!("x[{j}] = {v:.8}, expected {r:.8}"));
+                }
+            }
+            if multipliers && p.category != testset::Category::Degenerate {
+                let r = stationarity(p.nlp.as_mut(), sol);
+                if r > 1e-5 {
+                    return Some(format!(
+                        "KKT stationarity residual {r:.2e} with returned multipliers"
+                    ));
+                }
+            }
+            None
+        }
+    }
+}
+
+/// `max |grad f + J' lambda - z_l + z_u|`, relative to `1 + max |grad f|`.
+fn stationarity(nlp: &mut dyn Nlp, sol: &Solution) -> f64 {
+    let n = nlp.num_variables();
+    let mut r = vec![0.0; n];
+    nlp.gradient(&sol.x, &mut r).unwrap();
+    let scale = 1.0 + r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let pattern = nlp.jacobian_structure();
+    let mut values = vec![0.0; pattern.len()];
+    nlp.jacobian_values(&sol.x, &mut values).unwrap();
+    for (&(i, j), v) in pattern.iter().zip(&values) {
+        r[j] += sol.lambda[i] * v;
+    }
+    for j in 0..n {
+        r[j] += sol.z_u[j] - sol.z_l[j];
+    }
+    r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / scale
+}
+
+#[test]
+fn every_backend_solves_the_suite() {
+    let mut failures = Vec::new();
+    let mut report = Vec::new();
+    for backend in runnable_backends() {
+        let mut solved = 0;
+        let mut total = 0;
+        for mut p in testset::all() {
+            if backend.small_only && !p.is_small() {
+                continue;
+            }
+            total += 1;
+            let mut solver = (backend.make)();
+            let verdict = match solver.solve(p.nlp.as_mut(), None) {
+                Err(e) => Some(format!("error: {e}")),
+                Ok(sol) => {
+                    report.push(format!(
+                        "{:<12} {:<28} {:<20} iter {:>4}  f = {:>16.9e}",
+                        backend.label, p.name, sol.status, sol.iterations, sol.objective
+                    ));
+                    judge(&mut p, &sol, backend.multipliers)
+                }
+            };
+            let known = backend
+                .known_failures
+                .iter()
+                .find(|(name, _)| *name == p.name);
+            match (verdict, known) {
+                (None, None) => solved += 1,
+                (None, Some(_)) => failures.push(format!(
+                    "{} {}: listed as a known failure but now passes; remove it from the list",
+                    backend.label, p.name
+                )),
+                (Some(why), Some((_, reason))) => {
+                    eprintln!(
+                        "KNOWN FAILURE {} {}: {why} ({reason})",
+                        backend.label, p.name
+                    )
+                }
+                (Some(why), None) => failures.push(format!("{} {}: {why}", backend.label, p.name)),
+            }
+        }
+        eprintln!("{}: {solved}/{total} problems solved", backend.label);
+    }
+    eprintln!("{}", report.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// The iteration callback sees progress and can stop the solve.
+#[test]
+fn every_backend_stops_when_the_callback_says_so() {
+    for backend in runnable_backends() {
+        let mut p = testset::by_name("hs071").unwrap();
+        let mut seen = Vec::new();
+        let mut stop_after_two = |info: &IterationInfo| {
+            seen.push(info.objective);
+            seen.len() < 3
+        };
+        let sol = (backend.make)()
+            .solve(p.nlp.as_mut(), Some(&mut stop_after_two))
+            .unwrap();
+        assert_eq!(sol.status, Status::UserStop, "{}", backend.label);
+        assert_eq!(seen.len(), 3, "{}: callback calls", backend.label);
+        assert!(
+            seen.iter().all(|f| f.is_finite()),
+            "{}: {seen:?}",
+            backend.label
+        );
+    }
+}
+
+/// Unknown options are errors, never ignored.
+#[test]
+fn every_backend_rejects_an_unknown_option() {
+    for backend in runnable_backends() {
+        let mut solver = (backend.make)();
+        let mut p = testset::by_name("hs071").unwrap();
+        let result = solver
+            .set_option("no_such_option_xyz", "1")
+            .and_then(|_| solver.solve(p.nlp.as_mut(), None));
+        assert!(
+            result.is_err(),
+            "{}: unknown option accepted",
+            backend.label
+        );
+    }
+}
