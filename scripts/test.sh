@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
-# The test command: installs the system libraries the optional backends link
-# (Ipopt, and cmake for the bundled NLopt), then builds once in release mode and runs
-# every test of the workspace with those backends enabled.
+# The test command: installs the system libraries that the optional solver backends load
+# at run time (Ipopt and NLopt; brace builds without them), then builds once in release
+# mode and runs every test of the workspace with those backends required: with
+# BRACE_REQUIRE_BACKENDS=1 a missing Ipopt or NLopt is a test failure, not a skip.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need=()
 dpkg -s coinor-libipopt-dev >/dev/null 2>&1 || need+=(coinor-libipopt-dev)
-command -v pkg-config >/dev/null 2>&1 || need+=(pkg-config)
-command -v cmake >/dev/null 2>&1 || need+=(cmake)
+dpkg -s libnlopt-dev >/dev/null 2>&1 || need+=(libnlopt-dev)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -eq 0 ]; then
     echo "installing system packages: ${need[*]}"
@@ -21,4 +21,5 @@ if [ ${#need[@]} -gt 0 ]; then
   fi
 fi
 
-cargo test --release --workspace --features brace-tests/ipopt,brace-tests/nlopt "$@"
+export BRACE_REQUIRE_BACKENDS=1
+cargo test --release --workspace "$@"

@@ -126,3 +126,24 @@ pub fn open_library(
 pub fn finite_infinity(v: f64, big: f64) -> f64 {
     v.clamp(-big, big)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_library_names_the_package_to_install() {
+        let err = open_library(
+            "Thing",
+            "BRACE_TEST_UNSET_VAR",
+            &["libno_such_lib_xyz.so"],
+            "thing-dev",
+        )
+        .unwrap_err();
+        let SolveError::Unavailable(message) = err else {
+            panic!("{err:?}")
+        };
+        assert!(message.contains("apt-get install thing-dev"), "{message}");
+        assert!(message.contains("libno_such_lib_xyz.so"), "{message}");
+    }
+}

@@ -23,6 +23,8 @@ struct Backend {
     small_only: bool,
     /// Does the backend return Lagrange multipliers (checked for stationarity)?
     multipliers: bool,
+    /// Which problems the method applies to (MMA takes no equality constraints).
+    accepts: fn(&TestProblem) -> bool,
     /// Problems this backend is known not to solve, with the reason (reported, not hidden).
     known_failures: &'static [(&'static str, &'static str)],
 }
@@ -32,6 +34,17 @@ fn ipopt_available() -> Result<(), String> {
 }
 fn nlopt_available() -> Result<(), String> {
     Nlopt::unavailable_reason().map_or(Ok(()), Err)
+}
+
+fn any_problem(_: &TestProblem) -> bool {
+    true
+}
+
+fn no_equalities(p: &TestProblem) -> bool {
+    let m = p.nlp.num_constraints();
+    let (mut lo, mut hi) = (vec![0.0; m], vec![0.0; m]);
+    p.nlp.constraint_bounds(&mut lo, &mut hi);
+    lo.iter().zip(&hi).all(|(l, h)| l != h)
 }
 
 fn nlopt_with(algorithm: &'static str) -> Box<dyn Solver> {
@@ -48,6 +61,7 @@ fn backends() -> Vec<Backend> {
             available: ipopt_available,
             small_only: false,
             multipliers: true,
+            accepts: any_problem,
             known_failures: &[],
         },
         Backend {
@@ -56,11 +70,48 @@ fn backends() -> Vec<Backend> {
             available: nlopt_available,
             small_only: true,
             multipliers: false,
+            accepts: any_problem,
             known_failures: &[(
                 "hs028_redundant",
                 "SLSQP's least-squares subproblem stalls on linearly dependent equalities \
                  and reports convergence at a feasible, non-optimal point",
             )],
+        },
+        Backend {
+            label: "nlopt-auglag",
+            make: || nlopt_with("auglag"),
+            available: nlopt_available,
+            small_only: true,
+            multipliers: false,
+            accepts: any_problem,
+            known_failures: &[
+                (
+                    "hs013",
+                    "no KKT point: the penalty subproblems stop on roundoff near f = 0.9994",
+                ),
+                (
+                    "infeasible_sum_of_squares",
+                    "the penalty grows without end: stops at the evaluation limit, no verdict",
+                ),
+            ],
+        },
+        Backend {
+            label: "nlopt-mma",
+            make: || nlopt_with("mma"),
+            available: nlopt_available,
+            small_only: true,
+            multipliers: false,
+            accepts: no_equalities,
+            known_failures: &[
+                (
+                    "hs015",
+                    "MMA stops on its x tolerance at a non-optimal point (f = 441.95)",
+                ),
+                (
+                    "hs022",
+                    "MMA stops on its x tolerance at a non-optimal point (f = 2.78)",
+                ),
+            ],
         },
     ]
 }
@@ -159,7 +210,7 @@ fn every_backend_solves_the_suite() {
         let mut solved = 0;
         let mut total = 0;
         for mut p in testset::all() {
-            if backend.small_only && !p.is_small() {
+            if (backend.small_only && !p.is_small()) || !(backend.accepts)(&p) {
                 continue;
             }
             total += 1;
@@ -208,7 +259,10 @@ fn every_backend_solves_the_suite() {
 #[test]
 fn every_backend_stops_when_the_callback_says_so() {
     for backend in runnable_backends() {
-        let mut p = testset::by_name("hs071").unwrap();
+        let mut p = testset::all()
+            .into_iter()
+            .find(|p| (backend.accepts)(p) && p.name != "hs004")
+            .unwrap();
         let mut seen = Vec::new();
         let mut stop_after_two = |info: &IterationInfo| {
             seen.push(info.objective);
@@ -232,7 +286,7 @@ fn every_backend_stops_when_the_callback_says_so() {
 fn every_backend_rejects_an_unknown_option() {
     for backend in runnable_backends() {
         let mut solver = (backend.make)();
-        let mut p = testset::by_name("hs071").unwrap();
+        let mut p = testset::by_name("hs043").unwrap();
         let result = solver
             .set_option("no_such_option_xyz", "1")
             .and_then(|_| solver.solve(p.nlp.as_mut(), None));
@@ -241,5 +295,107 @@ fn every_backend_rejects_an_unknown_option() {
             "{}: unknown option accepted",
             backend.label
         );
+    }
+}
+
+/// The problem of `inner`, started from a given primal-dual point.
+struct WarmStarted<'a> {
+    inner: &'a mut dyn Nlp,
+    x: Vec<f64>,
+    lambda: Vec<f64>,
+    z_l: Vec<f64>,
+    z_u: Vec<f64>,
+}
+
+impl Nlp for WarmStarted<'_> {
+    fn num_variables(&self) -> usize {
+        self.inner.num_variables()
+    }
+    fn num_constraints(&self) -> usize {
+        self.inner.num_constraints()
+    }
+    fn variable_bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) {
+        self.inner.variable_bounds(x_l, x_u)
+    }
+    fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) {
+        self.inner.constraint_bounds(g_l, g_u)
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x)
+    }
+    fn initial_multipliers(&self, lambda: &mut [f64], z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        lambda.copy_from_slice(&self.lambda);
+        z_l.copy_from_slice(&self.z_l);
+        z_u.copy_from_slice(&self.z_u);
+        true
+    }
+    fn objective(&mut self, x: &[f64]) -> Result<f64, brace_solvers::EvalError> {
+        self.inner.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), brace_solvers::EvalError> {
+        self.inner.gradient(x, g)
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), brace_solvers::EvalError> {
+        self.inner.constraints(x, g)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_structure()
+    }
+    fn jacobian_values(
+        &mut self,
+        x: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), brace_solvers::EvalError> {
+        self.inner.jacobian_values(x, v)
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.hessian_structure()
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), brace_solvers::EvalError> {
+        self.inner.hessian_values(x, sigma, lambda, v)
+    }
+}
+
+/// Ipopt started from its own primal-dual optimum (warm_start_init_point, set because the
+/// problem gives multipliers) needs far fewer iterations than cold, and stays there.
+#[test]
+fn ipopt_warm_start_uses_the_given_multipliers() {
+    if runnable_backends().iter().all(|b| b.label != "ipopt") {
+        return;
+    }
+    let mut p = testset::by_name("hs071").unwrap();
+    let cold = Ipopt::new().solve(p.nlp.as_mut(), None).unwrap();
+    let mut warm_nlp = WarmStarted {
+        inner: p.nlp.as_mut(),
+        x: cold.x.clone(),
+        lambda: cold.lambda.clone(),
+        z_l: cold.z_l.clone(),
+        z_u: cold.z_u.clone(),
+    };
+    let mut solver = Ipopt::new();
+    for (k, v) in [
+        ("warm_start_bound_push", "1e-9"),
+        ("warm_start_mult_bound_push", "1e-9"),
+    ] {
+        solver.set_option(k, v).unwrap();
+    }
+    solver.set_option("mu_init", "1e-9").unwrap();
+    let warm = solver.solve(&mut warm_nlp, None).unwrap();
+    assert_eq!(warm.status, Status::Optimal);
+    assert!(
+        warm.iterations * 2 < cold.iterations,
+        "warm start took {} iterations, cold {}",
+        warm.iterations,
+        cold.iterations
+    );
+    assert!((warm.objective - cold.objective).abs() < 1e-7);
+    for (a, b) in warm.lambda.iter().zip(&cold.lambda) {
+        assert!((a - b).abs() < 1e-5 * (1.0 + b.abs()), "lambda {a} vs {b}");
     }
 }

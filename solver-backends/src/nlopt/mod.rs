@@ -3,7 +3,8 @@
 //!
 //! Algorithms (option `algorithm`): `slsqp` (default; SQP with BFGS, equalities and
 //! inequalities), `auglag` (augmented Lagrangian around the bound-constrained local method
-//! of option `local_algorithm`, default `lbfgs`), `mma` and `ccsaq` (Svanberg's moving
+//! of option `local_algorithm`, default `slsqp`; with `lbfgs` it stopped on roundoff in
+//! HS14 and HS18), `mma` and `ccsaq` (Svanberg's moving
 //! asymptotes and its quadratic variant; inequalities only).
 //!
 //! Rows `g_l <= g(x) <= g_u` become NLopt constraints: an equality `g - g_l = 0` when
@@ -36,7 +37,8 @@ use callbacks::{CallbackData, RowMap};
 pub struct Nlopt {
     /// `slsqp`, `auglag`, `mma` or `ccsaq`.
     pub algorithm: String,
-    /// The subsidiary method of `auglag`: `lbfgs`, `slsqp`, `mma`, `ccsaq` or `tnewton`.
+    /// The subsidiary method of `auglag`: `slsqp` (default), `lbfgs`, `mma`, `ccsaq` or
+    /// `tnewton`.
     pub local_algorithm: String,
     /// Stop when f changes by less than this, relatively (default 0: off, since NLopt's f
     /// test also fires on a constant objective before the constraints are met).
@@ -59,7 +61,7 @@ impl Default for Nlopt {
     fn default() -> Self {
         Self {
             algorithm: "slsqp".into(),
-            local_algorithm: "lbfgs".into(),
+            local_algorithm: "slsqp".into(),
             ftol_rel: 0.0,
             ftol_abs: 0.0,
             xtol_rel: 1e-10,
