@@ -196,8 +196,8 @@ fn stationarity(nlp: &mut dyn Nlp, sol: &Solution) -> f64 {
     for (&(i, j), v) in pattern.iter().zip(&values) {
         r[j] += sol.lambda[i] * v;
     }
-    for j in 0..n {
-        r[j] += sol.z_u[j] - sol.z_l[j];
+    for (j, r) in r.iter_mut().enumerate() {
+        *r += sol.z_u[j] - sol.z_l[j];
     }
     r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / scale
 }

@@ -84,12 +84,11 @@ fn check_derivatives_at(p: &mut TestProblem, x: &[f64], rng: &mut Rng) -> Vec<St
     let mut grad = vec![0.0; n];
     nlp.gradient(x, &mut grad).unwrap();
     let f_scale = 1.0 + nlp.objective(x).unwrap().abs();
-    for j in 0..n {
+    for (j, &exact) in grad.iter().enumerate() {
         let fd = central(x, j, |y| vec![nlp.objective(y).unwrap()])[0];
-        if !close(grad[j], fd, f_scale) {
+        if !close(exact, fd, f_scale) {
             errors.push(format!(
-                "{name}: df/dx{j} = {} but finite difference {fd}",
-                grad[j]
+                "{name}: df/dx{j} = {exact} but finite difference {fd}"
             ));
         }
     }

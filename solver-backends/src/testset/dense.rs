@@ -83,7 +83,7 @@ impl DenseNlp {
         };
         let mut jac_seen = vec![false; m * n];
         let mut hess_seen = vec![false; n * n];
-        let mut rng = SplitMix(0x5eed_0f_b4ace);
+        let mut rng = SplitMix(0x05ee_d0fb_4ace);
         let mut lambda = vec![0.0; m];
         for _ in 0..4 {
             let x: Vec<f64> = nlp

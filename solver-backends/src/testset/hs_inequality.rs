@@ -51,8 +51,11 @@ pub fn spec(
     }
 }
 
+/// Bounds `(x_l, x_u, g_l, g_u)` and the start.
+type Layout = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// `g(x) >= 0` for all `m` rows, free variables.
-fn nonneg_rows(x0: Vec<f64>, m: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+fn nonneg_rows(x0: Vec<f64>, m: usize) -> Layout {
     let n = x0.len();
     (vec![-INF; n], vec![INF; n], vec![0.0; m], vec![INF; m], x0)
 }
@@ -78,8 +81,8 @@ fn hs071() -> TestProblem {
         j.set(0, 1, x[0] * x[2] * x[3]);
         j.set(0, 2, x[0] * x[1] * x[3]);
         j.set(0, 3, x[0] * x[1] * x[2]);
-        for i in 0..4 {
-            j.set(1, i, 2.0 * x[i]);
+        for (i, xi) in x.iter().enumerate() {
+            j.set(1, i, 2.0 * xi);
         }
     }
     fn hess(x: &[f64], s: f64, l: &[f64], h: &mut Hess) {
@@ -575,8 +578,8 @@ fn hs065() -> TestProblem {
         c[0] = 48.0 - x[0] * x[0] - x[1] * x[1] - x[2] * x[2];
     }
     fn jac(x: &[f64], j: &mut Jac) {
-        for i in 0..3 {
-            j.set(0, i, -2.0 * x[i]);
+        for (i, xi) in x.iter().enumerate() {
+            j.set(0, i, -2.0 * xi);
         }
     }
     fn hess(_: &[f64], s: f64, l: &[f64], h: &mut Hess) {
