@@ -1,6 +1,6 @@
-//! Benchmark: every backend on the conformance suite and on the large banded
-//! double-integrator NLP; prints iterations and wall time per problem and, for every
-//! backend, the ratio to the baseline (Ipopt) in the same run.
+//! Benchmark: every backend on the conformance suite and on the large banded NLPs (the
+//! double integrator and the hanging chain, N intervals each); prints iterations and wall
+//! time per problem and, for every backend, the ratio to the baseline (Ipopt).
 //!
 //! `cargo bench -p brace-solvers --bench suite [-- --sizes 1000,4000,10000 --repeat 3]`
 //!
@@ -142,6 +142,8 @@ fn main() {
     for &n in &options.sizes {
         let make: Box<dyn Fn() -> TestProblem> = Box::new(move || testset::double_integrator(n));
         cases.push((format!("double_integrator_{n}"), make));
+        let make: Box<dyn Fn() -> TestProblem> = Box::new(move || testset::hanging_chain(n));
+        cases.push((format!("hanging_chain_{n}"), make));
     }
 
     print!("{:<26} {:>6} {:>6}", "problem", "n", "m");

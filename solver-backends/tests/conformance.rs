@@ -255,6 +255,28 @@ fn every_backend_solves_the_suite() {
     );
 }
 
+/// Sparse backends on large instances of the banded problems (n = 6,002 and 3,998).
+#[test]
+fn sparse_backends_solve_the_large_banded_problems() {
+    let mut failures = Vec::new();
+    for backend in runnable_backends().iter().filter(|b| !b.small_only) {
+        for mut p in [
+            testset::double_integrator(2000),
+            testset::hanging_chain(2000),
+        ] {
+            let sol = (backend.make)().solve(p.nlp.as_mut(), None);
+            let verdict = match sol {
+                Err(e) => Some(format!("error: {e}")),
+                Ok(sol) => judge(&mut p, &sol, backend.multipliers),
+            };
+            if let Some(why) = verdict {
+                failures.push(format!("{} {}: {why}", backend.label, p.name));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 /// The iteration callback sees progress and can stop the solve.
 #[test]
 fn every_backend_stops_when_the_callback_says_so() {

@@ -198,7 +198,7 @@ fn derivatives_match_finite_differences() {
     let mut rng = Rng(42);
     for mut p in testset::all()
         .into_iter()
-        .chain([testset::double_integrator(25)])
+        .chain([testset::double_integrator(25), testset::hanging_chain(30)])
     {
         errors.extend(check_structure(&p));
         let n = p.nlp.num_variables();
@@ -255,7 +255,7 @@ fn stated_optima_are_feasible_stationary_and_have_the_stated_objective() {
     let mut errors = Vec::new();
     for mut p in testset::all()
         .into_iter()
-        .chain([testset::double_integrator(100)])
+        .chain([testset::double_integrator(100), testset::hanging_chain(200)])
     {
         let Expected::Optimum { objective, x } = p.expected.clone() else {
             continue;

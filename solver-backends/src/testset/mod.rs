@@ -3,11 +3,13 @@
 //! [`all`] returns the suite: a Hock-Schittkowski subset (optima from Hock & Schittkowski,
 //! "Test Examples for Nonlinear Programming Codes", 1981, several recomputed to more
 //! digits), degenerate and non-convex problems, infeasible ones, and a small instance of
-//! the scalable banded [`double_integrator`] (large instances are for benchmarks).
+//! the scalable banded [`double_integrator`] and [`hanging_chain`] (large instances are
+//! for benchmarks).
 //! Every problem has exact first and second derivatives; `tests/testset_derivatives.rs`
 //! checks them against finite differences and checks each stated optimum.
 
 mod banded;
+mod chain;
 mod dense;
 mod hs_equality;
 mod hs_inequality;
@@ -15,6 +17,7 @@ mod hs_unconstrained;
 mod special;
 
 pub use banded::double_integrator;
+pub use chain::hanging_chain;
 pub use dense::{DenseNlp, DenseSpec, Hess, Jac};
 
 use crate::nlp::Nlp;
@@ -150,6 +153,7 @@ pub fn all() -> Vec<TestProblem> {
     problems.extend(hs_inequality::problems());
     problems.extend(special::problems());
     problems.push(double_integrator(10));
+    problems.push(hanging_chain(10));
     problems
 }
 
