@@ -111,6 +111,10 @@ fn backends() -> Vec<Backend> {
                     "hs022",
                     "MMA stops on its x tolerance at a non-optimal point (f = 2.78)",
                 ),
+                (
+                    "hanging_chain_10",
+                    "MMA stops with x accurate to ~1e-4 only (the tolerance)",
+                ),
             ],
         },
     ]
