@@ -127,6 +127,87 @@ pub fn finite_infinity(v: f64, big: f64) -> f64 {
     v.clamp(-big, big)
 }
 
+/// Least-squares Lagrange multipliers at `x` for a solver that returns none (NLopt):
+/// the `lambda`, `z_l`, `z_u` minimising `|grad f + J' lambda - z_l + z_u|` over the rows and
+/// bounds active within `tol` (the others are zero). Signs are not enforced, so a wrong
+/// sign shows a point that is not a KKT point. Dense normal equations: small problems only.
+pub fn least_squares_multipliers(
+    shape: &ProblemShape,
+    x: &[f64],
+    g: &[f64],
+    grad: &[f64],
+    jac_values: &[f64],
+    tol: f64,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (n, m) = (shape.n, shape.m);
+    let near = |v: f64, b: f64| b.is_finite() && (v - b).abs() <= tol * (1.0 + b.abs());
+    // Columns of A: active constraint gradients, then +-unit vectors of active bounds.
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let mut owners: Vec<(char, usize)> = Vec::new();
+    let mut rows_dense = vec![vec![0.0; n]; m];
+    for (&(i, j), v) in shape.jac_structure.iter().zip(jac_values) {
+        rows_dense[i][j] += v;
+    }
+    for i in 0..m {
+        if near(g[i], shape.g_l[i]) || near(g[i], shape.g_u[i]) {
+            columns.push(rows_dense[i].clone());
+            owners.push(('g', i));
+        }
+    }
+    for j in 0..n {
+        for (kind, bound, sign) in [('l', shape.x_l[j], -1.0), ('u', shape.x_u[j], 1.0)] {
+            if near(x[j], bound) {
+                let mut e = vec![0.0; n];
+                e[j] = sign;
+                columns.push(e);
+                owners.push((kind, j));
+            }
+        }
+    }
+    let k = columns.len();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>();
+    // (A'A + eps I) mu = -A' grad, by Cholesky; eps keeps dependent columns solvable.
+    let mut normal = vec![0.0; k * k];
+    let mut rhs: Vec<f64> = columns.iter().map(|c| -dot(c, grad)).collect();
+    for a in 0..k {
+        for b in 0..=a {
+            normal[a * k + b] = dot(&columns[a], &columns[b]);
+        }
+        normal[a * k + a] += 1e-12 * (1.0 + normal[a * k + a]);
+    }
+    for a in 0..k {
+        for b in 0..a {
+            normal[a * k + a] -= normal[a * k + b] * normal[a * k + b];
+        }
+        let pivot = normal[a * k + a].max(1e-300).sqrt();
+        normal[a * k + a] = pivot;
+        for r in a + 1..k {
+            let mut v = normal[r * k + a];
+            for b in 0..a {
+                v -= normal[r * k + b] * normal[a * k + b];
+            }
+            normal[r * k + a] = v / pivot;
+        }
+    }
+    for a in 0..k {
+        rhs[a] =
+            (rhs[a] - (0..a).map(|b| normal[a * k + b] * rhs[b]).sum::<f64>()) / normal[a * k + a];
+    }
+    for a in (0..k).rev() {
+        rhs[a] = (rhs[a] - (a + 1..k).map(|b| normal[b * k + a] * rhs[b]).sum::<f64>())
+            / normal[a * k + a];
+    }
+    let (mut lambda, mut z_l, mut z_u) = (vec![0.0; m], vec![0.0; n], vec![0.0; n]);
+    for (&(kind, idx), mu) in owners.iter().zip(&rhs) {
+        match kind {
+            'g' => lambda[idx] = *mu,
+            'l' => z_l[idx] = *mu,
+            _ => z_u[idx] = *mu,
+        }
+    }
+    (lambda, z_l, z_u)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

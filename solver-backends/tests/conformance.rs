@@ -21,8 +21,9 @@ struct Backend {
     available: fn() -> Result<(), String>,
     /// Dense methods: only problems with `is_small()`.
     small_only: bool,
-    /// Does the backend return Lagrange multipliers (checked for stationarity)?
-    multipliers: bool,
+    /// Tolerance of the KKT stationarity check with the returned multipliers (None: the
+    /// backend returns none).
+    multipliers: Option<f64>,
     /// Which problems the method applies to (MMA takes no equality constraints).
     accepts: fn(&TestProblem) -> bool,
     /// Problems this backend is known not to solve, with the reason (reported, not hidden).
@@ -60,7 +61,7 @@ fn backends() -> Vec<Backend> {
             make: || Box::new(Ipopt::new()),
             available: ipopt_available,
             small_only: false,
-            multipliers: true,
+            multipliers: Some(1e-5),
             accepts: any_problem,
             known_failures: &[],
         },
@@ -69,7 +70,8 @@ fn backends() -> Vec<Backend> {
             make: || nlopt_with("slsqp"),
             available: nlopt_available,
             small_only: true,
-            multipliers: false,
+            // SLSQP stops on its own test with x good to ~1e-5: HS-size residuals to 3e-4.
+            multipliers: Some(1e-3),
             accepts: any_problem,
             known_failures: &[(
                 "hs028_redundant",
@@ -82,7 +84,7 @@ fn backends() -> Vec<Backend> {
             make: || nlopt_with("auglag"),
             available: nlopt_available,
             small_only: true,
-            multipliers: false,
+            multipliers: None,
             accepts: any_problem,
             known_failures: &[
                 (
@@ -100,7 +102,7 @@ fn backends() -> Vec<Backend> {
             make: || nlopt_with("mma"),
             available: nlopt_available,
             small_only: true,
-            multipliers: false,
+            multipliers: None,
             accepts: no_equalities,
             known_failures: &[
                 (
@@ -144,7 +146,7 @@ fn runnable_backends() -> Vec<Backend> {
 }
 
 /// Why `sol` does not meet `p`'s expectation, if it does not.
-fn judge(p: &mut TestProblem, sol: &Solution, multipliers: bool) -> Option<String> {
+fn judge(p: &mut TestProblem, sol: &Solution, multipliers: Option<f64>) -> Option<String> {
     match &p.expected {
         Expected::Infeasible => (sol.status != Status::LocallyInfeasible)
             .then(|| format!("status {} (expected locally_infeasible)", sol.status)),
@@ -175,9 +177,9 @@ fn judge(p: &mut TestProblem, sol: &Solution, multipliers: bool) -> Option<Strin
                     return Some(format!("x[{j}] = {v:.8}, expected {r:.8}"));
                 }
             }
-            if multipliers && p.category != testset::Category::Degenerate {
+            if let Some(tol) = multipliers.filter(|_| p.category != testset::Category::Degenerate) {
                 let r = stationarity(p.nlp.as_mut(), sol);
-                if r > 1e-5 {
+                if r > tol {
                     return Some(format!(
                         "KKT stationarity residual {r:.2e} with returned multipliers"
                     ));

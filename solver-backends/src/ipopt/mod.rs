@@ -114,6 +114,10 @@ impl Solver for Ipopt {
         callback: Option<&mut IterationCallback<'_>>,
     ) -> Result<Solution, SolveError> {
         let api = ffi::api()?;
+        // Ipopt 3.11 with MUMPS is not reentrant; the solve time starts once we hold the lock.
+        let _guard = SOLVE_LOCK
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         let start = Instant::now();
         let shape = ProblemShape::read(nlp)?;
         let (n, m) = (shape.n, shape.m);
@@ -136,9 +140,6 @@ impl Solver for Ipopt {
         let (mut lambda, mut z_l, mut z_u) = (vec![0.0; m], vec![0.0; n], vec![0.0; n]);
         let warm = nlp.initial_multipliers(&mut lambda, &mut z_l, &mut z_u);
 
-        let _guard = SOLVE_LOCK
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
         // SAFETY: the arrays have the lengths Ipopt is told; CreateIpoptProblem copies them.
         let problem = unsafe {
             (api.create)(

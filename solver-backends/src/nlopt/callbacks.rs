@@ -205,6 +205,15 @@ impl<'a, 'cb> CallbackData<'a, 'cb> {
         (f.unwrap_or(self.final_objective), g, !ok)
     }
 
+    /// Objective gradient and Jacobian values at `x`, for the multiplier estimate.
+    pub fn final_derivatives(&mut self, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut grad = vec![0.0; self.shape.n];
+        let mut jac = vec![0.0; self.shape.jac_structure.len()];
+        let ok = self.nlp.gradient(x, &mut grad).is_ok()
+            && self.nlp.jacobian_values(x, &mut jac).is_ok();
+        ok.then_some((grad, jac))
+    }
+
     fn report(&mut self, x: &[f64], f: f64) {
         self.evaluations += 1;
         let step = x

@@ -17,7 +17,8 @@
 //! remove it, so that is where they stop. A feasible stop on NLopt's tolerances is
 //! `Optimal`; a run stopped because NLopt produced a NaN point (its subproblem broke
 //! down) is `LocallyInfeasible` when that point is infeasible, else `NumericalError`; a stop limited by roundoff is `NumericalError` (it may be anywhere). NLopt returns no
-//! multipliers: `lambda`, `z_l` and `z_u` of the solution are NaN. Iterations are counted
+//! multipliers: `lambda`, `z_l` and `z_u` are least-squares estimates over the rows and
+//! bounds active at the answer (NaN when the derivatives could not be evaluated there). Iterations are counted
 //! as objective evaluations, and the iteration callback is called after each one.
 
 mod callbacks;
@@ -26,11 +27,15 @@ mod ffi;
 use std::ffi::CString;
 use std::time::Instant;
 
-use crate::backend::ProblemShape;
+use crate::backend::{ProblemShape, least_squares_multipliers};
 use crate::nlp::Nlp;
 use crate::solution::{IterationCallback, Solution, SolveError, Status};
 use crate::solver::Solver;
 use callbacks::{CallbackData, RowMap};
+
+/// A row or bound this close (relatively) to its limit at the answer counts as active for
+/// the multiplier estimate: SLSQP stops with active rows satisfied to ~1e-5 only.
+const ACTIVE_TOL: f64 = 1e-4;
 
 /// The NLopt backend and its settings (all settable with [`Solver::set_option`]).
 #[derive(Debug, Clone)]
@@ -307,15 +312,24 @@ impl Solver for Nlopt {
             ffi::FAILURE => Status::NumericalError,
             _ => Status::NumericalError,
         };
-        let m = shape.m;
+        let (lambda, z_l, z_u) = match data.final_derivatives(&x) {
+            Some((grad, jac)) if !eval_error => {
+                least_squares_multipliers(&shape, &x, &g, &grad, &jac, ACTIVE_TOL)
+            }
+            _ => (
+                vec![f64::NAN; shape.m],
+                vec![f64::NAN; n],
+                vec![f64::NAN; n],
+            ),
+        };
         Ok(Solution {
             status,
             x,
             objective,
             g,
-            lambda: vec![f64::NAN; m],
-            z_l: vec![f64::NAN; n],
-            z_u: vec![f64::NAN; n],
+            lambda,
+            z_l,
+            z_u,
             iterations: evaluations,
             solve_time: start.elapsed(),
             eval_time: data.eval_time,
