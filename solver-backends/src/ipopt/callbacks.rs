@@ -159,6 +159,9 @@ pub unsafe extern "C" fn eval_jac_g(
     values: *mut Number,
     user_data: UserData,
 ) -> Bool {
+    if nele == 0 {
+        return 1; // nothing to fill (the arrays may be null)
+    }
     // SAFETY: as in `eval_f`; index arrays have `nele` entries.
     unsafe {
         let d = data(user_data);
@@ -187,6 +190,9 @@ pub unsafe extern "C" fn eval_h(
     values: *mut Number,
     user_data: UserData,
 ) -> Bool {
+    if nele == 0 {
+        return 1; // a linear problem: no Hessian entries
+    }
     // SAFETY: as in `eval_jac_g`.
     unsafe {
         let d = data(user_data);

@@ -10,6 +10,7 @@ pub fn problems() -> Vec<TestProblem> {
         hs013(),
         hs028_redundant(),
         zero_multipliers(),
+        linear_program(),
         six_hump_camel(),
         infeasible_disk_halfplane(),
         infeasible_sum_of_squares(),
@@ -136,6 +137,47 @@ fn zero_multipliers() -> TestProblem {
     )
     .tolerance(1e-6, 1e-3)
     .note("strict complementarity fails: all active constraints have zero multipliers")
+}
+
+/// A linear program, `min -x1 - x2` s.t. `x1 + 2 x2 <= 4`, `3 x1 + x2 <= 6`, `x >= 0`: an
+/// empty Hessian (solvers must cope with zero Hessian entries); x* = (1.6, 1.2) at a vertex.
+fn linear_program() -> TestProblem {
+    fn f(x: &[f64]) -> f64 {
+        -x[0] - x[1]
+    }
+    fn grad(_: &[f64], g: &mut [f64]) {
+        g.copy_from_slice(&[-1.0, -1.0]);
+    }
+    fn g(x: &[f64], c: &mut [f64]) {
+        c[0] = x[0] + 2.0 * x[1];
+        c[1] = 3.0 * x[0] + x[1];
+    }
+    fn jac(_: &[f64], j: &mut Jac) {
+        j.set(0, 0, 1.0);
+        j.set(0, 1, 2.0);
+        j.set(1, 0, 3.0);
+        j.set(1, 1, 1.0);
+    }
+    fn hess(_: &[f64], _: f64, _: &[f64], _: &mut Hess) {}
+    let spec = spec(
+        vec![0.0; 2],
+        vec![INF; 2],
+        vec![-INF; 2],
+        vec![4.0, 6.0],
+        vec![0.5, 0.5],
+        f,
+        grad,
+        g,
+        jac,
+        hess,
+    );
+    TestProblem::optimum(
+        "linear_program",
+        Category::Inequality,
+        spec,
+        -2.8,
+        Some(&[1.6, 1.2]),
+    )
 }
 
 /// The six-hump camel back function on a box: six local minima (global f = -1.0316 at
