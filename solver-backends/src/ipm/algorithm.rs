@@ -1,0 +1,1153 @@
+//! The primal-dual barrier iteration (Waechter & Biegler 2006, Algorithm A).
+//!
+//! Barrier problem in `w = (x, s)`: `min phi_mu(w) = f(x) - mu sum ln(w - w_l) - mu sum
+//! ln(w_u - w)` s.t. `c(w) = 0`, with `c = g(x) - b` on equality rows and `g(x) - s` on
+//! inequality rows. Every vector is allocated in [`Ipm::new`]; the iteration itself does
+//! not allocate.
+
+use std::time::Instant;
+
+use super::faer_ldl::FaerLdl;
+use super::filter::Filter;
+use super::inertia::{InertiaCorrector, InertiaSettings, Regularization};
+use super::kkt::{KktStructure, KktSystem, RefinementSettings};
+use super::log;
+use super::primal_dual::PrimalDual;
+use super::problem::ScaledProblem;
+use super::settings::{IpmSettings, MuStrategy};
+use crate::nlp::EvalError;
+use crate::solution::{IterationCallback, IterationInfo, Solution, SolveError, Status};
+
+/// Line-search constants of Waechter & Biegler (2006), section 2.
+pub(super) const GAMMA_THETA: f64 = 1e-5;
+pub(super) const GAMMA_PHI: f64 = 1e-8;
+const DELTA: f64 = 1.0;
+const S_THETA: f64 = 1.1;
+const S_PHI: f64 = 2.3;
+const ETA_PHI: f64 = 1e-4;
+const KAPPA_SOC: f64 = 0.99;
+const ALPHA_MIN_FRAC: f64 = 0.05;
+/// Optimality-error scaling s_max (eq. 5).
+const S_MAX: f64 = 100.0;
+
+/// f, grad f, g and J at one point (scaled problem).
+#[derive(Debug, Clone)]
+pub(super) struct Evaluation {
+    pub f: f64,
+    pub grad: Vec<f64>,
+    pub g: Vec<f64>,
+    pub jac: Vec<f64>,
+}
+
+/// How a line search ended.
+pub(super) enum LineSearch {
+    Accepted {
+        alpha: f64,
+        trials: usize,
+        kind: char,
+        soc: bool,
+    },
+    Failed {
+        eval_error: bool,
+        trials: usize,
+    },
+}
+
+/// The optimality-error components of an iterate (scaled problem).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Errors {
+    pub dual: f64,
+    pub primal: f64,
+    pub compl: f64,
+    /// Scaling factors s_d, s_c of eq. (5).
+    pub s_d: f64,
+    pub s_c: f64,
+}
+
+impl Errors {
+    pub fn overall(&self) -> f64 {
+        (self.dual / self.s_d)
+            .max(self.primal)
+            .max(self.compl / self.s_c)
+    }
+}
+
+pub(super) struct Ipm<'p> {
+    pub prob: ScaledProblem<'p>,
+    pub opt: IpmSettings,
+    pub n: usize,
+    pub m: usize,
+    /// Bounds of w = (x, s); `lower`/`upper` list the finite ones.
+    pub w_l: Vec<f64>,
+    pub w_u: Vec<f64>,
+    pub lower: Vec<usize>,
+    pub upper: Vec<usize>,
+    pub slack_rows: Vec<usize>,
+    pub it: PrimalDual,
+    pub trial: PrimalDual,
+    pub step: PrimalDual,
+    pub soc_step: PrimalDual,
+    pub rhs: PrimalDual,
+    pub residual_w: Vec<f64>,
+    pub cur: Evaluation,
+    pub tr: Evaluation,
+    pub c: Vec<f64>,
+    pub c_trial: Vec<f64>,
+    pub c_soc: Vec<f64>,
+    pub hess: Vec<f64>,
+    pub zero_hess: Vec<f64>,
+    pub sl: Vec<f64>,
+    pub su: Vec<f64>,
+    pub sl_t: Vec<f64>,
+    pub su_t: Vec<f64>,
+    pub zeros_l: Vec<f64>,
+    pub zeros_u: Vec<f64>,
+    pub kkt: KktSystem<FaerLdl>,
+    pub inertia: InertiaCorrector,
+    pub filter: Filter,
+    pub mu: f64,
+    pub theta_max: f64,
+    pub theta_min: f64,
+    pub iter: usize,
+    pub start: Instant,
+    pub reg: Regularization,
+    /// Adaptive mode: free (oracle) or fixed (monotone fallback), and the last KKT errors.
+    pub free_mode: bool,
+    pub kkt_refs: Vec<f64>,
+    pub last_info: IterationInfo,
+    pub printed_rows: usize,
+}
+
+/// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
+fn push_into_bounds(v: f64, l: f64, u: f64, k1: f64, k2: f64) -> f64 {
+    let pl = if u.is_finite() {
+        (k1 * l.abs().max(1.0)).min(k2 * (u - l))
+    } else {
+        k1 * l.abs().max(1.0)
+    };
+    let pu = if l.is_finite() {
+        (k1 * u.abs().max(1.0)).min(k2 * (u - l))
+    } else {
+        k1 * u.abs().max(1.0)
+    };
+    let mut v = v;
+    if l.is_finite() && u.is_finite() && l + pl > u - pu {
+        return 0.5 * (l + u);
+    }
+    if l.is_finite() {
+        v = v.max(l + pl);
+    }
+    if u.is_finite() {
+        v = v.min(u - pu);
+    }
+    v
+}
+
+impl<'p> Ipm<'p> {
+    pub fn new(mut prob: ScaledProblem<'p>, opt: IpmSettings) -> Result<Self, SolveError> {
+        let n = prob.n();
+        let m = prob.m();
+        let slack_rows: Vec<usize> = (0..m).filter(|&r| !prob.is_equality[r]).collect();
+        let ns = slack_rows.len();
+        let mut w_l = prob.x_l.clone();
+        let mut w_u = prob.x_u.clone();
+        // Scaling needs a point inside the bounds; slack bounds follow the scaled rows.
+        let mut x0 = vec![0.0; n];
+        prob.initial_point(&mut x0);
+        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(SolveError::InvalidProblem(format!(
+                "initial point entry {i} is {}",
+                x0[i]
+            )));
+        }
+        for i in 0..n {
+            x0[i] = push_into_bounds(x0[i], w_l[i], w_u[i], opt.bound_push, opt.bound_frac);
+        }
+        let scaling_ok = if opt.nlp_scaling {
+            prob.compute_scaling(&x0, opt.nlp_scaling_max_gradient)
+                .is_ok()
+        } else {
+            true
+        };
+        let _ = scaling_ok; // an evaluation error here is reported by the first evaluation
+        for &r in &slack_rows {
+            w_l.push(prob.g_l[r]);
+            w_u.push(prob.g_u[r]);
+        }
+        let lower: Vec<usize> = (0..n + ns).filter(|&i| w_l[i].is_finite()).collect();
+        let upper: Vec<usize> = (0..n + ns).filter(|&i| w_u[i].is_finite()).collect();
+        let structure = KktStructure {
+            n,
+            m,
+            slack_rows: slack_rows.clone(),
+            lower: lower.clone(),
+            upper: upper.clone(),
+            hessian: prob.hess_structure.clone(),
+            jacobian: prob.jac_structure.clone(),
+        };
+        let zeros = structure.zeros();
+        let mut kkt = KktSystem::new(structure, FaerLdl::new())
+            .map_err(|e| SolveError::InvalidProblem(format!("KKT analysis: {e}")))?;
+        kkt.refinement = RefinementSettings {
+            min_steps: 1,
+            max_steps: opt.max_refinement_steps,
+            target_ratio: opt.residual_ratio_max,
+        };
+        let eval = Evaluation {
+            f: 0.0,
+            grad: vec![0.0; n],
+            g: vec![0.0; m],
+            jac: vec![0.0; prob.jac_structure.len()],
+        };
+        let nh = prob.hess_structure.len();
+        let mut it = zeros.clone();
+        it.x.copy_from_slice(&x0);
+        let (nl, nu) = (lower.len(), upper.len());
+        Ok(Self {
+            n,
+            m,
+            w_l,
+            w_u,
+            lower,
+            upper,
+            slack_rows,
+            trial: zeros.clone(),
+            step: zeros.clone(),
+            soc_step: zeros.clone(),
+            rhs: zeros,
+            it,
+            residual_w: vec![0.0; n + ns],
+            cur: eval.clone(),
+            tr: eval,
+            c: vec![0.0; m],
+            c_trial: vec![0.0; m],
+            c_soc: vec![0.0; m],
+            hess: vec![0.0; nh],
+            zero_hess: vec![0.0; nh],
+            sl: vec![0.0; nl],
+            su: vec![0.0; nu],
+            sl_t: vec![0.0; nl],
+            su_t: vec![0.0; nu],
+            zeros_l: vec![0.0; nl],
+            zeros_u: vec![0.0; nu],
+            kkt,
+            inertia: InertiaCorrector::new(InertiaSettings::default()),
+            filter: Filter::new(4096),
+            mu: opt.mu_init,
+            theta_max: f64::INFINITY,
+            theta_min: 0.0,
+            iter: 0,
+            start: Instant::now(),
+            reg: Regularization::default(),
+            free_mode: opt.mu_strategy == MuStrategy::Adaptive,
+            kkt_refs: Vec::with_capacity(opt.adaptive_mu_kkterror_red_iters.max(1)),
+            last_info: IterationInfo::default(),
+            printed_rows: 0,
+            prob,
+            opt,
+        })
+    }
+
+    // ---------------------------------------------------------------- evaluations
+
+    /// f, g (and with `derivatives`, grad f and J) at `x` into `e`.
+    pub fn evaluate(
+        prob: &mut ScaledProblem<'_>,
+        x: &[f64],
+        e: &mut Evaluation,
+        derivatives: bool,
+    ) -> Result<(), EvalError> {
+        e.f = prob.objective(x)?;
+        prob.constraints(x, &mut e.g)?;
+        if derivatives {
+            prob.gradient(x, &mut e.grad)?;
+            prob.jacobian(x, &mut e.jac)?;
+        }
+        Ok(())
+    }
+
+    /// `c(w)` for the point `p` with constraint values `g`.
+    pub fn residual_c(&self, p: &PrimalDual, g: &[f64], c: &mut [f64]) {
+        for r in 0..self.m {
+            c[r] = g[r] - self.prob.g_l[r];
+        }
+        for (k, &r) in self.slack_rows.iter().enumerate() {
+            c[r] = g[r] - p.s[k];
+        }
+    }
+
+    /// Slacks to the bounds of `p`; false if one is not positive.
+    pub fn bound_slacks(&self, p: &PrimalDual, sl: &mut [f64], su: &mut [f64]) -> bool {
+        let mut ok = true;
+        for (k, &i) in self.lower.iter().enumerate() {
+            sl[k] = p.w(i) - self.w_l[i];
+            ok &= sl[k] > 0.0;
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            su[k] = self.w_u[i] - p.w(i);
+            ok &= su[k] > 0.0;
+        }
+        ok
+    }
+
+    /// `sl`, `su` of the current point.
+    pub fn refresh_bound_slacks(&mut self) -> bool {
+        let mut sl = std::mem::take(&mut self.sl);
+        let mut su = std::mem::take(&mut self.su);
+        let ok = self.bound_slacks(&self.it, &mut sl, &mut su);
+        self.sl = sl;
+        self.su = su;
+        ok
+    }
+
+    /// `c` of the current point.
+    pub fn refresh_residual_c(&mut self) {
+        let mut c = std::mem::take(&mut self.c);
+        self.residual_c(&self.it, &self.cur.g, &mut c);
+        self.c = c;
+    }
+
+    pub fn theta(c: &[f64]) -> f64 {
+        c.iter().map(|v| v.abs()).sum()
+    }
+
+    pub fn barrier(&self, f: f64, sl: &[f64], su: &[f64], mu: f64) -> f64 {
+        let logs: f64 = sl.iter().chain(su).map(|v| v.ln()).sum();
+        f - mu * logs
+    }
+
+    /// grad phi_mu(w)' d for a primal direction d.
+    pub fn barrier_slope(&self, d: &PrimalDual, mu: f64) -> f64 {
+        let mut slope: f64 = self.cur.grad.iter().zip(&d.x).map(|(g, dx)| g * dx).sum();
+        for (k, &i) in self.lower.iter().enumerate() {
+            slope -= mu * d.w(i) / self.sl[k];
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            slope += mu * d.w(i) / self.su[k];
+        }
+        slope
+    }
+
+    /// `residual_w = grad_w L = [grad f + J' lambda; -lambda_I] - z_l + z_u` at the current point.
+    pub fn lagrangian_gradient(&mut self) {
+        let n = self.n;
+        self.residual_w[..n].copy_from_slice(&self.cur.grad);
+        for (k, &(r, col)) in self.prob.jac_structure.iter().enumerate() {
+            self.residual_w[col] += self.cur.jac[k] * self.it.lambda[r];
+        }
+        for (k, &r) in self.slack_rows.iter().enumerate() {
+            self.residual_w[n + k] = -self.it.lambda[r];
+        }
+        for (k, &i) in self.lower.iter().enumerate() {
+            self.residual_w[i] -= self.it.z_l[k];
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            self.residual_w[i] += self.it.z_u[k];
+        }
+    }
+
+    /// Optimality errors at the current point for barrier parameter `mu` (eq. 5).
+    pub fn errors(&mut self, mu: f64) -> Errors {
+        self.lagrangian_gradient();
+        let dual = self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let primal = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut compl = 0.0f64;
+        for k in 0..self.sl.len() {
+            compl = compl.max((self.sl[k] * self.it.z_l[k] - mu).abs());
+        }
+        for k in 0..self.su.len() {
+            compl = compl.max((self.su[k] * self.it.z_u[k] - mu).abs());
+        }
+        let z1: f64 = self
+            .it
+            .z_l
+            .iter()
+            .chain(&self.it.z_u)
+            .map(|v| v.abs())
+            .sum();
+        let l1: f64 = self.it.lambda.iter().map(|v| v.abs()).sum();
+        let nz = (self.sl.len() + self.su.len()) as f64;
+        let s_d = if self.m as f64 + nz > 0.0 {
+            S_MAX.max((l1 + z1) / (self.m as f64 + nz)) / S_MAX
+        } else {
+            1.0
+        };
+        let s_c = if nz > 0.0 {
+            S_MAX.max(z1 / nz) / S_MAX
+        } else {
+            1.0
+        };
+        Errors {
+            dual,
+            primal,
+            compl,
+            s_d,
+            s_c,
+        }
+    }
+
+    /// Average complementarity `(s_l'z_l + s_u'z_u) / n_bounds`.
+    pub fn average_complementarity(&self) -> f64 {
+        let nb = self.sl.len() + self.su.len();
+        if nb == 0 {
+            return 0.0;
+        }
+        let sum: f64 = self
+            .sl
+            .iter()
+            .zip(&self.it.z_l)
+            .map(|(s, z)| s * z)
+            .sum::<f64>()
+            + self
+                .su
+                .iter()
+                .zip(&self.it.z_u)
+                .map(|(s, z)| s * z)
+                .sum::<f64>();
+        sum / nb as f64
+    }
+
+    /// Unscaled constraint violation of the current x (max over the original rows and
+    /// bounds), for the termination test.
+    pub fn unscaled_violation(&self) -> f64 {
+        let mut v = 0.0f64;
+        for r in 0..self.m {
+            let g = self.cur.g[r] / self.prob.row_scale[r];
+            let (lo, hi) = (
+                self.prob.g_l[r] / self.prob.row_scale[r],
+                self.prob.g_u[r] / self.prob.row_scale[r],
+            );
+            v = v.max(lo - g).max(g - hi);
+        }
+        v.max(0.0)
+    }
+
+    // ---------------------------------------------------------------- initial point
+
+    /// Slacks, bound multipliers and constraint multipliers at the start (section 3.6).
+    pub fn initialise(&mut self) -> Result<(), EvalError> {
+        Self::evaluate(&mut self.prob, &self.it.x, &mut self.cur, true)?;
+        let n = self.n;
+        for (k, &r) in self.slack_rows.iter().enumerate() {
+            self.it.s[k] = push_into_bounds(
+                self.cur.g[r],
+                self.w_l[n + k],
+                self.w_u[n + k],
+                self.opt.bound_push,
+                self.opt.bound_frac,
+            );
+        }
+        self.refresh_bound_slacks();
+        self.it.z_l.fill(self.opt.bound_mult_init_val);
+        self.it.z_u.fill(self.opt.bound_mult_init_val);
+        let mut warm = false;
+        if self.opt.warm_start {
+            let mut zl = vec![0.0; n];
+            let mut zu = vec![0.0; n];
+            let mut lambda = vec![0.0; self.m];
+            if self.prob.initial_multipliers(&mut lambda, &mut zl, &mut zu) {
+                warm = true;
+                self.it.lambda.copy_from_slice(&lambda);
+                // Bound multipliers must be positive; keep the given ones where they are.
+                let floor = self.opt.mu_init.min(1.0) * 1e-2;
+                for (k, &i) in self.lower.iter().enumerate() {
+                    self.it.z_l[k] = if i < n {
+                        zl[i].max(floor)
+                    } else {
+                        (-lambda[self.slack_rows[i - n]]).max(floor)
+                    };
+                }
+                for (k, &i) in self.upper.iter().enumerate() {
+                    self.it.z_u[k] = if i < n {
+                        zu[i].max(floor)
+                    } else {
+                        lambda[self.slack_rows[i - n]].max(floor)
+                    };
+                }
+            }
+        }
+        if !warm {
+            self.least_squares_multipliers();
+        }
+        self.refresh_residual_c();
+        let theta0 = Self::theta(&self.c);
+        self.theta_max = 1e4 * theta0.max(1.0);
+        self.theta_min = 1e-4 * theta0.max(1.0);
+        self.filter.reset(self.theta_max);
+        Ok(())
+    }
+
+    /// `lambda = argmin ||grad f + A' lambda - z_l + z_u||` (Ipopt's initial estimate),
+    /// discarded if larger than `constr_mult_init_max`.
+    pub fn least_squares_multipliers(&mut self) {
+        self.it.lambda.fill(0.0);
+        if self.m == 0 || self.opt.constr_mult_init_max <= 0.0 {
+            return;
+        }
+        self.kkt.set_point(
+            &self.zero_hess,
+            &self.cur.jac,
+            &self.sl,
+            &self.su,
+            &self.zeros_l,
+            &self.zeros_u,
+        );
+        if self.kkt.factor(1.0, 0.0).is_err() {
+            return;
+        }
+        self.lagrangian_gradient();
+        self.rhs.fill(0.0);
+        for i in 0..self.n {
+            self.rhs.x[i] = -self.residual_w[i];
+        }
+        for k in 0..self.slack_rows.len() {
+            self.rhs.s[k] = -self.residual_w[self.n + k];
+        }
+        if self.kkt.solve(&self.rhs, &mut self.step).is_err() || !self.step.is_finite() {
+            return;
+        }
+        let big = self.step.lambda.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if big <= self.opt.constr_mult_init_max {
+            self.it.lambda.copy_from_slice(&self.step.lambda);
+        }
+    }
+
+    // ---------------------------------------------------------------- the step
+
+    /// The right-hand side of the primal-dual system for barrier parameter `mu`.
+    pub fn build_rhs(&mut self, mu: f64) {
+        self.lagrangian_gradient();
+        let n = self.n;
+        for i in 0..n {
+            self.rhs.x[i] = -self.residual_w[i];
+        }
+        for k in 0..self.slack_rows.len() {
+            self.rhs.s[k] = -self.residual_w[n + k];
+        }
+        for r in 0..self.m {
+            self.rhs.lambda[r] = -self.c[r];
+        }
+        for k in 0..self.sl.len() {
+            self.rhs.z_l[k] = mu - self.sl[k] * self.it.z_l[k];
+        }
+        for k in 0..self.su.len() {
+            self.rhs.z_u[k] = mu - self.su[k] * self.it.z_u[k];
+        }
+    }
+
+    /// Solves for `self.step`; refactors with a constraint shift when refinement cannot
+    /// make the solve accurate (Ipopt treats that as a singular matrix).
+    pub fn solve_step(&mut self, mu: f64) -> bool {
+        let mut attempts = 0;
+        loop {
+            let report = match self.kkt.solve(&self.rhs, &mut self.step) {
+                Ok(r) => r,
+                Err(_) => return false,
+            };
+            if report.residual_ratio <= self.opt.residual_ratio_singular && self.step.is_finite() {
+                return true;
+            }
+            attempts += 1;
+            if attempts > 3 {
+                return self.step.is_finite();
+            }
+            let min_dw = if self.reg.delta_c > 0.0 {
+                self.reg.delta_w.max(1e-8) * 10.0
+            } else {
+                self.reg.delta_w
+            };
+            match self.inertia.factor(&mut self.kkt, mu, true, min_dw) {
+                Ok(reg) => {
+                    self.reg.delta_w = reg.delta_w;
+                    self.reg.delta_c = reg.delta_c;
+                    self.reg.factorizations += reg.factorizations;
+                }
+                Err(_) => return false,
+            }
+        }
+    }
+
+    /// Largest alpha in (0, 1] keeping slacks (and with `duals`, bound multipliers) at
+    /// least `(1 - tau)` of their value (eq. 15).
+    pub fn fraction_to_boundary(&self, d: &PrimalDual, tau: f64) -> (f64, f64) {
+        let mut ap = 1.0f64;
+        for (k, &i) in self.lower.iter().enumerate() {
+            let di = d.w(i);
+            if di < 0.0 {
+                ap = ap.min(-tau * self.sl[k] / di);
+            }
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            let di = -d.w(i);
+            if di < 0.0 {
+                ap = ap.min(-tau * self.su[k] / di);
+            }
+        }
+        let mut ad = 1.0f64;
+        for k in 0..self.sl.len() {
+            if d.z_l[k] < 0.0 {
+                ad = ad.min(-tau * self.it.z_l[k] / d.z_l[k]);
+            }
+        }
+        for k in 0..self.su.len() {
+            if d.z_u[k] < 0.0 {
+                ad = ad.min(-tau * self.it.z_u[k] / d.z_u[k]);
+            }
+        }
+        (ap, ad)
+    }
+
+    /// `trial = it + alpha_p d` (primal and lambda); z by `alpha_d`.
+    pub fn set_trial(&mut self, d_is_soc: bool, alpha_p: f64, alpha_d: f64) {
+        let d = if d_is_soc { &self.soc_step } else { &self.step };
+        for i in 0..self.n {
+            self.trial.x[i] = self.it.x[i] + alpha_p * d.x[i];
+        }
+        for k in 0..self.trial.s.len() {
+            self.trial.s[k] = self.it.s[k] + alpha_p * d.s[k];
+        }
+        for r in 0..self.m {
+            self.trial.lambda[r] = self.it.lambda[r] + alpha_p * d.lambda[r];
+        }
+        for k in 0..self.trial.z_l.len() {
+            self.trial.z_l[k] = self.it.z_l[k] + alpha_d * d.z_l[k];
+        }
+        for k in 0..self.trial.z_u.len() {
+            self.trial.z_u[k] = self.it.z_u[k] + alpha_d * d.z_u[k];
+        }
+    }
+
+    /// Evaluates the trial point: `Ok(Some((theta, phi)))`, `Ok(None)` outside the bounds.
+    pub fn evaluate_trial(&mut self, mu: f64) -> Result<Option<(f64, f64)>, EvalError> {
+        let mut sl_t = std::mem::take(&mut self.sl_t);
+        let mut su_t = std::mem::take(&mut self.su_t);
+        let inside = self.bound_slacks(&self.trial, &mut sl_t, &mut su_t);
+        self.sl_t = sl_t;
+        self.su_t = su_t;
+        if !inside {
+            return Ok(None);
+        }
+        Self::evaluate(&mut self.prob, &self.trial.x, &mut self.tr, false)?;
+        let mut c_trial = std::mem::take(&mut self.c_trial);
+        self.residual_c(&self.trial, &self.tr.g, &mut c_trial);
+        self.c_trial = c_trial;
+        let theta = Self::theta(&self.c_trial);
+        let phi = self.barrier(self.tr.f, &self.sl_t, &self.su_t, mu);
+        if !theta.is_finite() || !phi.is_finite() {
+            return Err(EvalError::new("barrier function is not finite"));
+        }
+        Ok(Some((theta, phi)))
+    }
+
+    /// Is the trial pair acceptable (filter and sufficient decrease, eqs. 18-20)?
+    /// Returns the step kind: 'f' (Armijo on phi) or 'h' (filter-type).
+    pub fn acceptable(
+        &self,
+        theta: f64,
+        phi: f64,
+        theta_k: f64,
+        phi_k: f64,
+        alpha: f64,
+        slope: f64,
+    ) -> Option<char> {
+        if !self.filter.accepts(theta, phi) {
+            return None;
+        }
+        let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
+        if theta_k <= self.theta_min && switching {
+            let armijo = phi <= phi_k + ETA_PHI * alpha * slope;
+            return if armijo { Some('f') } else { None };
+        }
+        if theta <= (1.0 - GAMMA_THETA) * theta_k || phi <= phi_k - GAMMA_PHI * theta_k {
+            Some('h')
+        } else {
+            None
+        }
+    }
+
+    /// Backtracking filter line search with second-order corrections (section 2.3).
+    pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
+        let theta_k = Self::theta(&self.c);
+        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, mu);
+        let slope = self.barrier_slope(&self.step, mu);
+        let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.step, tau);
+        let alpha_min = {
+            let base = if slope < 0.0 {
+                let a = GAMMA_THETA.min(-GAMMA_PHI * theta_k / slope);
+                if theta_k <= self.theta_min {
+                    a.min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
+                } else {
+                    a
+                }
+            } else {
+                GAMMA_THETA
+            };
+            (ALPHA_MIN_FRAC * base).max(1e-16)
+        };
+        let mut alpha = alpha_max;
+        let mut trials = 0;
+        let mut last_eval_error;
+        loop {
+            trials += 1;
+            self.set_trial(false, alpha, alpha_d);
+            match self.evaluate_trial(mu) {
+                Err(_) => last_eval_error = true,
+                Ok(None) => last_eval_error = false,
+                Ok(Some((theta, phi))) => {
+                    last_eval_error = false;
+                    if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
+                        if self.finish_trial() {
+                            self.augment_filter_if(kind, theta_k, phi_k);
+                            return LineSearch::Accepted {
+                                alpha,
+                                trials,
+                                kind,
+                                soc: false,
+                            };
+                        }
+                        last_eval_error = true;
+                    } else if trials == 1 && theta >= theta_k && self.opt.max_soc > 0 {
+                        if let Some((a, k)) =
+                            self.second_order_corrections(mu, tau, alpha, theta_k, phi_k, slope)
+                        {
+                            self.augment_filter_if(k, theta_k, phi_k);
+                            return LineSearch::Accepted {
+                                alpha: a,
+                                trials,
+                                kind: 's',
+                                soc: true,
+                            };
+                        }
+                    }
+                }
+            }
+            alpha *= 0.5;
+            if alpha < alpha_min {
+                return LineSearch::Failed {
+                    eval_error: last_eval_error,
+                    trials,
+                };
+            }
+        }
+    }
+
+    fn augment_filter_if(&mut self, kind: char, theta_k: f64, phi_k: f64) {
+        if kind != 'f' {
+            self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+        }
+    }
+
+    /// Derivatives at the accepted trial point; false (reject) if they cannot be evaluated.
+    pub fn finish_trial(&mut self) -> bool {
+        let ok = self.prob.gradient(&self.trial.x, &mut self.tr.grad).is_ok()
+            && self.prob.jacobian(&self.trial.x, &mut self.tr.jac).is_ok();
+        ok
+    }
+
+    /// Up to `max_soc` second-order corrections (section 2.4). Returns the accepted alpha.
+    fn second_order_corrections(
+        &mut self,
+        mu: f64,
+        tau: f64,
+        alpha: f64,
+        theta_k: f64,
+        phi_k: f64,
+        slope: f64,
+    ) -> Option<(f64, char)> {
+        let mut alpha_soc = alpha;
+        self.c_soc.copy_from_slice(&self.c);
+        let mut theta_old = theta_k;
+        for _ in 0..self.opt.max_soc {
+            for r in 0..self.m {
+                self.c_soc[r] = alpha_soc * self.c_soc[r] + self.c_trial[r];
+                self.rhs.lambda[r] = -self.c_soc[r];
+            }
+            let rhs = std::mem::replace(&mut self.rhs, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let mut soc = std::mem::replace(&mut self.soc_step, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let ok = self.kkt.solve(&rhs, &mut soc).is_ok() && soc.is_finite();
+            self.rhs = rhs;
+            self.soc_step = soc;
+            if !ok {
+                break;
+            }
+            let (ap, ad) = self.fraction_to_boundary(&self.soc_step, tau);
+            alpha_soc = ap;
+            self.set_trial(true, ap, ad);
+            let Ok(Some((theta, phi))) = self.evaluate_trial(mu) else {
+                break;
+            };
+            if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
+                if self.finish_trial() {
+                    return Some((ap, kind));
+                }
+                break;
+            }
+            if theta > KAPPA_SOC * theta_old {
+                break;
+            }
+            theta_old = theta;
+        }
+        // restore the constraint part of the right-hand side
+        for r in 0..self.m {
+            self.rhs.lambda[r] = -self.c[r];
+        }
+        None
+    }
+
+    /// Makes the trial point the current one; bound multipliers kept within
+    /// `[mu / (kappa_sigma s), kappa_sigma mu / s]` (eq. 16).
+    pub fn accept_trial(&mut self, mu: f64) {
+        std::mem::swap(&mut self.it, &mut self.trial);
+        std::mem::swap(&mut self.cur, &mut self.tr);
+        std::mem::swap(&mut self.c, &mut self.c_trial);
+        std::mem::swap(&mut self.sl, &mut self.sl_t);
+        std::mem::swap(&mut self.su, &mut self.su_t);
+        let ks = self.opt.kappa_sigma;
+        for k in 0..self.sl.len() {
+            let s = self.sl[k];
+            self.it.z_l[k] = self.it.z_l[k].min(ks * mu / s).max(mu / (ks * s));
+        }
+        for k in 0..self.su.len() {
+            let s = self.su[k];
+            self.it.z_u[k] = self.it.z_u[k].min(ks * mu / s).max(mu / (ks * s));
+        }
+    }
+
+    // ---------------------------------------------------------------- barrier parameter
+
+    fn monotone_update(&mut self) {
+        let tol = self.opt.tol;
+        loop {
+            let e = self.errors(self.mu).overall();
+            if e > self.opt.barrier_tol_factor * self.mu
+                || self.mu <= (tol / 10.0).max(self.opt.mu_min)
+            {
+                break;
+            }
+            let new_mu = (tol / 10.0).max(self.opt.mu_min).max(
+                (self.opt.mu_linear_decrease_factor * self.mu)
+                    .min(self.mu.powf(self.opt.mu_superlinear_decrease_power)),
+            );
+            self.mu = new_mu;
+            self.filter.reset(self.theta_max);
+        }
+    }
+
+    /// A scalar KKT error for the adaptive globalisation (barrier-free, squared).
+    fn kkt_error(&mut self) -> f64 {
+        self.lagrangian_gradient();
+        let d = self.residual_w.iter().map(|v| v * v).sum::<f64>();
+        let p = self.c.iter().map(|v| v * v).sum::<f64>();
+        let c = self
+            .sl
+            .iter()
+            .zip(&self.it.z_l)
+            .map(|(s, z)| (s * z).powi(2))
+            .sum::<f64>()
+            + self
+                .su
+                .iter()
+                .zip(&self.it.z_u)
+                .map(|(s, z)| (s * z).powi(2))
+                .sum::<f64>();
+        (d + p + c).sqrt()
+    }
+
+    fn kkt_sufficient_progress(&self, value: f64) -> bool {
+        if self.kkt_refs.is_empty() {
+            return true;
+        }
+        let max_ref = self.kkt_refs.iter().fold(0.0f64, |a, &b| a.max(b));
+        value <= self.opt.adaptive_mu_kkterror_red_fact * max_ref
+    }
+
+    fn remember_kkt(&mut self, value: f64) {
+        let cap = self.opt.adaptive_mu_kkterror_red_iters.max(1);
+        if self.kkt_refs.len() == cap {
+            self.kkt_refs.remove(0);
+        }
+        self.kkt_refs.push(value);
+    }
+
+    /// Mehrotra's probing oracle: the affine-scaling step (mu = 0) predicts the
+    /// complementarity reachable; mu = sigma * avg with sigma = (mu_aff / avg)^3.
+    fn probing_mu(&mut self) -> Option<f64> {
+        let avg = self.average_complementarity();
+        if avg <= 0.0 {
+            return None;
+        }
+        self.build_rhs(0.0);
+        if !self.solve_step(self.mu) {
+            return None;
+        }
+        let (ap, ad) = self.fraction_to_boundary(&self.step, 1.0);
+        let mut sum = 0.0;
+        for (k, &i) in self.lower.iter().enumerate() {
+            sum += (self.sl[k] + ap * self.step.w(i)) * (self.it.z_l[k] + ad * self.step.z_l[k]);
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            sum += (self.su[k] - ap * self.step.w(i)) * (self.it.z_u[k] + ad * self.step.z_u[k]);
+        }
+        let nb = (self.sl.len() + self.su.len()) as f64;
+        let mu_aff = (sum / nb).max(0.0);
+        let sigma = (mu_aff / avg).powi(3).min(100.0);
+        Some(sigma * avg)
+    }
+
+    // ---------------------------------------------------------------- main loop
+
+    pub fn info(&self, errors: &Errors) -> IterationInfo {
+        IterationInfo {
+            iteration: self.iter,
+            objective: self.cur.f / self.prob.obj_scale,
+            inf_pr: errors.primal,
+            inf_du: errors.dual,
+            mu: self.mu,
+            ..self.last_info
+        }
+    }
+
+    pub fn print_row(&mut self, info: &IterationInfo, restoration: bool, kind: char) {
+        if self.opt.print_level >= 3 {
+            if self.printed_rows % 10 == 0 {
+                eprintln!("{}", log::HEADER);
+            }
+            eprintln!("{}", log::row(info, restoration, kind));
+            self.printed_rows += 1;
+        }
+    }
+
+    pub fn time_exceeded(&self) -> bool {
+        self.start.elapsed().as_secs_f64() > self.opt.max_wall_time
+    }
+
+    pub fn run(&mut self, mut callback: Option<&mut IterationCallback<'_>>) -> Status {
+        if self.initialise().is_err() {
+            return Status::EvaluationError;
+        }
+        let mut acceptable_count = 0;
+        let mut last_kind = ' ';
+        let mut in_restoration_row = false;
+        let mut mu_max = f64::INFINITY;
+        if self.opt.mu_strategy == MuStrategy::Adaptive {
+            mu_max = 1e5 * self.average_complementarity().max(self.opt.mu_init);
+        }
+        loop {
+            // -- convergence tests at the current point
+            let e0 = self.errors(0.0);
+            let info = self.info(&e0);
+            self.print_row(&info, in_restoration_row, last_kind);
+            in_restoration_row = false;
+            if let Some(cb) = callback.as_deref_mut() {
+                if !cb(&info) {
+                    return Status::UserStop;
+                }
+            }
+            let overall = e0.overall();
+            let unscaled_viol = self.unscaled_violation();
+            let unscaled_dual = e0.dual / self.prob.obj_scale;
+            let unscaled_compl = e0.compl / self.prob.obj_scale;
+            if overall <= self.opt.tol
+                && unscaled_viol <= self.opt.constr_viol_tol
+                && unscaled_dual <= self.opt.dual_inf_tol
+                && unscaled_compl <= self.opt.compl_inf_tol
+            {
+                return Status::Optimal;
+            }
+            if overall <= self.opt.acceptable_tol
+                && unscaled_viol <= self.opt.acceptable_constr_viol_tol
+            {
+                acceptable_count += 1;
+                if self.opt.acceptable_iter > 0 && acceptable_count >= self.opt.acceptable_iter {
+                    return Status::Acceptable;
+                }
+            } else {
+                acceptable_count = 0;
+            }
+            if self.iter >= self.opt.max_iter {
+                return Status::MaxIterations;
+            }
+            if self.time_exceeded() {
+                return Status::TimeLimit;
+            }
+
+            // -- barrier parameter (monotone mode; adaptive fixed mode)
+            let adaptive = self.opt.mu_strategy == MuStrategy::Adaptive;
+            if !adaptive || !self.free_mode {
+                if adaptive {
+                    let k = self.kkt_error();
+                    if self.kkt_sufficient_progress(k) {
+                        self.free_mode = true;
+                        self.remember_kkt(k);
+                    }
+                }
+                if !self.free_mode {
+                    self.monotone_update();
+                }
+            }
+
+            // -- the Newton system
+            if self
+                .prob
+                .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
+                .is_err()
+            {
+                return Status::EvaluationError;
+            }
+            self.kkt.set_point(
+                &self.hess,
+                &self.cur.jac,
+                &self.sl,
+                &self.su,
+                &self.it.z_l,
+                &self.it.z_u,
+            );
+            match self.inertia.factor(&mut self.kkt, self.mu, false, 0.0) {
+                Ok(reg) => self.reg = reg,
+                Err(_) => match self.restoration(&mut callback) {
+                    Ok(()) => {
+                        in_restoration_row = true;
+                        last_kind = 'r';
+                        self.iter += 1;
+                        continue;
+                    }
+                    Err(status) => return status,
+                },
+            }
+            if adaptive && self.free_mode {
+                if let Some(mu) = self.probing_mu() {
+                    let new_mu = mu.clamp(self.opt.mu_min, mu_max);
+                    self.mu = new_mu;
+                }
+                self.filter.reset(self.theta_max);
+            }
+            self.build_rhs(self.mu);
+            if !self.solve_step(self.mu) {
+                match self.restoration(&mut callback) {
+                    Ok(()) => {
+                        in_restoration_row = true;
+                        last_kind = 'r';
+                        self.iter += 1;
+                        continue;
+                    }
+                    Err(status) => return status,
+                }
+            }
+            let tau = self.opt.tau_min.max(1.0 - self.mu);
+            let step_norm = self.step.primal_norm_inf();
+            match self.line_search(self.mu, tau) {
+                LineSearch::Accepted {
+                    alpha,
+                    trials,
+                    kind,
+                    soc,
+                } => {
+                    let (_, ad) = self
+                        .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
+                    self.accept_trial(self.mu);
+                    last_kind = kind;
+                    self.last_info = IterationInfo {
+                        step_norm,
+                        regularization: self.reg.delta_w,
+                        alpha_primal: alpha,
+                        alpha_dual: ad,
+                        line_search_trials: trials,
+                        ..IterationInfo::default()
+                    };
+                }
+                LineSearch::Failed { eval_error, trials } => {
+                    let _ = trials;
+                    let theta_k = Self::theta(&self.c);
+                    let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+                    self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+                    match self.restoration(&mut callback) {
+                        Ok(()) => {
+                            in_restoration_row = true;
+                            last_kind = 'r';
+                        }
+                        Err(Status::LocallyInfeasible) if eval_error => {
+                            return Status::EvaluationError;
+                        }
+                        Err(status) => return status,
+                    }
+                }
+            }
+            if adaptive && self.free_mode {
+                let k = self.kkt_error();
+                if self.kkt_sufficient_progress(k) {
+                    self.remember_kkt(k);
+                } else {
+                    // Globalisation: fall back to monotone mode from the current average
+                    // complementarity.
+                    self.free_mode = false;
+                    self.mu = (0.8 * self.average_complementarity())
+                        .max(self.opt.mu_min)
+                        .min(mu_max);
+                    self.filter.reset(self.theta_max);
+                }
+            }
+            self.iter += 1;
+        }
+    }
+
+    /// The final point in the original, unscaled problem.
+    pub fn solution(&mut self, status: Status) -> Solution {
+        let n_full = self.prob.n_full;
+        let m_full = self.prob.m_full;
+        let x = self.prob.full_x(&self.it.x);
+        let mut lambda = vec![0.0; m_full];
+        for (r, &j) in self.prob.kept_rows.iter().enumerate() {
+            lambda[j] = self.it.lambda[r] * self.prob.row_scale[r] / self.prob.obj_scale;
+        }
+        let mut z_l = vec![0.0; n_full];
+        let mut z_u = vec![0.0; n_full];
+        for (k, &i) in self.lower.iter().enumerate() {
+            if i < self.n {
+                z_l[self.prob.free_vars[i]] = self.it.z_l[k] / self.prob.obj_scale;
+            }
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            if i < self.n {
+                z_u[self.prob.free_vars[i]] = self.it.z_u[k] / self.prob.obj_scale;
+            }
+        }
+        let (objective, g) = match self.prob.unscaled_at(&x, &lambda) {
+            Ok((f, g, grad_l)) => {
+                for &i in &self.prob.fixed_vars.clone() {
+                    z_l[i] = grad_l[i].max(0.0);
+                    z_u[i] = (-grad_l[i]).max(0.0);
+                }
+                (f, g)
+            }
+            Err(_) => (f64::NAN, vec![f64::NAN; m_full]),
+        };
+        let mut viol = 0.0f64;
+        for j in 0..m_full {
+            viol = viol
+                .max(self.prob.full_g_l[j] - g[j])
+                .max(g[j] - self.prob.full_g_u[j]);
+        }
+        for i in 0..n_full {
+            viol = viol
+                .max(self.prob.full_x_l[i] - x[i])
+                .max(x[i] - self.prob.full_x_u[i]);
+        }
+        Solution {
+            status,
+            x,
+            objective,
+            g,
+            lambda,
+            z_l,
+            z_u,
+            iterations: self.iter,
+            solve_time: self.start.elapsed(),
+            eval_time: self.prob.eval_time,
+            constraint_violation: if viol.is_nan() {
+                f64::NAN
+            } else {
+                viol.max(0.0)
+            },
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! [`SymmetricLinearSolver`] on faer's sparse LDL^T with an AMD ordering.
+//!
+//! faer's LDL^T does not pivot (the elimination follows the static AMD order), which is
+//! reliable for quasi-definite matrices; the KKT system is built to be one (a positive
+//! shift on the primal block from inertia correction, a negative one on the dual block),
+//! and iterative refinement recovers the accuracy static pivoting loses.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::linear_solver::{Inertia, LinearSolverError, SymmetricLinearSolver, SymmetricPattern};
+
+/// faer's sparse LDL^T: one symbolic analysis, numeric factorisations into a fixed buffer.
+#[derive(Default)]
+pub struct FaerLdl {
+    state: Option<Analysed>,
+    factored: bool,
+}
+
+struct Analysed {
+    pattern: SymbolicSparseColMat<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    factor_scratch: MemBuffer,
+    solve_scratch: MemBuffer,
+}
+
+impl FaerLdl {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Non-zeros of the factor L (fill), known after `analyse`.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.state.as_ref().map(|s| s.symbolic.len_val())
+    }
+
+    /// Whether faer chose its supernodal (rather than simplicial) factorisation.
+    pub fn is_supernodal(&self) -> Option<bool> {
+        self.state
+            .as_ref()
+            .map(|s| matches!(s.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)))
+    }
+}
+
+impl SymmetricLinearSolver for FaerLdl {
+    fn analyse(&mut self, pattern: &SymmetricPattern) -> Result<(), LinearSolverError> {
+        let n = pattern.order;
+        let csc = SymbolicSparseColMat::<usize>::new_checked(
+            n,
+            n,
+            pattern.col_ptr.clone(),
+            None,
+            pattern.row_idx.clone(),
+        );
+        let symbolic = factorize_symbolic_cholesky(
+            csc.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| LinearSolverError::Analysis(format!("{e:?}")))?;
+        let factor_req =
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+        let solve_req: StackReq = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        let l_values = vec![0.0; symbolic.len_val()];
+        self.state = Some(Analysed {
+            pattern: csc,
+            symbolic,
+            l_values,
+            factor_scratch: MemBuffer::new(factor_req),
+            solve_scratch: MemBuffer::new(solve_req),
+        });
+        self.factored = false;
+        Ok(())
+    }
+
+    fn factor(&mut self, values: &[f64]) -> Result<Inertia, LinearSolverError> {
+        self.factored = false;
+        let st = self.state.as_mut().ok_or(LinearSolverError::NotReady)?;
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(LinearSolverError::Singular);
+        }
+        let a = SparseColMatRef::new(st.pattern.as_ref(), values);
+        let stack = MemStack::new(&mut st.factor_scratch);
+        st.symbolic
+            .factorize_numeric_ldlt(
+                &mut st.l_values,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|_| LinearSolverError::Singular)?;
+        let inertia = pivot_inertia(&st.symbolic, &st.l_values);
+        if inertia.zero > 0 {
+            return Err(LinearSolverError::Singular);
+        }
+        self.factored = true;
+        Ok(inertia)
+    }
+
+    fn solve(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        if !self.factored {
+            return Err(LinearSolverError::NotReady);
+        }
+        let st = self.state.as_mut().ok_or(LinearSolverError::NotReady)?;
+        let n = rhs.len();
+        let ldlt = LdltRef::new(&st.symbolic, &st.l_values);
+        let stack = MemStack::new(&mut st.solve_scratch);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            Par::Seq,
+            stack,
+        );
+        Ok(())
+    }
+}
+
+/// Sign counts of the diagonal D of an LDL^T factor (simplicial or supernodal layout).
+fn pivot_inertia(symbolic: &SymbolicCholesky<usize>, l_values: &[f64]) -> Inertia {
+    let mut inertia = Inertia::default();
+    let mut count = |d: f64| {
+        if !d.is_finite() || d == 0.0 {
+            inertia.zero += 1;
+        } else if d > 0.0 {
+            inertia.positive += 1;
+        } else {
+            inertia.negative += 1;
+        }
+    };
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let col_ptr = s.col_ptr();
+            for k in 0..s.nrows() {
+                count(l_values[col_ptr[k]]);
+            }
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let l = supernodal::SupernodalLdltRef::new(s, l_values);
+            for sn in 0..s.n_supernodes() {
+                let block = l.supernode(sn).val();
+                for j in 0..block.ncols() {
+                    count(block[(j, j)]);
+                }
+            }
+        }
+    }
+    inertia
+}

@@ -1,0 +1,362 @@
+//! The primal-dual Newton system and its solution by the reduced (augmented) system.
+//!
+//! Unknowns `(dx, ds, dlambda, dz_l, dz_u)`; with `A = [J, -P]` the Jacobian of
+//! `c(w) = g(x) - (b or s)` (P picks the inequality rows) and `S_l = diag(w - w_l)`,
+//! `S_u = diag(w_u - w)` the slacks to the bounds, the full system is
+//!
+//! ```text
+//! [ W + dw I   A'     -I_l   I_u ] [dw     ]   [r_w ]
+//! [ A          -dc I   0      0  ] [dlambda] = [r_c ]
+//! [ Z_l I_l'    0     S_l     0  ] [dz_l   ]   [r_zl]
+//! [ -Z_u I_u'   0      0     S_u ] [dz_u   ]   [r_zu]
+//! ```
+//!
+//! (W is the Hessian of the Lagrangian in x, zero in s). Eliminating the bound multipliers
+//! and then the slack steps leaves the matrix factorised here, of order n + m,
+//!
+//! ```text
+//! K = [ H + Sigma_x + dw I   J'  ]      D_eq   = -dc
+//!     [ J                    D   ]      D_ineq = -1/(Sigma_s + dw) - dc
+//! ```
+//!
+//! with `Sigma = S_l^-1 Z_l + S_u^-1 Z_u` (Waechter & Biegler 2006, eq. 13). Iterative
+//! refinement measures the residual of the full system, so the step is accurate for the
+//! unreduced equations even when K is badly conditioned.
+
+use super::linear_solver::{Inertia, LinearSolverError, SymmetricLinearSolver, SymmetricPattern};
+use super::primal_dual::PrimalDual;
+
+/// Dimensions and sparsity of the Newton system; fixed for a solve.
+#[derive(Debug, Clone)]
+pub struct KktStructure {
+    /// Number of variables x.
+    pub n: usize,
+    /// Number of constraint rows.
+    pub m: usize,
+    /// Constraint row of each slack (inequality rows), in slack order.
+    pub slack_rows: Vec<usize>,
+    /// Indices of w = (x, s) with a finite lower / upper bound.
+    pub lower: Vec<usize>,
+    pub upper: Vec<usize>,
+    /// Lower-triangle Hessian entries (row >= col < n) and Jacobian entries (row < m, col < n).
+    pub hessian: Vec<(usize, usize)>,
+    pub jacobian: Vec<(usize, usize)>,
+}
+
+impl KktStructure {
+    pub fn n_slacks(&self) -> usize {
+        self.slack_rows.len()
+    }
+
+    /// A zero vector shaped like an iterate of this system.
+    pub fn zeros(&self) -> PrimalDual {
+        PrimalDual::zeros(
+            self.n,
+            self.n_slacks(),
+            self.m,
+            self.lower.len(),
+            self.upper.len(),
+        )
+    }
+}
+
+/// How a solve of the full system went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveReport {
+    /// `||r||_inf / (||x||_inf + ||b||_inf)` of the full system after refinement.
+    pub residual_ratio: f64,
+    pub refinement_steps: usize,
+}
+
+/// Settings of iterative refinement (Ipopt's defaults).
+#[derive(Debug, Clone, Copy)]
+pub struct RefinementSettings {
+    pub min_steps: usize,
+    pub max_steps: usize,
+    /// Stop refining below this residual ratio.
+    pub target_ratio: f64,
+}
+
+impl Default for RefinementSettings {
+    fn default() -> Self {
+        Self {
+            min_steps: 1,
+            max_steps: 10,
+            target_ratio: 1e-10,
+        }
+    }
+}
+
+/// The Newton system of one iterate: values, factorisation and solves.
+pub struct KktSystem<L: SymmetricLinearSolver> {
+    pub structure: KktStructure,
+    solver: L,
+    pattern: SymmetricPattern,
+    slot_hessian: Vec<usize>,
+    slot_jacobian: Vec<usize>,
+    slot_diag: Vec<usize>,
+    values: Vec<f64>,
+    /// Current point: Hessian and Jacobian values, slacks to bounds, bound multipliers.
+    h: Vec<f64>,
+    j: Vec<f64>,
+    slack_l: Vec<f64>,
+    slack_u: Vec<f64>,
+    z_l: Vec<f64>,
+    z_u: Vec<f64>,
+    sigma: Vec<f64>,
+    delta_w: f64,
+    delta_c: f64,
+    pub refinement: RefinementSettings,
+    /// A shift of the constraint block used in the factorisation only (not in the system
+    /// refined against): keeps static-pivoting LDL^T away from zero pivots on rows whose
+    /// diagonal is otherwise zero; refinement removes its effect on the step.
+    pub static_delta_c: f64,
+    // workspaces
+    reduced: Vec<f64>,
+    residual: PrimalDual,
+    correction: PrimalDual,
+    product: PrimalDual,
+}
+
+impl<L: SymmetricLinearSolver> KktSystem<L> {
+    /// Builds the pattern of K and runs the symbolic analysis once.
+    pub fn new(structure: KktStructure, mut solver: L) -> Result<Self, LinearSolverError> {
+        let (n, m) = (structure.n, structure.m);
+        let mut entries =
+            Vec::with_capacity(structure.hessian.len() + structure.jacobian.len() + n + m);
+        for &(r, c) in &structure.hessian {
+            entries.push(if r >= c { (r, c) } else { (c, r) });
+        }
+        for &(r, c) in &structure.jacobian {
+            entries.push((n + r, c));
+        }
+        for i in 0..n + m {
+            entries.push((i, i));
+        }
+        let (pattern, slots) = SymmetricPattern::from_entries(n + m, &entries);
+        let nh = structure.hessian.len();
+        let nj = structure.jacobian.len();
+        let slot_hessian = slots[..nh].to_vec();
+        let slot_jacobian = slots[nh..nh + nj].to_vec();
+        let slot_diag = slots[nh + nj..].to_vec();
+        solver.analyse(&pattern)?;
+        let nw = n + structure.n_slacks();
+        let zeros = structure.zeros();
+        Ok(Self {
+            values: vec![0.0; pattern.nnz()],
+            h: vec![0.0; nh],
+            j: vec![0.0; nj],
+            slack_l: vec![1.0; structure.lower.len()],
+            slack_u: vec![1.0; structure.upper.len()],
+            z_l: vec![0.0; structure.lower.len()],
+            z_u: vec![0.0; structure.upper.len()],
+            sigma: vec![0.0; nw],
+            delta_w: 0.0,
+            delta_c: 0.0,
+            refinement: RefinementSettings::default(),
+            static_delta_c: 1e-8,
+            reduced: vec![0.0; n + m],
+            residual: zeros.clone(),
+            correction: zeros.clone(),
+            product: zeros,
+            structure,
+            solver,
+            pattern,
+            slot_hessian,
+            slot_jacobian,
+            slot_diag,
+        })
+    }
+
+    pub fn linear_solver(&self) -> &L {
+        &self.solver
+    }
+
+    pub fn pattern(&self) -> &SymmetricPattern {
+        &self.pattern
+    }
+
+    /// Sets the point: Hessian and Jacobian values, slacks to the bounds (`w - w_l` and
+    /// `w_u - w`, positive) and the bound multipliers.
+    pub fn set_point(
+        &mut self,
+        h: &[f64],
+        j: &[f64],
+        slack_l: &[f64],
+        slack_u: &[f64],
+        z_l: &[f64],
+        z_u: &[f64],
+    ) {
+        self.h.copy_from_slice(h);
+        self.j.copy_from_slice(j);
+        self.slack_l.copy_from_slice(slack_l);
+        self.slack_u.copy_from_slice(slack_u);
+        self.z_l.copy_from_slice(z_l);
+        self.z_u.copy_from_slice(z_u);
+        self.sigma.fill(0.0);
+        for (k, &i) in self.structure.lower.iter().enumerate() {
+            self.sigma[i] += z_l[k] / slack_l[k];
+        }
+        for (k, &i) in self.structure.upper.iter().enumerate() {
+            self.sigma[i] += z_u[k] / slack_u[k];
+        }
+    }
+
+    /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual).
+    pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
+        let n = self.structure.n;
+        self.delta_w = delta_w;
+        self.delta_c = delta_c;
+        self.values.fill(0.0);
+        for (k, &slot) in self.slot_hessian.iter().enumerate() {
+            self.values[slot] += self.h[k];
+        }
+        for (k, &slot) in self.slot_jacobian.iter().enumerate() {
+            self.values[slot] += self.j[k];
+        }
+        for i in 0..n {
+            self.values[self.slot_diag[i]] += self.sigma[i] + delta_w;
+        }
+        for r in 0..self.structure.m {
+            self.values[self.slot_diag[n + r]] -= delta_c + self.static_delta_c;
+        }
+        for (k, &r) in self.structure.slack_rows.iter().enumerate() {
+            self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
+        }
+        self.solver.factor(&self.values)
+    }
+
+    /// Solves the full system for `rhs` into `sol`, refining against the full residual.
+    pub fn solve(
+        &mut self,
+        rhs: &PrimalDual,
+        sol: &mut PrimalDual,
+    ) -> Result<SolveReport, LinearSolverError> {
+        let mut residual = std::mem::replace(&mut self.residual, PrimalDual::zeros(0, 0, 0, 0, 0));
+        let mut correction =
+            std::mem::replace(&mut self.correction, PrimalDual::zeros(0, 0, 0, 0, 0));
+        let result = self.solve_refined(rhs, sol, &mut residual, &mut correction);
+        self.residual = residual;
+        self.correction = correction;
+        result
+    }
+
+    fn solve_refined(
+        &mut self,
+        rhs: &PrimalDual,
+        sol: &mut PrimalDual,
+        residual: &mut PrimalDual,
+        correction: &mut PrimalDual,
+    ) -> Result<SolveReport, LinearSolverError> {
+        let rhs_norm = rhs.norm_inf();
+        self.solve_reduced(rhs, sol)?;
+        let mut report = SolveReport::default();
+        let mut previous = f64::INFINITY;
+        loop {
+            self.full_residual(rhs, sol, residual);
+            let sol_norm = sol.norm_inf();
+            let denom = sol_norm.min(1e6 * rhs_norm) + rhs_norm;
+            let ratio = if denom > 0.0 {
+                residual.norm_inf() / denom
+            } else {
+                0.0
+            };
+            report.residual_ratio = ratio;
+            if !ratio.is_finite() {
+                return Err(LinearSolverError::Singular);
+            }
+            let done = report.refinement_steps >= self.refinement.min_steps
+                && (ratio <= self.refinement.target_ratio || ratio > 0.9 * previous);
+            if done || report.refinement_steps >= self.refinement.max_steps {
+                break;
+            }
+            previous = ratio;
+            self.solve_reduced(residual, correction)?;
+            sol.axpy(1.0, correction);
+            report.refinement_steps += 1;
+        }
+        Ok(report)
+    }
+
+    /// `residual = rhs - K_full * sol`.
+    fn full_residual(&mut self, rhs: &PrimalDual, sol: &PrimalDual, residual: &mut PrimalDual) {
+        let mut product = std::mem::replace(&mut self.product, PrimalDual::zeros(0, 0, 0, 0, 0));
+        self.multiply_full(sol, &mut product);
+        residual.set_difference(rhs, &product);
+        self.product = product;
+    }
+
+    /// `out = K_full * v`, the unreduced matrix at the current point and shifts.
+    pub fn multiply_full(&self, v: &PrimalDual, out: &mut PrimalDual) {
+        let st = &self.structure;
+        let n = st.n;
+        let (dw, dc) = (self.delta_w, self.delta_c);
+        for i in 0..n {
+            out.x[i] = dw * v.x[i];
+        }
+        for (k, &(r, c)) in st.hessian.iter().enumerate() {
+            let h = self.h[k];
+            out.x[r] += h * v.x[c];
+            if r != c {
+                out.x[c] += h * v.x[r];
+            }
+        }
+        for r in 0..st.m {
+            out.lambda[r] = -dc * v.lambda[r];
+        }
+        for (k, &(r, c)) in st.jacobian.iter().enumerate() {
+            out.x[c] += self.j[k] * v.lambda[r];
+            out.lambda[r] += self.j[k] * v.x[c];
+        }
+        for (k, &r) in st.slack_rows.iter().enumerate() {
+            out.s[k] = dw * v.s[k] - v.lambda[r];
+            out.lambda[r] -= v.s[k];
+        }
+        for (k, &i) in st.lower.iter().enumerate() {
+            *out.w_mut(i) -= v.z_l[k];
+            out.z_l[k] = self.z_l[k] * v.w(i) + self.slack_l[k] * v.z_l[k];
+        }
+        for (k, &i) in st.upper.iter().enumerate() {
+            *out.w_mut(i) += v.z_u[k];
+            out.z_u[k] = -self.z_u[k] * v.w(i) + self.slack_u[k] * v.z_u[k];
+        }
+    }
+
+    /// One solve through the reduced system (no refinement).
+    fn solve_reduced(
+        &mut self,
+        r: &PrimalDual,
+        d: &mut PrimalDual,
+    ) -> Result<(), LinearSolverError> {
+        let st = &self.structure;
+        let n = st.n;
+        let dw = self.delta_w;
+        // r_hat_w = r_w + S_l^-1 r_zl - S_u^-1 r_zu, kept in d.x / d.s for now.
+        d.x.copy_from_slice(&r.x);
+        d.s.copy_from_slice(&r.s);
+        for (k, &i) in st.lower.iter().enumerate() {
+            *d.w_mut(i) += r.z_l[k] / self.slack_l[k];
+        }
+        for (k, &i) in st.upper.iter().enumerate() {
+            *d.w_mut(i) -= r.z_u[k] / self.slack_u[k];
+        }
+        self.reduced[..n].copy_from_slice(&d.x);
+        self.reduced[n..].copy_from_slice(&r.lambda);
+        for (k, &row) in st.slack_rows.iter().enumerate() {
+            self.reduced[n + row] += d.s[k] / (self.sigma[n + k] + dw);
+        }
+        self.solver.solve(&mut self.reduced)?;
+        d.x.copy_from_slice(&self.reduced[..n]);
+        d.lambda.copy_from_slice(&self.reduced[n..]);
+        for (k, &row) in st.slack_rows.iter().enumerate() {
+            d.s[k] = (d.s[k] + d.lambda[row]) / (self.sigma[n + k] + dw);
+        }
+        for (k, &i) in st.lower.iter().enumerate() {
+            d.z_l[k] = (r.z_l[k] - self.z_l[k] * d.w(i)) / self.slack_l[k];
+        }
+        for (k, &i) in st.upper.iter().enumerate() {
+            d.z_u[k] = (r.z_u[k] + self.z_u[k] * d.w(i)) / self.slack_u[k];
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,212 @@
+//! Feasibility restoration, and the infeasibility verdict.
+//!
+//! When the filter line search cannot find an acceptable step, the iteration reduces the
+//! constraint violation alone: a regularised Gauss-Newton step on
+//! `psi(w) = 1/2 ||c(w)||^2 - mu_R sum ln(slacks)`, obtained from the same KKT structure
+//! (`W := 0`, `delta_w := zeta`, the constraint block `-I`), with an Armijo backtracking
+//! on psi. It returns to the barrier iteration once the violation has dropped by
+//! `KAPPA_RESTO` and the filter accepts the point (Waechter & Biegler 2006, section 3.3).
+//! A restoration that converges to a stationary point of psi with a violation left is
+//! reported as `LocallyInfeasible`.
+
+use super::algorithm::Ipm;
+use super::log;
+use crate::solution::{IterationCallback, IterationInfo, Status};
+
+const KAPPA_RESTO: f64 = 0.9;
+const ARMIJO: f64 = 1e-4;
+const MAX_BACKTRACKS: usize = 40;
+/// Consecutive restoration iterations without relative progress before giving up.
+const STALL_ITERATIONS: usize = 30;
+
+impl Ipm<'_> {
+    /// psi at slacks `sl`, `su` and residual `c`.
+    fn psi(c: &[f64], sl: &[f64], su: &[f64], mu_r: f64) -> f64 {
+        0.5 * c.iter().map(|v| v * v).sum::<f64>()
+            - mu_r * sl.iter().chain(su).map(|v| v.ln()).sum::<f64>()
+    }
+
+    /// `grad psi = A'c - mu_R S_l^-1 e + mu_R S_u^-1 e` into `residual_w`; returns its max-norm.
+    fn psi_gradient(&mut self, mu_r: f64) -> f64 {
+        let n = self.n;
+        self.residual_w.fill(0.0);
+        for (k, &(r, col)) in self.prob.jac_structure.iter().enumerate() {
+            self.residual_w[col] += self.cur.jac[k] * self.c[r];
+        }
+        for (k, &r) in self.slack_rows.iter().enumerate() {
+            self.residual_w[n + k] = -self.c[r];
+        }
+        for (k, &i) in self.lower.iter().enumerate() {
+            self.residual_w[i] -= mu_r / self.sl[k];
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            self.residual_w[i] += mu_r / self.su[k];
+        }
+        self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// Runs restoration from the current point. `Ok` when the barrier iteration can go on;
+    /// otherwise the final status.
+    pub fn restoration(
+        &mut self,
+        callback: &mut Option<&mut IterationCallback<'_>>,
+    ) -> Result<(), Status> {
+        let theta_start = Self::theta(&self.c);
+        let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut mu_r = self.mu.max(1e-3 * c_inf.min(1.0));
+        let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
+        let mut stall = 0;
+        loop {
+            if self.iter >= self.opt.max_iter {
+                return Err(Status::MaxIterations);
+            }
+            if self.time_exceeded() {
+                return Err(Status::TimeLimit);
+            }
+            // -- Gauss-Newton step with the primal barrier Hessian mu_R / s^2
+            for k in 0..self.sl.len() {
+                self.trial.z_l[k] = mu_r / self.sl[k];
+            }
+            for k in 0..self.su.len() {
+                self.trial.z_u[k] = mu_r / self.su[k];
+            }
+            self.kkt.set_point(
+                &self.zero_hess,
+                &self.cur.jac,
+                &self.sl,
+                &self.su,
+                &self.trial.z_l,
+                &self.trial.z_u,
+            );
+            let zeta = mu_r.sqrt().max(1e-8);
+            if self.kkt.factor(zeta, 1.0).is_err() {
+                return Err(Status::NumericalError);
+            }
+            self.rhs.fill(0.0);
+            for r in 0..self.m {
+                self.rhs.lambda[r] = -self.c[r];
+            }
+            self.rhs.z_l.fill(mu_r);
+            self.rhs.z_u.fill(mu_r);
+            if self.kkt.solve(&self.rhs, &mut self.step).is_err() || !self.step.is_finite() {
+                return Err(Status::NumericalError);
+            }
+            self.step.lambda.fill(0.0);
+            self.step.z_l.fill(0.0);
+            self.step.z_u.fill(0.0);
+            let grad_norm = self.psi_gradient(mu_r);
+            let slope: f64 = self
+                .residual_w
+                .iter()
+                .zip(self.step.x.iter().chain(&self.step.s))
+                .map(|(g, d)| g * d)
+                .sum();
+            let psi_k = Self::psi(&self.c, &self.sl, &self.su, mu_r);
+            let tau = self.opt.tau_min.max(1.0 - mu_r);
+            let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
+            let mut alpha = alpha_max;
+            let mut accepted = None;
+            let mut eval_failures = 0;
+            for trial in 1..=MAX_BACKTRACKS {
+                self.set_trial(false, alpha, 0.0);
+                match self.evaluate_trial(self.mu) {
+                    Ok(Some(_)) => {
+                        let psi_t = Self::psi(&self.c_trial, &self.sl_t, &self.su_t, mu_r);
+                        if psi_t <= psi_k + ARMIJO * alpha * slope.min(0.0) && self.finish_trial() {
+                            accepted = Some(trial);
+                            break;
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(_) => eval_failures += 1,
+                }
+                alpha *= 0.5;
+            }
+            let theta_old = Self::theta(&self.c);
+            let Some(trials) = accepted else {
+                if eval_failures > 0 && eval_failures * 2 >= MAX_BACKTRACKS {
+                    return Err(Status::EvaluationError);
+                }
+                return Err(if theta_old <= feasible_enough {
+                    Status::NumericalError
+                } else {
+                    Status::LocallyInfeasible
+                });
+            };
+            // -- take the step (multipliers untouched)
+            std::mem::swap(&mut self.it.x, &mut self.trial.x);
+            std::mem::swap(&mut self.it.s, &mut self.trial.s);
+            std::mem::swap(&mut self.cur, &mut self.tr);
+            std::mem::swap(&mut self.c, &mut self.c_trial);
+            std::mem::swap(&mut self.sl, &mut self.sl_t);
+            std::mem::swap(&mut self.su, &mut self.su_t);
+            self.iter += 1;
+            let theta = Self::theta(&self.c);
+            let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let info = IterationInfo {
+                iteration: self.iter,
+                objective: self.cur.f / self.prob.obj_scale,
+                inf_pr: c_inf,
+                inf_du: grad_norm,
+                mu: mu_r,
+                step_norm: self.step.primal_norm_inf(),
+                regularization: zeta,
+                alpha_primal: alpha,
+                alpha_dual: 0.0,
+                line_search_trials: trials,
+            };
+            if self.opt.print_level >= 3 {
+                if self.printed_rows % 10 == 0 {
+                    eprintln!("{}", log::HEADER);
+                }
+                eprintln!("{}", log::row(&info, true, 'r'));
+                self.printed_rows += 1;
+            }
+            if let Some(cb) = callback.as_deref_mut() {
+                if !cb(&info) {
+                    return Err(Status::UserStop);
+                }
+            }
+            // -- back to the barrier iteration?
+            let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+            let filter_ok = theta <= KAPPA_RESTO * theta_start && self.filter.accepts(theta, phi);
+            if filter_ok || c_inf <= feasible_enough {
+                if !filter_ok {
+                    self.filter.reset(self.theta_max);
+                }
+                self.leave_restoration();
+                return Ok(());
+            }
+            // -- barrier subproblem of psi solved: decrease mu_R; stationary with a
+            //    violation left: infeasible
+            let g = self.psi_gradient(mu_r);
+            let scale = c_inf.max(1.0);
+            if g <= 10.0 * mu_r * scale {
+                if mu_r <= 1e-10 * scale {
+                    return Err(Status::LocallyInfeasible);
+                }
+                mu_r = (0.2 * mu_r).max(1e-11);
+            }
+            stall = if theta > (1.0 - 1e-6) * theta_old {
+                stall + 1
+            } else {
+                0
+            };
+            if stall >= STALL_ITERATIONS {
+                return Err(Status::LocallyInfeasible);
+            }
+        }
+    }
+
+    /// Bound multipliers centred on the new point, constraint multipliers re-estimated.
+    fn leave_restoration(&mut self) {
+        for k in 0..self.sl.len() {
+            self.it.z_l[k] = (self.mu / self.sl[k]).min(1e3);
+        }
+        for k in 0..self.su.len() {
+            self.it.z_u[k] = (self.mu / self.su[k]).min(1e3);
+        }
+        self.least_squares_multipliers();
+        self.last_info = IterationInfo::default();
+    }
+}

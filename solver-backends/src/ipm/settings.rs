@@ -1,0 +1,279 @@
+//! Options of `ipm`, with Ipopt's names and defaults where Ipopt has the option.
+
+use crate::solution::SolveError;
+
+/// How the barrier parameter mu is driven to zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MuStrategy {
+    /// Fiacco-McCormick: solve each barrier problem to `kappa_epsilon * mu`, then
+    /// `mu <- max(tol/10, min(kappa_mu mu, mu^theta_mu))` (Waechter & Biegler 2006, eq. 7).
+    Monotone,
+    /// Mehrotra's probing oracle each iteration, globalised by a KKT-error test that falls
+    /// back to monotone mode (Nocedal, Waechter & Waltz 2009).
+    Adaptive,
+}
+
+/// Every option of the solver. `Default` gives the documented defaults.
+#[derive(Debug, Clone)]
+pub struct IpmSettings {
+    /// Scaled overall optimality error for `Optimal` (default 1e-8).
+    pub tol: f64,
+    /// Unscaled limits that must also hold for `Optimal` (defaults 1, 1e-4, 1e-4).
+    pub dual_inf_tol: f64,
+    pub constr_viol_tol: f64,
+    pub compl_inf_tol: f64,
+    /// "Acceptable" level: optimality error below `acceptable_tol` (1e-6) and unscaled
+    /// constraint violation below `acceptable_constr_viol_tol` (1e-2) for
+    /// `acceptable_iter` (15) consecutive iterations ends the solve as `Acceptable`.
+    pub acceptable_tol: f64,
+    pub acceptable_constr_viol_tol: f64,
+    pub acceptable_iter: usize,
+    /// Iteration limit (3000), restoration iterations included.
+    pub max_iter: usize,
+    /// Wall-time limit in seconds (infinite).
+    pub max_wall_time: f64,
+    pub mu_strategy: MuStrategy,
+    /// Initial barrier parameter (0.1) and its floor (1e-11).
+    pub mu_init: f64,
+    pub mu_min: f64,
+    /// Monotone update constants kappa_epsilon (10), kappa_mu (0.2), theta_mu (1.5).
+    pub barrier_tol_factor: f64,
+    pub mu_linear_decrease_factor: f64,
+    pub mu_superlinear_decrease_power: f64,
+    /// Lower bound tau_min (0.99) of the fraction-to-the-boundary parameter.
+    pub tau_min: f64,
+    /// Initial point: distance pushed into the bounds, absolute (1e-2) and as a fraction
+    /// of the bound interval (1e-2).
+    pub bound_push: f64,
+    pub bound_frac: f64,
+    /// Initial bound multipliers (1).
+    pub bound_mult_init_val: f64,
+    /// Least-squares constraint multipliers larger than this (1000) are replaced by 0.
+    pub constr_mult_init_max: f64,
+    /// Start from `Nlp::initial_multipliers` when the problem provides them (true).
+    pub warm_start: bool,
+    /// Gradient-based scaling: rows and the objective are scaled so that their gradient
+    /// at the start is at most `nlp_scaling_max_gradient` (100). `false` turns it off.
+    pub nlp_scaling: bool,
+    pub nlp_scaling_max_gradient: f64,
+    /// Maximum number of second-order corrections per iteration (4).
+    pub max_soc: usize,
+    /// Bound-multiplier safeguard kappa_sigma (1e10), Waechter & Biegler eq. 16.
+    pub kappa_sigma: f64,
+    /// Iterative refinement: at most `max_refinement_steps` (10) refinements, stopping at
+    /// a residual ratio of `residual_ratio_max` (1e-10); a ratio above
+    /// `residual_ratio_singular` (1e-5) counts as a singular matrix.
+    pub max_refinement_steps: usize,
+    pub residual_ratio_max: f64,
+    pub residual_ratio_singular: f64,
+    /// Adaptive mode: a free-mode iterate must reduce the KKT error below this factor
+    /// (0.9999) of one of the last `adaptive_mu_kkterror_red_iters` (4) reference values.
+    pub adaptive_mu_kkterror_red_fact: f64,
+    pub adaptive_mu_kkterror_red_iters: usize,
+    /// 0: silent; 1: final summary; 3: iteration table; 5 (default): table and problem
+    /// statistics.
+    pub print_level: u8,
+}
+
+impl Default for IpmSettings {
+    fn default() -> Self {
+        Self {
+            tol: 1e-8,
+            dual_inf_tol: 1.0,
+            constr_viol_tol: 1e-4,
+            compl_inf_tol: 1e-4,
+            acceptable_tol: 1e-6,
+            acceptable_constr_viol_tol: 1e-2,
+            acceptable_iter: 15,
+            max_iter: 3000,
+            max_wall_time: f64::INFINITY,
+            mu_strategy: MuStrategy::Monotone,
+            mu_init: 0.1,
+            mu_min: 1e-11,
+            barrier_tol_factor: 10.0,
+            mu_linear_decrease_factor: 0.2,
+            mu_superlinear_decrease_power: 1.5,
+            tau_min: 0.99,
+            bound_push: 1e-2,
+            bound_frac: 1e-2,
+            bound_mult_init_val: 1.0,
+            constr_mult_init_max: 1e3,
+            warm_start: true,
+            nlp_scaling: true,
+            nlp_scaling_max_gradient: 100.0,
+            max_soc: 4,
+            kappa_sigma: 1e10,
+            max_refinement_steps: 10,
+            residual_ratio_max: 1e-10,
+            residual_ratio_singular: 1e-5,
+            adaptive_mu_kkterror_red_fact: 0.9999,
+            adaptive_mu_kkterror_red_iters: 4,
+            print_level: 5,
+        }
+    }
+}
+
+/// The option names `set_option` accepts.
+pub const OPTION_NAMES: &[&str] = &[
+    "tol",
+    "dual_inf_tol",
+    "constr_viol_tol",
+    "compl_inf_tol",
+    "acceptable_tol",
+    "acceptable_constr_viol_tol",
+    "acceptable_iter",
+    "max_iter",
+    "max_wall_time",
+    "mu_strategy",
+    "mu_init",
+    "mu_min",
+    "barrier_tol_factor",
+    "mu_linear_decrease_factor",
+    "mu_superlinear_decrease_power",
+    "tau_min",
+    "bound_push",
+    "bound_frac",
+    "bound_mult_init_val",
+    "constr_mult_init_max",
+    "warm_start",
+    "nlp_scaling",
+    "nlp_scaling_max_gradient",
+    "max_soc",
+    "kappa_sigma",
+    "max_refinement_steps",
+    "residual_ratio_max",
+    "residual_ratio_singular",
+    "adaptive_mu_kkterror_red_fact",
+    "adaptive_mu_kkterror_red_iters",
+    "print_level",
+];
+
+fn bad(key: &str, value: &str, expected: &str) -> SolveError {
+    SolveError::InvalidOption(format!("option `{key}`: `{value}` is not {expected}"))
+}
+
+/// A finite real number strictly greater than 0 (or `inf` when `allow_inf`).
+fn positive(key: &str, value: &str, allow_inf: bool) -> Result<f64, SolveError> {
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| bad(key, value, "a number"))?;
+    if v.is_nan() || v <= 0.0 || (v.is_infinite() && !allow_inf) {
+        return Err(bad(key, value, "a positive number"));
+    }
+    Ok(v)
+}
+
+/// A number in the open interval (lo, hi).
+fn in_open(key: &str, value: &str, lo: f64, hi: f64) -> Result<f64, SolveError> {
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| bad(key, value, "a number"))?;
+    if !(v > lo && v < hi) {
+        return Err(bad(key, value, &format!("in ({lo}, {hi})")));
+    }
+    Ok(v)
+}
+
+fn count(key: &str, value: &str) -> Result<usize, SolveError> {
+    value
+        .trim()
+        .parse()
+        .map_err(|_| bad(key, value, "a non-negative integer"))
+}
+
+fn flag(key: &str, value: &str) -> Result<bool, SolveError> {
+    match value.trim() {
+        "yes" | "true" | "1" | "on" => Ok(true),
+        "no" | "false" | "0" | "off" => Ok(false),
+        _ => Err(bad(key, value, "yes/no")),
+    }
+}
+
+impl IpmSettings {
+    /// Sets one option from text. Unknown names and bad values are errors.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), SolveError> {
+        match key {
+            "tol" => self.tol = positive(key, value, false)?,
+            "dual_inf_tol" => self.dual_inf_tol = positive(key, value, true)?,
+            "constr_viol_tol" => self.constr_viol_tol = positive(key, value, true)?,
+            "compl_inf_tol" => self.compl_inf_tol = positive(key, value, true)?,
+            "acceptable_tol" => self.acceptable_tol = positive(key, value, true)?,
+            "acceptable_constr_viol_tol" => {
+                self.acceptable_constr_viol_tol = positive(key, value, true)?
+            }
+            "acceptable_iter" => self.acceptable_iter = count(key, value)?,
+            "max_iter" => self.max_iter = count(key, value)?,
+            "max_wall_time" => self.max_wall_time = positive(key, value, true)?,
+            "mu_strategy" => {
+                self.mu_strategy = match value.trim() {
+                    "monotone" => MuStrategy::Monotone,
+                    "adaptive" => MuStrategy::Adaptive,
+                    _ => return Err(bad(key, value, "`monotone` or `adaptive`")),
+                }
+            }
+            "mu_init" => self.mu_init = positive(key, value, false)?,
+            "mu_min" => self.mu_min = positive(key, value, false)?,
+            "barrier_tol_factor" => self.barrier_tol_factor = positive(key, value, false)?,
+            "mu_linear_decrease_factor" => {
+                self.mu_linear_decrease_factor = in_open(key, value, 0.0, 1.0)?
+            }
+            "mu_superlinear_decrease_power" => {
+                self.mu_superlinear_decrease_power = in_open(key, value, 1.0, 2.0)?
+            }
+            "tau_min" => self.tau_min = in_open(key, value, 0.0, 1.0)?,
+            "bound_push" => self.bound_push = positive(key, value, false)?,
+            "bound_frac" => self.bound_frac = in_open(key, value, 0.0, 0.5 + f64::EPSILON)?,
+            "bound_mult_init_val" => self.bound_mult_init_val = positive(key, value, false)?,
+            "constr_mult_init_max" => {
+                let v: f64 = value
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(key, value, "a number"))?;
+                if !(v >= 0.0) {
+                    return Err(bad(key, value, "a non-negative number"));
+                }
+                self.constr_mult_init_max = v;
+            }
+            "warm_start" => self.warm_start = flag(key, value)?,
+            "nlp_scaling" => {
+                self.nlp_scaling = match value.trim() {
+                    "gradient-based" => true,
+                    "none" => false,
+                    other => flag(key, other)?,
+                }
+            }
+            "nlp_scaling_max_gradient" => {
+                self.nlp_scaling_max_gradient = positive(key, value, false)?
+            }
+            "max_soc" => self.max_soc = count(key, value)?,
+            "kappa_sigma" => self.kappa_sigma = positive(key, value, false)?,
+            "max_refinement_steps" => self.max_refinement_steps = count(key, value)?,
+            "residual_ratio_max" => self.residual_ratio_max = positive(key, value, false)?,
+            "residual_ratio_singular" => {
+                self.residual_ratio_singular = positive(key, value, false)?
+            }
+            "adaptive_mu_kkterror_red_fact" => {
+                self.adaptive_mu_kkterror_red_fact = in_open(key, value, 0.0, 1.0)?
+            }
+            "adaptive_mu_kkterror_red_iters" => {
+                self.adaptive_mu_kkterror_red_iters = count(key, value)?.max(1)
+            }
+            "print_level" => {
+                let v = count(key, value)?;
+                if v > 12 {
+                    return Err(bad(key, value, "an integer in 0..=12"));
+                }
+                self.print_level = v as u8;
+            }
+            _ => {
+                return Err(SolveError::InvalidOption(format!(
+                    "unknown option `{key}` for ipm (known: {})",
+                    OPTION_NAMES.join(", ")
+                )));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,475 @@
+//! `ipm` on a few small problems with known solutions (the full conformance suite lives in
+//! `brace_solvers::testset`). Run with `--release`.
+
+use brace_solvers::ipm::IpmSolver;
+use brace_solvers::{EvalError, IterationInfo, Nlp, Solution, Solver, Status};
+
+/// A small dense NLP given by plain functions: every Jacobian entry and every
+/// lower-triangle Hessian entry is structurally present.
+struct Dense {
+    n: usize,
+    m: usize,
+    x_l: Vec<f64>,
+    x_u: Vec<f64>,
+    g_l: Vec<f64>,
+    g_u: Vec<f64>,
+    x0: Vec<f64>,
+    f: fn(&[f64]) -> f64,
+    grad: fn(&[f64], &mut [f64]),
+    g: fn(&[f64], &mut [f64]),
+    /// Row-major m x n.
+    jac: fn(&[f64], &mut [f64]),
+    /// Dense n x n (row-major) Hessian of `sigma f + lambda' g`.
+    hess: fn(&[f64], f64, &[f64], &mut [f64]),
+}
+
+const INF: f64 = f64::INFINITY;
+
+fn finite(v: f64, what: &str) -> Result<f64, EvalError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(EvalError::new(format!("{what} is {v}")))
+    }
+}
+
+impl Nlp for Dense {
+    fn num_variables(&self) -> usize {
+        self.n
+    }
+    fn num_constraints(&self) -> usize {
+        self.m
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.copy_from_slice(&self.x_l);
+        u.copy_from_slice(&self.x_u);
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.copy_from_slice(&self.g_l);
+        u.copy_from_slice(&self.g_u);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x0);
+    }
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        finite((self.f)(x), "f")
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        (self.grad)(x, g);
+        Ok(())
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        (self.g)(x, g);
+        Ok(())
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        (0..self.m)
+            .flat_map(|r| (0..self.n).map(move |c| (r, c)))
+            .collect()
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
+        (self.jac)(x, v);
+        Ok(())
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        (0..self.n)
+            .flat_map(|r| (0..=r).map(move |c| (r, c)))
+            .collect()
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let n = self.n;
+        let mut full = vec![0.0; n * n];
+        (self.hess)(x, sigma, lambda, &mut full);
+        let mut k = 0;
+        for r in 0..n {
+            for c in 0..=r {
+                v[k] = full[r * n + c];
+                k += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn solve_with(p: &mut Dense, options: &[(&str, &str)]) -> Solution {
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "3").unwrap();
+    for (k, v) in options {
+        solver.set_option(k, v).unwrap();
+    }
+    solver.solve(p, None).unwrap()
+}
+
+fn both_strategies(make: fn() -> Dense, check: impl Fn(&Solution, &str)) {
+    for strategy in ["monotone", "adaptive"] {
+        let sol = solve_with(&mut make(), &[("mu_strategy", strategy)]);
+        eprintln!(
+            "{strategy}: {} in {} iterations",
+            sol.status, sol.iterations
+        );
+        check(&sol, strategy);
+    }
+}
+
+/// Hock & Schittkowski problem 71.
+fn hs071() -> Dense {
+    Dense {
+        n: 4,
+        m: 2,
+        x_l: vec![1.0; 4],
+        x_u: vec![5.0; 4],
+        g_l: vec![25.0, 40.0],
+        g_u: vec![INF, 40.0],
+        x0: vec![1.0, 5.0, 5.0, 1.0],
+        f: |x| x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2],
+        grad: |x, g| {
+            g[0] = x[3] * (2.0 * x[0] + x[1] + x[2]);
+            g[1] = x[0] * x[3];
+            g[2] = x[0] * x[3] + 1.0;
+            g[3] = x[0] * (x[0] + x[1] + x[2]);
+        },
+        g: |x, g| {
+            g[0] = x[0] * x[1] * x[2] * x[3];
+            g[1] = x.iter().map(|v| v * v).sum();
+        },
+        jac: |x, j| {
+            j[0] = x[1] * x[2] * x[3];
+            j[1] = x[0] * x[2] * x[3];
+            j[2] = x[0] * x[1] * x[3];
+            j[3] = x[0] * x[1] * x[2];
+            for i in 0..4 {
+                j[4 + i] = 2.0 * x[i];
+            }
+        },
+        hess: |x, s, l, h| {
+            let mut set = |r: usize, c: usize, v: f64| {
+                h[r * 4 + c] += v;
+                if r != c {
+                    h[c * 4 + r] += v;
+                }
+            };
+            set(0, 0, s * 2.0 * x[3]);
+            set(1, 0, s * x[3]);
+            set(2, 0, s * x[3]);
+            set(3, 0, s * (2.0 * x[0] + x[1] + x[2]));
+            set(3, 1, s * x[0]);
+            set(3, 2, s * x[0]);
+            set(1, 0, l[0] * x[2] * x[3]);
+            set(2, 0, l[0] * x[1] * x[3]);
+            set(3, 0, l[0] * x[1] * x[2]);
+            set(2, 1, l[0] * x[0] * x[3]);
+            set(3, 1, l[0] * x[0] * x[2]);
+            set(3, 2, l[0] * x[0] * x[1]);
+            for i in 0..4 {
+                set(i, i, l[1] * 2.0);
+            }
+        },
+    }
+}
+
+#[test]
+fn hs071_reaches_the_known_optimum() {
+    both_strategies(hs071, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        assert!(
+            (sol.objective - 17.0140173).abs() < 1e-6,
+            "objective {}",
+            sol.objective
+        );
+        let expected = [1.0, 4.74299963, 3.82114998, 1.37940829];
+        for (x, e) in sol.x.iter().zip(expected) {
+            assert!((x - e).abs() < 1e-6, "x = {:?}", sol.x);
+        }
+        // Ipopt's multipliers for HS071 (Lagrangian f + lambda' g).
+        assert!(
+            (sol.lambda[0] + 0.55229366).abs() < 1e-5,
+            "lambda = {:?}",
+            sol.lambda
+        );
+        assert!(
+            (sol.lambda[1] - 0.16146857).abs() < 1e-5,
+            "lambda = {:?}",
+            sol.lambda
+        );
+        assert!(
+            (sol.z_l[0] - 1.08787121).abs() < 1e-5,
+            "z_l = {:?}",
+            sol.z_l
+        );
+        assert!(sol.constraint_violation < 1e-8);
+        assert!(sol.iterations < 30);
+    });
+}
+
+/// Rosenbrock from (-1.2, 1), unconstrained.
+fn rosenbrock() -> Dense {
+    Dense {
+        n: 2,
+        m: 0,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![],
+        g_u: vec![],
+        x0: vec![-1.2, 1.0],
+        f: |x| 100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2),
+        grad: |x, g| {
+            g[0] = -400.0 * x[0] * (x[1] - x[0] * x[0]) - 2.0 * (1.0 - x[0]);
+            g[1] = 200.0 * (x[1] - x[0] * x[0]);
+        },
+        g: |_, _| {},
+        jac: |_, _| {},
+        hess: |x, s, _, h| {
+            h[0] = s * (1200.0 * x[0] * x[0] - 400.0 * x[1] + 2.0);
+            h[1] = s * (-400.0 * x[0]);
+            h[2] = h[1];
+            h[3] = s * 200.0;
+        },
+    }
+}
+
+#[test]
+fn rosenbrock_converges_despite_indefinite_hessian() {
+    both_strategies(rosenbrock, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        assert!(
+            (sol.x[0] - 1.0).abs() < 1e-6 && (sol.x[1] - 1.0).abs() < 1e-6,
+            "x = {:?}",
+            sol.x
+        );
+        assert!(sol.objective < 1e-12);
+    });
+}
+
+/// Equalities only: min x0^2 + 2 x1^2 + 3 x2^2 s.t. x0 + x1 + x2 = 1, x0 - x1 = 0.5 x2^2.
+/// Stationarity in closed form is checked through the multipliers.
+fn equality_only() -> Dense {
+    Dense {
+        n: 3,
+        m: 2,
+        x_l: vec![-INF; 3],
+        x_u: vec![INF; 3],
+        g_l: vec![1.0, 0.0],
+        g_u: vec![1.0, 0.0],
+        x0: vec![0.0, 0.0, 0.0],
+        f: |x| x[0] * x[0] + 2.0 * x[1] * x[1] + 3.0 * x[2] * x[2],
+        grad: |x, g| {
+            g[0] = 2.0 * x[0];
+            g[1] = 4.0 * x[1];
+            g[2] = 6.0 * x[2];
+        },
+        g: |x, g| {
+            g[0] = x[0] + x[1] + x[2];
+            g[1] = x[0] - x[1] - 0.5 * x[2] * x[2];
+        },
+        jac: |x, j| {
+            j.copy_from_slice(&[1.0, 1.0, 1.0, 1.0, -1.0, -x[2]]);
+        },
+        hess: |_, s, l, h| {
+            h[0] = 2.0 * s;
+            h[4] = 4.0 * s;
+            h[8] = 6.0 * s - l[1];
+        },
+    }
+}
+
+#[test]
+fn equality_only_problem_satisfies_kkt() {
+    both_strategies(equality_only, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        let x = &sol.x;
+        let l = &sol.lambda;
+        // grad f + J' lambda = 0 and g = b, checked independently of the solver.
+        let r = [
+            2.0 * x[0] + l[0] + l[1],
+            4.0 * x[1] + l[0] - l[1],
+            6.0 * x[2] + l[0] - x[2] * l[1],
+        ];
+        assert!(
+            r.iter().all(|v| v.abs() < 1e-7),
+            "stationarity residual {r:?}"
+        );
+        assert!((x[0] + x[1] + x[2] - 1.0).abs() < 1e-8);
+        assert!((x[0] - x[1] - 0.5 * x[2] * x[2]).abs() < 1e-8);
+        assert!(sol.iterations < 15, "{} iterations", sol.iterations);
+    });
+}
+
+/// Bounds only: min sum (x_i - c_i)^2 with c = (-1, 0.5, 3) on [0, 2]^3: x* = (0, 0.5, 2),
+/// z_l = (2, 0, 0), z_u = (0, 0, 2).
+fn bound_only() -> Dense {
+    Dense {
+        n: 3,
+        m: 0,
+        x_l: vec![0.0; 3],
+        x_u: vec![2.0; 3],
+        g_l: vec![],
+        g_u: vec![],
+        x0: vec![1.0, 1.0, 1.0],
+        f: |x| (x[0] + 1.0).powi(2) + (x[1] - 0.5).powi(2) + (x[2] - 3.0).powi(2),
+        grad: |x, g| {
+            g[0] = 2.0 * (x[0] + 1.0);
+            g[1] = 2.0 * (x[1] - 0.5);
+            g[2] = 2.0 * (x[2] - 3.0);
+        },
+        g: |_, _| {},
+        jac: |_, _| {},
+        hess: |_, s, _, h| {
+            h[0] = 2.0 * s;
+            h[4] = 2.0 * s;
+            h[8] = 2.0 * s;
+        },
+    }
+}
+
+#[test]
+fn bound_only_problem_finds_active_bounds_and_multipliers() {
+    both_strategies(bound_only, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        let expected = [0.0, 0.5, 2.0];
+        for (x, e) in sol.x.iter().zip(expected) {
+            assert!((x - e).abs() < 1e-7, "x = {:?}", sol.x);
+        }
+        assert!(
+            (sol.z_l[0] - 2.0).abs() < 1e-6 && sol.z_l[1].abs() < 1e-6,
+            "z_l = {:?}",
+            sol.z_l
+        );
+        assert!(
+            (sol.z_u[2] - 2.0).abs() < 1e-6 && sol.z_u[1].abs() < 1e-6,
+            "z_u = {:?}",
+            sol.z_u
+        );
+    });
+}
+
+/// x0^2 + x1^2 <= 1 and x0 + x1 >= 3 cannot both hold.
+fn infeasible() -> Dense {
+    Dense {
+        n: 2,
+        m: 2,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![-INF, 3.0],
+        g_u: vec![1.0, INF],
+        x0: vec![0.5, 0.0],
+        f: |x| x[0] + 2.0 * x[1],
+        grad: |_, g| {
+            g[0] = 1.0;
+            g[1] = 2.0;
+        },
+        g: |x, g| {
+            g[0] = x[0] * x[0] + x[1] * x[1];
+            g[1] = x[0] + x[1];
+        },
+        jac: |x, j| j.copy_from_slice(&[2.0 * x[0], 2.0 * x[1], 1.0, 1.0]),
+        hess: |_, _, l, h| {
+            h[0] = 2.0 * l[0];
+            h[3] = 2.0 * l[0];
+        },
+    }
+}
+
+#[test]
+fn infeasible_problem_is_reported_locally_infeasible() {
+    both_strategies(infeasible, |sol, _| {
+        assert_eq!(sol.status, Status::LocallyInfeasible);
+        // The least violation is at x0 = x1 (the symmetric point between the two sets).
+        assert!((sol.x[0] - sol.x[1]).abs() < 1e-3, "x = {:?}", sol.x);
+        assert!(sol.constraint_violation > 0.1);
+    });
+}
+
+/// min -ln(x0) - ln(1 - x0 - x1) + x1^2 - x1, given on all of R^2, NaN outside the domain:
+/// full Newton steps leave the domain and must be cut. Optimum x0 = (1 - x1)/2 with
+/// 2 x1 - 1 = 1/(1 - x0 - x1) = 2/(1 - x1): x1 = 1 - sqrt(... ) solved below.
+fn nan_region() -> Dense {
+    Dense {
+        n: 2,
+        m: 0,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![],
+        g_u: vec![],
+        x0: vec![0.05, -3.0],
+        f: |x| -x[0].ln() - (1.0 - x[0] - x[1]).ln() + x[1] * x[1] - x[1],
+        grad: |x, g| {
+            let r = 1.0 / (1.0 - x[0] - x[1]);
+            g[0] = -1.0 / x[0] + r;
+            g[1] = r + 2.0 * x[1] - 1.0;
+        },
+        g: |_, _| {},
+        jac: |_, _| {},
+        hess: |x, s, _, h| {
+            let r2 = 1.0 / (1.0 - x[0] - x[1]).powi(2);
+            h[0] = s * (1.0 / (x[0] * x[0]) + r2);
+            h[1] = s * r2;
+            h[2] = h[1];
+            h[3] = s * (r2 + 2.0);
+        },
+    }
+}
+
+#[test]
+fn nan_regions_are_left_by_cutting_the_step() {
+    // Stationarity: 1/x0 = 1/(1-x0-x1) => x0 = (1 - x1)/2, and 1/x0 = 1 - 2 x1
+    // => (1 - 2 x1)(1 - x1) = 2 => 2 x1^2 - 3 x1 - 1 = 0 => x1 = (3 - sqrt(17))/4.
+    let x1 = (3.0 - 17f64.sqrt()) / 4.0;
+    let x0 = (1.0 - x1) / 2.0;
+    both_strategies(nan_region, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        assert!(
+            (sol.x[0] - x0).abs() < 1e-7 && (sol.x[1] - x1).abs() < 1e-7,
+            "x = {:?}",
+            sol.x
+        );
+    });
+}
+
+#[test]
+fn callback_sees_every_iteration_and_can_stop() {
+    let mut seen = Vec::new();
+    let mut cb = |info: &IterationInfo| {
+        seen.push(info.iteration);
+        info.iteration < 3
+    };
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    let sol = solver.solve(&mut hs071(), Some(&mut cb)).unwrap();
+    assert_eq!(sol.status, Status::UserStop);
+    assert_eq!(seen, vec![0, 1, 2, 3]);
+}
+
+#[test]
+fn iteration_and_time_limits_end_the_solve() {
+    let sol = solve_with(&mut rosenbrock(), &[("max_iter", "3")]);
+    assert_eq!(sol.status, Status::MaxIterations);
+    assert_eq!(sol.iterations, 3);
+    let sol = solve_with(&mut rosenbrock(), &[("max_wall_time", "1e-9")]);
+    assert_eq!(sol.status, Status::TimeLimit);
+}
+
+#[test]
+fn options_are_validated() {
+    let mut s = IpmSolver::default();
+    assert!(s.set_option("tol", "1e-10").is_ok());
+    assert!(s.set_option("tol", "-1").is_err());
+    assert!(s.set_option("tol", "abc").is_err());
+    assert!(s.set_option("mu_strategy", "adaptive").is_ok());
+    assert!(s.set_option("mu_strategy", "fast").is_err());
+    assert!(s.set_option("no_such_option", "1").is_err());
+    assert!(s.set_option("max_iter", "2.5").is_err());
+}
+
+#[test]
+fn bad_problems_are_errors_not_panics() {
+    let mut p = hs071();
+    p.x_l[0] = 6.0; // above the upper bound
+    let mut solver = IpmSolver::default();
+    assert!(solver.solve(&mut p, None).is_err());
+}
