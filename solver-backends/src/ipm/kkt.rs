@@ -206,7 +206,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
     pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
         let n = self.structure.n;
         self.delta_w = delta_w;
-        self.delta_c = delta_c;
+        self.delta_c = delta_c + self.static_delta_c;
         self.values.fill(0.0);
         for (k, &slot) in self.slot_hessian.iter().enumerate() {
             self.values[slot] += self.h[k];
@@ -218,7 +218,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             self.values[self.slot_diag[i]] += self.sigma[i] + delta_w;
         }
         for r in 0..self.structure.m {
-            self.values[self.slot_diag[n + r]] -= delta_c + self.static_delta_c;
+            self.values[self.slot_diag[n + r]] -= self.delta_c;
         }
         for (k, &r) in self.structure.slack_rows.iter().enumerate() {
             self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
