@@ -107,9 +107,9 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     delta_w: f64,
     delta_c: f64,
     pub refinement: RefinementSettings,
-    /// A shift of the constraint block used in the factorisation only (not in the system
-    /// refined against): keeps static-pivoting LDL^T away from zero pivots on rows whose
-    /// diagonal is otherwise zero; refinement removes its effect on the step.
+    /// A floor on the constraint-block shift (added to the `delta_c` asked for): keeps
+    /// static-pivoting LDL^T away from zero pivots on rows whose diagonal would otherwise
+    /// be zero (quasi-definiteness). It is part of the system refined against.
     pub static_delta_c: f64,
     // workspaces
     reduced: Vec<f64>,
