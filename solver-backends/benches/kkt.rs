@@ -4,16 +4,19 @@
 //! `cargo bench -p brace-solvers --bench kkt` (set `BRACE_SHARED_DIR` if `shared/` is
 //! not next to the repository; `OCP_INTERVALS` to change the NLP size).
 
+#[path = "../tests/ipm_common/mod.rs"]
+mod ipm_common;
 #[path = "../tests/kkt_common/mod.rs"]
 mod kkt_common;
 
 use std::time::Instant;
 
+use brace_solvers::Solver;
 use brace_solvers::ipm::IpmSolver;
 use brace_solvers::ipm::faer_ldl::FaerLdl;
 use brace_solvers::ipm::inertia::{InertiaCorrector, InertiaSettings};
 use brace_solvers::ipm::kkt::KktSystem;
-use brace_solvers::{EvalError, Nlp, Solver};
+use ipm_common::Pendulum;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -81,150 +84,6 @@ fn bench_kkt() {
             reg.delta_w,
             reg.factorizations
         );
-    }
-}
-
-/// Pendulum brought to rest: states (theta, omega) at N+1 mesh points, torque u on N
-/// intervals, semi-implicit Euler defects, `|u| <= u_max`, a speed limit `|omega + omega^3 / 20| <= 40`
-/// as an inequality row, the initial state fixed. Banded Jacobian and diagonal Hessian.
-struct Pendulum {
-    intervals: usize,
-    h: f64,
-}
-
-impl Pendulum {
-    fn theta(k: usize) -> usize {
-        3 * k
-    }
-    fn omega(k: usize) -> usize {
-        3 * k + 1
-    }
-    fn u(k: usize) -> usize {
-        3 * k + 2
-    }
-}
-
-impl Nlp for Pendulum {
-    fn num_variables(&self) -> usize {
-        3 * self.intervals + 2
-    }
-    fn num_constraints(&self) -> usize {
-        3 * self.intervals
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.fill(f64::NEG_INFINITY);
-        u.fill(f64::INFINITY);
-        for k in 0..self.intervals {
-            l[Self::u(k)] = -0.6;
-            u[Self::u(k)] = 0.6;
-        }
-        l[0] = 1.0;
-        u[0] = 1.0;
-        l[1] = 0.0;
-        u[1] = 0.0;
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        for k in 0..self.intervals {
-            l[3 * k] = 0.0;
-            u[3 * k] = 0.0;
-            l[3 * k + 1] = 0.0;
-            u[3 * k + 1] = 0.0;
-            l[3 * k + 2] = -40.0;
-            u[3 * k + 2] = 40.0;
-        }
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        // the initial posture held (a static guess, as for the flagship)
-        x.fill(0.0);
-        for k in 0..=self.intervals {
-            x[Self::theta(k)] = 1.0;
-        }
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        let mut f = 0.0;
-        for k in 0..self.intervals {
-            let (t, w, u) = (x[Self::theta(k + 1)], x[Self::omega(k + 1)], x[Self::u(k)]);
-            f += self.h * (t * t + 0.1 * w * w + 0.01 * u * u);
-        }
-        Ok(f)
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        g.fill(0.0);
-        for k in 0..self.intervals {
-            g[Self::theta(k + 1)] = 2.0 * self.h * x[Self::theta(k + 1)];
-            g[Self::omega(k + 1)] = 0.2 * self.h * x[Self::omega(k + 1)];
-            g[Self::u(k)] = 0.02 * self.h * x[Self::u(k)];
-        }
-        Ok(())
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        let h = self.h;
-        for k in 0..self.intervals {
-            let (t, w, u) = (x[Self::theta(k)], x[Self::omega(k)], x[Self::u(k)]);
-            g[3 * k] = x[Self::theta(k + 1)] - t - h * x[Self::omega(k + 1)];
-            g[3 * k + 1] = x[Self::omega(k + 1)] - w - h * (-9.81 * t.sin() - 0.1 * w + u);
-            let w1 = x[Self::omega(k + 1)];
-            g[3 * k + 2] = w1 + 0.05 * w1.powi(3);
-        }
-        Ok(())
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        let mut s = Vec::new();
-        for k in 0..self.intervals {
-            let r = 3 * k;
-            s.extend([
-                (r, Self::theta(k + 1)),
-                (r, Self::theta(k)),
-                (r, Self::omega(k + 1)),
-            ]);
-            s.extend([
-                (r + 1, Self::omega(k + 1)),
-                (r + 1, Self::omega(k)),
-                (r + 1, Self::theta(k)),
-                (r + 1, Self::u(k)),
-            ]);
-            s.push((r + 2, Self::omega(k + 1)));
-        }
-        s
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
-        let h = self.h;
-        for k in 0..self.intervals {
-            let t = x[Self::theta(k)];
-            let o = 8 * k;
-            v[o..o + 8].copy_from_slice(&[
-                1.0,
-                -1.0,
-                -h,
-                1.0,
-                -1.0 + 0.1 * h,
-                9.81 * h * t.cos(),
-                -h,
-                1.0 + 0.15 * x[Self::omega(k + 1)].powi(2),
-            ]);
-        }
-        Ok(())
-    }
-    fn hessian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.num_variables()).map(|i| (i, i)).collect()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        v.fill(0.0);
-        let h = self.h;
-        for k in 0..self.intervals {
-            v[Self::theta(k + 1)] += sigma * 2.0 * h;
-            v[Self::omega(k + 1)] +=
-                sigma * 0.2 * h + 0.3 * x[Self::omega(k + 1)] * lambda[3 * k + 2];
-            v[Self::u(k)] += sigma * 0.02 * h;
-            v[Self::theta(k)] += lambda[3 * k + 1] * (-h) * (-9.81 * (-x[Self::theta(k)].sin()));
-        }
-        Ok(())
     }
 }
 

@@ -7,6 +7,10 @@ use brace_solvers::{EvalError, IterationInfo, Nlp, Solution, Solver, Status};
 /// A small dense NLP given by plain functions: every Jacobian entry and every
 /// lower-triangle Hessian entry is structurally present.
 struct Dense {
+    /// Objective evaluations that returned NaN/Inf (the solver must have cut those steps).
+    nan_evaluations: usize,
+    /// Warm-start multipliers (lambda, z_l, z_u).
+    multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
     n: usize,
     m: usize,
     x_l: Vec<f64>,
@@ -51,8 +55,23 @@ impl Nlp for Dense {
     fn initial_point(&self, x: &mut [f64]) {
         x.copy_from_slice(&self.x0);
     }
+    fn initial_multipliers(&self, lambda: &mut [f64], z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        match &self.multipliers {
+            Some((l, zl, zu)) => {
+                lambda.copy_from_slice(l);
+                z_l.copy_from_slice(zl);
+                z_u.copy_from_slice(zu);
+                true
+            }
+            None => false,
+        }
+    }
     fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        finite((self.f)(x), "f")
+        let f = (self.f)(x);
+        if !f.is_finite() {
+            self.nan_evaluations += 1;
+        }
+        finite(f, "f")
     }
     fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
         (self.grad)(x, g);
@@ -120,6 +139,8 @@ fn both_strategies(make: fn() -> Dense, check: impl Fn(&Solution, &str)) {
 /// Hock & Schittkowski problem 71.
 fn hs071() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 4,
         m: 2,
         x_l: vec![1.0; 4],
@@ -210,6 +231,8 @@ fn hs071_reaches_the_known_optimum() {
 /// Rosenbrock from (-1.2, 1), unconstrained.
 fn rosenbrock() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
@@ -250,6 +273,8 @@ fn rosenbrock_converges_despite_indefinite_hessian() {
 /// Stationarity in closed form is checked through the multipliers.
 fn equality_only() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 3,
         m: 2,
         x_l: vec![-INF; 3],
@@ -304,6 +329,8 @@ fn equality_only_problem_satisfies_kkt() {
 /// z_l = (2, 0, 0), z_u = (0, 0, 2).
 fn bound_only() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 3,
         m: 0,
         x_l: vec![0.0; 3],
@@ -351,6 +378,8 @@ fn bound_only_problem_finds_active_bounds_and_multipliers() {
 /// x0^2 + x1^2 <= 1 and x0 + x1 >= 3 cannot both hold.
 fn infeasible() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 2,
         m: 2,
         x_l: vec![-INF; 2],
@@ -385,50 +414,94 @@ fn infeasible_problem_is_reported_locally_infeasible() {
     });
 }
 
-/// min -ln(x0) - ln(1 - x0 - x1) + x1^2 - x1, given on all of R^2, NaN outside the domain:
-/// full Newton steps leave the domain and must be cut. Optimum x0 = (1 - x1)/2 with
-/// 2 x1 - 1 = 1/(1 - x0 - x1) = 2/(1 - x1): x1 = 1 - sqrt(... ) solved below.
+/// min x0 - ln(x0) + (x1 - 2)^2, NaN for x0 < 0 (no bound tells the solver): from
+/// x0 = 3 the full Newton step lands at x0 = -3 and must be cut. Optimum (1, 2).
 fn nan_region() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
         x_u: vec![INF; 2],
         g_l: vec![],
         g_u: vec![],
-        x0: vec![0.05, -3.0],
-        f: |x| -x[0].ln() - (1.0 - x[0] - x[1]).ln() + x[1] * x[1] - x[1],
+        x0: vec![3.0, 0.0],
+        f: |x| x[0] - x[0].ln() + (x[1] - 2.0).powi(2),
         grad: |x, g| {
-            let r = 1.0 / (1.0 - x[0] - x[1]);
-            g[0] = -1.0 / x[0] + r;
-            g[1] = r + 2.0 * x[1] - 1.0;
+            g[0] = 1.0 - 1.0 / x[0];
+            g[1] = 2.0 * (x[1] - 2.0);
         },
         g: |_, _| {},
         jac: |_, _| {},
         hess: |x, s, _, h| {
-            let r2 = 1.0 / (1.0 - x[0] - x[1]).powi(2);
-            h[0] = s * (1.0 / (x[0] * x[0]) + r2);
-            h[1] = s * r2;
-            h[2] = h[1];
-            h[3] = s * (r2 + 2.0);
+            h[0] = s / (x[0] * x[0]);
+            h[3] = 2.0 * s;
         },
     }
 }
 
 #[test]
 fn nan_regions_are_left_by_cutting_the_step() {
-    // Stationarity: 1/x0 = 1/(1-x0-x1) => x0 = (1 - x1)/2, and 1/x0 = 1 - 2 x1
-    // => (1 - 2 x1)(1 - x1) = 2 => 2 x1^2 - 3 x1 - 1 = 0 => x1 = (3 - sqrt(17))/4.
-    let x1 = (3.0 - 17f64.sqrt()) / 4.0;
-    let x0 = (1.0 - x1) / 2.0;
-    both_strategies(nan_region, |sol, _| {
+    for strategy in ["monotone", "adaptive"] {
+        let mut p = nan_region();
+        let sol = solve_with(&mut p, &[("mu_strategy", strategy)]);
         assert_eq!(sol.status, Status::Optimal);
         assert!(
-            (sol.x[0] - x0).abs() < 1e-7 && (sol.x[1] - x1).abs() < 1e-7,
+            (sol.x[0] - 1.0).abs() < 1e-8 && (sol.x[1] - 2.0).abs() < 1e-8,
             "x = {:?}",
             sol.x
         );
-    });
+        assert!(p.nan_evaluations > 0, "the test must reach the NaN region");
+    }
+}
+
+#[test]
+fn nan_at_the_start_is_an_evaluation_error() {
+    let mut p = nan_region();
+    p.x0 = vec![-1.0, 0.0];
+    let sol = solve_with(&mut p, &[]);
+    assert_eq!(sol.status, Status::EvaluationError);
+}
+
+#[test]
+fn unreachable_tolerance_ends_acceptable() {
+    let sol = solve_with(&mut hs071(), &[("tol", "1e-30"), ("acceptable_iter", "3")]);
+    assert_eq!(sol.status, Status::Acceptable);
+    assert!(
+        (sol.objective - 17.0140173).abs() < 1e-5,
+        "objective {}",
+        sol.objective
+    );
+}
+
+#[test]
+fn warm_start_from_the_solution_takes_few_iterations() {
+    let cold = solve_with(&mut hs071(), &[]);
+    assert_eq!(cold.status, Status::Optimal);
+    let mut p = hs071();
+    p.x0 = cold.x.clone();
+    p.multipliers = Some((cold.lambda.clone(), cold.z_l.clone(), cold.z_u.clone()));
+    let warm = solve_with(
+        &mut p,
+        &[
+            ("mu_init", "1e-8"),
+            ("bound_push", "1e-9"),
+            ("bound_frac", "1e-9"),
+        ],
+    );
+    eprintln!(
+        "cold {} iterations, warm {}",
+        cold.iterations, warm.iterations
+    );
+    assert_eq!(warm.status, Status::Optimal);
+    assert!((warm.objective - 17.0140173).abs() < 1e-6);
+    assert!(
+        warm.iterations <= 3 && warm.iterations < cold.iterations,
+        "warm {} vs cold {}",
+        warm.iterations,
+        cold.iterations
+    );
 }
 
 #[test]
