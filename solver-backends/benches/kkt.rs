@@ -104,10 +104,13 @@ fn bench_ocp() {
         "mu", "status", "iter", "wall", "eval", "objective"
     );
     for strategy in ["monotone", "adaptive"] {
-        let mut nlp = Pendulum {
-            intervals,
-            h: horizon / intervals as f64,
-        };
+        let mut nlp = Pendulum::new(intervals, horizon);
+        if let Some(t) = std::env::var("OCP_THETA0")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            nlp.theta0 = t;
+        }
         let mut solver = IpmSolver::default();
         let print_level = std::env::var("OCP_PRINT_LEVEL").unwrap_or_else(|_| "0".into());
         solver.set_option("print_level", &print_level).unwrap();

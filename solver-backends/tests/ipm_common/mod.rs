@@ -9,6 +9,8 @@ use brace_solvers::{EvalError, Nlp};
 pub struct Pendulum {
     pub intervals: usize,
     pub h: f64,
+    /// Initial angle (rad), also the static initial guess of every mesh point.
+    pub theta0: f64,
 }
 
 impl Pendulum {
@@ -16,6 +18,7 @@ impl Pendulum {
         Self {
             intervals,
             h: horizon / intervals as f64,
+            theta0: 1.0,
         }
     }
     pub fn theta(k: usize) -> usize {
@@ -43,8 +46,8 @@ impl Nlp for Pendulum {
             l[Self::u(k)] = -0.6;
             u[Self::u(k)] = 0.6;
         }
-        l[0] = 1.0;
-        u[0] = 1.0;
+        l[0] = self.theta0;
+        u[0] = self.theta0;
         l[1] = 0.0;
         u[1] = 0.0;
     }
@@ -62,7 +65,7 @@ impl Nlp for Pendulum {
         // the initial posture held (a static guess, as for the flagship)
         x.fill(0.0);
         for k in 0..=self.intervals {
-            x[Self::theta(k)] = 1.0;
+            x[Self::theta(k)] = self.theta0;
         }
     }
     fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
