@@ -102,6 +102,9 @@ pub(super) struct Ipm<'p> {
     pub su_t: Vec<f64>,
     pub zeros_l: Vec<f64>,
     pub zeros_u: Vec<f64>,
+    /// Bound multipliers of the restoration phase.
+    pub resto_z_l: Vec<f64>,
+    pub resto_z_u: Vec<f64>,
     pub kkt: KktSystem<FaerLdl>,
     pub inertia: InertiaCorrector,
     pub filter: Filter,
@@ -230,6 +233,8 @@ impl<'p> Ipm<'p> {
             su_t: vec![0.0; nu],
             zeros_l: vec![0.0; nl],
             zeros_u: vec![0.0; nu],
+            resto_z_l: vec![0.0; nl],
+            resto_z_u: vec![0.0; nu],
             kkt,
             inertia: InertiaCorrector::new(InertiaSettings::default()),
             filter: Filter::new(4096),
@@ -930,7 +935,8 @@ impl<'p> Ipm<'p> {
         let mut in_restoration_row = false;
         let mut mu_max = f64::INFINITY;
         if self.opt.mu_strategy == MuStrategy::Adaptive {
-            mu_max = 1e5 * self.average_complementarity().max(self.opt.mu_init);
+            // Ipopt's mu_max_fact and mu_max
+            mu_max = (1e3 * self.average_complementarity().max(self.opt.mu_init)).min(1e5);
         }
         loop {
             // -- convergence tests at the current point
@@ -1008,7 +1014,7 @@ impl<'p> Ipm<'p> {
                     Ok(()) => {
                         in_restoration_row = true;
                         last_kind = 'r';
-                        self.iter += 1;
+                        self.after_restoration();
                         continue;
                     }
                     Err(status) => return status,
@@ -1027,7 +1033,7 @@ impl<'p> Ipm<'p> {
                     Ok(()) => {
                         in_restoration_row = true;
                         last_kind = 'r';
-                        self.iter += 1;
+                        self.after_restoration();
                         continue;
                     }
                     Err(status) => return status,
@@ -1064,6 +1070,8 @@ impl<'p> Ipm<'p> {
                         Ok(()) => {
                             in_restoration_row = true;
                             last_kind = 'r';
+                            self.after_restoration();
+                            continue;
                         }
                         Err(Status::LocallyInfeasible) if eval_error => {
                             return Status::EvaluationError;
@@ -1087,6 +1095,15 @@ impl<'p> Ipm<'p> {
                 }
             }
             self.iter += 1;
+        }
+    }
+
+    /// Restoration iterations are counted by the restoration itself. In adaptive mode the
+    /// barrier iteration goes on in monotone (fixed) mode until the KKT error shows
+    /// sufficient progress again.
+    fn after_restoration(&mut self) {
+        if self.opt.mu_strategy == MuStrategy::Adaptive {
+            self.free_mode = false;
         }
     }
 

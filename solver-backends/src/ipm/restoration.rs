@@ -1,15 +1,16 @@
 //! Feasibility restoration, and the infeasibility verdict.
 //!
 //! When the filter line search cannot find an acceptable step, the iteration reduces the
-//! constraint violation alone: a regularised Gauss-Newton step on
+//! constraint violation alone: a Newton step (Levenberg-Marquardt shifted) on
 //! `psi(w) = 1/2 ||c(w)||^2 - mu_R sum ln(slacks)`, obtained from the same KKT structure
-//! (`W := 0`, `delta_w := zeta`, the constraint block `-I`), with an Armijo backtracking
-//! on psi. It returns to the barrier iteration once the violation has dropped by
+//! (`W := sum c_i Hess c_i`, `delta_w := zeta`, the constraint block `-I`), with an Armijo
+//! backtracking on psi. It returns to the barrier iteration once the violation has dropped by
 //! `KAPPA_RESTO` and the filter accepts the point (Waechter & Biegler 2006, section 3.3).
 //! A restoration that converges to a stationary point of psi with a violation left is
 //! reported as `LocallyInfeasible`.
 
 use super::algorithm::Ipm;
+use super::linear_solver::LinearSolverError;
 use super::log;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
@@ -26,8 +27,9 @@ impl Ipm<'_> {
             - mu_r * sl.iter().chain(su).map(|v| v.ln()).sum::<f64>()
     }
 
-    /// `grad psi = A'c - mu_R S_l^-1 e + mu_R S_u^-1 e` into `residual_w`; returns its max-norm.
-    fn psi_gradient(&mut self, mu_r: f64) -> f64 {
+    /// `grad psi = A'c - mu_R S_l^-1 e + mu_R S_u^-1 e` into `residual_w`; returns its
+    /// max-norm. With `primal_dual`, the restoration multipliers replace `mu_R / s`.
+    fn psi_gradient(&mut self, mu_r: f64, primal_dual: bool) -> f64 {
         let n = self.n;
         self.residual_w.fill(0.0);
         for (k, &(r, col)) in self.prob.jac_structure.iter().enumerate() {
@@ -37,10 +39,18 @@ impl Ipm<'_> {
             self.residual_w[n + k] = -self.c[r];
         }
         for (k, &i) in self.lower.iter().enumerate() {
-            self.residual_w[i] -= mu_r / self.sl[k];
+            self.residual_w[i] -= if primal_dual {
+                self.resto_z_l[k]
+            } else {
+                mu_r / self.sl[k]
+            };
         }
         for (k, &i) in self.upper.iter().enumerate() {
-            self.residual_w[i] += mu_r / self.su[k];
+            self.residual_w[i] += if primal_dual {
+                self.resto_z_u[k]
+            } else {
+                mu_r / self.su[k]
+            };
         }
         self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()))
     }
@@ -56,6 +66,16 @@ impl Ipm<'_> {
         let mut mu_r = self.mu.max(1e-3 * c_inf.min(1.0));
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
         let mut stall = 0;
+        let mut zeta = mu_r.sqrt().max(1e-4);
+        let ks = self.opt.kappa_sigma;
+        for k in 0..self.sl.len() {
+            let s = self.sl[k];
+            self.resto_z_l[k] = self.it.z_l[k].min(ks * mu_r / s).max(mu_r / (ks * s));
+        }
+        for k in 0..self.su.len() {
+            let s = self.su[k];
+            self.resto_z_u[k] = self.it.z_u[k].min(ks * mu_r / s).max(mu_r / (ks * s));
+        }
         loop {
             if self.iter >= self.opt.max_iter {
                 return Err(Status::MaxIterations);
@@ -63,38 +83,51 @@ impl Ipm<'_> {
             if self.time_exceeded() {
                 return Err(Status::TimeLimit);
             }
-            // -- Gauss-Newton step with the primal barrier Hessian mu_R / s^2
-            for k in 0..self.sl.len() {
-                self.trial.z_l[k] = mu_r / self.sl[k];
-            }
-            for k in 0..self.su.len() {
-                self.trial.z_u[k] = mu_r / self.su[k];
-            }
+            // -- Newton step on psi: the exact Hessian of 1/2 ||c||^2 is A'A (through the
+            //    augmented system) plus sum c_i Hess c_i (the Lagrangian Hessian at
+            //    lambda = c), and the primal barrier Hessian mu_R / s^2; zeta (a
+            //    Levenberg-Marquardt shift) keeps it positive definite.
+            let exact = self
+                .prob
+                .hessian(&self.it.x, 0.0, &self.c, &mut self.hess)
+                .is_ok();
+            let hessian = if exact { &self.hess } else { &self.zero_hess };
             self.kkt.set_point(
-                &self.zero_hess,
+                hessian,
                 &self.cur.jac,
                 &self.sl,
                 &self.su,
-                &self.trial.z_l,
-                &self.trial.z_u,
+                &self.resto_z_l,
+                &self.resto_z_u,
             );
-            let zeta = mu_r.sqrt().max(1e-8);
-            if self.kkt.factor(zeta, 1.0).is_err() {
-                return Err(Status::NumericalError);
+            loop {
+                match self.kkt.factor(zeta, 1.0) {
+                    Ok(i) if i.positive == self.n && i.negative == self.m => break,
+                    Ok(_) | Err(LinearSolverError::Singular) => zeta = (10.0 * zeta).max(1e-4),
+                    Err(_) => return Err(Status::NumericalError),
+                }
+                if zeta > 1e20 {
+                    return Err(Status::NumericalError);
+                }
             }
             self.rhs.fill(0.0);
             for r in 0..self.m {
                 self.rhs.lambda[r] = -self.c[r];
             }
-            self.rhs.z_l.fill(mu_r);
-            self.rhs.z_u.fill(mu_r);
+            // primal-dual: r_w = z_l - z_u, r_z = mu_R - S z (multipliers of the bounds)
+            for (k, &i) in self.lower.iter().enumerate() {
+                *self.rhs.w_mut(i) += self.resto_z_l[k];
+                self.rhs.z_l[k] = mu_r - self.sl[k] * self.resto_z_l[k];
+            }
+            for (k, &i) in self.upper.iter().enumerate() {
+                *self.rhs.w_mut(i) -= self.resto_z_u[k];
+                self.rhs.z_u[k] = mu_r - self.su[k] * self.resto_z_u[k];
+            }
             if self.kkt.solve(&self.rhs, &mut self.step).is_err() || !self.step.is_finite() {
                 return Err(Status::NumericalError);
             }
             self.step.lambda.fill(0.0);
-            self.step.z_l.fill(0.0);
-            self.step.z_u.fill(0.0);
-            let grad_norm = self.psi_gradient(mu_r);
+            let grad_norm = self.psi_gradient(mu_r, false);
             let slope: f64 = self
                 .residual_w
                 .iter()
@@ -104,6 +137,17 @@ impl Ipm<'_> {
             let psi_k = Self::psi(&self.c, &self.sl, &self.su, mu_r);
             let tau = self.opt.tau_min.max(1.0 - mu_r);
             let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
+            let mut alpha_z = 1.0f64;
+            for k in 0..self.sl.len() {
+                if self.step.z_l[k] < 0.0 {
+                    alpha_z = alpha_z.min(-tau * self.resto_z_l[k] / self.step.z_l[k]);
+                }
+            }
+            for k in 0..self.su.len() {
+                if self.step.z_u[k] < 0.0 {
+                    alpha_z = alpha_z.min(-tau * self.resto_z_u[k] / self.step.z_u[k]);
+                }
+            }
             let mut alpha = alpha_max;
             let mut accepted = None;
             let mut eval_failures = 0;
@@ -123,6 +167,13 @@ impl Ipm<'_> {
                 alpha *= 0.5;
             }
             let theta_old = Self::theta(&self.c);
+            if let Some(trials) = accepted {
+                zeta = if trials == 1 {
+                    (0.25 * zeta).max(1e-10)
+                } else {
+                    4.0 * zeta
+                };
+            }
             let Some(trials) = accepted else {
                 if eval_failures > 0 && eval_failures * 2 >= MAX_BACKTRACKS {
                     return Err(Status::EvaluationError);
@@ -140,6 +191,16 @@ impl Ipm<'_> {
             std::mem::swap(&mut self.c, &mut self.c_trial);
             std::mem::swap(&mut self.sl, &mut self.sl_t);
             std::mem::swap(&mut self.su, &mut self.su_t);
+            for k in 0..self.sl.len() {
+                let z = self.resto_z_l[k] + alpha_z * self.step.z_l[k];
+                let s = self.sl[k];
+                self.resto_z_l[k] = z.min(ks * mu_r / s).max(mu_r / (ks * s));
+            }
+            for k in 0..self.su.len() {
+                let z = self.resto_z_u[k] + alpha_z * self.step.z_u[k];
+                let s = self.su[k];
+                self.resto_z_u[k] = z.min(ks * mu_r / s).max(mu_r / (ks * s));
+            }
             self.iter += 1;
             let theta = Self::theta(&self.c);
             let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -152,7 +213,7 @@ impl Ipm<'_> {
                 step_norm: self.step.primal_norm_inf(),
                 regularization: zeta,
                 alpha_primal: alpha,
-                alpha_dual: 0.0,
+                alpha_dual: alpha_z,
                 line_search_trials: trials,
             };
             if self.opt.print_level >= 3 {
@@ -179,13 +240,20 @@ impl Ipm<'_> {
             }
             // -- barrier subproblem of psi solved: decrease mu_R; stationary with a
             //    violation left: infeasible
-            let g = self.psi_gradient(mu_r);
+            let g = self.psi_gradient(mu_r, true);
+            let mut compl = 0.0f64;
+            for k in 0..self.sl.len() {
+                compl = compl.max((self.sl[k] * self.resto_z_l[k] - mu_r).abs());
+            }
+            for k in 0..self.su.len() {
+                compl = compl.max((self.su[k] * self.resto_z_u[k] - mu_r).abs());
+            }
             let scale = c_inf.max(1.0);
-            if g <= 10.0 * mu_r * scale {
-                if mu_r <= 1e-10 * scale {
+            if g.max(compl) <= 10.0 * mu_r * scale {
+                if mu_r <= self.opt.tol.max(1e-11) * scale {
                     return Err(Status::LocallyInfeasible);
                 }
-                mu_r = (0.2 * mu_r).max(1e-11);
+                mu_r = (0.2 * mu_r).min(mu_r.powf(1.5)).max(1e-11);
             }
             stall = if theta > (1.0 - 1e-6) * theta_old {
                 stall + 1
