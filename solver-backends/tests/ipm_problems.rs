@@ -414,6 +414,44 @@ fn infeasible_problem_is_reported_locally_infeasible() {
     });
 }
 
+/// Inconsistent equalities: x0 + x1 = 1 and x0 + x1 = 2 with x in [0, 5]^2.
+fn inconsistent_equalities() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 2,
+        m: 2,
+        x_l: vec![0.0; 2],
+        x_u: vec![5.0; 2],
+        g_l: vec![1.0, 2.0],
+        g_u: vec![1.0, 2.0],
+        x0: vec![0.0, 0.0],
+        f: |x| (x[0] - 3.0).powi(2) + x[1] * x[1],
+        grad: |x, g| {
+            g[0] = 2.0 * (x[0] - 3.0);
+            g[1] = 2.0 * x[1];
+        },
+        g: |x, g| {
+            g[0] = x[0] + x[1];
+            g[1] = x[0] + x[1];
+        },
+        jac: |_, j| j.copy_from_slice(&[1.0, 1.0, 1.0, 1.0]),
+        hess: |_, s, _, h| {
+            h[0] = 2.0 * s;
+            h[3] = 2.0 * s;
+        },
+    }
+}
+
+#[test]
+fn inconsistent_equalities_are_locally_infeasible() {
+    both_strategies(inconsistent_equalities, |sol, _| {
+        assert_eq!(sol.status, Status::LocallyInfeasible);
+        // The least-squares compromise puts x0 + x1 halfway, at 1.5.
+        assert!((sol.x[0] + sol.x[1] - 1.5).abs() < 1e-4, "x = {:?}", sol.x);
+    });
+}
+
 /// min x0 - ln(x0) + (x1 - 2)^2, NaN for x0 < 0 (no bound tells the solver): from
 /// x0 = 3 the full Newton step lands at x0 = -3 and must be cut. Optimum (1, 2).
 fn nan_region() -> Dense {

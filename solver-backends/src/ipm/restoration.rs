@@ -19,6 +19,8 @@ const ARMIJO: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
 /// Consecutive restoration iterations without relative progress before giving up.
 const STALL_ITERATIONS: usize = 30;
+/// Stationarity of psi (relative to max(1, ||c||_inf)) that confirms infeasibility.
+const INFEASIBILITY_STATIONARITY: f64 = 1e-6;
 
 impl Ipm<'_> {
     /// psi at slacks `sl`, `su` and residual `c`.
@@ -249,11 +251,13 @@ impl Ipm<'_> {
                 compl = compl.max((self.su[k] * self.resto_z_u[k] - mu_r).abs());
             }
             let scale = c_inf.max(1.0);
-            if g.max(compl) <= 10.0 * mu_r * scale {
-                if mu_r <= self.opt.tol.max(1e-11) * scale {
-                    return Err(Status::LocallyInfeasible);
-                }
-                mu_r = (0.2 * mu_r).min(mu_r.powf(1.5)).max(1e-11);
+            // Stationary for the violation with the barrier nearly gone: infeasible.
+            let mu_floor = (0.1 * self.opt.tol).max(1e-11);
+            if mu_r <= mu_floor && g.max(compl) <= INFEASIBILITY_STATIONARITY * scale {
+                return Err(Status::LocallyInfeasible);
+            }
+            if g.max(compl) <= 10.0 * mu_r * scale && mu_r > mu_floor {
+                mu_r = (0.2 * mu_r).min(mu_r.powf(1.5)).max(mu_floor);
             }
             stall = if theta > (1.0 - 1e-6) * theta_old {
                 stall + 1
