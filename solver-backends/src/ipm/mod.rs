@@ -39,6 +39,7 @@
 //! ```
 
 mod algorithm;
+mod barrier;
 pub mod faer_ldl;
 pub mod filter;
 pub mod inertia;
@@ -49,6 +50,7 @@ pub mod primal_dual;
 mod problem;
 mod restoration;
 pub mod settings;
+mod step;
 
 pub use settings::{IpmSettings, MuStrategy};
 

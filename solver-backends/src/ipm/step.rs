@@ -1,0 +1,310 @@
+//! The step: the primal-dual right-hand side, fraction to the boundary, and the filter
+//! line search with second-order corrections (Waechter & Biegler 2006, sections 2.2-2.4).
+
+use super::algorithm::{
+    ALPHA_MIN_FRAC, DELTA, ETA_PHI, GAMMA_PHI, GAMMA_THETA, Ipm, KAPPA_SOC, LineSearch, S_PHI,
+    S_THETA,
+};
+use super::primal_dual::PrimalDual;
+use crate::nlp::EvalError;
+
+impl Ipm<'_> {
+    /// The right-hand side of the primal-dual system for barrier parameter `mu`.
+    pub fn build_rhs(&mut self, mu: f64) {
+        self.lagrangian_gradient();
+        let n = self.n;
+        for i in 0..n {
+            self.rhs.x[i] = -self.residual_w[i];
+        }
+        for k in 0..self.slack_rows.len() {
+            self.rhs.s[k] = -self.residual_w[n + k];
+        }
+        for r in 0..self.m {
+            self.rhs.lambda[r] = -self.c[r];
+        }
+        for k in 0..self.sl.len() {
+            self.rhs.z_l[k] = mu - self.sl[k] * self.it.z_l[k];
+        }
+        for k in 0..self.su.len() {
+            self.rhs.z_u[k] = mu - self.su[k] * self.it.z_u[k];
+        }
+    }
+
+    /// Solves for `self.step`; refactors with a constraint shift when refinement cannot
+    /// make the solve accurate (Ipopt treats that as a singular matrix).
+    pub fn solve_step(&mut self, mu: f64) -> bool {
+        let mut attempts = 0;
+        loop {
+            let report = match self.kkt.solve(&self.rhs, &mut self.step) {
+                Ok(r) => r,
+                Err(_) => return false,
+            };
+            if report.residual_ratio <= self.opt.residual_ratio_singular && self.step.is_finite() {
+                return true;
+            }
+            attempts += 1;
+            if attempts > 3 {
+                return self.step.is_finite();
+            }
+            let min_dw = if self.reg.delta_c > 0.0 {
+                self.reg.delta_w.max(1e-8) * 10.0
+            } else {
+                self.reg.delta_w
+            };
+            match self.inertia.factor(&mut self.kkt, mu, true, min_dw) {
+                Ok(reg) => {
+                    self.reg.delta_w = reg.delta_w;
+                    self.reg.delta_c = reg.delta_c;
+                    self.reg.factorizations += reg.factorizations;
+                }
+                Err(_) => return false,
+            }
+        }
+    }
+
+    /// Largest alpha in (0, 1] keeping slacks (and with `duals`, bound multipliers) at
+    /// least `(1 - tau)` of their value (eq. 15).
+    pub fn fraction_to_boundary(&self, d: &PrimalDual, tau: f64) -> (f64, f64) {
+        let mut ap = 1.0f64;
+        for (k, &i) in self.lower.iter().enumerate() {
+            let di = d.w(i);
+            if di < 0.0 {
+                ap = ap.min(-tau * self.sl[k] / di);
+            }
+        }
+        for (k, &i) in self.upper.iter().enumerate() {
+            let di = -d.w(i);
+            if di < 0.0 {
+                ap = ap.min(-tau * self.su[k] / di);
+            }
+        }
+        let mut ad = 1.0f64;
+        for k in 0..self.sl.len() {
+            if d.z_l[k] < 0.0 {
+                ad = ad.min(-tau * self.it.z_l[k] / d.z_l[k]);
+            }
+        }
+        for k in 0..self.su.len() {
+            if d.z_u[k] < 0.0 {
+                ad = ad.min(-tau * self.it.z_u[k] / d.z_u[k]);
+            }
+        }
+        (ap, ad)
+    }
+
+    /// `trial = it + alpha_p d` (primal and lambda); z by `alpha_d`.
+    pub fn set_trial(&mut self, d_is_soc: bool, alpha_p: f64, alpha_d: f64) {
+        let d = if d_is_soc { &self.soc_step } else { &self.step };
+        for i in 0..self.n {
+            self.trial.x[i] = self.it.x[i] + alpha_p * d.x[i];
+        }
+        for k in 0..self.trial.s.len() {
+            self.trial.s[k] = self.it.s[k] + alpha_p * d.s[k];
+        }
+        for r in 0..self.m {
+            self.trial.lambda[r] = self.it.lambda[r] + alpha_p * d.lambda[r];
+        }
+        for k in 0..self.trial.z_l.len() {
+            self.trial.z_l[k] = self.it.z_l[k] + alpha_d * d.z_l[k];
+        }
+        for k in 0..self.trial.z_u.len() {
+            self.trial.z_u[k] = self.it.z_u[k] + alpha_d * d.z_u[k];
+        }
+    }
+
+    /// Evaluates the trial point: `Ok(Some((theta, phi)))`, `Ok(None)` outside the bounds.
+    pub fn evaluate_trial(&mut self, mu: f64) -> Result<Option<(f64, f64)>, EvalError> {
+        let mut sl_t = std::mem::take(&mut self.sl_t);
+        let mut su_t = std::mem::take(&mut self.su_t);
+        let inside = self.bound_slacks(&self.trial, &mut sl_t, &mut su_t);
+        self.sl_t = sl_t;
+        self.su_t = su_t;
+        if !inside {
+            return Ok(None);
+        }
+        Self::evaluate(&mut self.prob, &self.trial.x, &mut self.tr, false)?;
+        let mut c_trial = std::mem::take(&mut self.c_trial);
+        self.residual_c(&self.trial, &self.tr.g, &mut c_trial);
+        self.c_trial = c_trial;
+        let theta = Self::theta(&self.c_trial);
+        let phi = self.barrier(self.tr.f, &self.sl_t, &self.su_t, mu);
+        if !theta.is_finite() || !phi.is_finite() {
+            return Err(EvalError::new("barrier function is not finite"));
+        }
+        Ok(Some((theta, phi)))
+    }
+
+    /// Is the trial pair acceptable (filter and sufficient decrease, eqs. 18-20)?
+    /// Returns the step kind: 'f' (Armijo on phi) or 'h' (filter-type).
+    pub fn acceptable(
+        &self,
+        theta: f64,
+        phi: f64,
+        theta_k: f64,
+        phi_k: f64,
+        alpha: f64,
+        slope: f64,
+    ) -> Option<char> {
+        if !self.filter.accepts(theta, phi) {
+            return None;
+        }
+        let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
+        if theta_k <= self.theta_min && switching {
+            let armijo = phi <= phi_k + ETA_PHI * alpha * slope;
+            return if armijo { Some('f') } else { None };
+        }
+        if theta <= (1.0 - GAMMA_THETA) * theta_k || phi <= phi_k - GAMMA_PHI * theta_k {
+            Some('h')
+        } else {
+            None
+        }
+    }
+
+    /// Backtracking filter line search with second-order corrections (section 2.3).
+    pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
+        let theta_k = Self::theta(&self.c);
+        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, mu);
+        let slope = self.barrier_slope(&self.step, mu);
+        let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.step, tau);
+        let alpha_min = {
+            let base = if slope < 0.0 {
+                let a = GAMMA_THETA.min(-GAMMA_PHI * theta_k / slope);
+                if theta_k <= self.theta_min {
+                    a.min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
+                } else {
+                    a
+                }
+            } else {
+                GAMMA_THETA
+            };
+            (ALPHA_MIN_FRAC * base).max(1e-16)
+        };
+        let mut alpha = alpha_max;
+        let mut trials = 0;
+        let mut last_eval_error;
+        loop {
+            trials += 1;
+            self.set_trial(false, alpha, alpha_d);
+            match self.evaluate_trial(mu) {
+                Err(_) => last_eval_error = true,
+                Ok(None) => last_eval_error = false,
+                Ok(Some((theta, phi))) => {
+                    last_eval_error = false;
+                    if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
+                        if self.finish_trial() {
+                            self.augment_filter_if(kind, theta_k, phi_k);
+                            return LineSearch::Accepted {
+                                alpha,
+                                trials,
+                                kind,
+                                soc: false,
+                            };
+                        }
+                        last_eval_error = true;
+                    } else if trials == 1 && theta >= theta_k && self.opt.max_soc > 0 {
+                        if let Some((a, k)) =
+                            self.second_order_corrections(mu, tau, alpha, theta_k, phi_k, slope)
+                        {
+                            self.augment_filter_if(k, theta_k, phi_k);
+                            return LineSearch::Accepted {
+                                alpha: a,
+                                trials,
+                                kind: 's',
+                                soc: true,
+                            };
+                        }
+                    }
+                }
+            }
+            alpha *= 0.5;
+            if alpha < alpha_min {
+                return LineSearch::Failed {
+                    eval_error: last_eval_error,
+                    trials,
+                };
+            }
+        }
+    }
+
+    pub(super) fn augment_filter_if(&mut self, kind: char, theta_k: f64, phi_k: f64) {
+        if kind != 'f' {
+            self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+        }
+    }
+
+    /// Derivatives at the accepted trial point; false (reject) if they cannot be evaluated.
+    pub fn finish_trial(&mut self) -> bool {
+        let ok = self.prob.gradient(&self.trial.x, &mut self.tr.grad).is_ok()
+            && self.prob.jacobian(&self.trial.x, &mut self.tr.jac).is_ok();
+        ok
+    }
+
+    /// Up to `max_soc` second-order corrections (section 2.4). Returns the accepted alpha.
+    pub(super) fn second_order_corrections(
+        &mut self,
+        mu: f64,
+        tau: f64,
+        alpha: f64,
+        theta_k: f64,
+        phi_k: f64,
+        slope: f64,
+    ) -> Option<(f64, char)> {
+        let mut alpha_soc = alpha;
+        self.c_soc.copy_from_slice(&self.c);
+        let mut theta_old = theta_k;
+        for _ in 0..self.opt.max_soc {
+            for r in 0..self.m {
+                self.c_soc[r] = alpha_soc * self.c_soc[r] + self.c_trial[r];
+                self.rhs.lambda[r] = -self.c_soc[r];
+            }
+            let rhs = std::mem::replace(&mut self.rhs, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let mut soc = std::mem::replace(&mut self.soc_step, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let ok = self.kkt.solve(&rhs, &mut soc).is_ok() && soc.is_finite();
+            self.rhs = rhs;
+            self.soc_step = soc;
+            if !ok {
+                break;
+            }
+            let (ap, ad) = self.fraction_to_boundary(&self.soc_step, tau);
+            alpha_soc = ap;
+            self.set_trial(true, ap, ad);
+            let Ok(Some((theta, phi))) = self.evaluate_trial(mu) else {
+                break;
+            };
+            if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
+                if self.finish_trial() {
+                    return Some((ap, kind));
+                }
+                break;
+            }
+            if theta > KAPPA_SOC * theta_old {
+                break;
+            }
+            theta_old = theta;
+        }
+        // restore the constraint part of the right-hand side
+        for r in 0..self.m {
+            self.rhs.lambda[r] = -self.c[r];
+        }
+        None
+    }
+
+    /// Makes the trial point the current one; bound multipliers kept within
+    /// `[mu / (kappa_sigma s), kappa_sigma mu / s]` (eq. 16).
+    pub fn accept_trial(&mut self, mu: f64) {
+        std::mem::swap(&mut self.it, &mut self.trial);
+        std::mem::swap(&mut self.cur, &mut self.tr);
+        std::mem::swap(&mut self.c, &mut self.c_trial);
+        std::mem::swap(&mut self.sl, &mut self.sl_t);
+        std::mem::swap(&mut self.su, &mut self.su_t);
+        let ks = self.opt.kappa_sigma;
+        for k in 0..self.sl.len() {
+            let s = self.sl[k];
+            self.it.z_l[k] = self.it.z_l[k].min(ks * mu / s).max(mu / (ks * s));
+        }
+        for k in 0..self.su.len() {
+            let s = self.su[k];
+            self.it.z_u[k] = self.it.z_u[k].min(ks * mu / s).max(mu / (ks * s));
+        }
+    }
+}
