@@ -452,6 +452,91 @@ fn inconsistent_equalities_are_locally_infeasible() {
     });
 }
 
+/// min x0^4 - 2 x0^2 + x1^2 from x0 = 0.1, where the Hessian is indefinite: without
+/// inertia correction Newton's method heads for the stationary point x0 = 0 (a saddle).
+fn double_well() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 2,
+        m: 0,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![],
+        g_u: vec![],
+        x0: vec![0.1, 1.0],
+        f: |x| x[0].powi(4) - 2.0 * x[0] * x[0] + x[1] * x[1],
+        grad: |x, g| {
+            g[0] = 4.0 * x[0].powi(3) - 4.0 * x[0];
+            g[1] = 2.0 * x[1];
+        },
+        g: |_, _| {},
+        jac: |_, _| {},
+        hess: |x, s, _, h| {
+            h[0] = s * (12.0 * x[0] * x[0] - 4.0);
+            h[3] = 2.0 * s;
+        },
+    }
+}
+
+#[test]
+fn inertia_correction_avoids_the_saddle() {
+    let mut regularized = 0;
+    let mut cb = |info: &IterationInfo| {
+        if info.regularization > 0.0 {
+            regularized += 1;
+        }
+        true
+    };
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    let sol = solver.solve(&mut double_well(), Some(&mut cb)).unwrap();
+    assert_eq!(sol.status, Status::Optimal);
+    assert!((sol.x[0] - 1.0).abs() < 1e-8 && sol.x[1].abs() < 1e-8, "x = {:?}", sol.x);
+    assert!((sol.objective + 1.0).abs() < 1e-10);
+    assert!(regularized > 0, "the Hessian shift was never used");
+}
+
+/// The same equality twice (rank-deficient Jacobian, as the flagship's friction rows):
+/// min x0^2 + x1^2 s.t. x0 + 2 x1 = 1 (twice): x* = (0.2, 0.4).
+fn duplicated_rows() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 2,
+        m: 2,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![1.0, 1.0],
+        g_u: vec![1.0, 1.0],
+        x0: vec![3.0, -1.0],
+        f: |x| x[0] * x[0] + x[1] * x[1],
+        grad: |x, g| {
+            g[0] = 2.0 * x[0];
+            g[1] = 2.0 * x[1];
+        },
+        g: |x, g| {
+            g[0] = x[0] + 2.0 * x[1];
+            g[1] = x[0] + 2.0 * x[1];
+        },
+        jac: |_, j| j.copy_from_slice(&[1.0, 2.0, 1.0, 2.0]),
+        hess: |_, s, _, h| {
+            h[0] = 2.0 * s;
+            h[3] = 2.0 * s;
+        },
+    }
+}
+
+#[test]
+fn dependent_equality_rows_are_handled() {
+    both_strategies(duplicated_rows, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        assert!((sol.x[0] - 0.2).abs() < 1e-7 && (sol.x[1] - 0.4).abs() < 1e-7, "x = {:?}", sol.x);
+        // Only the sum of the two multipliers is determined: lambda_1 + lambda_2 = -0.4.
+        assert!((sol.lambda[0] + sol.lambda[1] + 0.4).abs() < 1e-6, "lambda = {:?}", sol.lambda);
+    });
+}
+
 /// min x0 - ln(x0) + (x1 - 2)^2, NaN for x0 < 0 (no bound tells the solver): from
 /// x0 = 3 the full Newton step lands at x0 = -3 and must be cut. Optimum (1, 2).
 fn nan_region() -> Dense {
