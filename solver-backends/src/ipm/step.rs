@@ -161,6 +161,19 @@ impl Ipm<'_> {
     }
 
     /// Backtracking filter line search with second-order corrections (section 2.3).
+    /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)?
+    pub fn tiny_step(&self) -> bool {
+        let n = self.n;
+        (0..n + self.slack_rows.len()).all(|i| {
+            let (w, d) = if i < n {
+                (self.it.x[i], self.step.x[i])
+            } else {
+                (self.it.s[i - n], self.step.s[i - n])
+            };
+            d.abs() <= 10.0 * f64::EPSILON * (1.0 + w.abs())
+        })
+    }
+
     pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
         let theta_k = Self::theta(&self.c);
         let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, mu);
@@ -182,6 +195,9 @@ impl Ipm<'_> {
         let mut alpha = alpha_max;
         let mut trials = 0;
         let mut last_eval_error;
+        // A step below rounding level of the iterate is taken without a test (Ipopt's
+        // tiny_step_tol): the filter cannot judge changes that small.
+        let tiny = self.tiny_step();
         loop {
             trials += 1;
             self.set_trial(false, alpha, alpha_d);
@@ -190,7 +206,12 @@ impl Ipm<'_> {
                 Ok(None) => last_eval_error = false,
                 Ok(Some((theta, phi))) => {
                     last_eval_error = false;
-                    if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
+                    let verdict = if tiny && trials == 1 {
+                        Some('t')
+                    } else {
+                        self.acceptable(theta, phi, theta_k, phi_k, alpha, slope)
+                    };
+                    if let Some(kind) = verdict {
                         if self.finish_trial() {
                             self.augment_filter_if(kind, theta_k, phi_k);
                             return LineSearch::Accepted {
@@ -227,7 +248,7 @@ impl Ipm<'_> {
     }
 
     pub(super) fn augment_filter_if(&mut self, kind: char, theta_k: f64, phi_k: f64) {
-        if kind != 'f' {
+        if kind == 'h' {
             self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
         }
     }
