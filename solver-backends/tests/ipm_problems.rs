@@ -492,7 +492,11 @@ fn inertia_correction_avoids_the_saddle() {
     solver.set_option("print_level", "0").unwrap();
     let sol = solver.solve(&mut double_well(), Some(&mut cb)).unwrap();
     assert_eq!(sol.status, Status::Optimal);
-    assert!((sol.x[0] - 1.0).abs() < 1e-8 && sol.x[1].abs() < 1e-8, "x = {:?}", sol.x);
+    assert!(
+        (sol.x[0] - 1.0).abs() < 1e-8 && sol.x[1].abs() < 1e-8,
+        "x = {:?}",
+        sol.x
+    );
     assert!((sol.objective + 1.0).abs() < 1e-10);
     assert!(regularized > 0, "the Hessian shift was never used");
 }
@@ -531,9 +535,45 @@ fn duplicated_rows() -> Dense {
 fn dependent_equality_rows_are_handled() {
     both_strategies(duplicated_rows, |sol, _| {
         assert_eq!(sol.status, Status::Optimal);
-        assert!((sol.x[0] - 0.2).abs() < 1e-7 && (sol.x[1] - 0.4).abs() < 1e-7, "x = {:?}", sol.x);
+        assert!(
+            (sol.x[0] - 0.2).abs() < 1e-7 && (sol.x[1] - 0.4).abs() < 1e-7,
+            "x = {:?}",
+            sol.x
+        );
         // Only the sum of the two multipliers is determined: lambda_1 + lambda_2 = -0.4.
-        assert!((sol.lambda[0] + sol.lambda[1] + 0.4).abs() < 1e-6, "lambda = {:?}", sol.lambda);
+        assert!(
+            (sol.lambda[0] + sol.lambda[1] + 0.4).abs() < 1e-6,
+            "lambda = {:?}",
+            sol.lambda
+        );
+    });
+}
+
+/// min -x0 - x1 s.t. x0 - x1 = 0, x >= 0: unbounded below.
+fn unbounded() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 2,
+        m: 1,
+        x_l: vec![0.0; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![0.0],
+        g_u: vec![0.0],
+        x0: vec![1.0, 1.0],
+        f: |x| -x[0] - x[1],
+        grad: |_, g| g.fill(-1.0),
+        g: |x, g| g[0] = x[0] - x[1],
+        jac: |_, j| j.copy_from_slice(&[1.0, -1.0]),
+        hess: |_, _, _, _| {},
+    }
+}
+
+#[test]
+fn diverging_iterates_are_reported_unbounded() {
+    both_strategies(unbounded, |sol, _| {
+        assert_eq!(sol.status, Status::Unbounded);
+        assert!(sol.x[0] > 1e20 && sol.objective < -1e20, "x = {:?}", sol.x);
     });
 }
 

@@ -670,6 +670,14 @@ impl<'p> Ipm<'p> {
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
                     self.accept_trial(self.mu);
                     last_kind = kind;
+                    if self
+                        .it
+                        .x
+                        .iter()
+                        .any(|v| v.abs() > self.opt.diverging_iterates_tol)
+                    {
+                        return Status::Unbounded;
+                    }
                     self.last_info = IterationInfo {
                         step_norm,
                         regularization: self.reg.delta_w,

@@ -70,6 +70,8 @@ pub struct IpmSettings {
     /// (0.9999) of one of the last `adaptive_mu_kkterror_red_iters` (4) reference values.
     pub adaptive_mu_kkterror_red_fact: f64,
     pub adaptive_mu_kkterror_red_iters: usize,
+    /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
+    pub diverging_iterates_tol: f64,
     /// 0: silent; 1: final summary; 3: iteration table; 5 (default): table and problem
     /// statistics.
     pub print_level: u8,
@@ -108,6 +110,7 @@ impl Default for IpmSettings {
             residual_ratio_singular: 1e-5,
             adaptive_mu_kkterror_red_fact: 0.9999,
             adaptive_mu_kkterror_red_iters: 4,
+            diverging_iterates_tol: 1e20,
             print_level: 5,
         }
     }
@@ -145,6 +148,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "residual_ratio_singular",
     "adaptive_mu_kkterror_red_fact",
     "adaptive_mu_kkterror_red_iters",
+    "diverging_iterates_tol",
     "print_level",
 ];
 
@@ -260,6 +264,7 @@ impl IpmSettings {
             "adaptive_mu_kkterror_red_iters" => {
                 self.adaptive_mu_kkterror_red_iters = count(key, value)?.max(1)
             }
+            "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
             "print_level" => {
                 let v = count(key, value)?;
                 if v > 12 {
