@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use brace_solvers::Solver;
 use brace_solvers::ipm::IpmSolver;
-use brace_solvers::ipm::faer_ldl::FaerLdl;
+use brace_solvers::ipm::faer_ldl::{FactorVariant, FaerLdl};
 use brace_solvers::ipm::inertia::{InertiaCorrector, InertiaSettings};
 use brace_solvers::ipm::kkt::KktSystem;
 use ipm_common::Pendulum;
@@ -26,64 +26,95 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn bench_kkt() {
     println!("faer LDL^T (AMD) on the flagship KKT matrices, Sigma = 1 on bounded entries");
     println!(
-        "{:<20} {:>7} {:>8} {:>8} {:>5} {:>10} {:>11} {:>10} {:>10} {:>4}",
-        "case", "n+m", "nnz(K)", "nnz(L)", "kind", "symbolic", "numeric", "solve", "dw", "fact"
+        "(symbolic: pattern + analysis; numeric and solve: median of 20; ratio: numeric vs auto)"
+    );
+    println!(
+        "{:<20} {:>6} {:>7} {:>8} {:>8} {:>10} {:>10} {:>8} {:>10} {:>4} {:>6}",
+        "case",
+        "kernel",
+        "n+m",
+        "nnz(K)",
+        "nnz(L)",
+        "symbolic",
+        "numeric",
+        "solve",
+        "dw",
+        "fact",
+        "ratio"
     );
     for name in kkt_common::CASES {
         let case = kkt_common::load(name);
         let st = case.structure();
         let nw = st.n + st.slack_rows.len();
         let (z_l, z_u) = case.multipliers_for_sigma(&st, &vec![1.0; nw]);
-        let t = Instant::now();
-        let mut kkt = KktSystem::new(st.clone(), FaerLdl::new()).expect("analysis");
-        let symbolic = t.elapsed().as_secs_f64();
-        kkt.set_point(
-            &case.h,
-            &case.j,
-            &vec![1.0; st.lower.len()],
-            &vec![1.0; st.upper.len()],
-            &z_l,
-            &z_u,
-        );
-        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
-        let reg = corrector
-            .factor(&mut kkt, 0.1, false, 0.0)
-            .expect("inertia correction");
-        let numeric: Vec<f64> = (0..20)
-            .map(|_| {
-                let t = Instant::now();
-                kkt.factor(reg.delta_w, reg.delta_c).unwrap();
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
-        let mut rhs = st.zeros();
-        rhs.fill(1.0);
-        let mut sol = st.zeros();
-        let solves: Vec<f64> = (0..20)
-            .map(|_| {
-                let t = Instant::now();
-                kkt.solve(&rhs, &mut sol).unwrap();
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
-        let ldl = kkt.linear_solver();
-        println!(
-            "{:<20} {:>7} {:>8} {:>8} {:>5} {:>8.2}ms {:>9.2}ms {:>8.2}ms {:>10.3e} {:>4}",
-            name,
-            st.n + st.m,
-            kkt.pattern().nnz(),
-            ldl.factor_nnz().unwrap_or(0),
-            if ldl.is_supernodal() == Some(true) {
-                "super"
-            } else {
-                "simpl"
-            },
-            symbolic * 1e3,
-            median(numeric) * 1e3,
-            median(solves) * 1e3,
-            reg.delta_w,
-            reg.factorizations
-        );
+        let mut auto_numeric = 0.0;
+        for variant in [
+            FactorVariant::Auto,
+            FactorVariant::Simplicial,
+            FactorVariant::Supernodal,
+        ] {
+            let t = Instant::now();
+            let mut kkt =
+                KktSystem::new(st.clone(), FaerLdl::with_variant(variant)).expect("analysis");
+            let symbolic = t.elapsed().as_secs_f64();
+            kkt.set_point(
+                &case.h,
+                &case.j,
+                &vec![1.0; st.lower.len()],
+                &vec![1.0; st.upper.len()],
+                &z_l,
+                &z_u,
+            );
+            let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+            let reg = corrector
+                .factor(&mut kkt, 0.1, false, 0.0)
+                .expect("inertia correction");
+            let numeric = median(
+                (0..20)
+                    .map(|_| {
+                        let t = Instant::now();
+                        kkt.factor(reg.delta_w, reg.delta_c).unwrap();
+                        t.elapsed().as_secs_f64()
+                    })
+                    .collect(),
+            );
+            let mut rhs = st.zeros();
+            rhs.fill(1.0);
+            let mut sol = st.zeros();
+            let solve = median(
+                (0..20)
+                    .map(|_| {
+                        let t = Instant::now();
+                        kkt.solve(&rhs, &mut sol).unwrap();
+                        t.elapsed().as_secs_f64()
+                    })
+                    .collect(),
+            );
+            if variant == FactorVariant::Auto {
+                auto_numeric = numeric;
+            }
+            let ldl = kkt.linear_solver();
+            let kernel = match (variant, ldl.is_supernodal()) {
+                (FactorVariant::Auto, Some(true)) => "auto:S",
+                (FactorVariant::Auto, _) => "auto:s",
+                (FactorVariant::Simplicial, _) => "simpl",
+                (FactorVariant::Supernodal, _) => "super",
+            };
+            println!(
+                "{:<20} {:>6} {:>7} {:>8} {:>8} {:>8.2}ms {:>8.2}ms {:>6.2}ms {:>10.3e} {:>4} {:>6.2}",
+                name,
+                kernel,
+                st.n + st.m,
+                kkt.pattern().nnz(),
+                ldl.factor_nnz().unwrap_or(0),
+                symbolic * 1e3,
+                numeric * 1e3,
+                solve * 1e3,
+                reg.delta_w,
+                reg.factorizations,
+                numeric / auto_numeric
+            );
+        }
     }
 }
 

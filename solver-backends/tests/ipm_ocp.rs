@@ -80,11 +80,12 @@ fn pendulum_derivatives_match_central_differences() {
 #[test]
 fn both_barrier_strategies_reach_the_same_optimum() {
     let mut results = Vec::new();
-    for strategy in ["monotone", "adaptive"] {
+    for (strategy, kernel) in [("monotone", "auto"), ("adaptive", "supernodal")] {
         let mut nlp = Pendulum::new(400, 10.0);
         let mut solver = IpmSolver::default();
         solver.set_option("print_level", "3").unwrap();
         solver.set_option("mu_strategy", strategy).unwrap();
+        solver.set_option("ldl_kernel", kernel).unwrap();
         let sol = solver.solve(&mut nlp, None).unwrap();
         eprintln!(
             "{strategy}: {} in {} iterations, f = {:.12e}",

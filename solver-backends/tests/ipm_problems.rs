@@ -700,6 +700,8 @@ fn options_are_validated() {
     assert!(s.set_option("mu_strategy", "fast").is_err());
     assert!(s.set_option("no_such_option", "1").is_err());
     assert!(s.set_option("max_iter", "2.5").is_err());
+    assert!(s.set_option("ldl_kernel", "supernodal").is_ok());
+    assert!(s.set_option("ldl_kernel", "dense").is_err());
 }
 
 #[test]

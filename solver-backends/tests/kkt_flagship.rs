@@ -5,7 +5,7 @@
 
 mod kkt_common;
 
-use brace_solvers::ipm::faer_ldl::FaerLdl;
+use brace_solvers::ipm::faer_ldl::{FactorVariant, FaerLdl};
 use brace_solvers::ipm::inertia::{InertiaCorrector, InertiaSettings};
 use brace_solvers::ipm::kkt::{KktStructure, KktSystem};
 use brace_solvers::ipm::linear_solver::Inertia;
@@ -22,11 +22,20 @@ const REFERENCE: [(&str, (usize, usize), f64); 4] = [
 ];
 
 fn system(case: &KktCase, sigma_of: impl Fn(usize) -> f64) -> KktSystem<FaerLdl> {
+    system_with(case, sigma_of, FactorVariant::Auto)
+}
+
+fn system_with(
+    case: &KktCase,
+    sigma_of: impl Fn(usize) -> f64,
+    variant: FactorVariant,
+) -> KktSystem<FaerLdl> {
     let st = case.structure();
     let nw = st.n + st.slack_rows.len();
     let sigma: Vec<f64> = (0..nw).map(sigma_of).collect();
     let (z_l, z_u) = case.multipliers_for_sigma(&st, &sigma);
-    let mut kkt = KktSystem::new(st.clone(), FaerLdl::new()).expect("symbolic analysis");
+    let mut kkt =
+        KktSystem::new(st.clone(), FaerLdl::with_variant(variant)).expect("symbolic analysis");
     let ones_l = vec![1.0; st.lower.len()];
     let ones_u = vec![1.0; st.upper.len()];
     kkt.set_point(&case.h, &case.j, &ones_l, &ones_u, &z_l, &z_u);
@@ -84,6 +93,34 @@ fn inertia_matches_the_reference_and_correction_restores_n_m() {
             correct(&case, kkt.factor(again.delta_w, again.delta_c).unwrap()),
             "{name}"
         );
+    }
+}
+
+/// Both of faer's kernels give the same pivot signs (the inertia is read from each
+/// layout separately).
+#[test]
+fn simplicial_and_supernodal_kernels_agree_on_inertia() {
+    for (name, (pos, neg), dw_ref) in REFERENCE {
+        let case = load(name);
+        for variant in [FactorVariant::Simplicial, FactorVariant::Supernodal] {
+            let mut kkt = system_with(&case, |_| 1.0, variant);
+            assert_eq!(
+                kkt.linear_solver().is_supernodal(),
+                Some(variant == FactorVariant::Supernodal)
+            );
+            let at_zero = kkt.factor(0.0, 0.0).unwrap();
+            assert_eq!(
+                (at_zero.positive, at_zero.negative),
+                (pos, neg),
+                "{name} {variant:?}"
+            );
+            if dw_ref > 0.0 {
+                assert!(
+                    correct(&case, kkt.factor(dw_ref, 0.0).unwrap()),
+                    "{name} {variant:?}"
+                );
+            }
+        }
     }
 }
 

@@ -189,7 +189,7 @@ impl<'p> Ipm<'p> {
             jacobian: prob.jac_structure.clone(),
         };
         let zeros = structure.zeros();
-        let mut kkt = KktSystem::new(structure, FaerLdl::new())
+        let mut kkt = KktSystem::new(structure, FaerLdl::with_variant(opt.ldl_kernel))
             .map_err(|e| SolveError::InvalidProblem(format!("KKT analysis: {e}")))?;
         kkt.refinement = RefinementSettings {
             min_steps: 1,

@@ -7,6 +7,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky, supernodal,
@@ -16,9 +17,22 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::linear_solver::{Inertia, LinearSolverError, SymmetricLinearSolver, SymmetricPattern};
 
+/// Which of faer's two numeric kernels to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorVariant {
+    /// faer decides from the flop count of the symbolic analysis.
+    #[default]
+    Auto,
+    /// Column by column (best for very sparse factors).
+    Simplicial,
+    /// Dense blocks of columns with the same pattern.
+    Supernodal,
+}
+
 /// faer's sparse LDL^T: one symbolic analysis, numeric factorisations into a fixed buffer.
 #[derive(Default)]
 pub struct FaerLdl {
+    variant: FactorVariant,
     state: Option<Analysed>,
     factored: bool,
 }
@@ -34,6 +48,13 @@ struct Analysed {
 impl FaerLdl {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    pub fn with_variant(variant: FactorVariant) -> Self {
+        Self {
+            variant,
+            ..Self::default()
+        }
     }
 
     /// Non-zeros of the factor L (fill), known after `analyse`.
@@ -59,13 +80,17 @@ impl SymmetricLinearSolver for FaerLdl {
             None,
             pattern.row_idx.clone(),
         );
-        let symbolic = factorize_symbolic_cholesky(
-            csc.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| LinearSolverError::Analysis(format!("{e:?}")))?;
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: match self.variant {
+                FactorVariant::Auto => SupernodalThreshold::AUTO,
+                FactorVariant::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+                FactorVariant::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+            },
+            ..CholeskySymbolicParams::default()
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(csc.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
+                .map_err(|e| LinearSolverError::Analysis(format!("{e:?}")))?;
         let factor_req =
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
         let solve_req: StackReq = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);

@@ -1,5 +1,6 @@
 //! Options of `ipm`, with Ipopt's names and defaults where Ipopt has the option.
 
+use super::faer_ldl::FactorVariant;
 use crate::solution::SolveError;
 
 /// How the barrier parameter mu is driven to zero.
@@ -70,6 +71,9 @@ pub struct IpmSettings {
     /// (0.9999) of one of the last `adaptive_mu_kkterror_red_iters` (4) reference values.
     pub adaptive_mu_kkterror_red_fact: f64,
     pub adaptive_mu_kkterror_red_iters: usize,
+    /// faer kernel for the KKT factorisation: `auto` (default, faer's flop-count rule),
+    /// `simplicial` or `supernodal`.
+    pub ldl_kernel: FactorVariant,
     /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
     pub diverging_iterates_tol: f64,
     /// 0: silent; 1: final summary; 3: iteration table; 5 (default): table and problem
@@ -110,6 +114,7 @@ impl Default for IpmSettings {
             residual_ratio_singular: 1e-5,
             adaptive_mu_kkterror_red_fact: 0.9999,
             adaptive_mu_kkterror_red_iters: 4,
+            ldl_kernel: FactorVariant::Auto,
             diverging_iterates_tol: 1e20,
             print_level: 5,
         }
@@ -148,6 +153,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "residual_ratio_singular",
     "adaptive_mu_kkterror_red_fact",
     "adaptive_mu_kkterror_red_iters",
+    "ldl_kernel",
     "diverging_iterates_tol",
     "print_level",
 ];
@@ -263,6 +269,14 @@ impl IpmSettings {
             }
             "adaptive_mu_kkterror_red_iters" => {
                 self.adaptive_mu_kkterror_red_iters = count(key, value)?.max(1)
+            }
+            "ldl_kernel" => {
+                self.ldl_kernel = match value.trim() {
+                    "auto" => FactorVariant::Auto,
+                    "simplicial" => FactorVariant::Simplicial,
+                    "supernodal" => FactorVariant::Supernodal,
+                    _ => return Err(bad(key, value, "`auto`, `simplicial` or `supernodal`")),
+                }
             }
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
             "print_level" => {
