@@ -223,14 +223,15 @@ impl Ipm<'_> {
                         }
                         last_eval_error = true;
                     } else if trials == 1 && theta >= theta_k && self.opt.max_soc > 0 {
-                        if let Some((a, k)) =
-                            self.second_order_corrections(mu, tau, alpha, theta_k, phi_k, slope)
+                        if let Some((a, k)) = self
+                            .second_order_corrections(mu, tau, alpha, theta, theta_k, phi_k, slope)
                         {
                             self.augment_filter_if(k, theta_k, phi_k);
+                            // Ipopt's letters: upper case for a step with a correction
                             return LineSearch::Accepted {
                                 alpha: a,
                                 trials,
-                                kind: 's',
+                                kind: k.to_ascii_uppercase(),
                                 soc: true,
                             };
                         }
@@ -261,18 +262,21 @@ impl Ipm<'_> {
     }
 
     /// Up to `max_soc` second-order corrections (section 2.4). Returns the accepted alpha.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn second_order_corrections(
         &mut self,
         mu: f64,
         tau: f64,
         alpha: f64,
+        theta_trial: f64,
         theta_k: f64,
         phi_k: f64,
         slope: f64,
     ) -> Option<(f64, char)> {
         let mut alpha_soc = alpha;
         self.c_soc.copy_from_slice(&self.c);
-        let mut theta_old = theta_k;
+        // corrections continue while each reduces the violation of the previous trial
+        let mut theta_old = theta_trial;
         for _ in 0..self.opt.max_soc {
             for r in 0..self.m {
                 self.c_soc[r] = alpha_soc * self.c_soc[r] + self.c_trial[r];
