@@ -8,6 +8,12 @@ use super::algorithm::{
 use super::primal_dual::PrimalDual;
 use crate::nlp::EvalError;
 
+/// `lhs <= rhs` up to the rounding error of quantities of size `base` (as Ipopt compares):
+/// near convergence changes of phi fall below its last digit.
+fn le_rounded(lhs: f64, rhs: f64, base: f64) -> bool {
+    lhs - rhs <= 10.0 * f64::EPSILON * base.abs()
+}
+
 impl Ipm<'_> {
     /// The right-hand side of the primal-dual system for barrier parameter `mu`.
     pub fn build_rhs(&mut self, mu: f64) {
@@ -150,17 +156,18 @@ impl Ipm<'_> {
         }
         let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
         if theta_k <= self.theta_min && switching {
-            let armijo = phi <= phi_k + ETA_PHI * alpha * slope;
+            let armijo = le_rounded(phi, phi_k + ETA_PHI * alpha * slope, phi_k);
             return if armijo { Some('f') } else { None };
         }
-        if theta <= (1.0 - GAMMA_THETA) * theta_k || phi <= phi_k - GAMMA_PHI * theta_k {
+        if le_rounded(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
+            || le_rounded(phi, phi_k - GAMMA_PHI * theta_k, phi_k)
+        {
             Some('h')
         } else {
             None
         }
     }
 
-    /// Backtracking filter line search with second-order corrections (section 2.3).
     /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)?
     pub fn tiny_step(&self) -> bool {
         let n = self.n;
@@ -174,6 +181,7 @@ impl Ipm<'_> {
         })
     }
 
+    /// Backtracking filter line search with second-order corrections (section 2.3).
     pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
         let theta_k = Self::theta(&self.c);
         let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, mu);
