@@ -166,13 +166,15 @@ impl<'p> Ipm<'p> {
         for i in 0..n {
             x0[i] = push_into_bounds(x0[i], w_l[i], w_u[i], opt.bound_push, opt.bound_frac);
         }
-        let scaling_ok = if opt.nlp_scaling {
-            prob.compute_scaling(&x0, opt.nlp_scaling_max_gradient)
-                .is_ok()
-        } else {
-            true
-        };
-        let _ = scaling_ok; // an evaluation error here is reported by the first evaluation
+        // If the derivatives cannot be evaluated here, the problem stays unscaled and the
+        // first evaluation of the iteration reports the error as a status.
+        if opt.nlp_scaling
+            && prob
+                .compute_scaling(&x0, opt.nlp_scaling_max_gradient)
+                .is_err()
+        {
+            prob.reset_scaling();
+        }
         for &r in &slack_rows {
             w_l.push(prob.g_l[r]);
             w_u.push(prob.g_u[r]);

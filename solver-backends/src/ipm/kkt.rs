@@ -111,6 +111,11 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     /// static-pivoting LDL^T away from zero pivots on rows whose diagonal would otherwise
     /// be zero (quasi-definiteness). It is part of the system refined against.
     pub static_delta_c: f64,
+    /// Time spent in numeric factorisations and in (refined) solves, and their counts.
+    pub factor_time: std::time::Duration,
+    pub solve_time: std::time::Duration,
+    pub factorizations: usize,
+    pub solves: usize,
     // workspaces
     reduced: Vec<f64>,
     residual: PrimalDual,
@@ -155,6 +160,10 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             delta_c: 0.0,
             refinement: RefinementSettings::default(),
             static_delta_c: 1e-8,
+            factor_time: std::time::Duration::ZERO,
+            solve_time: std::time::Duration::ZERO,
+            factorizations: 0,
+            solves: 0,
             reduced: vec![0.0; n + m],
             residual: zeros.clone(),
             correction: zeros.clone(),
@@ -223,7 +232,11 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         for (k, &r) in self.structure.slack_rows.iter().enumerate() {
             self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
         }
-        self.solver.factor(&self.values)
+        let start = std::time::Instant::now();
+        let result = self.solver.factor(&self.values);
+        self.factor_time += start.elapsed();
+        self.factorizations += 1;
+        result
     }
 
     /// Solves the full system for `rhs` into `sol`, refining against the full residual.
@@ -235,7 +248,10 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         let mut residual = std::mem::replace(&mut self.residual, PrimalDual::zeros(0, 0, 0, 0, 0));
         let mut correction =
             std::mem::replace(&mut self.correction, PrimalDual::zeros(0, 0, 0, 0, 0));
+        let start = std::time::Instant::now();
         let result = self.solve_refined(rhs, sol, &mut residual, &mut correction);
+        self.solve_time += start.elapsed();
+        self.solves += 1;
         self.residual = residual;
         self.correction = correction;
         result

@@ -101,6 +101,16 @@ impl Solver for IpmSolver {
         }
         let status = ipm.run(callback);
         let solution = ipm.solution(status);
+        if print_level >= 5 {
+            let k = &ipm.kkt;
+            eprintln!(
+                "ipm: {} factorisations in {:.3} s, {} refined solves in {:.3} s",
+                k.factorizations,
+                k.factor_time.as_secs_f64(),
+                k.solves,
+                k.solve_time.as_secs_f64()
+            );
+        }
         if print_level >= 1 {
             eprintln!(
                 "ipm: {} after {} iterations, objective {:.10e}, constraint violation {:.2e}, {:.3} s ({:.3} s in evaluations)",

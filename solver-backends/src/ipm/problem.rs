@@ -270,6 +270,16 @@ impl<'a> ScaledProblem<'a> {
         Ok(())
     }
 
+    /// Back to unit scaling (after a failed `compute_scaling`).
+    pub fn reset_scaling(&mut self) {
+        for r in 0..self.m() {
+            self.g_l[r] /= self.row_scale[r];
+            self.g_u[r] /= self.row_scale[r];
+            self.row_scale[r] = 1.0;
+        }
+        self.obj_scale = 1.0;
+    }
+
     fn timed<T>(
         &mut self,
         f: impl FnOnce(&mut Self) -> Result<T, EvalError>,
