@@ -577,6 +577,94 @@ fn diverging_iterates_are_reported_unbounded() {
     });
 }
 
+/// Four contacts sharing a load with friction pyramids, shaped like the flagship's contact
+/// constraints: forces `(fx, fy, fz)` per contact (n = 12), `sum fx = 2`, `sum fy = 0`,
+/// `sum fz >= 1` and four pyramid rows `|fx|, |fy| <= 0.5 fz` per contact (m = 19 > n).
+/// min sum |f|^2: by symmetry and strict convexity fx = 0.5, fy = 0, fz = 1 at every
+/// contact (the pyramid row fx <= 0.5 fz active everywhere), f* = 5.
+fn friction_pyramids() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 12,
+        m: 19,
+        x_l: vec![-INF; 12],
+        x_u: vec![INF; 12],
+        g_l: [vec![2.0, 0.0, 1.0], vec![-INF; 16]].concat(),
+        g_u: [vec![2.0, 0.0, INF], vec![0.0; 16]].concat(),
+        x0: [0.0, 0.0, 0.1].repeat(4),
+        f: |x| x.iter().map(|v| v * v).sum(),
+        grad: |x, g| {
+            for i in 0..12 {
+                g[i] = 2.0 * x[i];
+            }
+        },
+        g: |x, g| {
+            for a in 0..3 {
+                g[a] = (0..4).map(|c| x[3 * c + a]).sum();
+            }
+            for c in 0..4 {
+                let (fx, fy, fz) = (x[3 * c], x[3 * c + 1], x[3 * c + 2]);
+                g[3 + 4 * c] = fx - 0.5 * fz;
+                g[4 + 4 * c] = -fx - 0.5 * fz;
+                g[5 + 4 * c] = fy - 0.5 * fz;
+                g[6 + 4 * c] = -fy - 0.5 * fz;
+            }
+        },
+        jac: |_, j| {
+            j.fill(0.0);
+            for a in 0..3 {
+                for c in 0..4 {
+                    j[a * 12 + 3 * c + a] = 1.0;
+                }
+            }
+            for c in 0..4 {
+                let rows = [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
+                for (k, (sx, sy)) in rows.iter().enumerate() {
+                    let r = 3 + 4 * c + k;
+                    j[r * 12 + 3 * c] = *sx;
+                    j[r * 12 + 3 * c + 1] = *sy;
+                    j[r * 12 + 3 * c + 2] = -0.5;
+                }
+            }
+        },
+        hess: |_, s, _, h| {
+            for i in 0..12 {
+                h[i * 12 + i] = 2.0 * s;
+            }
+        },
+    }
+}
+
+#[test]
+fn more_rows_than_variables_with_dependent_pyramids() {
+    both_strategies(friction_pyramids, |sol, _| {
+        assert_eq!(sol.status, Status::Optimal);
+        assert!((sol.objective - 5.0).abs() < 1e-7, "f = {}", sol.objective);
+        for c in 0..4 {
+            let f = &sol.x[3 * c..3 * c + 3];
+            assert!(
+                (f[0] - 0.5).abs() < 1e-6 && f[1].abs() < 1e-6 && (f[2] - 1.0).abs() < 1e-6,
+                "contact {c}: {f:?}"
+            );
+        }
+        // KKT by hand: 2 x + J' lambda = 0 at the solution.
+        let l = &sol.lambda;
+        for c in 0..4 {
+            let p = &l[3 + 4 * c..7 + 4 * c];
+            let rx = 2.0 * sol.x[3 * c] + l[0] + p[0] - p[1];
+            let ry = 2.0 * sol.x[3 * c + 1] + l[1] + p[2] - p[3];
+            let rz = 2.0 * sol.x[3 * c + 2] + l[2] - 0.5 * (p[0] + p[1] + p[2] + p[3]);
+            assert!(
+                rx.abs() < 1e-6 && ry.abs() < 1e-6 && rz.abs() < 1e-6,
+                "stationarity at contact {c}"
+            );
+        }
+        // inequality multipliers have the sign of an upper bound (g <= 0): lambda >= 0
+        assert!(l[3..].iter().all(|&v| v > -1e-8), "lambda = {l:?}");
+    });
+}
+
 /// min x0 - ln(x0) + (x1 - 2)^2, NaN for x0 < 0 (no bound tells the solver): from
 /// x0 = 3 the full Newton step lands at x0 = -3 and must be cut. Optimum (1, 2).
 fn nan_region() -> Dense {
