@@ -47,10 +47,8 @@ pub(super) enum LineSearch {
         kind: char,
         soc: bool,
     },
-    Failed {
-        eval_error: bool,
-        trials: usize,
-    },
+    /// `eval_error`: the last trial could not be evaluated.
+    Failed { eval_error: bool },
 }
 
 /// The optimality-error components of an iterate (scaled problem).
@@ -689,8 +687,7 @@ impl<'p> Ipm<'p> {
                         ..IterationInfo::default()
                     };
                 }
-                LineSearch::Failed { eval_error, trials } => {
-                    let _ = trials;
+                LineSearch::Failed { eval_error } => {
                     let theta_k = Self::theta(&self.c);
                     let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
                     self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);

@@ -250,7 +250,6 @@ impl Ipm<'_> {
             if alpha < alpha_min {
                 return LineSearch::Failed {
                     eval_error: last_eval_error,
-                    trials,
                 };
             }
         }
