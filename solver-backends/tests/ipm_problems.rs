@@ -452,6 +452,130 @@ fn inconsistent_equalities_are_locally_infeasible() {
     });
 }
 
+/// `f_scale f(x)` and `g_scale_j g_j(x)` of another problem: badly scaled on purpose, so
+/// that gradient-based scaling is active and the results must be unscaled correctly.
+struct Rescaled {
+    inner: Dense,
+    f_scale: f64,
+    g_scale: Vec<f64>,
+    jac_rows: Vec<usize>,
+}
+
+impl Rescaled {
+    fn new(inner: Dense, f_scale: f64, g_scale: Vec<f64>) -> Self {
+        let jac_rows = inner.jacobian_structure().iter().map(|&(r, _)| r).collect();
+        Self {
+            inner,
+            f_scale,
+            g_scale,
+            jac_rows,
+        }
+    }
+}
+
+impl Nlp for Rescaled {
+    fn num_variables(&self) -> usize {
+        self.inner.num_variables()
+    }
+    fn num_constraints(&self) -> usize {
+        self.inner.num_constraints()
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.variable_bounds(l, u);
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.constraint_bounds(l, u);
+        for j in 0..l.len() {
+            l[j] *= self.g_scale[j];
+            u[j] *= self.g_scale[j];
+        }
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        self.inner.initial_point(x);
+    }
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        Ok(self.f_scale * self.inner.objective(x)?)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        self.inner.gradient(x, g)?;
+        g.iter_mut().for_each(|v| *v *= self.f_scale);
+        Ok(())
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        self.inner.constraints(x, g)?;
+        for j in 0..g.len() {
+            g[j] *= self.g_scale[j];
+        }
+        Ok(())
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_structure()
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
+        self.inner.jacobian_values(x, v)?;
+        for (k, &r) in self.jac_rows.iter().enumerate() {
+            v[k] *= self.g_scale[r];
+        }
+        Ok(())
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.hessian_structure()
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let scaled: Vec<f64> = lambda
+            .iter()
+            .zip(&self.g_scale)
+            .map(|(l, s)| l * s)
+            .collect();
+        self.inner
+            .hessian_values(x, sigma * self.f_scale, &scaled, v)
+    }
+}
+
+#[test]
+fn results_are_unscaled_when_scaling_is_active() {
+    let plain = solve_with(&mut hs071(), &[]);
+    let (fs, gs) = (1e4, vec![1e3, 0.5]);
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    let sol = solver
+        .solve(&mut Rescaled::new(hs071(), fs, gs.clone()), None)
+        .unwrap();
+    assert_eq!(sol.status, Status::Optimal);
+    assert!(
+        (sol.objective / fs - 17.0140173).abs() < 1e-6,
+        "f = {}",
+        sol.objective
+    );
+    for i in 0..4 {
+        assert!((sol.x[i] - plain.x[i]).abs() < 1e-6, "x = {:?}", sol.x);
+        assert!(
+            (sol.z_l[i] - fs * plain.z_l[i]).abs() < 1e-5 * fs,
+            "z_l = {:?}",
+            sol.z_l
+        );
+    }
+    for j in 0..2 {
+        let expected = plain.lambda[j] * fs / gs[j];
+        assert!(
+            (sol.lambda[j] - expected).abs() < 1e-5 * expected.abs().max(1.0),
+            "lambda = {:?}",
+            sol.lambda
+        );
+        assert!(
+            (sol.g[j] / gs[j] - plain.g[j]).abs() < 1e-6,
+            "g = {:?}",
+            sol.g
+        );
+    }
+}
+
 /// min x0^4 - 2 x0^2 + x1^2 from x0 = 0.1, where the Hessian is indefinite: without
 /// inertia correction Newton's method heads for the stationary point x0 = 0 (a saddle).
 fn double_well() -> Dense {
