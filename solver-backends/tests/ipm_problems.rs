@@ -7,7 +7,8 @@ use brace_solvers::{EvalError, IterationInfo, Nlp, Solution, Solver, Status};
 /// A small dense NLP given by plain functions: every Jacobian entry and every
 /// lower-triangle Hessian entry is structurally present.
 struct Dense {
-    /// Objective evaluations that returned NaN/Inf (the solver must have cut those steps).
+    /// Objective and Hessian evaluations that returned NaN/Inf (the solver must have cut
+    /// those steps).
     nan_evaluations: usize,
     /// Warm-start multipliers (lambda, z_l, z_u).
     multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
@@ -105,6 +106,9 @@ impl Nlp for Dense {
         let n = self.n;
         let mut full = vec![0.0; n * n];
         (self.hess)(x, sigma, lambda, &mut full);
+        if full.iter().any(|v| !v.is_finite()) {
+            self.nan_evaluations += 1;
+        }
         let mut k = 0;
         for r in 0..n {
             for c in 0..=r {
@@ -829,6 +833,51 @@ fn nan_regions_are_left_by_cutting_the_step() {
         );
         assert!(p.nan_evaluations > 0, "the test must reach the NaN region");
     }
+}
+
+/// min x0^4 + x1^2 from (-3, 1), whose Hessian cannot be evaluated (NaN) for
+/// x0 in (-0.9, -0.85): Newton's iterates x0 <- 2 x0 / 3 land there at the third step,
+/// which must be cut rather than end the solve.
+fn hessian_nan_region() -> Dense {
+    Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        n: 2,
+        m: 0,
+        x_l: vec![-INF; 2],
+        x_u: vec![INF; 2],
+        g_l: vec![],
+        g_u: vec![],
+        x0: vec![-3.0, 1.0],
+        f: |x| x[0].powi(4) + x[1] * x[1],
+        grad: |x, g| {
+            g[0] = 4.0 * x[0].powi(3);
+            g[1] = 2.0 * x[1];
+        },
+        g: |_, _| {},
+        jac: |_, _| {},
+        hess: |x, s, _, h| {
+            h[0] = if x[0] > -0.9 && x[0] < -0.85 {
+                f64::NAN
+            } else {
+                12.0 * s * x[0] * x[0]
+            };
+            h[3] = 2.0 * s;
+        },
+    }
+}
+
+#[test]
+fn nan_hessians_at_trial_points_cut_the_step() {
+    let mut p = hessian_nan_region();
+    let sol = solve_with(&mut p, &[]);
+    assert_eq!(sol.status, Status::Optimal);
+    assert!(
+        sol.x[0].abs() < 1e-2 && sol.x[1].abs() < 1e-8 && sol.objective < 1e-8,
+        "x = {:?}",
+        sol.x
+    );
+    assert!(p.nan_evaluations > 0, "the test must reach the NaN region");
 }
 
 #[test]

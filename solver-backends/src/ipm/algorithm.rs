@@ -93,6 +93,11 @@ pub(super) struct Ipm<'p> {
     pub c_trial: Vec<f64>,
     pub c_soc: Vec<f64>,
     pub hess: Vec<f64>,
+    /// Hessian at the trial point, evaluated on acceptance so that a NaN there rejects
+    /// the trial (the step is cut) instead of ending the solve.
+    pub hess_trial: Vec<f64>,
+    /// `hess` belongs to the current iterate.
+    pub hess_current: bool,
     pub zero_hess: Vec<f64>,
     pub sl: Vec<f64>,
     pub su: Vec<f64>,
@@ -226,6 +231,8 @@ impl<'p> Ipm<'p> {
             c_trial: vec![0.0; m],
             c_soc: vec![0.0; m],
             hess: vec![0.0; nh],
+            hess_trial: vec![0.0; nh],
+            hess_current: false,
             zero_hess: vec![0.0; nh],
             sl: vec![0.0; nl],
             su: vec![0.0; nu],
@@ -610,14 +617,17 @@ impl<'p> Ipm<'p> {
                 }
             }
 
-            // -- the Newton system
-            if self
-                .prob
-                .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
-                .is_err()
+            // -- the Newton system (the Hessian comes with an accepted trial point; after
+            //    the start or a restoration it is evaluated here)
+            if !self.hess_current
+                && self
+                    .prob
+                    .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
+                    .is_err()
             {
                 return Status::EvaluationError;
             }
+            self.hess_current = false;
             self.kkt.set_point(
                 &self.hess,
                 &self.cur.jac,

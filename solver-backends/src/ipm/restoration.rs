@@ -63,6 +63,8 @@ impl Ipm<'_> {
         &mut self,
         callback: &mut Option<&mut IterationCallback<'_>>,
     ) -> Result<(), Status> {
+        // the restoration uses `hess` for its own Hessian
+        self.hess_current = false;
         let theta_start = Self::theta(&self.c);
         let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut mu_r = self.mu.max(1e-3 * c_inf.min(1.0));
@@ -158,7 +160,9 @@ impl Ipm<'_> {
                 match self.evaluate_trial(self.mu) {
                     Ok(Some(_)) => {
                         let psi_t = Self::psi(&self.c_trial, &self.sl_t, &self.su_t, mu_r);
-                        if psi_t <= psi_k + ARMIJO * alpha * slope.min(0.0) && self.finish_trial() {
+                        if psi_t <= psi_k + ARMIJO * alpha * slope.min(0.0)
+                            && self.finish_trial(false)
+                        {
                             accepted = Some(trial);
                             break;
                         }
@@ -272,6 +276,7 @@ impl Ipm<'_> {
 
     /// Bound multipliers centred on the new point, constraint multipliers re-estimated.
     fn leave_restoration(&mut self) {
+        self.hess_current = false;
         for k in 0..self.sl.len() {
             self.it.z_l[k] = (self.mu / self.sl[k]).min(1e3);
         }

@@ -220,7 +220,7 @@ impl Ipm<'_> {
                         self.acceptable(theta, phi, theta_k, phi_k, alpha, slope)
                     };
                     if let Some(kind) = verdict {
-                        if self.finish_trial() {
+                        if self.finish_trial(true) {
                             self.augment_filter_if(kind, theta_k, phi_k);
                             return LineSearch::Accepted {
                                 alpha,
@@ -262,10 +262,15 @@ impl Ipm<'_> {
     }
 
     /// Derivatives at the accepted trial point; false (reject) if they cannot be evaluated.
-    pub fn finish_trial(&mut self) -> bool {
-        let ok = self.prob.gradient(&self.trial.x, &mut self.tr.grad).is_ok()
-            && self.prob.jacobian(&self.trial.x, &mut self.tr.jac).is_ok();
-        ok
+    /// With `hessian`, also the Hessian of the Lagrangian at the trial multipliers.
+    pub fn finish_trial(&mut self, hessian: bool) -> bool {
+        self.prob.gradient(&self.trial.x, &mut self.tr.grad).is_ok()
+            && self.prob.jacobian(&self.trial.x, &mut self.tr.jac).is_ok()
+            && (!hessian
+                || self
+                    .prob
+                    .hessian(&self.trial.x, 1.0, &self.trial.lambda, &mut self.hess_trial)
+                    .is_ok())
     }
 
     /// Up to `max_soc` second-order corrections (section 2.4). Returns the accepted alpha.
@@ -304,7 +309,7 @@ impl Ipm<'_> {
                 break;
             };
             if let Some(kind) = self.acceptable(theta, phi, theta_k, phi_k, alpha, slope) {
-                if self.finish_trial() {
+                if self.finish_trial(true) {
                     return Some((ap, kind));
                 }
                 break;
@@ -329,6 +334,8 @@ impl Ipm<'_> {
         std::mem::swap(&mut self.c, &mut self.c_trial);
         std::mem::swap(&mut self.sl, &mut self.sl_t);
         std::mem::swap(&mut self.su, &mut self.su_t);
+        std::mem::swap(&mut self.hess, &mut self.hess_trial);
+        self.hess_current = true;
         let ks = self.opt.kappa_sigma;
         for k in 0..self.sl.len() {
             let s = self.sl[k];
