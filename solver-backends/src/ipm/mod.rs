@@ -13,6 +13,14 @@
 //!   correction, and each step is refined on the full primal-dual system ([`kkt`]);
 //! - gradient-based scaling of objective and rows; results are unscaled.
 //!
+//! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
+//! bounds are removed before the iteration; the restoration phase is a Newton
+//! (Levenberg-Marquardt shifted) method on `1/2 ||c||^2` with a primal-dual barrier for
+//! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's oracle is
+//! Mehrotra probing (Ipopt's default oracle is the quality function); there is no
+//! watchdog and no bound relaxation. Options and their defaults: [`IpmSettings`] (set
+//! from text with [`Solver::set_option`]).
+//!
 //! ```
 //! use brace_solvers::{Nlp, EvalError, Solver, Status, ipm::IpmSolver};
 //! /// min (x - 2)^2 s.t. x <= 1
