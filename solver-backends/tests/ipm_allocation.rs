@@ -1,10 +1,12 @@
 //! The iteration does not allocate: a counting global allocator records the number of
-//! allocations at every iteration callback; after the first iteration it must not change
-//! (the problem's own callbacks allocate nothing). Run with `--release`.
+//! allocations made by the solving thread at every iteration callback; after the first
+//! iteration it must not change (the problem's own callbacks allocate nothing). Other
+//! threads (the test harness) are not counted. Run with `--release`.
 
 mod ipm_common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use brace_solvers::ipm::IpmSolver;
@@ -15,16 +17,27 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether allocations of this thread are counted.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -34,6 +47,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn iterations_do_not_allocate() {
+    COUNTED.with(|c| c.set(true));
     for strategy in ["monotone", "adaptive"] {
         let mut nlp = Pendulum::new(200, 10.0);
         let mut solver = IpmSolver::default();

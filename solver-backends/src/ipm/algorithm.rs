@@ -539,7 +539,7 @@ impl<'p> Ipm<'p> {
 
     pub fn print_row(&mut self, info: &IterationInfo, restoration: bool, kind: char) {
         if self.opt.print_level >= 3 {
-            if self.printed_rows % 10 == 0 {
+            if self.printed_rows.is_multiple_of(10) {
                 eprintln!("{}", log::HEADER);
             }
             eprintln!("{}", log::row(info, restoration, kind));
@@ -569,10 +569,10 @@ impl<'p> Ipm<'p> {
             let info = self.info(&e0);
             self.print_row(&info, in_restoration_row, last_kind);
             in_restoration_row = false;
-            if let Some(cb) = callback.as_deref_mut() {
-                if !cb(&info) {
-                    return Status::UserStop;
-                }
+            if let Some(cb) = callback.as_deref_mut()
+                && !cb(&info)
+            {
+                return Status::UserStop;
             }
             let overall = e0.overall();
             let unscaled_viol = self.unscaled_violation();

@@ -11,7 +11,6 @@
 
 use super::algorithm::Ipm;
 use super::linear_solver::LinearSolverError;
-use super::log;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
@@ -222,17 +221,11 @@ impl Ipm<'_> {
                 alpha_dual: alpha_z,
                 line_search_trials: trials,
             };
-            if self.opt.print_level >= 3 {
-                if self.printed_rows % 10 == 0 {
-                    eprintln!("{}", log::HEADER);
-                }
-                eprintln!("{}", log::row(&info, true, 'r'));
-                self.printed_rows += 1;
-            }
-            if let Some(cb) = callback.as_deref_mut() {
-                if !cb(&info) {
-                    return Err(Status::UserStop);
-                }
+            self.print_row(&info, true, 'r');
+            if let Some(cb) = callback.as_deref_mut()
+                && !cb(&info)
+            {
+                return Err(Status::UserStop);
             }
             // -- back to the barrier iteration?
             let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);

@@ -230,19 +230,20 @@ impl Ipm<'_> {
                             };
                         }
                         last_eval_error = true;
-                    } else if trials == 1 && theta >= theta_k && self.opt.max_soc > 0 {
-                        if let Some((a, k)) = self
+                    } else if trials == 1
+                        && theta >= theta_k
+                        && self.opt.max_soc > 0
+                        && let Some((a, k)) = self
                             .second_order_corrections(mu, tau, alpha, theta, theta_k, phi_k, slope)
-                        {
-                            self.augment_filter_if(k, theta_k, phi_k);
-                            // Ipopt's letters: upper case for a step with a correction
-                            return LineSearch::Accepted {
-                                alpha: a,
-                                trials,
-                                kind: k.to_ascii_uppercase(),
-                                soc: true,
-                            };
-                        }
+                    {
+                        self.augment_filter_if(k, theta_k, phi_k);
+                        // Ipopt's letters: upper case for a step with a correction
+                        return LineSearch::Accepted {
+                            alpha: a,
+                            trials,
+                            kind: k.to_ascii_uppercase(),
+                            soc: true,
+                        };
                     }
                 }
             }
