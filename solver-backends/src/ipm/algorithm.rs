@@ -122,6 +122,10 @@ pub(super) struct Ipm<'p> {
     pub kkt_refs: Vec<f64>,
     pub last_info: IterationInfo,
     pub printed_rows: usize,
+    /// Violation at the last restoration entry, and how many entries in a row found it
+    /// not reduced (each halves the violation the restoration must reach).
+    pub resto_last_theta: f64,
+    pub resto_strictness: i32,
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -255,6 +259,8 @@ impl<'p> Ipm<'p> {
             kkt_refs: Vec::with_capacity(opt.adaptive_mu_kkterror_red_iters.max(1)),
             last_info: IterationInfo::default(),
             printed_rows: 0,
+            resto_last_theta: f64::INFINITY,
+            resto_strictness: 0,
             prob,
             opt,
         })

@@ -65,6 +65,15 @@ impl Ipm<'_> {
         // the restoration uses `hess` for its own Hessian
         self.hess_current = false;
         let theta_start = Self::theta(&self.c);
+        // Entering again without the violation having dropped since the last entry: the
+        // barrier iteration undid the restoration's work, so ask it for more this time.
+        if theta_start > KAPPA_RESTO * self.resto_last_theta {
+            self.resto_strictness = (self.resto_strictness + 1).min(8);
+        } else {
+            self.resto_strictness = 0;
+        }
+        self.resto_last_theta = theta_start;
+        let required = KAPPA_RESTO * 0.5f64.powi(self.resto_strictness);
         let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut mu_r = self.mu.max(1e-3 * c_inf.min(1.0));
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
@@ -229,7 +238,7 @@ impl Ipm<'_> {
             }
             // -- back to the barrier iteration?
             let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
-            let filter_ok = theta <= KAPPA_RESTO * theta_start && self.filter.accepts(theta, phi);
+            let filter_ok = theta <= required * theta_start && self.filter.accepts(theta, phi);
             if filter_ok || c_inf <= feasible_enough {
                 if !filter_ok {
                     self.filter.reset(self.theta_max);
