@@ -656,7 +656,13 @@ impl<'p> Ipm<'p> {
             }
             if adaptive && self.free_mode {
                 if let Some(mu) = self.probing_mu() {
-                    let new_mu = mu.clamp(self.opt.mu_min, mu_max);
+                    // Safeguard (Ipopt's adaptive_mu_safeguard_factor): no mu far below the
+                    // current infeasibilities.
+                    let e = self.errors(0.0);
+                    let floor = (self.opt.adaptive_mu_safeguard_factor * e.dual.max(e.primal))
+                        .max(self.opt.mu_min)
+                        .min(mu_max);
+                    let new_mu = mu.clamp(floor, mu_max);
                     self.mu = new_mu;
                 }
                 self.filter.reset(self.theta_max);

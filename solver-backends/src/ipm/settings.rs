@@ -1,6 +1,7 @@
 //! Options of `ipm`, with Ipopt's names and defaults where Ipopt has the option.
 
 use super::faer_ldl::FactorVariant;
+
 use crate::solution::SolveError;
 
 /// How the barrier parameter mu is driven to zero.
@@ -71,6 +72,9 @@ pub struct IpmSettings {
     /// (0.9999) of one of the last `adaptive_mu_kkterror_red_iters` (4) reference values.
     pub adaptive_mu_kkterror_red_fact: f64,
     pub adaptive_mu_kkterror_red_iters: usize,
+    /// Free mode never sets mu below this factor times the larger of the primal and
+    /// dual infeasibility (0: no safeguard, Ipopt's default).
+    pub adaptive_mu_safeguard_factor: f64,
     /// faer kernel for the KKT factorisation: `auto` (default, faer's flop-count rule),
     /// `simplicial` or `supernodal`.
     pub ldl_kernel: FactorVariant,
@@ -114,6 +118,7 @@ impl Default for IpmSettings {
             residual_ratio_singular: 1e-5,
             adaptive_mu_kkterror_red_fact: 0.9999,
             adaptive_mu_kkterror_red_iters: 4,
+            adaptive_mu_safeguard_factor: 0.0,
             ldl_kernel: FactorVariant::Auto,
             diverging_iterates_tol: 1e20,
             print_level: 5,
@@ -153,6 +158,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "residual_ratio_singular",
     "adaptive_mu_kkterror_red_fact",
     "adaptive_mu_kkterror_red_iters",
+    "adaptive_mu_safeguard_factor",
     "ldl_kernel",
     "diverging_iterates_tol",
     "print_level",
@@ -279,6 +285,16 @@ impl IpmSettings {
                 }
             }
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
+            "adaptive_mu_safeguard_factor" => {
+                let v: f64 = value
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(key, value, "a number"))?;
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(bad(key, value, "in [0, 1]"));
+                }
+                self.adaptive_mu_safeguard_factor = v;
+            }
             "print_level" => {
                 let v = count(key, value)?;
                 if v > 12 {
