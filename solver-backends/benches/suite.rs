@@ -8,6 +8,7 @@
 
 use std::time::{Duration, Instant};
 
+use brace_solvers::ipm::IpmSolver;
 use brace_solvers::ipopt::Ipopt;
 use brace_solvers::nlopt::Nlopt;
 use brace_solvers::testset::{self, TestProblem};
@@ -30,6 +31,16 @@ fn backends() -> Vec<Backend> {
             label: "ipopt",
             make: || Box::new(Ipopt::new()),
             available: || Ipopt::unavailable_reason().is_none(),
+            small_only: false,
+        },
+        Backend {
+            label: "ipm",
+            make: || {
+                let mut s = IpmSolver::default();
+                s.set_option("print_level", "0").unwrap();
+                Box::new(s)
+            },
+            available: || true,
             small_only: false,
         },
         Backend {

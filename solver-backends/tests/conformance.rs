@@ -7,6 +7,7 @@
 //!
 //! Adding a backend is one entry in [`backends`].
 
+use brace_solvers::ipm::IpmSolver;
 use brace_solvers::ipopt::Ipopt;
 use brace_solvers::nlopt::Nlopt;
 use brace_solvers::testset::{self, Expected, TestProblem, Tolerance};
@@ -54,8 +55,45 @@ fn nlopt_with(algorithm: &'static str) -> Box<dyn Solver> {
     Box::new(s)
 }
 
+fn always_available() -> Result<(), String> {
+    Ok(())
+}
+
+fn ipm_with(strategy: &'static str) -> Box<dyn Solver> {
+    let mut s = IpmSolver::default();
+    s.set_option("print_level", "0").unwrap();
+    s.set_option("mu_strategy", strategy).unwrap();
+    Box::new(s)
+}
+
 fn backends() -> Vec<Backend> {
     vec![
+        Backend {
+            label: "ipm-monotone",
+            make: || ipm_with("monotone"),
+            available: always_available,
+            small_only: false,
+            multipliers: Some(1e-5),
+            accepts: any_problem,
+            known_failures: &[(
+                "hs013",
+                "no multipliers exist at the cusp optimum (1, 0): ipm ends acceptable at \
+                 f = 0.984 with a violation below 1e-6 (Ipopt stops at f = 0.9946)",
+            )],
+        },
+        Backend {
+            label: "ipm-adaptive",
+            make: || ipm_with("adaptive"),
+            available: always_available,
+            small_only: false,
+            multipliers: Some(1e-5),
+            accepts: any_problem,
+            known_failures: &[(
+                "hs013",
+                "no multipliers exist at the cusp optimum (1, 0): ipm ends acceptable at \
+                 f = 0.984 with a violation below 1e-6 (Ipopt stops at f = 0.9946)",
+            )],
+        },
         Backend {
             label: "ipopt",
             make: || Box::new(Ipopt::new()),
