@@ -93,3 +93,19 @@ fn the_first_example_prints_the_documented_summary() {
         .trim();
     assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
 }
+
+#[test]
+fn the_readme_example_checks_and_prints_the_documented_summary() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md");
+    let readme = std::fs::read_to_string(&path).unwrap();
+    let (_, _, code) = blocks(&readme)
+        .into_iter()
+        .find(|(i, _, _)| i == "brace")
+        .expect("README has a brace example");
+    let documented = readme
+        .lines()
+        .find(|l| l.trim_start().starts_with("move: "))
+        .expect("README shows the summary")
+        .trim();
+    assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
+}
