@@ -217,15 +217,7 @@ fn check_residual(name: &str, sigma_of: impl Fn(usize) -> f64 + Copy, label: &st
     let nw = st.n + st.slack_rows.len();
     let sigma: Vec<f64> = (0..nw).map(sigma_of).collect();
     let (z_l, z_u) = case.multipliers_for_sigma(&st, &sigma);
-    let product = full_product(
-        &case,
-        &st,
-        &z_l,
-        &z_u,
-        reg.delta_w,
-        reg.delta_c + kkt.static_delta_c,
-        &sol,
-    );
+    let product = full_product(&case, &st, &z_l, &z_u, reg.delta_w, reg.delta_c, &sol);
     let mut residual = st.zeros();
     residual.set_difference(&rhs, &product);
     let relative = residual.norm_inf() / (rhs.norm_inf() + sol.norm_inf());

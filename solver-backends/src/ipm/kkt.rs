@@ -107,9 +107,16 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     delta_w: f64,
     delta_c: f64,
     pub refinement: RefinementSettings,
-    /// A floor on the constraint-block shift (added to the `delta_c` asked for): keeps
-    /// static-pivoting LDL^T away from zero pivots on rows whose diagonal would otherwise
-    /// be zero (quasi-definiteness). It is part of the system refined against.
+    /// A floor on the constraint-block shift of the *factorisation* (added to the
+    /// `delta_c` asked for): keeps static-pivoting LDL^T away from zero pivots on rows
+    /// whose diagonal would otherwise be zero (quasi-definiteness). It is not part of the
+    /// system refined against: refinement removes it, so the step satisfies
+    /// `J dx = -c` exactly. Kept in the system it would perturb each row by
+    /// `static_delta_c * dlambda`, which on fine grids (violations ~ 1/N per row,
+    /// multipliers ~ N) is as large as the violation itself. Refinement removes it at a
+    /// rate of about `static_delta_c * ||K^-1||` per step, hence a small value (1e-10;
+    /// 1e-8 left the flagship KKT matrices and the 20,000-interval double integrator
+    /// with residuals that refinement could not reduce).
     pub static_delta_c: f64,
     /// Time spent in numeric factorisations and in (refined) solves, and their counts.
     pub factor_time: std::time::Duration,
@@ -159,7 +166,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             delta_w: 0.0,
             delta_c: 0.0,
             refinement: RefinementSettings::default(),
-            static_delta_c: 1e-8,
+            static_delta_c: 1e-10,
             factor_time: std::time::Duration::ZERO,
             solve_time: std::time::Duration::ZERO,
             factorizations: 0,
@@ -211,11 +218,13 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
     }
 
-    /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual).
+    /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual); the factor
+    /// also carries `static_delta_c`, which the refined solves then remove.
     pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
         let n = self.structure.n;
         self.delta_w = delta_w;
-        self.delta_c = delta_c + self.static_delta_c;
+        self.delta_c = delta_c;
+        let factor_delta_c = delta_c + self.static_delta_c;
         self.values.fill(0.0);
         for (k, &slot) in self.slot_hessian.iter().enumerate() {
             self.values[slot] += self.h[k];
@@ -227,7 +236,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             self.values[self.slot_diag[i]] += self.sigma[i] + delta_w;
         }
         for r in 0..self.structure.m {
-            self.values[self.slot_diag[n + r]] -= self.delta_c;
+            self.values[self.slot_diag[n + r]] -= factor_delta_c;
         }
         for (k, &r) in self.structure.slack_rows.iter().enumerate() {
             self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
