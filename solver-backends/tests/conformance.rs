@@ -84,11 +84,7 @@ fn backends() -> Vec<Backend> {
             small_only: false,
             multipliers: Some(1e-5),
             accepts: any_problem,
-            known_failures: &[(
-                "hs013",
-                "no multipliers exist at the cusp optimum (1, 0): ipm ends acceptable at \
-                 f = 0.984 with a violation below 1e-6 (Ipopt stops at f = 0.9946)",
-            )],
+            known_failures: &[],
         },
         Backend {
             label: "ipopt",

@@ -62,7 +62,7 @@ fn double_integrator_iterations_do_not_grow_with_the_grid() {
     let sizes: &[usize] = if cfg!(debug_assertions) {
         &[1000]
     } else {
-        &[1000, 10_000, 20_000]
+        &[1000, 10_000, 50_000]
     };
     for &n in sizes {
         for strategy in ["monotone", "adaptive"] {

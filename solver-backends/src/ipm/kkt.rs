@@ -114,9 +114,9 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     /// `J dx = -c` exactly. Kept in the system it would perturb each row by
     /// `static_delta_c * dlambda`, which on fine grids (violations ~ 1/N per row,
     /// multipliers ~ N) is as large as the violation itself. Refinement removes it at a
-    /// rate of about `static_delta_c * ||K^-1||` per step, hence a small value (1e-10;
-    /// 1e-8 left the flagship KKT matrices and the 20,000-interval double integrator
-    /// with residuals that refinement could not reduce).
+    /// rate of about `static_delta_c * ||K^-1||` per step, hence a small value (1e-12:
+    /// 1e-8 left the flagship KKT matrices and the 20,000-interval double integrator,
+    /// 1e-10 the 50,000-interval one, with residuals refinement could not reduce).
     pub static_delta_c: f64,
     /// Time spent in numeric factorisations and in (refined) solves, and their counts.
     pub factor_time: std::time::Duration,
@@ -166,7 +166,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             delta_w: 0.0,
             delta_c: 0.0,
             refinement: RefinementSettings::default(),
-            static_delta_c: 1e-10,
+            static_delta_c: 1e-12,
             factor_time: std::time::Duration::ZERO,
             solve_time: std::time::Duration::ZERO,
             factorizations: 0,
