@@ -24,6 +24,7 @@ pub mod eval;
 pub mod graph;
 pub mod robot;
 pub mod syntax;
+pub mod transcribe;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -5,9 +5,11 @@
 //!
 //! Exit codes: [`SUCCESS`] 0, [`USER_ERROR`] 1 (the program or its data is wrong),
 //! [`USAGE_ERROR`] 2 (bad arguments, missing files), [`FAILURE`] 3 (the work could not be
-//! done, e.g. a solver failed).
+//! done, e.g. a solver failed); `brace solve` adds [`solve::ACCEPTABLE`] 4 and
+//! [`solve::NOT_SOLVED`] 5.
 
 mod check;
+pub mod solve;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -37,6 +39,8 @@ pub struct Cli {
 pub enum Command {
     /// Parse and check a problem file; print its size or the diagnostics.
     Check(check::Args),
+    /// Transcribe and solve a problem; write solution.json and trajectory.csv.
+    Solve(solve::Args),
 }
 
 /// Whether diagnostics should be coloured.
@@ -52,6 +56,7 @@ fn dispatch(cli: Cli) -> u8 {
     let color = use_color(&cli.color);
     match cli.command {
         Command::Check(args) => check::run(&args, color),
+        Command::Solve(args) => solve::run(&args, color),
     }
 }
 

@@ -1,0 +1,262 @@
+//! `brace solve FILE`: check, transcribe, solve; the iteration table and a summary on
+//! stderr, `solution.json` and `trajectory.csv` in the output folder.
+//!
+//! Exit codes: 0 optimal; 1 the program is wrong (diagnostics); 2 bad arguments or
+//! files; 3 the solver could not start or the output could not be written;
+//! 4 solved only to the acceptable tolerances; 5 not solved (infeasible, iteration
+//! limit, numerical trouble, ...).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use brace_solvers::ipm::IpmSolver;
+use brace_solvers::{Nlp, Solution, Solver, Status};
+use serde_json::{Map, Value, json};
+
+use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
+use crate::check::Override;
+use crate::transcribe::readout::Series;
+use crate::transcribe::{Transcription, transcribe};
+
+/// Solved to the acceptable (looser) tolerances only.
+pub const ACCEPTABLE: u8 = 4;
+/// The solver ended without a solution.
+pub const NOT_SOLVED: u8 = 5;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The problem file.
+    pub file: PathBuf,
+    /// Override a param: `--set NAME=VALUE` (VALUE in brace syntax, e.g. 2.5 or [0, 1]).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<Override>,
+    /// The NLP solver.
+    #[arg(long, default_value = "ipm", value_parser = ["ipm"])]
+    pub solver: String,
+    /// A solver option: `--option KEY=VALUE` (e.g. tol=1e-9, max_iter=500, print_level=0).
+    #[arg(long = "option", value_name = "KEY=VALUE")]
+    pub option: Vec<String>,
+    /// Output folder (default: a folder named after the problem).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: &Args, color: bool) -> u8 {
+    let options = crate::Options {
+        overrides: args.set.clone(),
+        ..Default::default()
+    };
+    let compiled = match crate::load_file_with(&args.file, &options) {
+        Ok(c) => c,
+        Err(crate::Error::Io { path, message }) => {
+            eprintln!("error: cannot read `{}`: {message}", path.display());
+            return USAGE_ERROR;
+        }
+        Err(crate::Error::Invalid(report)) => {
+            eprint!("{}", report.render(color));
+            return USER_ERROR;
+        }
+    };
+    eprint!("{}", compiled.render_warnings(color));
+    let model = &compiled.model;
+    let mut transcription = match transcribe(model) {
+        Ok(t) => t,
+        Err(d) => {
+            eprint!(
+                "{}",
+                crate::diagnostics::render_all(&compiled.sources, &[*d], color)
+            );
+            return USER_ERROR;
+        }
+    };
+    let mut solver = IpmSolver::default();
+    for opt in &args.option {
+        let Some((key, value)) = opt.split_once('=') else {
+            eprintln!("error: `--option {opt}` is not of the form KEY=VALUE");
+            return USAGE_ERROR;
+        };
+        if let Err(e) = solver.set_option(key.trim(), value.trim()) {
+            eprintln!("error: {e}");
+            return USAGE_ERROR;
+        }
+    }
+    eprintln!(
+        "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
+        model.name,
+        model.intervals,
+        model.integrator.name(),
+        transcription.nlp.num_variables(),
+        transcription.nlp.num_constraints(),
+        transcription.compile_seconds
+    );
+    let started = Instant::now();
+    let solution = match solver.solve(&mut transcription.nlp, None) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: the solver could not start: {e}");
+            return FAILURE;
+        }
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let objective = transcription.objective_sign * solution.objective;
+    eprintln!(
+        "status: {}\nobjective: {objective:.10e}\niterations: {}\ntime: {wall:.3} s ({:.3} s in evaluation, {:.3} s in the solver)\nconstraint violation: {:.3e}",
+        solution.status,
+        solution.iterations,
+        solution.eval_time.as_secs_f64(),
+        (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
+        solution.constraint_violation
+    );
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&model.name));
+    if let Err(e) = write_outputs(&dir, model, &transcription, &solution) {
+        eprintln!(
+            "error: cannot write the results to `{}`: {e}",
+            dir.display()
+        );
+        return FAILURE;
+    }
+    eprintln!("wrote {}/solution.json and trajectory.csv", dir.display());
+    match solution.status {
+        Status::Optimal => SUCCESS,
+        Status::Acceptable => ACCEPTABLE,
+        _ => NOT_SOLVED,
+    }
+}
+
+fn value_json(v: &crate::check::ir::Value) -> Value {
+    if v.shape.is_scalar() {
+        json!(v.data[0])
+    } else {
+        json!(v.data)
+    }
+}
+
+/// Per mesh point: a number for a real, an array for a vector or matrix (row-major).
+fn series_json(series: &[Series]) -> Value {
+    let mut map = Map::new();
+    for s in series {
+        let values: Vec<Value> = s
+            .values
+            .iter()
+            .map(|v| if s.len == 1 { json!(v[0]) } else { json!(v) })
+            .collect();
+        map.insert(s.name.clone(), Value::Array(values));
+    }
+    Value::Object(map)
+}
+
+/// The solution file's contents.
+pub fn solution_json(
+    model: &crate::Model,
+    transcription: &Transcription,
+    solution: &Solution,
+) -> Value {
+    let traj = transcription.trajectory(model, &solution.x);
+    let mut params = Map::new();
+    for (name, v) in &model.params {
+        params.insert(name.clone(), value_json(v));
+    }
+    let mut vars = Map::new();
+    for s in &traj.vars {
+        let v = &s.values[0];
+        vars.insert(
+            s.name.clone(),
+            if s.len == 1 { json!(v[0]) } else { json!(v) },
+        );
+    }
+    let nlp = &transcription.nlp;
+    let constraint_names: Vec<String> = (0..nlp.num_constraints())
+        .map(|j| nlp.constraint_name(j))
+        .collect();
+    json!({
+        "status": solution.status.as_str(),
+        "objective": transcription.objective_sign * solution.objective,
+        "iterations": solution.iterations,
+        "solve_time_s": solution.solve_time.as_secs_f64(),
+        "eval_time_s": solution.eval_time.as_secs_f64(),
+        "compile_time_s": transcription.compile_seconds,
+        "constraint_violation": solution.constraint_violation,
+        "problem": model.name,
+        "integrator": model.integrator.name(),
+        "intervals": model.intervals,
+        "parameters": Value::Object(params),
+        "time": traj.times,
+        "states": series_json(&traj.states),
+        "controls": series_json(&traj.controls),
+        "vars": Value::Object(vars),
+        "multipliers": {
+            "constraints": solution.lambda,
+            "constraint_names": constraint_names,
+            "bounds_lower": solution.z_l,
+            "bounds_upper": solution.z_u,
+        },
+    })
+}
+
+/// One row per mesh point: time, every state entry, every control entry (empty at the
+/// last point, where there are no controls).
+pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[f64]) -> String {
+    let traj = transcription.trajectory(model, x);
+    let mut out = String::from("t");
+    let header = |out: &mut String, series: &[Series]| {
+        for s in series {
+            for i in 0..s.len {
+                if s.len == 1 {
+                    let _ = write!(out, ",{}", s.name);
+                } else {
+                    let _ = write!(out, ",{}[{i}]", s.name);
+                }
+            }
+        }
+    };
+    header(&mut out, &traj.states);
+    header(&mut out, &traj.controls);
+    out.push('\n');
+    for (k, t) in traj.times.iter().enumerate() {
+        let _ = write!(out, "{t}");
+        for s in &traj.states {
+            for v in &s.values[k] {
+                let _ = write!(out, ",{v}");
+            }
+        }
+        for s in &traj.controls {
+            for i in 0..s.len {
+                match s.values.get(k) {
+                    Some(v) => {
+                        let _ = write!(out, ",{}", v[i]);
+                    }
+                    None => out.push(','),
+                }
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes `contents` to `path` whole: a temporary file in the same folder, then a rename.
+fn write_whole(path: &Path, contents: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, path)
+}
+
+fn write_outputs(
+    dir: &Path,
+    model: &crate::Model,
+    transcription: &Transcription,
+    solution: &Solution,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let json = serde_json::to_string_pretty(&solution_json(model, transcription, solution))
+        .map_err(std::io::Error::other)?;
+    write_whole(&dir.join("solution.json"), &json)?;
+    write_whole(
+        &dir.join("trajectory.csv"),
+        &trajectory_csv(model, transcription, &solution.x),
+    )
+}

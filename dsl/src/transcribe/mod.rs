@@ -1,0 +1,242 @@
+//! Direct transcription of a checked [`Model`] into a sparse NLP ([`brace_solvers::Nlp`]).
+//!
+//! - [`lower`]: checked expressions to traced graph values.
+//! - [`stages`]: the stage functions (the dynamics defect of one interval, each
+//!   constraint at one mesh point, the objective's interval and final terms), traced once
+//!   whatever N is, then differentiated and compiled ([`crate::eval::CompiledFunction`]).
+//! - [`layout`]: the decision vector, mesh point by mesh point.
+//! - [`nlp`]: the NLP assembled from the stage patterns at precomputed offsets.
+//!
+//! Mesh: N equal intervals of `h = T / N` (T a var for a free horizon), states at the
+//! N + 1 points, controls constant on each interval. Defects per integrator, with
+//! `f_k = f(x_k, u_k, t_k)` and `f_{k+1} = f(x_{k+1}, u_k, t_{k+1})`:
+//! - explicit Euler (the paper's eq. 14): `x_{k+1} - x_k - h f_k`;
+//! - backward Euler: `x_{k+1} - x_k - h f_{k+1}`;
+//! - trapezoidal: `x_{k+1} - x_k - h/2 (f_k + f_{k+1})`;
+//! - Hermite-Simpson (compressed): `x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1})`,
+//!   `x_{k+1} - x_k - h/6 (f_k + 4 f(x_m, u_k, t_k + h/2) + f_{k+1})`.
+//!
+//! Implicit dynamics (a residual `R(x, u, der(x)) = 0` such as `M(q) der(v) + h = tau`)
+//! make the slopes unknowns of the interval (`w_k`): one slope for the Euler variants,
+//! two for trapezoidal, three and the midpoint state for Hermite-Simpson, with `R = 0` at
+//! each collocation point and the same quadrature formulas in the slopes.
+//!
+//! `integral(e)` uses the integrator's quadrature, `sum(e)` sums `e` at k = 0..N-1 with
+//! no step, `final(e)` is `e` at k = N (controls there are those of the last interval).
+//! `maximize e` is solved as `minimize -e`; reported objectives are in the user's sense.
+
+pub mod layout;
+pub mod lower;
+pub mod nlp;
+pub mod readout;
+pub mod stages;
+
+use crate::check::ir::{Decl, Horizon, Init, Model, Sense};
+use crate::diagnostics::Diagnostic;
+use crate::eval::CompiledFunction;
+use crate::graph::{Function, Sym};
+pub use layout::Layout;
+use lower::{Lowerer, Point};
+pub use nlp::TranscribedNlp;
+use stages::{Builder, Dynamics};
+
+/// A transcribed problem: the NLP and what is needed to read its solution.
+pub struct Transcription {
+    pub nlp: TranscribedNlp,
+    pub layout: Layout,
+    /// Whether the interval unknowns `w_k` are slopes of implicit dynamics.
+    pub implicit: bool,
+    /// -1 for a maximisation (the NLP minimises the negated objective), else 1.
+    pub objective_sign: f64,
+    /// Time spent tracing, differentiating and compiling, in seconds.
+    pub compile_seconds: f64,
+}
+
+/// Transcribes `model`; unsupported constructs are errors pointing at their source.
+pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
+    let start = std::time::Instant::now();
+    if model.intervals == 0 {
+        return Err(Box::new(Diagnostic::error(
+            model.span,
+            "the mesh needs at least one interval",
+        )));
+    }
+    let builder = Builder::new(model)?;
+    let layout = builder.layout;
+    let mut stage_functions = vec![builder.defect()?];
+    for i in 0..model.constraints.len() {
+        stage_functions.push(builder.constraint(i)?);
+    }
+    stage_functions.extend(builder.objective()?);
+    let mut compiled = Vec::with_capacity(stage_functions.len());
+    for s in stage_functions {
+        let c = CompiledFunction::new(s.function.clone()).map_err(|e| {
+            Box::new(Diagnostic::error(
+                model.span,
+                format!("cannot compile the stage function `{}`: {e}", s.label),
+            ))
+        })?;
+        compiled.push((s, c));
+    }
+    let vars = variables(model, &builder)?;
+    let blocks = nlp::Blocks {
+        nx: layout.nx,
+        nu: layout.nu,
+        nw: layout.nw,
+        nv: layout.nv,
+        intervals: layout.intervals,
+        x: Box::new(move |k| layout.x(k)),
+        u: Box::new(move |k| layout.u(k)),
+        w: Box::new(move |k| layout.w(k)),
+        vars: layout.vars(),
+    };
+    let nlp = TranscribedNlp::assemble(vars, &blocks, compiled);
+    Ok(Transcription {
+        nlp,
+        layout,
+        implicit: builder.dynamics == Dynamics::Implicit,
+        objective_sign: if model.objective.sense == Sense::Maximize {
+            -1.0
+        } else {
+            1.0
+        },
+        compile_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The horizon length at the initial guess.
+pub fn initial_horizon(model: &Model) -> f64 {
+    match model.horizon {
+        Horizon::Fixed(t) => t,
+        Horizon::Free(id) => initial_values(model, &model.vars[id.0], 0.0, 1.0)
+            .ok()
+            .and_then(|v| v.first().copied())
+            .unwrap_or(1.0),
+    }
+}
+
+/// A declaration's initial guess at time `t` (fraction `s = t / T` of the horizon).
+fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, Box<Diagnostic>> {
+    let n = d.shape.len();
+    let fill = |v: &[f64]| {
+        if v.len() == 1 {
+            vec![v[0]; n]
+        } else {
+            v.to_vec()
+        }
+    };
+    Ok(match &d.init {
+        Init::Const(v) => fill(&v.data),
+        Init::Linspace(a, b) => {
+            let (a, b) = (fill(&a.data), fill(&b.data));
+            a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect()
+        }
+        Init::OfTime(e) => {
+            let mut failure = None;
+            let f = Function::trace("init", &[("t", 1)], |args| {
+                let mut lower = Lowerer::new(
+                    model,
+                    Point {
+                        x: &[],
+                        u: None,
+                        vars: &[],
+                        t: args[0][0],
+                        der: None,
+                    },
+                );
+                match lower.lower(e) {
+                    Ok(v) => v.data,
+                    Err(err) => {
+                        failure = Some(err);
+                        vec![Sym::constant(0.0)]
+                    }
+                }
+            });
+            if let Some(err) = failure {
+                return Err(err);
+            }
+            let f = f.map_err(|err| {
+                Box::new(Diagnostic::error(d.span, format!("initial guess: {err}")))
+            })?;
+            fill(&f.eval(&[t]))
+        }
+    })
+}
+
+/// Bounds, initial point and names of every decision.
+fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Diagnostic>> {
+    let layout = builder.layout;
+    let n = layout.len();
+    let mut lower = vec![f64::NEG_INFINITY; n];
+    let mut upper = vec![f64::INFINITY; n];
+    let mut init = vec![0.0; n];
+    let mut names = vec![String::new(); n];
+    let horizon = initial_horizon(model);
+    let big_n = model.intervals;
+    let entry_name = |d: &Decl, i: usize| {
+        if d.shape.len() == 1 {
+            d.name.clone()
+        } else {
+            format!("{}[{i}]", d.name)
+        }
+    };
+    let mut place =
+        |decls: &[Decl], start: usize, k: Option<usize>| -> Result<(), Box<Diagnostic>> {
+            let mut offset = start;
+            let s = k.map_or(0.0, |k| k as f64 / big_n as f64);
+            for d in decls {
+                let values = initial_values(model, d, s * horizon, s)?;
+                for i in 0..d.shape.len() {
+                    lower[offset + i] = d.lower.data[i];
+                    upper[offset + i] = d.upper.data[i];
+                    init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
+                    names[offset + i] = match k {
+                        Some(k) => format!("{} at k = {k}", entry_name(d, i)),
+                        None => entry_name(d, i),
+                    };
+                }
+                offset += d.shape.len();
+            }
+            Ok(())
+        };
+    for k in 0..=big_n {
+        place(&model.states, layout.x(k), Some(k))?;
+        if k < big_n {
+            place(&model.controls, layout.u(k), Some(k))?;
+        }
+    }
+    place(&model.vars, layout.vars(), None)?;
+    drop(place);
+    // Interval unknowns of implicit dynamics: slopes from the initial states' differences,
+    // the midpoint state (Hermite-Simpson) as their average, within the state bounds.
+    let h = horizon / big_n as f64;
+    let nx = layout.nx;
+    for k in 0..big_n {
+        for (j, block) in builder.w_blocks().into_iter().enumerate() {
+            let midpoint = j == 3;
+            for i in 0..nx {
+                let (a, b) = (init[layout.x(k) + i], init[layout.x(k + 1) + i]);
+                let col = layout.w(k) + block.start + i;
+                names[col] = format!(
+                    "{} of {} on interval {k}",
+                    if midpoint { "midpoint" } else { "slope" },
+                    builder.state_entry(i)
+                );
+                if midpoint {
+                    lower[col] = lower[layout.x(k) + i];
+                    upper[col] = upper[layout.x(k) + i];
+                    init[col] = 0.5 * (a + b);
+                } else {
+                    init[col] = (b - a) / h;
+                }
+            }
+        }
+    }
+    Ok(nlp::Variables {
+        n,
+        lower,
+        upper,
+        init,
+        names,
+    })
+}

@@ -1,0 +1,376 @@
+//! The assembled NLP: compiled stage functions placed at precomputed offsets.
+//!
+//! Structure is computed once: every instance of a stage function knows the NLP column
+//! of each of its arguments, its first constraint row, and where each of its Jacobian and
+//! Hessian entries lands in the NLP's (deduplicated) triplet arrays. An evaluation gathers
+//! arguments into preallocated buffers, runs the tapes and scatters the results; nothing
+//! is allocated per iteration.
+
+use std::collections::HashMap;
+
+use brace_solvers::{EvalError, Nlp};
+
+use super::stages::{Placement, StageFunction};
+use crate::eval::{CompiledFunction, first_non_finite};
+
+/// Marks an argument that is not a decision (the normalised time, unused blocks).
+const CONSTANT: usize = usize::MAX;
+
+/// One placement of a stage function.
+struct Instance {
+    /// NLP column of each argument, or [`CONSTANT`].
+    cols: Vec<usize>,
+    /// Value of the normalised-time argument (the last one).
+    tau: f64,
+    /// First NLP constraint row (constraints only).
+    row: usize,
+    /// Target in the NLP Jacobian values (or gradient index for objectives) per pattern
+    /// entry, [`CONSTANT`] where the column is not a decision.
+    jac_targets: Vec<usize>,
+    hess_targets: Vec<usize>,
+}
+
+/// A compiled stage function with its instances and buffers.
+pub(super) struct Stage {
+    pub(super) label: String,
+    pub(super) function: CompiledFunction,
+    is_objective: bool,
+    instances: Vec<Instance>,
+    input: Vec<f64>,
+    input_lambda: Vec<f64>,
+    out: Vec<f64>,
+    jac: Vec<f64>,
+    hess: Vec<f64>,
+    work: Vec<f64>,
+}
+
+impl Stage {
+    fn gather(&mut self, i: usize, x: &[f64]) {
+        let inst = &self.instances[i];
+        for (slot, &c) in self.input.iter_mut().zip(&inst.cols) {
+            *slot = if c == CONSTANT { 0.0 } else { x[c] };
+        }
+        if let Some(last) = self.input.last_mut() {
+            *last = inst.tau;
+        }
+    }
+
+    fn check(&self, what: &str, values: &[f64], i: usize) -> Result<(), EvalError> {
+        match first_non_finite(values) {
+            None => Ok(()),
+            Some(j) => Err(EvalError::new(format!(
+                "{what} of {} (instance {i}, entry {j}) is {}",
+                self.label, values[j]
+            ))),
+        }
+    }
+}
+
+/// The transcribed problem as an [`Nlp`].
+pub struct TranscribedNlp {
+    pub(super) n: usize,
+    pub(super) x_lower: Vec<f64>,
+    pub(super) x_upper: Vec<f64>,
+    pub(super) x_init: Vec<f64>,
+    pub(super) g_lower: Vec<f64>,
+    pub(super) g_upper: Vec<f64>,
+    pub(super) variable_names: Vec<String>,
+    pub(super) constraint_names: Vec<String>,
+    stages: Vec<Stage>,
+    jac_structure: Vec<(usize, usize)>,
+    hess_structure: Vec<(usize, usize)>,
+}
+
+/// Everything about the decision vector that is not a stage function.
+pub(super) struct Variables {
+    pub n: usize,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    pub init: Vec<f64>,
+    pub names: Vec<String>,
+}
+
+/// Where stage arguments come from: `(x0, u, w, x1, vars)` block offsets per placement.
+pub(super) struct Blocks {
+    pub nx: usize,
+    pub nu: usize,
+    pub nw: usize,
+    pub nv: usize,
+    pub intervals: usize,
+    pub x: Box<dyn Fn(usize) -> usize>,
+    pub u: Box<dyn Fn(usize) -> usize>,
+    pub w: Box<dyn Fn(usize) -> usize>,
+    pub vars: usize,
+}
+
+impl Blocks {
+    /// Argument columns of an interval instance (all blocks) or a point instance (`x0` and
+    /// optionally `u` of the nearest interval).
+    fn columns(&self, k: usize, interval: bool, control: bool) -> Vec<usize> {
+        let mut cols = Vec::new();
+        let block = |cols: &mut Vec<usize>, start: Option<usize>, len: usize| {
+            cols.extend((0..len).map(|i| start.map_or(CONSTANT, |s| s + i)));
+        };
+        let n = self.intervals;
+        block(&mut cols, Some((self.x)(k)), self.nx);
+        let uk = k.min(n.saturating_sub(1));
+        block(&mut cols, (control && n > 0).then(|| (self.u)(uk)), self.nu);
+        block(&mut cols, interval.then(|| (self.w)(k)), self.nw);
+        block(&mut cols, interval.then(|| (self.x)(k + 1)), self.nx);
+        block(&mut cols, Some(self.vars), self.nv);
+        cols.push(CONSTANT);
+        cols
+    }
+}
+
+impl TranscribedNlp {
+    pub(super) fn assemble(
+        vars: Variables,
+        blocks: &Blocks,
+        functions: Vec<(StageFunction, CompiledFunction)>,
+    ) -> TranscribedNlp {
+        let n_intervals = blocks.intervals;
+        let mut g_lower = Vec::new();
+        let mut g_upper = Vec::new();
+        let mut constraint_names = Vec::new();
+        let mut jac_index: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut jac_structure = Vec::new();
+        let mut hess_index: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut hess_structure = Vec::new();
+        let mut stages = Vec::new();
+        for (stage, compiled) in functions {
+            let is_objective = stage.bounds.is_none();
+            let placements: Vec<(usize, bool, bool)> = match &stage.placement {
+                Placement::Intervals => (0..n_intervals).map(|k| (k, true, true)).collect(),
+                Placement::Points(ks) => ks.iter().map(|&k| (k, false, true)).collect(),
+                Placement::PointsNoControl(ks) => ks.iter().map(|&k| (k, false, false)).collect(),
+            };
+            let m = compiled.n_outputs();
+            let jp = compiled.jacobian_pattern();
+            let hp = compiled.hessian_pattern();
+            let mut instances = Vec::new();
+            for (k, interval, control) in placements {
+                let cols = blocks.columns(k, interval, control);
+                let row = g_lower.len();
+                if let Some((lo, hi)) = &stage.bounds {
+                    g_lower.extend_from_slice(lo);
+                    g_upper.extend_from_slice(hi);
+                    constraint_names
+                        .extend((0..m).map(|i| format!("{} row {i} at k = {k}", stage.label)));
+                }
+                let jac_targets = jp
+                    .entries()
+                    .map(|(r, c)| match cols[c] {
+                        CONSTANT => CONSTANT,
+                        col if is_objective => col,
+                        col => *jac_index.entry((row + r, col)).or_insert_with(|| {
+                            jac_structure.push((row + r, col));
+                            jac_structure.len() - 1
+                        }),
+                    })
+                    .collect();
+                let hess_targets = hp
+                    .entries()
+                    .map(|(r, c)| match (cols[r], cols[c]) {
+                        (CONSTANT, _) | (_, CONSTANT) => CONSTANT,
+                        (a, b) => {
+                            let key = (a.max(b), a.min(b));
+                            *hess_index.entry(key).or_insert_with(|| {
+                                hess_structure.push(key);
+                                hess_structure.len() - 1
+                            })
+                        }
+                    })
+                    .collect();
+                let tau = k as f64 / n_intervals.max(1) as f64;
+                instances.push(Instance {
+                    cols,
+                    tau,
+                    row,
+                    jac_targets,
+                    hess_targets,
+                });
+            }
+            let n_in = compiled.n_inputs();
+            stages.push(Stage {
+                label: stage.label,
+                is_objective,
+                instances,
+                input: vec![0.0; n_in],
+                input_lambda: vec![0.0; n_in + m],
+                out: vec![0.0; m],
+                jac: vec![0.0; jp.nnz()],
+                hess: vec![0.0; hp.nnz()],
+                work: vec![0.0; compiled.work_len()],
+                function: compiled,
+            });
+        }
+        TranscribedNlp {
+            n: vars.n,
+            x_lower: vars.lower,
+            x_upper: vars.upper,
+            x_init: vars.init,
+            g_lower,
+            g_upper,
+            variable_names: vars.names,
+            constraint_names,
+            stages,
+            jac_structure,
+            hess_structure,
+        }
+    }
+
+    /// The compiled stage functions (name, inputs, outputs, instances).
+    pub fn stage_summary(&self) -> Vec<(String, usize, usize, usize)> {
+        self.stages
+            .iter()
+            .map(|s| {
+                (
+                    s.label.clone(),
+                    s.function.n_inputs(),
+                    s.function.n_outputs(),
+                    s.instances.len(),
+                )
+            })
+            .collect()
+    }
+}
+
+impl Nlp for TranscribedNlp {
+    fn num_variables(&self) -> usize {
+        self.n
+    }
+
+    fn num_constraints(&self) -> usize {
+        self.g_lower.len()
+    }
+
+    fn variable_bounds(&self, x_l: &mut [f64], x_u: &mut [f64]) {
+        x_l.copy_from_slice(&self.x_lower);
+        x_u.copy_from_slice(&self.x_upper);
+    }
+
+    fn constraint_bounds(&self, g_l: &mut [f64], g_u: &mut [f64]) {
+        g_l.copy_from_slice(&self.g_lower);
+        g_u.copy_from_slice(&self.g_upper);
+    }
+
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x_init);
+    }
+
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        let mut total = 0.0;
+        for s in self.stages.iter_mut().filter(|s| s.is_objective) {
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.function.value(&s.input, &mut s.out, &mut s.work);
+                s.check("the objective", &s.out, i)?;
+                total += s.out[0];
+            }
+        }
+        Ok(total)
+    }
+
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> Result<(), EvalError> {
+        grad.fill(0.0);
+        for s in self.stages.iter_mut().filter(|s| s.is_objective) {
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.function.jacobian(&s.input, &mut s.jac, &mut s.work);
+                s.check("the gradient", &s.jac, i)?;
+                for (&t, &v) in s.instances[i].jac_targets.iter().zip(&s.jac) {
+                    if t != CONSTANT {
+                        grad[t] += v;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        for s in self.stages.iter_mut().filter(|s| !s.is_objective) {
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.function.value(&s.input, &mut s.out, &mut s.work);
+                s.check("a constraint", &s.out, i)?;
+                let row = s.instances[i].row;
+                g[row..row + s.out.len()].copy_from_slice(&s.out);
+            }
+        }
+        Ok(())
+    }
+
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.jac_structure.clone()
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
+        values.fill(0.0);
+        for s in self.stages.iter_mut().filter(|s| !s.is_objective) {
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.function.jacobian(&s.input, &mut s.jac, &mut s.work);
+                s.check("the Jacobian", &s.jac, i)?;
+                for (&t, &v) in s.instances[i].jac_targets.iter().zip(&s.jac) {
+                    if t != CONSTANT {
+                        values[t] += v;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        self.hess_structure.clone()
+    }
+
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        values.fill(0.0);
+        for s in self.stages.iter_mut() {
+            let n_in = s.input.len();
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.input_lambda[..n_in].copy_from_slice(&s.input);
+                if s.is_objective {
+                    s.input_lambda[n_in] = sigma;
+                } else {
+                    let row = s.instances[i].row;
+                    let m = s.out.len();
+                    s.input_lambda[n_in..].copy_from_slice(&lambda[row..row + m]);
+                }
+                s.function
+                    .hessian(&s.input_lambda, &mut s.hess, &mut s.work);
+                s.check("the Hessian", &s.hess, i)?;
+                for (&t, &v) in s.instances[i].hess_targets.iter().zip(&s.hess) {
+                    if t != CONSTANT {
+                        values[t] += v;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn variable_name(&self, i: usize) -> String {
+        self.variable_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("x[{i}]"))
+    }
+
+    fn constraint_name(&self, j: usize) -> String {
+        self.constraint_names
+            .get(j)
+            .cloned()
+            .unwrap_or_else(|| format!("g[{j}]"))
+    }
+}

@@ -1,0 +1,646 @@
+//! The stage functions, traced once whatever the number of mesh points.
+//!
+//! Every stage function has the same arguments `(x0, u, w, x1, vars, tau)`: the states at
+//! the start and end of an interval, its controls and extra unknowns, the vars, and the
+//! normalised time `tau = t / T` of its start (a per-instance constant, never a decision).
+//! Point functions use `x0` only (with the controls of the nearest interval); unused
+//! arguments simply have no derivative entries. The step is `h = T / N` with `T` the
+//! fixed horizon or the free-time var.
+
+use std::ops::Range;
+
+use super::layout::Layout;
+use super::lower::{LowerResult, Lowerer, Point, Val};
+use crate::check::ir::{
+    Aggregate, ConstraintKind, Expr, ExprKind, Horizon, Integrator, Model, RelOp, Timing, Uses,
+};
+use crate::diagnostics::Diagnostic;
+use crate::graph::{Function, Sym};
+
+/// How the dynamics enter the defects.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dynamics {
+    /// Every equation is `der(x[..]) == f`: the slopes are `f` itself.
+    Explicit,
+    /// Some equation is a residual: slopes are unknowns `w` with `R(x, u, s) = 0` at each
+    /// collocation point of the integrator.
+    Implicit,
+}
+
+/// Which mesh points a stage function is evaluated at.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Placement {
+    /// Every interval k = 0..N (arguments `x_k, u_k, w_k, x_{k+1}`).
+    Intervals,
+    /// The given mesh points with states `x_k` and controls `u_min(k, N-1)`.
+    Points(Vec<usize>),
+    /// The given mesh points with states only.
+    PointsNoControl(Vec<usize>),
+}
+
+/// A traced stage function with where it goes and the bounds of its rows.
+pub struct StageFunction {
+    pub function: Function,
+    pub placement: Placement,
+    /// Row bounds (per output) for a constraint; `None` for an objective term.
+    pub bounds: Option<(Vec<f64>, Vec<f64>)>,
+    /// A label for constraint names.
+    pub label: String,
+}
+
+fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
+    Box::new(Diagnostic::error(span, message))
+}
+
+/// The arguments of one traced stage, in symbols.
+struct Args<'s> {
+    x0: &'s [Sym],
+    u: &'s [Sym],
+    w: &'s [Sym],
+    x1: &'s [Sym],
+    vars: &'s [Sym],
+    tau: Sym,
+}
+
+pub struct Builder<'m> {
+    pub model: &'m Model,
+    pub layout: Layout,
+    pub dynamics: Dynamics,
+}
+
+impl<'m> Builder<'m> {
+    pub fn new(model: &'m Model) -> LowerResult<Builder<'m>> {
+        let nx = model.states.iter().map(|d| d.shape.len()).sum();
+        let nu = model.controls.iter().map(|d| d.shape.len()).sum();
+        let nv = model.vars.iter().map(|d| d.shape.len()).sum();
+        if let Some(block) = model.robust.first() {
+            return Err(error(
+                block.span,
+                "robust blocks cannot be transcribed yet (the robust counterpart is a later stage)",
+            ));
+        }
+        let dynamics = if model.dynamics.iter().all(|eq| eq.explicit().is_some()) {
+            Dynamics::Explicit
+        } else {
+            Dynamics::Implicit
+        };
+        let slopes = match model.integrator {
+            Integrator::Euler | Integrator::BackwardEuler => 1,
+            Integrator::Trapezoidal => 2,
+            // Slopes at start, midpoint and end, and the midpoint state.
+            Integrator::HermiteSimpson => 4,
+        };
+        let nw = if dynamics == Dynamics::Implicit {
+            slopes * nx
+        } else {
+            0
+        };
+        Ok(Builder {
+            layout: Layout {
+                intervals: model.intervals,
+                nx,
+                nu,
+                nw,
+                nv,
+            },
+            model,
+            dynamics,
+        })
+    }
+
+    fn trace(
+        &self,
+        name: &str,
+        body: impl FnOnce(&Args) -> LowerResult<Vec<Sym>>,
+    ) -> LowerResult<Function> {
+        let l = self.layout;
+        let mut failure = None;
+        let f = Function::trace(
+            name,
+            &[
+                ("x0", l.nx),
+                ("u", l.nu),
+                ("w", l.nw),
+                ("x1", l.nx),
+                ("vars", l.nv),
+                ("tau", 1),
+            ],
+            |a| {
+                let args = Args {
+                    x0: &a[0],
+                    u: &a[1],
+                    w: &a[2],
+                    x1: &a[3],
+                    vars: &a[4],
+                    tau: a[5][0],
+                };
+                match body(&args) {
+                    Ok(out) => out,
+                    Err(e) => {
+                        failure = Some(e);
+                        Vec::new()
+                    }
+                }
+            },
+        );
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        f.map_err(|e| {
+            error(
+                self.model.span,
+                format!("internal error tracing `{name}`: {e}"),
+            )
+        })
+    }
+
+    /// The horizon T and the step h = T / N.
+    fn horizon(&self, vars: &[Sym]) -> (Sym, Sym) {
+        let t_final = match self.model.horizon {
+            Horizon::Fixed(t) => Sym::constant(t),
+            Horizon::Free(id) => {
+                let offset: usize = self.model.vars[..id.0].iter().map(|d| d.shape.len()).sum();
+                vars[offset]
+            }
+        };
+        (t_final, t_final * (1.0 / self.model.intervals as f64))
+    }
+
+    fn lowerer<'a>(
+        &'a self,
+        x: &'a [Sym],
+        u: Option<&'a [Sym]>,
+        vars: &'a [Sym],
+        t: Sym,
+        der: Option<&'a [Sym]>,
+    ) -> Lowerer<'a> {
+        Lowerer::new(self.model, Point { x, u, vars, t, der })
+    }
+
+    /// Explicit dynamics `f(x, u, t)`, every state entry defined exactly once.
+    fn rhs(&self, x: &[Sym], u: &[Sym], vars: &[Sym], t: Sym) -> LowerResult<Vec<Sym>> {
+        let mut f: Vec<Option<Sym>> = vec![None; self.layout.nx];
+        let mut lower = self.lowerer(x, Some(u), vars, t, None);
+        for eq in &self.model.dynamics {
+            let Some((id, rows)) = eq.explicit() else {
+                unreachable!("explicit dynamics checked in Builder::new")
+            };
+            let offset: usize = self.model.states[..id.0]
+                .iter()
+                .map(|d| d.shape.len())
+                .sum();
+            let value = lower.lower(&eq.rhs)?;
+            for (i, r) in rows.clone().enumerate() {
+                let entry = if value.data.len() == 1 {
+                    value.data[0]
+                } else {
+                    value.data[i]
+                };
+                if f[offset + r].replace(entry).is_some() {
+                    return Err(error(
+                        eq.span,
+                        format!(
+                            "`der({}[{r}])` is defined twice",
+                            self.model.states[id.0].name
+                        ),
+                    ));
+                }
+            }
+        }
+        f.into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.ok_or_else(|| {
+                    error(
+                        self.model.span,
+                        format!(
+                            "state entry {} has no dynamics equation",
+                            self.state_entry(i)
+                        ),
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// Residuals `lhs - rhs` of every dynamics equation with `der(x) = s`.
+    fn residual(
+        &self,
+        x: &[Sym],
+        u: &[Sym],
+        vars: &[Sym],
+        t: Sym,
+        s: &[Sym],
+    ) -> LowerResult<Vec<Sym>> {
+        let mut lower = self.lowerer(x, Some(u), vars, t, Some(s));
+        let mut rows = Vec::with_capacity(self.layout.nx);
+        for eq in &self.model.dynamics {
+            let (l, r) = (lower.lower(&eq.lhs)?, lower.lower(&eq.rhs)?);
+            rows.extend(difference(&l, &r));
+        }
+        if rows.len() != self.layout.nx {
+            return Err(error(
+                self.model.span,
+                format!(
+                    "the dynamics have {} equation rows for {} state entries",
+                    rows.len(),
+                    self.layout.nx
+                ),
+            ));
+        }
+        Ok(rows)
+    }
+
+    /// Name of the i-th entry of the concatenated state.
+    pub fn state_entry(&self, mut i: usize) -> String {
+        for d in &self.model.states {
+            if i < d.shape.len() {
+                return if d.shape.len() == 1 {
+                    d.name.clone()
+                } else {
+                    format!("{}[{i}]", d.name)
+                };
+            }
+            i -= d.shape.len();
+        }
+        format!("state {i}")
+    }
+
+    /// The dynamics defect of one interval (the paper's eq. 14 for explicit Euler).
+    pub fn defect(&self) -> LowerResult<StageFunction> {
+        let nx = self.layout.nx;
+        let integrator = self.model.integrator;
+        let function = self.trace("defect", |a| {
+            let (t_final, h) = self.horizon(a.vars);
+            let t0 = a.tau * t_final;
+            let t1 = t0 + h;
+            let tm = t0 + h * 0.5;
+            let step = |x1: Sym, x0: Sym, slope: Sym| x1 - x0 - h * slope;
+            let mut out = Vec::new();
+            match self.dynamics {
+                Dynamics::Explicit => match integrator {
+                    Integrator::Euler => {
+                        let f0 = self.rhs(a.x0, a.u, a.vars, t0)?;
+                        out.extend((0..nx).map(|i| step(a.x1[i], a.x0[i], f0[i])));
+                    }
+                    Integrator::BackwardEuler => {
+                        let f1 = self.rhs(a.x1, a.u, a.vars, t1)?;
+                        out.extend((0..nx).map(|i| step(a.x1[i], a.x0[i], f1[i])));
+                    }
+                    Integrator::Trapezoidal => {
+                        let f0 = self.rhs(a.x0, a.u, a.vars, t0)?;
+                        let f1 = self.rhs(a.x1, a.u, a.vars, t1)?;
+                        out.extend((0..nx).map(|i| step(a.x1[i], a.x0[i], (f0[i] + f1[i]) * 0.5)));
+                    }
+                    Integrator::HermiteSimpson => {
+                        let f0 = self.rhs(a.x0, a.u, a.vars, t0)?;
+                        let f1 = self.rhs(a.x1, a.u, a.vars, t1)?;
+                        let xm: Vec<Sym> = (0..nx)
+                            .map(|i| (a.x0[i] + a.x1[i]) * 0.5 + h * 0.125 * (f0[i] - f1[i]))
+                            .collect();
+                        let fm = self.rhs(&xm, a.u, a.vars, tm)?;
+                        out.extend((0..nx).map(|i| {
+                            step(
+                                a.x1[i],
+                                a.x0[i],
+                                (f0[i] + fm[i] * 4.0 + f1[i]) * (1.0 / 6.0),
+                            )
+                        }));
+                    }
+                },
+                Dynamics::Implicit => {
+                    let s = |j: usize| &a.w[j * nx..(j + 1) * nx];
+                    match integrator {
+                        Integrator::Euler | Integrator::BackwardEuler => {
+                            let (x, t) = if integrator == Integrator::Euler {
+                                (a.x0, t0)
+                            } else {
+                                (a.x1, t1)
+                            };
+                            out.extend(self.residual(x, a.u, a.vars, t, s(0))?);
+                            out.extend((0..nx).map(|i| step(a.x1[i], a.x0[i], s(0)[i])));
+                        }
+                        Integrator::Trapezoidal => {
+                            out.extend(self.residual(a.x0, a.u, a.vars, t0, s(0))?);
+                            out.extend(self.residual(a.x1, a.u, a.vars, t1, s(1))?);
+                            out.extend(
+                                (0..nx).map(|i| step(a.x1[i], a.x0[i], (s(0)[i] + s(1)[i]) * 0.5)),
+                            );
+                        }
+                        Integrator::HermiteSimpson => {
+                            let (sa, sm, sb, xm) = (s(0), s(1), s(2), s(3));
+                            out.extend(self.residual(a.x0, a.u, a.vars, t0, sa)?);
+                            out.extend(self.residual(xm, a.u, a.vars, tm, sm)?);
+                            out.extend(self.residual(a.x1, a.u, a.vars, t1, sb)?);
+                            out.extend((0..nx).map(|i| {
+                                xm[i] - (a.x0[i] + a.x1[i]) * 0.5 - h * 0.125 * (sa[i] - sb[i])
+                            }));
+                            out.extend((0..nx).map(|i| {
+                                step(
+                                    a.x1[i],
+                                    a.x0[i],
+                                    (sa[i] + sm[i] * 4.0 + sb[i]) * (1.0 / 6.0),
+                                )
+                            }));
+                        }
+                    }
+                }
+            }
+            Ok(out)
+        })?;
+        let m = function.n_outputs();
+        Ok(StageFunction {
+            function,
+            placement: Placement::Intervals,
+            bounds: Some((vec![0.0; m], vec![0.0; m])),
+            label: "defect".into(),
+        })
+    }
+
+    /// One constraint of the model as a stage function.
+    pub fn constraint(&self, index: usize) -> LowerResult<StageFunction> {
+        let c = &self.model.constraints[index];
+        let n = self.model.intervals;
+        if c.uses.has(Uses::DER) {
+            return Err(error(
+                c.span,
+                "constraints on `der` cannot be transcribed yet",
+            ));
+        }
+        let varying = c.uses.is_time_varying();
+        let uses_control = c.uses.has(Uses::CONTROL);
+        let points: Vec<usize> = match c.timing {
+            Timing::Start => vec![0],
+            Timing::End => vec![n],
+            Timing::At(k) => vec![k],
+            Timing::Always if !varying => vec![0],
+            Timing::Always if uses_control => (0..n).collect(),
+            Timing::Always => (0..=n).collect(),
+        };
+        let placement = if uses_control {
+            Placement::Points(points)
+        } else {
+            Placement::PointsNoControl(points)
+        };
+        let mut lower_bounds = Vec::new();
+        let mut upper_bounds = Vec::new();
+        let rows = c.rows;
+        let function = self.trace(&format!("constraint{index}"), |a| {
+            let (t_final, _) = self.horizon(a.vars);
+            let t = a.tau * t_final;
+            let mut lower = self.lowerer(a.x0, Some(a.u), a.vars, t, None);
+            let mut out = Vec::new();
+            let mut push = |vals: Vec<Sym>, lo: Vec<f64>, hi: Vec<f64>| {
+                out.extend(vals);
+                lower_bounds.extend(lo);
+                upper_bounds.extend(hi);
+            };
+            let constant = |e: &Expr| e.as_const().map(|v| broadcast(&v.data, rows));
+            match &c.kind {
+                ConstraintKind::Compare { lhs, op, rhs } => {
+                    let (body, bound, op) = match (constant(rhs), constant(lhs)) {
+                        (Some(b), _) => (lower.lower(lhs)?.data, b, *op),
+                        (None, Some(b)) => (lower.lower(rhs)?.data, b, flip(*op)),
+                        (None, None) => {
+                            let (l, r) = (lower.lower(lhs)?, lower.lower(rhs)?);
+                            (difference(&l, &r), vec![0.0; rows], *op)
+                        }
+                    };
+                    let body = broadcast(&body, rows);
+                    let inf = vec![f64::INFINITY; rows];
+                    let (lo, hi) = match op {
+                        RelOp::Eq => (bound.clone(), bound),
+                        RelOp::Le => (inf.iter().map(|x| -x).collect(), bound),
+                        RelOp::Ge => (bound, inf),
+                    };
+                    push(body, lo, hi);
+                }
+                ConstraintKind::Between {
+                    lower: lo,
+                    body,
+                    upper: hi,
+                } => {
+                    let b = broadcast(&lower.lower(body)?.data, rows);
+                    match (constant(lo), constant(hi)) {
+                        (Some(l), Some(u)) => push(b, l, u),
+                        _ => {
+                            let l = broadcast(&lower.lower(lo)?.data, rows);
+                            let u = broadcast(&lower.lower(hi)?.data, rows);
+                            let inf = vec![f64::INFINITY; rows];
+                            let zero = vec![0.0; rows];
+                            push(
+                                (0..rows).map(|i| b[i] - l[i]).collect(),
+                                zero.clone(),
+                                inf.clone(),
+                            );
+                            push((0..rows).map(|i| u[i] - b[i]).collect(), zero, inf);
+                        }
+                    }
+                }
+            }
+            Ok(out)
+        })?;
+        Ok(StageFunction {
+            function,
+            placement,
+            bounds: Some((lower_bounds, upper_bounds)),
+            label: format!("constraint {} (line span {})", index, c.span.start),
+        })
+    }
+
+    /// The objective as stage functions: interval terms (`sum`, `integral`) and point
+    /// terms (`final`, vars), signs already those of a minimisation.
+    pub fn objective(&self) -> LowerResult<Vec<StageFunction>> {
+        let Some(expr) = &self.model.objective.expr else {
+            return Ok(Vec::new());
+        };
+        let sign = match self.model.objective.sense {
+            crate::check::ir::Sense::Maximize => -1.0,
+            _ => 1.0,
+        };
+        let mut terms = Vec::new();
+        split_terms(expr, sign, &mut terms)?;
+        let interval: Vec<_> = terms
+            .iter()
+            .filter(|(_, e)| {
+                matches!(
+                    e.kind,
+                    ExprKind::Aggregate(Aggregate::MeshSum | Aggregate::Integral, _)
+                )
+            })
+            .collect();
+        let point: Vec<_> = terms
+            .iter()
+            .filter(|(_, e)| {
+                !matches!(
+                    e.kind,
+                    ExprKind::Aggregate(Aggregate::MeshSum | Aggregate::Integral, _)
+                )
+            })
+            .collect();
+        let mut stages = Vec::new();
+        if !interval.is_empty() {
+            let function = self.trace("objective_intervals", |a| {
+                let mut total = Sym::constant(0.0);
+                for (scale, e) in &interval {
+                    let ExprKind::Aggregate(kind, body) = &e.kind else {
+                        unreachable!()
+                    };
+                    let value = match kind {
+                        Aggregate::MeshSum => {
+                            let (t_final, _) = self.horizon(a.vars);
+                            self.scalar_at(body, a.x0, a.u, a.vars, a.tau * t_final)?
+                        }
+                        _ => self.quadrature(body, a)?,
+                    };
+                    total += value * *scale;
+                }
+                Ok(vec![total])
+            })?;
+            stages.push(StageFunction {
+                function,
+                placement: Placement::Intervals,
+                bounds: None,
+                label: "objective".into(),
+            });
+        }
+        if !point.is_empty() {
+            let n = self.model.intervals;
+            let function = self.trace("objective_final", |a| {
+                let (t_final, _) = self.horizon(a.vars);
+                let mut total = Sym::constant(0.0);
+                for (scale, e) in &point {
+                    let body = match &e.kind {
+                        ExprKind::Aggregate(Aggregate::Final, body) => body,
+                        _ => *e,
+                    };
+                    total += self.scalar_at(body, a.x0, a.u, a.vars, t_final)? * *scale;
+                }
+                Ok(vec![total])
+            })?;
+            stages.push(StageFunction {
+                function,
+                placement: Placement::Points(vec![n]),
+                bounds: None,
+                label: "objective".into(),
+            });
+        }
+        Ok(stages)
+    }
+
+    fn scalar_at(&self, e: &Expr, x: &[Sym], u: &[Sym], vars: &[Sym], t: Sym) -> LowerResult<Sym> {
+        let v = self.lowerer(x, Some(u), vars, t, None).lower(e)?;
+        match v.data.as_slice() {
+            [s] => Ok(*s),
+            _ => Err(error(
+                e.span,
+                format!("an objective term must be real, not {}", v.shape),
+            )),
+        }
+    }
+
+    /// `integral(e)` over one interval with the integrator's quadrature.
+    fn quadrature(&self, e: &Expr, a: &Args) -> LowerResult<Sym> {
+        let (t_final, h) = self.horizon(a.vars);
+        let t0 = a.tau * t_final;
+        let at = |x: &[Sym], t: Sym| self.scalar_at(e, x, a.u, a.vars, t);
+        Ok(match self.model.integrator {
+            Integrator::Euler => h * at(a.x0, t0)?,
+            Integrator::BackwardEuler => h * at(a.x1, t0 + h)?,
+            Integrator::Trapezoidal => h * 0.5 * (at(a.x0, t0)? + at(a.x1, t0 + h)?),
+            Integrator::HermiteSimpson => {
+                let xm = self.midpoint(a)?;
+                h * (1.0 / 6.0) * (at(a.x0, t0)? + at(&xm, t0 + h * 0.5)? * 4.0 + at(a.x1, t0 + h)?)
+            }
+        })
+    }
+
+    /// The Hermite-Simpson midpoint state of an interval.
+    fn midpoint(&self, a: &Args) -> LowerResult<Vec<Sym>> {
+        let nx = self.layout.nx;
+        match self.dynamics {
+            Dynamics::Implicit => Ok(a.w[3 * nx..4 * nx].to_vec()),
+            Dynamics::Explicit => {
+                let (t_final, h) = self.horizon(a.vars);
+                let t0 = a.tau * t_final;
+                let f0 = self.rhs(a.x0, a.u, a.vars, t0)?;
+                let f1 = self.rhs(a.x1, a.u, a.vars, t0 + h)?;
+                Ok((0..nx)
+                    .map(|i| (a.x0[i] + a.x1[i]) * 0.5 + h * 0.125 * (f0[i] - f1[i]))
+                    .collect())
+            }
+        }
+    }
+
+    /// Ranges of the per-interval slopes and midpoint in `w` (implicit dynamics).
+    pub fn w_blocks(&self) -> Vec<Range<usize>> {
+        let nx = self.layout.nx;
+        (0..self.layout.nw / nx.max(1))
+            .map(|j| j * nx..(j + 1) * nx)
+            .collect()
+    }
+}
+
+/// `l - r` entry-wise, a scalar side broadcast.
+fn difference(l: &Val, r: &Val) -> Vec<Sym> {
+    let n = l.data.len().max(r.data.len());
+    let at = |v: &Val, i: usize| {
+        if v.data.len() == 1 {
+            v.data[0]
+        } else {
+            v.data[i]
+        }
+    };
+    (0..n).map(|i| at(l, i) - at(r, i)).collect()
+}
+
+fn broadcast<T: Copy>(v: &[T], rows: usize) -> Vec<T> {
+    if v.len() == 1 && rows != 1 {
+        vec![v[0]; rows]
+    } else {
+        v.to_vec()
+    }
+}
+
+fn flip(op: RelOp) -> RelOp {
+    match op {
+        RelOp::Eq => RelOp::Eq,
+        RelOp::Le => RelOp::Ge,
+        RelOp::Ge => RelOp::Le,
+    }
+}
+
+/// Splits the objective into `scale * term` where a term is an aggregate or free of them.
+fn split_terms<'e>(e: &'e Expr, scale: f64, out: &mut Vec<(f64, &'e Expr)>) -> LowerResult<()> {
+    use crate::check::ir::BinOp;
+    if !e.uses.has(Uses::AGGREGATE) || matches!(e.kind, ExprKind::Aggregate(..)) {
+        out.push((scale, e));
+        return Ok(());
+    }
+    let constant = |e: &Expr| e.as_const().and_then(|v| v.as_scalar());
+    match &e.kind {
+        ExprKind::Neg(a) => split_terms(a, -scale, out),
+        ExprKind::Binary(BinOp::Add, a, b) => {
+            split_terms(a, scale, out)?;
+            split_terms(b, scale, out)
+        }
+        ExprKind::Binary(BinOp::Sub, a, b) => {
+            split_terms(a, scale, out)?;
+            split_terms(b, -scale, out)
+        }
+        ExprKind::Binary(BinOp::Mul | BinOp::ElemMul, a, b) if constant(a).is_some() => {
+            split_terms(b, scale * constant(a).unwrap_or(1.0), out)
+        }
+        ExprKind::Binary(BinOp::Mul | BinOp::ElemMul, a, b) if constant(b).is_some() => {
+            split_terms(a, scale * constant(b).unwrap_or(1.0), out)
+        }
+        ExprKind::Binary(BinOp::Div | BinOp::ElemDiv, a, b) if constant(b).is_some() => {
+            split_terms(a, scale / constant(b).unwrap_or(1.0), out)
+        }
+        _ => Err(Box::new(
+            Diagnostic::error(e.span, "this objective cannot be split into terms")
+                .with_label("an aggregate inside a nonlinear expression")
+                .with_note("write the objective as a sum of constant multiples of `sum(..)`, `integral(..)`, `final(..)` and var terms"),
+        )),
+    }
+}
