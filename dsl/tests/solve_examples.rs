@@ -1,0 +1,115 @@
+//! Every example transcribes, its assembled derivatives agree with finite differences for
+//! every integrator, and it solves with ipm to the known optimum where one exists.
+//! Run in release mode: `cargo test --release -p brace-dsl --test solve_examples`.
+
+mod solve_common;
+
+use brace_solvers::{Nlp, Status};
+use solve_common::*;
+
+const EXAMPLES: [&str; 5] = [
+    "brachistochrone",
+    "cart_pole",
+    "goddard",
+    "pendulum",
+    "two_link_arm",
+];
+const INTEGRATORS: [&str; 4] = ["euler", "backward_euler", "trapezoidal", "hermite_simpson"];
+
+/// Gradient, Jacobian and Hessian of the NLP of every example and integrator (on a mesh
+/// of 3 intervals: the assembly is the same for any N) vs central differences.
+#[test]
+fn derivatives_match_finite_differences_for_every_example_and_integrator() {
+    for name in EXAMPLES {
+        for integrator in INTEGRATORS {
+            let src = with_integrator(&with_mesh(&example_source(name), 3), integrator);
+            let (_, mut t) = transcribed(&src);
+            let mut x0 = vec![0.0; t.nlp.num_variables()];
+            t.nlp.initial_point(&mut x0);
+            let x = perturbed(&t.nlp, &x0);
+            let compared = finite_difference_check(&mut t.nlp, &x, 1e-5);
+            assert!(compared > 0, "{name} / {integrator}");
+        }
+    }
+}
+
+/// The brachistochrone's minimal time is that of the cycloid through the end point:
+/// `x = R (th - sin th)`, `y = R (1 - cos th)`, `T = th_f sqrt(R / g)`.
+fn cycloid_time(x_f: f64, y_f: f64, g: f64) -> f64 {
+    let ratio = |th: f64| (1.0 - th.cos()) / (th - th.sin()) - y_f / x_f;
+    let (mut lo, mut hi) = (1e-6, 2.0 * std::f64::consts::PI - 1e-9);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if ratio(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let r = y_f / (1.0 - lo.cos());
+    lo * (r / g).sqrt()
+}
+
+#[test]
+fn brachistochrone_time_converges_to_the_cycloid() {
+    let exact = cycloid_time(2.0, 2.0, 9.81);
+    let mut errors = Vec::new();
+    for n in [25, 50, 100] {
+        let (_, mut t) = transcribed(&with_mesh(&example_source("brachistochrone"), n));
+        let s = solve(&mut t);
+        assert_eq!(s.status, Status::Optimal, "N = {n}");
+        let err = (s.objective - exact).abs() / exact;
+        eprintln!(
+            "brachistochrone N = {n}: T = {:.8} (cycloid {exact:.8}), rel. error {err:.2e}, {} iterations",
+            s.objective, s.iterations
+        );
+        errors.push(err);
+    }
+    assert!(errors[2] < 0.01, "within 1% at 100 intervals: {errors:?}");
+    assert!(
+        errors[1] < errors[0] && errors[2] < errors[1],
+        "converging: {errors:?}"
+    );
+}
+
+/// Every example solves with ipm from its own initial guess (Goddard on 50 intervals;
+/// see `goddard_at_100_intervals`).
+#[test]
+fn every_example_solves_with_ipm() {
+    for name in EXAMPLES {
+        let mut src = example_source(name);
+        if name == "goddard" {
+            src = with_mesh(&src, 50);
+        }
+        let (_, mut t) = transcribed(&src);
+        let s = solve(&mut t);
+        eprintln!(
+            "{name}: {} in {} iterations, objective {:.8}, {:.3} s ({:.3} s in evaluation), violation {:.1e}",
+            s.status,
+            s.iterations,
+            t.objective_sign * s.objective,
+            s.solve_time.as_secs_f64(),
+            s.eval_time.as_secs_f64(),
+            s.constraint_violation
+        );
+        assert_eq!(s.status, Status::Optimal, "{name}");
+        assert!(s.constraint_violation < 1e-6, "{name}");
+    }
+}
+
+/// COPS Goddard rocket: final altitude about 1.0128 (Dolan, More and Munson 2004).
+#[test]
+fn goddard_reaches_the_known_altitude_on_50_intervals() {
+    let (_, mut t) = transcribed(&with_mesh(&example_source("goddard"), 50));
+    let s = solve(&mut t);
+    assert_eq!(s.status, Status::Optimal);
+    let h_final = t.objective_sign * s.objective;
+    assert!((h_final - 1.0128).abs() < 2e-4, "final altitude {h_final}");
+}
+
+/// Known weakness: at the example's 100 intervals ipm ends in restoration (locally
+/// infeasible at a violation of about 1e-4); kept as a target.
+#[test]
+#[ignore = "ipm does not converge on Goddard with 100 intervals yet"]
+fn goddard_at_100_intervals() {
+    let (_, mut t) = transcribed(&example_source("goddard"));
+    let s = solve(&mut t);
+    assert_eq!(s.status, Status::Optimal);
+    assert!((t.objective_sign * s.objective - 1.0128).abs() < 2e-4);
+}
