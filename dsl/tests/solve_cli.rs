@@ -1,0 +1,204 @@
+//! `brace solve` end to end: exit codes, the summary, solution.json and trajectory.csv.
+//! Release mode: `cargo test --release -p brace-dsl --test solve_cli`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn brace_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run brace")
+}
+
+fn example(name: &str) -> String {
+    format!("{}/../examples/{name}.brace", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh folder for one test.
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brace-solve-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("solution.json"))
+        .expect("valid JSON")
+}
+
+#[test]
+fn solve_writes_a_solution_and_a_trajectory_and_exits_0() {
+    let dir = scratch("brach");
+    let out = brace_in(
+        &dir,
+        &["solve", &example("brachistochrone"), "--out", "result"],
+    );
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    for line in [
+        "status: optimal",
+        "objective: ",
+        "iterations: ",
+        "in evaluation",
+        "constraint violation: ",
+    ] {
+        assert!(stderr.contains(line), "summary lacks `{line}`: {stderr}");
+    }
+    let sol = read_json(&dir.join("result/solution.json"));
+    assert_eq!(sol["status"], "optimal");
+    let t_final = sol["objective"].as_f64().unwrap();
+    assert!((t_final - 0.8243387).abs() < 0.01 * 0.8243387, "{t_final}");
+    assert_eq!(sol["vars"]["T"].as_f64().unwrap(), t_final);
+    assert_eq!(sol["parameters"]["x_f"].as_f64(), Some(2.0));
+    let times = sol["time"].as_array().unwrap();
+    assert_eq!(times.len(), 51);
+    assert!((times[50].as_f64().unwrap() - t_final).abs() < 1e-12);
+    let p = sol["states"]["p"].as_array().unwrap();
+    assert_eq!(p.len(), 51);
+    let end: Vec<f64> = p[50]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (end[0] - 2.0).abs() < 1e-6 && (end[1] - 2.0).abs() < 1e-6,
+        "{end:?}"
+    );
+    assert_eq!(sol["controls"]["theta"].as_array().unwrap().len(), 50);
+    assert!(sol["iterations"].as_u64().unwrap() > 0);
+    assert_eq!(
+        sol["multipliers"]["constraints"].as_array().unwrap().len(),
+        sol["multipliers"]["constraint_names"]
+            .as_array()
+            .unwrap()
+            .len()
+    );
+
+    let csv = std::fs::read_to_string(dir.join("result/trajectory.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "t,p[0],p[1],v,theta");
+    assert_eq!(lines.len(), 52);
+    assert!(
+        lines[51].ends_with(','),
+        "no control at the last point: {}",
+        lines[51]
+    );
+    let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(first.len(), 5);
+    assert!(first[0] == 0.0 && first[1].abs() < 1e-8 && first[3].abs() < 1e-8);
+    assert!(!dir.join("result/solution.tmp").exists());
+}
+
+#[test]
+fn set_changes_the_problem_and_is_recorded() {
+    let dir = scratch("set");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example("brachistochrone"),
+            "--set",
+            "x_f=3",
+            "--out",
+            "r",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    let sol = read_json(&dir.join("r/solution.json"));
+    assert_eq!(sol["parameters"]["x_f"].as_f64(), Some(3.0));
+    assert!(
+        sol["objective"].as_f64().unwrap() > 0.83,
+        "farther takes longer"
+    );
+}
+
+#[test]
+fn default_output_folder_is_named_after_the_problem() {
+    let dir = scratch("default");
+    let out = brace_in(
+        &dir,
+        &["solve", &example("cart_pole"), "--option", "print_level=0"],
+    );
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    assert_eq!(
+        read_json(&dir.join("cart_pole/solution.json"))["status"],
+        "optimal"
+    );
+    assert!(dir.join("cart_pole/trajectory.csv").exists());
+}
+
+#[test]
+fn bad_arguments_get_clear_errors() {
+    let dir = scratch("bad");
+    let out = brace_in(
+        &dir,
+        &["solve", &example("cart_pole"), "--set", "no_such=1"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("no_such"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example("cart_pole"),
+            "--option",
+            "no_such_option=1",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("no_such_option"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = brace_in(
+        &dir,
+        &["solve", &example("cart_pole"), "--option", "max_iter"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("KEY=VALUE"));
+    let out = brace_in(&dir, &["solve", "missing.brace"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn an_unsolvable_problem_exits_5_with_its_status_in_the_file() {
+    let dir = scratch("infeasible");
+    // |u| <= 1 for one second cannot move x by 5.
+    let src = "problem stuck {\n  horizon 1\n  mesh 10\n  state x: real\n  control u: real in [-1, 1] init 0\n  \
+               dynamics { der(x) == u }\n  at start: x == 0\n  at end: x == 5\n  minimize integral(u^2)\n}\n";
+    std::fs::write(dir.join("stuck.brace"), src).unwrap();
+    let out = brace_in(&dir, &["solve", "stuck.brace", "--option", "print_level=0"]);
+    assert_eq!(out.status.code(), Some(5), "stderr: {}", text(&out.stderr));
+    let sol = read_json(&dir.join("stuck/solution.json"));
+    assert_ne!(sol["status"], "optimal");
+}
+
+#[test]
+fn an_untranscribable_construct_is_a_diagnostic() {
+    let dir = scratch("unsupported");
+    let src = "problem arc {\n  horizon 1\n  mesh 4\n  state x: real\n  control u: real init 0\n  \
+               dynamics { der(x) == atan(u) }\n  at start: x == 0\n  minimize integral(u^2)\n}\n";
+    std::fs::write(dir.join("arc.brace"), src).unwrap();
+    let out = brace_in(&dir, &["solve", "arc.brace"]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`atan` cannot be transcribed yet"),
+        "{stderr}"
+    );
+    assert!(!dir.join("arc").exists());
+}
