@@ -72,7 +72,7 @@ struct Frame {
 
 pub type LowerResult<T> = Result<T, Box<Diagnostic>>;
 
-fn offsets<'d>(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
+fn offsets(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
     let mut acc = 0;
     sizes
         .map(|n| {

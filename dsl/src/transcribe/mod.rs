@@ -206,7 +206,6 @@ fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Dia
         }
     }
     place(&model.vars, layout.vars(), None)?;
-    drop(place);
     // Interval unknowns of implicit dynamics: slopes from the initial states' differences,
     // the midpoint state (Hermite-Simpson) as their average, within the state bounds.
     let h = horizon / big_n as f64;
