@@ -6,10 +6,11 @@
 //! point, `der` outside the dynamics) is an error with the expression's span.
 
 use crate::check::ir::{
-    BinOp, Builtin, Expr, ExprKind, FnId, Model, Shape, Unary, Value as ConstValue,
+    BinOp, Builtin, Expr, ExprKind, FnId, Model, RobotFn, Shape, Unary, Value as ConstValue,
 };
 use crate::diagnostics::Diagnostic;
 use crate::graph::Sym;
+use crate::robot::Model as RobotModel;
 use crate::scalar::Scalar;
 
 /// A traced value: `shape.len()` entries in row-major order.
@@ -52,6 +53,8 @@ pub struct Point<'a> {
     pub t: Sym,
     /// State derivatives (same layout as `x`), only inside the dynamics.
     pub der: Option<&'a [Sym]>,
+    /// The rigid-body models of the problem's robots, in declaration order.
+    pub robots: &'a [RobotModel],
 }
 
 /// Lowers expressions of one model at one point; problem-level lets are lowered once per point.
@@ -108,6 +111,7 @@ impl<'a> Lowerer<'a> {
     }
 
     fn expr(&mut self, e: &Expr, frame: Option<&Frame>) -> LowerResult<Val> {
+        let call = frame;
         let block = |xs: &[Sym], offset: usize, shape: Shape| Val {
             shape,
             data: xs[offset..offset + shape.len()].to_vec(),
@@ -226,7 +230,25 @@ impl<'a> Lowerer<'a> {
                 self.call(*id, params)?
             }
             ExprKind::Disturbance => return Err(unsupported(e, "a disturbance (robust block)")),
-            ExprKind::Robot { .. } => return Err(unsupported(e, "a robot function")),
+            ExprKind::Robot {
+                robot,
+                func,
+                args,
+                frame,
+            } => {
+                let mut vals = Vec::with_capacity(args.len());
+                for a in args {
+                    vals.push(self.expr(a, call)?);
+                }
+                let Some(model) = self.point.robots.get(robot.0) else {
+                    return Err(unsupported(e, "a robot function without its loaded model"));
+                };
+                let data = robot_function(model, *func, &vals, frame.as_deref(), e)?;
+                Val {
+                    shape: e.shape,
+                    data,
+                }
+            }
             ExprKind::Aggregate(..) => {
                 return Err(Box::new(
                     Diagnostic::error(e.span, "`sum`, `integral` and `final` must be terms of the objective")
@@ -382,5 +404,65 @@ fn builtin(b: Builtin, args: &[Val], e: &Expr) -> LowerResult<Val> {
             }
         }
         Builtin::Atan2 => return Err(unsupported(e, "`atan2`")),
+    })
+}
+
+/// A rigid-body function traced inline on the stage's symbols (paper coordinates, eq. 1-2).
+fn robot_function(
+    model: &RobotModel,
+    func: RobotFn,
+    args: &[Val],
+    frame: Option<&str>,
+    e: &Expr,
+) -> LowerResult<Vec<Sym>> {
+    use crate::robot::{
+        bias_mrp, frame_jacobian_mrp, frame_position, frame_rotation, gravity_mrp, mass_matrix_mrp,
+        rnea_mrp,
+    };
+    let frame_index = || {
+        let name = frame.unwrap_or_default();
+        model.frame_index(name).ok_or_else(|| {
+            Box::new(
+                Diagnostic::error(
+                    e.span,
+                    format!("robot `{}` has no frame `{name}`", model.name),
+                )
+                .with_label("unknown frame"),
+            )
+        })
+    };
+    let q = || args[0].data.as_slice();
+    Ok(match func {
+        RobotFn::MassMatrix => mass_matrix_mrp(model, q()).into_iter().flatten().collect(),
+        RobotFn::Bias => bias_mrp(model, q(), &args[1].data),
+        RobotFn::Gravity => gravity_mrp(model, q()),
+        RobotFn::InverseDynamics => rnea_mrp(model, q(), &args[1].data, &args[2].data),
+        RobotFn::Position => frame_position(model, &model.configuration(q()), frame_index()?)
+            .0
+            .to_vec(),
+        RobotFn::Rotation => {
+            let r = frame_rotation(model, &model.configuration(q()), frame_index()?);
+            (0..3)
+                .flat_map(|i| (0..3).map(move |j| (i, j)))
+                .map(|(i, j)| r.0[i][j])
+                .collect()
+        }
+        RobotFn::Jacobian | RobotFn::AngularJacobian => {
+            let rows = frame_jacobian_mrp(model, q(), frame_index()?);
+            let range = if func == RobotFn::Jacobian {
+                0..3
+            } else {
+                3..6
+            };
+            rows[range].iter().flatten().copied().collect()
+        }
+        RobotFn::Selection => {
+            let (nu, nv, base) = (model.nu(), model.nv(), model.base_dofs());
+            let mut s = vec![Sym::constant(0.0); nu * nv];
+            for i in 0..nu {
+                s[i * nv + base + i] = Sym::constant(1.0);
+            }
+            s
+        }
     })
 }

@@ -142,6 +142,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
                         vars: &[],
                         t: args[0][0],
                         der: None,
+                        robots: &[],
                     },
                 );
                 match lower.lower(e) {

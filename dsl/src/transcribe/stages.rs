@@ -16,6 +16,7 @@ use crate::check::ir::{
 };
 use crate::diagnostics::Diagnostic;
 use crate::graph::{Function, Sym};
+use crate::robot::Model as RobotModel;
 
 /// How the dynamics enter the defects.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +65,8 @@ struct Args<'s> {
 
 pub struct Builder<'m> {
     pub model: &'m Model,
+    /// The loaded rigid-body models of `model.robots`.
+    pub robots: Vec<RobotModel>,
     pub layout: Layout,
     pub dynamics: Dynamics,
 }
@@ -95,7 +98,14 @@ impl<'m> Builder<'m> {
         } else {
             0
         };
+        let mut robots = Vec::with_capacity(model.robots.len());
+        for r in &model.robots {
+            let loaded = RobotModel::from_urdf_file(&r.path, r.base)
+                .map_err(|e| error(r.span, format!("cannot load robot `{}`: {e}", r.name)))?;
+            robots.push(loaded);
+        }
         Ok(Builder {
+            robots,
             layout: Layout {
                 intervals: model.intervals,
                 nx,
@@ -174,7 +184,17 @@ impl<'m> Builder<'m> {
         t: Sym,
         der: Option<&'a [Sym]>,
     ) -> Lowerer<'a> {
-        Lowerer::new(self.model, Point { x, u, vars, t, der })
+        Lowerer::new(
+            self.model,
+            Point {
+                x,
+                u,
+                vars,
+                t,
+                der,
+                robots: &self.robots,
+            },
+        )
     }
 
     /// Explicit dynamics `f(x, u, t)`, every state entry defined exactly once.
