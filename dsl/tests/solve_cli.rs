@@ -202,3 +202,78 @@ fn an_untranscribable_construct_is_a_diagnostic() {
     );
     assert!(!dir.join("arc").exists());
 }
+
+fn iterations(dir: &Path, out: &str) -> u64 {
+    read_json(&dir.join(out).join("solution.json"))["iterations"]
+        .as_u64()
+        .unwrap()
+}
+
+#[test]
+fn init_from_a_solution_converges_in_fewer_iterations() {
+    let dir = scratch("init");
+    let quiet = ["--option", "print_level=0"];
+    let run = |args: &[&str]| {
+        let mut all = vec!["solve"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&quiet);
+        let out = brace_in(&dir, &all);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+    };
+    let arm = example("two_link_arm");
+    run(&[&arm, "--out", "cold"]);
+    run(&[&arm, "--out", "warm", "--init", "cold/solution.json"]);
+    let (cold, warm) = (iterations(&dir, "cold"), iterations(&dir, "warm"));
+    assert!(warm < cold, "same mesh: {warm} vs {cold}");
+    let cold_objective = read_json(&dir.join("cold/solution.json"))["objective"]
+        .as_f64()
+        .unwrap();
+    let warm_objective = read_json(&dir.join("warm/solution.json"))["objective"]
+        .as_f64()
+        .unwrap();
+    assert!((warm_objective - cold_objective).abs() < 1e-6 * cold_objective);
+
+    // Another mesh: the 60-interval solution interpolated onto 30 intervals.
+    let coarse = std::fs::read_to_string(&arm)
+        .unwrap()
+        .replace("mesh 60", "mesh 30");
+    let coarse_path = dir.join("arm30.brace");
+    std::fs::write(&coarse_path, coarse).unwrap();
+    let coarse_path = coarse_path.display().to_string();
+    run(&[&coarse_path, "--out", "cold30"]);
+    run(&[
+        &coarse_path,
+        "--out",
+        "warm30",
+        "--init",
+        "cold/solution.json",
+    ]);
+    let (cold, warm) = (iterations(&dir, "cold30"), iterations(&dir, "warm30"));
+    assert!(warm < cold, "interpolated: {warm} vs {cold}");
+}
+
+#[test]
+fn a_bad_init_file_is_a_usage_error() {
+    let dir = scratch("badinit");
+    std::fs::write(dir.join("bad.json"), "{\"states\": {}}").unwrap();
+    let out = brace_in(
+        &dir,
+        &["solve", &example("cart_pole"), "--init", "bad.json"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("no values for `x`"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = brace_in(
+        &dir,
+        &["solve", &example("cart_pole"), "--init", "missing.json"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -24,6 +24,13 @@ pub const ACCEPTABLE: u8 = 4;
 /// The solver ended without a solution.
 pub const NOT_SOLVED: u8 = 5;
 
+/// Solver options applied before `--option` when starting from `--init`.
+const WARM_START_OPTIONS: [(&str, &str); 3] = [
+    ("mu_init", "1e-6"),
+    ("bound_push", "1e-8"),
+    ("bound_frac", "1e-8"),
+];
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The problem file.
@@ -37,6 +44,10 @@ pub struct Args {
     /// A solver option: `--option KEY=VALUE` (e.g. tol=1e-9, max_iter=500, print_level=0).
     #[arg(long = "option", value_name = "KEY=VALUE")]
     pub option: Vec<String>,
+    /// Start from a previous solution.json (primal and dual on the same mesh; states
+    /// interpolated and controls resampled on another).
+    #[arg(long, value_name = "SOLUTION.json")]
+    pub init: Option<PathBuf>,
     /// Output folder (default: a folder named after the problem).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -70,7 +81,27 @@ pub fn run(args: &Args, color: bool) -> u8 {
             return USER_ERROR;
         }
     };
+    if let Some(path) = &args.init {
+        let previous = std::fs::read_to_string(path)
+            .map_err(|e| e.to_string())
+            .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+        let applied = previous.and_then(|v| transcription.warm_start(model, &v));
+        if let Err(e) = applied {
+            eprintln!("error: cannot start from `{}`: {e}", path.display());
+            return USAGE_ERROR;
+        }
+    }
     let mut solver = IpmSolver::default();
+    if args.init.is_some() {
+        // Near a solution: a small barrier and little push away from the bounds (as for
+        // Ipopt's warm starts); `--option` still overrides.
+        for (key, value) in WARM_START_OPTIONS {
+            if let Err(e) = solver.set_option(key, value) {
+                eprintln!("error: {e}");
+                return FAILURE;
+            }
+        }
+    }
     for opt in &args.option {
         let Some((key, value)) = opt.split_once('=') else {
             eprintln!("error: `--option {opt}` is not of the form KEY=VALUE");
@@ -188,6 +219,7 @@ pub fn solution_json(
         "states": series_json(&traj.states),
         "controls": series_json(&traj.controls),
         "vars": Value::Object(vars),
+        "nlp": { "x": solution.x },
         "multipliers": {
             "constraints": solution.lambda,
             "constraint_names": constraint_names,

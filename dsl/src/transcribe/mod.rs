@@ -30,6 +30,7 @@ pub mod lower;
 pub mod nlp;
 pub mod readout;
 pub mod stages;
+pub mod warm;
 
 use crate::check::ir::{Decl, Horizon, Init, Model, Sense};
 use crate::diagnostics::Diagnostic;

@@ -76,6 +76,8 @@ pub struct TranscribedNlp {
     pub(super) g_upper: Vec<f64>,
     pub(super) variable_names: Vec<String>,
     pub(super) constraint_names: Vec<String>,
+    /// Warm-start multipliers `(lambda, z_l, z_u)`, see [`super::warm`].
+    pub(super) multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
     stages: Vec<Stage>,
     jac_structure: Vec<(usize, usize)>,
     hess_structure: Vec<(usize, usize)>,
@@ -214,6 +216,7 @@ impl TranscribedNlp {
             g_upper,
             variable_names: vars.names,
             constraint_names,
+            multipliers: None,
             stages,
             jac_structure,
             hess_structure,
@@ -257,6 +260,18 @@ impl Nlp for TranscribedNlp {
 
     fn initial_point(&self, x: &mut [f64]) {
         x.copy_from_slice(&self.x_init);
+    }
+
+    fn initial_multipliers(&self, lambda: &mut [f64], z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        match &self.multipliers {
+            Some((l, zl, zu)) => {
+                lambda.copy_from_slice(l);
+                z_l.copy_from_slice(zl);
+                z_u.copy_from_slice(zu);
+                true
+            }
+            None => false,
+        }
     }
 
     fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {

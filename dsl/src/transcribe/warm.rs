@@ -1,0 +1,126 @@
+//! Warm starts from a previous solution (`solution.json` of `brace solve`).
+//!
+//! The same mesh (and the same NLP size): the previous decision vector and multipliers
+//! are taken whole. Another number of intervals: states are interpolated linearly in
+//! normalised time `t / T`, controls are sampled (piecewise constant), vars copied; the
+//! interval unknowns of implicit dynamics are rebuilt from the states, and the solver
+//! starts its multipliers afresh.
+
+use serde_json::Value;
+
+use super::Transcription;
+use crate::check::ir::{Decl, Model};
+
+fn number_list(v: &Value, len: usize) -> Option<Vec<f64>> {
+    match v {
+        Value::Number(n) if len == 1 => Some(vec![n.as_f64()?]),
+        Value::Array(xs) if xs.len() == len => xs.iter().map(Value::as_f64).collect(),
+        _ => None,
+    }
+}
+
+/// `series[name]` as one row per mesh point (or interval), each of `d.shape.len()` numbers.
+fn rows(section: &Value, d: &Decl) -> Result<Vec<Vec<f64>>, String> {
+    let items = section
+        .get(&d.name)
+        .and_then(Value::as_array)
+        .ok_or_else(|| format!("the initial solution has no values for `{}`", d.name))?;
+    items
+        .iter()
+        .map(|v| {
+            number_list(v, d.shape.len()).ok_or_else(|| {
+                format!(
+                    "`{}` in the initial solution is not {} numbers per point",
+                    d.name,
+                    d.shape.len()
+                )
+            })
+        })
+        .collect()
+}
+
+impl Transcription {
+    /// Takes the initial point (and, on the same mesh, the multipliers) from `solution`.
+    pub fn warm_start(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
+        let l = self.layout;
+        let n = l.intervals;
+        let nlp = &mut self.nlp;
+        let same_nlp = solution["intervals"].as_u64() == Some(n as u64)
+            && solution["nlp"]["x"].as_array().map(Vec::len) == Some(nlp.n);
+        if same_nlp {
+            let x = number_list(&solution["nlp"]["x"], nlp.n)
+                .ok_or("`nlp.x` is not a list of numbers")?;
+            nlp.x_init = x;
+            let m = nlp.g_lower.len();
+            let mult = &solution["multipliers"];
+            if let (Some(lambda), Some(zl), Some(zu)) = (
+                number_list(&mult["constraints"], m),
+                number_list(&mult["bounds_lower"], nlp.n),
+                number_list(&mult["bounds_upper"], nlp.n),
+            ) {
+                nlp.multipliers = Some((lambda, zl, zu));
+            }
+            return Ok(());
+        }
+        let mut x = nlp.x_init.clone();
+        let mut offset = 0;
+        for d in &model.states {
+            let old = rows(&solution["states"], d)?;
+            if old.len() < 2 {
+                return Err(format!("`{}` needs at least two mesh points", d.name));
+            }
+            let old_n = (old.len() - 1) as f64;
+            for k in 0..=n {
+                let s = k as f64 / n as f64 * old_n;
+                let i = (s.floor() as usize).min(old.len() - 2);
+                let w = s - i as f64;
+                for (e, (a, b)) in old[i].iter().zip(&old[i + 1]).enumerate() {
+                    x[l.x(k) + offset + e] = a + w * (b - a);
+                }
+            }
+            offset += d.shape.len();
+        }
+        let mut offset = 0;
+        for d in &model.controls {
+            let old = rows(&solution["controls"], d)?;
+            if old.is_empty() {
+                return Err(format!(
+                    "`{}` has no intervals in the initial solution",
+                    d.name
+                ));
+            }
+            for k in 0..n {
+                let i = ((k as f64 + 0.5) / n as f64 * old.len() as f64) as usize;
+                let row = &old[i.min(old.len() - 1)];
+                x[l.u(k) + offset..l.u(k) + offset + d.shape.len()].copy_from_slice(row);
+            }
+            offset += d.shape.len();
+        }
+        let mut offset = 0;
+        for d in &model.vars {
+            let v = number_list(&solution["vars"][&d.name], d.shape.len())
+                .ok_or_else(|| format!("the initial solution has no value for `{}`", d.name))?;
+            x[l.vars() + offset..l.vars() + offset + d.shape.len()].copy_from_slice(&v);
+            offset += d.shape.len();
+        }
+        // Interval unknowns: slopes from the state differences, the midpoint as the average.
+        let times = self.trajectory(model, &x).times;
+        let h = times[1] - times[0];
+        let nx = l.nx;
+        for k in 0..n {
+            for j in 0..l.nw / nx.max(1) {
+                for i in 0..nx {
+                    let (a, b) = (x[l.x(k) + i], x[l.x(k + 1) + i]);
+                    x[l.w(k) + j * nx + i] = if j == 3 { 0.5 * (a + b) } else { (b - a) / h };
+                }
+            }
+        }
+        let nlp = &mut self.nlp;
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = v.clamp(nlp.x_lower[i], nlp.x_upper[i]);
+        }
+        nlp.x_init = x;
+        nlp.multipliers = None;
+        Ok(())
+    }
+}
