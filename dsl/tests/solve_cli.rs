@@ -96,6 +96,15 @@ fn solve_writes_a_solution_and_a_trajectory_and_exits_0() {
     assert_eq!(first.len(), 5);
     assert!(first[0] == 0.0 && first[1].abs() < 1e-8 && first[3].abs() < 1e-8);
     assert!(!dir.join("result/solution.tmp").exists());
+    for plot in ["states.svg", "controls.svg"] {
+        let svg = std::fs::read_to_string(dir.join("result").join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{plot}"
+        );
+    }
+    let states = std::fs::read_to_string(dir.join("result/states.svg")).unwrap();
+    assert_eq!(states.matches("<polyline").count(), 3, "p[0], p[1], v");
 }
 
 #[test]

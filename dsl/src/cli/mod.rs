@@ -9,6 +9,7 @@
 //! [`solve::NOT_SOLVED`] 5.
 
 mod check;
+pub mod plot;
 pub mod solve;
 
 use std::io::IsTerminal;

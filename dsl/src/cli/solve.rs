@@ -1,5 +1,6 @@
 //! `brace solve FILE`: check, transcribe, solve; the iteration table and a summary on
-//! stderr, `solution.json` and `trajectory.csv` in the output folder.
+//! stderr, `solution.json`, `trajectory.csv`, `states.svg` and `controls.svg` in the
+//! output folder.
 //!
 //! Exit codes: 0 optimal; 1 the program is wrong (diagnostics); 2 bad arguments or
 //! files; 3 the solver could not start or the output could not be written;
@@ -150,7 +151,10 @@ pub fn run(args: &Args, color: bool) -> u8 {
         );
         return FAILURE;
     }
-    eprintln!("wrote {}/solution.json and trajectory.csv", dir.display());
+    eprintln!(
+        "wrote solution.json, trajectory.csv, states.svg and controls.svg to {}",
+        dir.display()
+    );
     match solution.status {
         Status::Optimal => SUCCESS,
         Status::Acceptable => ACCEPTABLE,
@@ -290,5 +294,16 @@ fn write_outputs(
     write_whole(
         &dir.join("trajectory.csv"),
         &trajectory_csv(model, transcription, &solution.x),
+    )?;
+    let traj = transcription.trajectory(model, &solution.x);
+    let states = super::plot::curves(&traj.states, &traj.times, false);
+    let controls = super::plot::curves(&traj.controls, &traj.times, true);
+    write_whole(
+        &dir.join("states.svg"),
+        &super::plot::svg("states", &states),
+    )?;
+    write_whole(
+        &dir.join("controls.svg"),
+        &super::plot::svg("controls", &controls),
     )
 }
