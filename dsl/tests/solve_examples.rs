@@ -104,7 +104,8 @@ fn goddard_reaches_the_known_altitude_on_50_intervals() {
 }
 
 /// Known weakness: at the example's 100 intervals ipm ends in restoration (locally
-/// infeasible at a violation of about 1e-4); kept as a target.
+/// infeasible at a violation of about 1e-4) from the default `mu_init = 0.1`; kept as a
+/// target for the solver.
 #[test]
 #[ignore = "ipm does not converge on Goddard with 100 intervals yet"]
 fn goddard_at_100_intervals() {
@@ -112,4 +113,19 @@ fn goddard_at_100_intervals() {
     let s = solve(&mut t);
     assert_eq!(s.status, Status::Optimal);
     assert!((t.objective_sign * s.objective - 1.0128).abs() < 2e-4);
+}
+
+/// With a smaller initial barrier (`mu_init = 1e-3`) ipm solves the example's 100
+/// intervals to the known altitude.
+#[test]
+fn goddard_at_100_intervals_with_a_small_initial_barrier() {
+    use brace_solvers::Solver;
+    let (_, mut t) = transcribed(&example_source("goddard"));
+    let mut solver = brace_solvers::ipm::IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    solver.set_option("mu_init", "1e-3").unwrap();
+    let s = solver.solve(&mut t.nlp, None).unwrap();
+    assert_eq!(s.status, Status::Optimal);
+    let h_final = t.objective_sign * s.objective;
+    assert!((h_final - 1.0128).abs() < 2e-4, "final altitude {h_final}");
 }
