@@ -129,3 +129,57 @@ fn goddard_at_100_intervals_with_a_small_initial_barrier() {
     let h_final = t.objective_sign * s.objective;
     assert!((h_final - 1.0128).abs() < 2e-4, "final altitude {h_final}");
 }
+
+/// Variables ordered mesh point by mesh point: every constraint row touches columns of
+/// one interval (two neighbouring mesh points and its unknowns) or the vars, and the
+/// number of Jacobian and Hessian entries grows by the same amount per interval.
+#[test]
+fn structure_is_banded_and_linear_in_the_mesh() {
+    for name in EXAMPLES {
+        let mut counts = Vec::new();
+        for n in [10, 20, 40] {
+            let (_, t) = transcribed(&with_mesh(&example_source(name), n));
+            let l = t.layout;
+            let band = 2 * l.nx + l.nu + l.nw;
+            let m = t.nlp.num_constraints();
+            let (mut lo, mut hi) = (vec![usize::MAX; m], vec![0; m]);
+            for (r, c) in t.nlp.jacobian_structure() {
+                if c < l.vars() {
+                    lo[r] = lo[r].min(c);
+                    hi[r] = hi[r].max(c);
+                }
+            }
+            for r in 0..m {
+                if lo[r] != usize::MAX {
+                    assert!(
+                        hi[r] - lo[r] < band,
+                        "{name}: row {r} spans {}..={}",
+                        lo[r],
+                        hi[r]
+                    );
+                }
+            }
+            for (r, c) in t.nlp.hessian_structure() {
+                assert!(r >= c, "{name}: upper entry ({r}, {c})");
+                assert!(
+                    c >= l.vars() || r >= l.vars() || r - c < band,
+                    "{name}: ({r}, {c})"
+                );
+            }
+            counts.push((
+                t.nlp.jacobian_structure().len(),
+                t.nlp.hessian_structure().len(),
+            ));
+        }
+        assert_eq!(
+            counts[1].0 - counts[0].0,
+            (counts[2].0 - counts[1].0) / 2,
+            "{name}: {counts:?}"
+        );
+        assert_eq!(
+            counts[1].1 - counts[0].1,
+            (counts[2].1 - counts[1].1) / 2,
+            "{name}: {counts:?}"
+        );
+    }
+}

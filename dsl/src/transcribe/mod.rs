@@ -24,6 +24,26 @@
 //! `integral(e)` uses the integrator's quadrature, `sum(e)` sums `e` at k = 0..N-1 with
 //! no step, `final(e)` is `e` at k = N (controls there are those of the last interval).
 //! `maximize e` is solved as `minimize -e`; reported objectives are in the user's sense.
+//!
+//! From source to a solution read by name:
+//! ```
+//! use brace_solvers::{Solver, Status, ipm::IpmSolver};
+//! let src = "problem di {\n  horizon 2\n  mesh 50\n  integrator trapezoidal\n  \
+//!            state x: vec[2]\n  control u: real init 0\n  dynamics { der(x) == [x[1], u] }\n  \
+//!            at start: x == [0, 0]\n  at end: x == [1, 0]\n  minimize integral(u^2)\n}";
+//! let compiled = brace_dsl::compile(src).unwrap();
+//! let mut t = brace_dsl::transcribe::transcribe(&compiled.model).unwrap();
+//! let mut solver = IpmSolver::default();
+//! solver.set_option("print_level", "0").unwrap();
+//! let s = solver.solve(&mut t.nlp, None).unwrap();
+//! assert_eq!(s.status, Status::Optimal);
+//! // 12 d^2 / T^3 = 1.5 for d = 1, T = 2, up to the piecewise-constant controls.
+//! assert!((s.objective - 1.5).abs() < 1e-3);
+//! let traj = t.trajectory(&compiled.model, &s.x);
+//! assert_eq!(traj.states[0].name, "x");
+//! assert!((traj.states[0].values[50][0] - 1.0).abs() < 1e-8);
+//! assert_eq!(traj.controls[0].values.len(), 50);
+//! ```
 
 pub mod layout;
 pub mod lower;
