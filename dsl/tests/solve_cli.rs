@@ -286,3 +286,46 @@ fn a_bad_init_file_is_a_usage_error() {
     );
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn resample_writes_the_trajectory_at_the_requested_rate() {
+    let dir = scratch("resample");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example("cart_pole"),
+            "--out",
+            "cp",
+            "--option",
+            "print_level=0",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = brace_in(&dir, &["resample", "cp/solution.json", "--rate", "400"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("cp/trajectory_400hz.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "t,x[0],x[1],x[2],x[3],u");
+    assert_eq!(lines.len(), 1 + 801, "2 s at 400 Hz, both ends");
+    // Mesh point 20 (t = 1 s) is sample 400 exactly: same state as in trajectory.csv.
+    let mesh = std::fs::read_to_string(dir.join("cp/trajectory.csv")).unwrap();
+    let at_mesh: Vec<f64> = mesh
+        .lines()
+        .nth(21)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let sampled: Vec<f64> = lines[401].split(',').map(|v| v.parse().unwrap()).collect();
+    for i in 0..5 {
+        assert!(
+            (at_mesh[i] - sampled[i]).abs() < 1e-9,
+            "column {i}: {} vs {}",
+            at_mesh[i],
+            sampled[i]
+        );
+    }
+    let out = brace_in(&dir, &["resample", "cp/solution.json", "--rate", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -10,6 +10,7 @@
 
 mod check;
 pub mod plot;
+pub mod resample;
 pub mod solve;
 
 use std::io::IsTerminal;
@@ -42,6 +43,8 @@ pub enum Command {
     Check(check::Args),
     /// Transcribe and solve a problem; write solution.json and trajectory.csv.
     Solve(solve::Args),
+    /// Resample a solution.json on a uniform grid (e.g. 400 Hz playback) as CSV.
+    Resample(resample::Args),
 }
 
 /// Whether diagnostics should be coloured.
@@ -58,6 +61,7 @@ fn dispatch(cli: Cli) -> u8 {
     match cli.command {
         Command::Check(args) => check::run(&args, color),
         Command::Solve(args) => solve::run(&args, color),
+        Command::Resample(args) => resample::run(&args),
     }
 }
 

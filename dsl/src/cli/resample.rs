@@ -1,0 +1,179 @@
+//! `brace resample SOLUTION.json --rate HZ`: the trajectory of a solution on a uniform
+//! grid of `rate` samples per second (e.g. 400 Hz playback, as in the paper), as CSV.
+//!
+//! States: linear between mesh points (`--states linear`, the paper's choice) or cubic
+//! Hermite (`--states hermite`) with slopes from the three-point differences of the mesh
+//! values (one-sided at the ends). Controls are held constant on each interval, which is
+//! exact for this transcription.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+use super::{FAILURE, SUCCESS, USAGE_ERROR};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A solution.json written by `brace solve`.
+    pub solution: PathBuf,
+    /// Samples per second.
+    #[arg(long)]
+    pub rate: f64,
+    /// How states are interpolated between mesh points.
+    #[arg(long, default_value = "linear", value_parser = ["linear", "hermite"])]
+    pub states: String,
+    /// Output CSV (default: trajectory_<rate>hz.csv next to the solution).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Columns of one section: names and per-point rows.
+type Columns = Vec<(String, Vec<Vec<f64>>)>;
+
+fn columns(section: &Value) -> Result<Columns, String> {
+    let map = section.as_object().ok_or("missing states or controls")?;
+    let mut out = Vec::new();
+    for (name, series) in map {
+        let points = series
+            .as_array()
+            .ok_or_else(|| format!("`{name}` is not a list"))?;
+        let rows: Option<Vec<Vec<f64>>> = points
+            .iter()
+            .map(|p| match p {
+                Value::Number(n) => n.as_f64().map(|x| vec![x]),
+                Value::Array(xs) => xs.iter().map(Value::as_f64).collect(),
+                _ => None,
+            })
+            .collect();
+        out.push((
+            name.clone(),
+            rows.ok_or_else(|| format!("`{name}` holds non-numbers"))?,
+        ));
+    }
+    Ok(out)
+}
+
+/// The value at `t` of mesh data `ys` at `times`, linear or cubic Hermite.
+pub fn interpolate(times: &[f64], ys: &[f64], t: f64, hermite: bool) -> f64 {
+    let n = times.len();
+    if n == 1 {
+        return ys[0];
+    }
+    let k = times
+        .partition_point(|&tk| tk <= t)
+        .saturating_sub(1)
+        .min(n - 2);
+    let h = times[k + 1] - times[k];
+    let s = ((t - times[k]) / h).clamp(0.0, 1.0);
+    if !hermite {
+        return ys[k] + s * (ys[k + 1] - ys[k]);
+    }
+    let slope = |i: usize| {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        (ys[b] - ys[a]) / (times[b] - times[a])
+    };
+    let (m0, m1) = (slope(k), slope(k + 1));
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * ys[k]
+        + (s3 - 2.0 * s2 + s) * h * m0
+        + (-2.0 * s3 + 3.0 * s2) * ys[k + 1]
+        + (s3 - s2) * h * m1
+}
+
+fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String> {
+    let times: Vec<f64> = solution["time"]
+        .as_array()
+        .and_then(|ts| ts.iter().map(Value::as_f64).collect())
+        .ok_or("the solution has no `time` list")?;
+    if times.len() < 2 {
+        return Err("the solution needs at least two mesh points".into());
+    }
+    let states = columns(&solution["states"])?;
+    let controls = columns(&solution["controls"])?;
+    let t_end = times[times.len() - 1];
+    let samples = (t_end * rate).floor() as usize + 1;
+    let mut csv = String::from("t");
+    for (name, rows) in states.iter().chain(&controls) {
+        let width = rows.first().map_or(0, Vec::len);
+        for i in 0..width {
+            if width == 1 {
+                let _ = write!(csv, ",{name}");
+            } else {
+                let _ = write!(csv, ",{name}[{i}]");
+            }
+        }
+    }
+    csv.push('\n');
+    for j in 0..samples {
+        let t = (j as f64 / rate).min(t_end);
+        let _ = write!(csv, "{t}");
+        for (_, rows) in &states {
+            for i in 0..rows.first().map_or(0, Vec::len) {
+                let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+                let _ = write!(csv, ",{}", interpolate(&times, &ys, t, hermite));
+            }
+        }
+        let k = times
+            .partition_point(|&tk| tk <= t)
+            .saturating_sub(1)
+            .min(times.len() - 2);
+        for (_, rows) in &controls {
+            for v in &rows[k.min(rows.len() - 1)] {
+                let _ = write!(csv, ",{v}");
+            }
+        }
+        csv.push('\n');
+    }
+    Ok(csv)
+}
+
+pub fn run(args: &Args) -> u8 {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        eprintln!("error: --rate must be a positive number of samples per second");
+        return USAGE_ERROR;
+    }
+    let parsed = std::fs::read_to_string(&args.solution)
+        .map_err(|e| e.to_string())
+        .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+    let csv = match parsed.and_then(|v| resample(&v, args.rate, args.states == "hermite")) {
+        Ok(csv) => csv,
+        Err(e) => {
+            eprintln!("error: cannot resample `{}`: {e}", args.solution.display());
+            return USAGE_ERROR;
+        }
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        args.solution
+            .with_file_name(format!("trajectory_{}hz.csv", args.rate))
+    });
+    let tmp = out.with_extension("tmp");
+    match std::fs::write(&tmp, csv).and_then(|_| std::fs::rename(&tmp, &out)) {
+        Ok(()) => {
+            eprintln!("wrote {}", out.display());
+            SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: cannot write `{}`: {e}", out.display());
+            FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::interpolate;
+
+    #[test]
+    fn hermite_reproduces_a_quadratic_inside_and_linear_joins_the_points() {
+        let times: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
+        let ys: Vec<f64> = times.iter().map(|t| t * t).collect();
+        // Central differences are exact slopes of a quadratic away from the ends.
+        let t = 0.537;
+        assert!((interpolate(&times, &ys, t, true) - t * t).abs() < 1e-12);
+        let linear = interpolate(&times, &ys, t, false);
+        let expected = 0.25 + (t - 0.5) / 0.1 * (0.36 - 0.25);
+        assert!((linear - expected).abs() < 1e-12);
+        assert_eq!(interpolate(&times, &ys, 1.0, false), 1.0);
+    }
+}
