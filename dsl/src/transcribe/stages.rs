@@ -464,7 +464,15 @@ impl<'m> Builder<'m> {
             function,
             placement,
             bounds: Some((lower_bounds, upper_bounds)),
-            label: format!("constraint {} (line span {})", index, c.span.start),
+            label: format!(
+                "constraint {index} ({})",
+                match c.timing {
+                    Timing::Start => "at start".to_string(),
+                    Timing::End => "at end".to_string(),
+                    Timing::At(k) => format!("at mesh point {k}"),
+                    Timing::Always => "always".to_string(),
+                }
+            ),
         })
     }
 
