@@ -5,9 +5,13 @@
 //!
 //! Exit codes: [`SUCCESS`] 0, [`USER_ERROR`] 1 (the program or its data is wrong),
 //! [`USAGE_ERROR`] 2 (bad arguments, missing files), [`FAILURE`] 3 (the work could not be
-//! done, e.g. a solver failed).
+//! done, e.g. a solver failed); `brace solve` adds [`solve::ACCEPTABLE`] 4 and
+//! [`solve::NOT_SOLVED`] 5.
 
 mod check;
+pub mod plot;
+pub mod resample;
+pub mod solve;
 mod robot;
 
 use std::io::IsTerminal;
@@ -38,6 +42,10 @@ pub struct Cli {
 pub enum Command {
     /// Parse and check a problem file; print its size or the diagnostics.
     Check(check::Args),
+    /// Transcribe and solve a problem; write solution.json and trajectory.csv.
+    Solve(solve::Args),
+    /// Resample a solution.json on a uniform grid (e.g. 400 Hz playback) as CSV.
+    Resample(resample::Args),
     /// Robot facts and rigid-body values from a URDF.
     Robot(robot::Args),
 }
@@ -55,6 +63,8 @@ fn dispatch(cli: Cli) -> u8 {
     let color = use_color(&cli.color);
     match cli.command {
         Command::Check(args) => check::run(&args, color),
+        Command::Solve(args) => solve::run(&args, color),
+        Command::Resample(args) => resample::run(&args),
         Command::Robot(args) => robot::run(&args),
     }
 }
