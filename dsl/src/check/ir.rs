@@ -307,6 +307,8 @@ pub enum Builtin {
 /// A function of a robot model: numerics come from the rigid-body module.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RobotFn {
+    /// `dq/dt` from `(q, v)`: the MRP rates of a floating base, v elsewhere; vec[nq].
+    Qdot,
     /// `M(q)`: mat[nv, nv].
     MassMatrix,
     /// `h(q, v)`: Coriolis, centrifugal and gravity terms, vec[nv].

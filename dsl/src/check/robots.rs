@@ -25,6 +25,12 @@ pub struct RobotFnSig {
 
 pub const ROBOT_FUNCTIONS: &[RobotFnSig] = &[
     RobotFnSig {
+        name: "qdot",
+        func: RobotFn::Qdot,
+        args: &[Arg::Q, Arg::V],
+        doc: "dq/dt(q, v): vec[nq]",
+    },
+    RobotFnSig {
         name: "mass_matrix",
         func: RobotFn::MassMatrix,
         args: &[Arg::Q],
@@ -82,6 +88,7 @@ pub const ROBOT_FUNCTIONS: &[RobotFnSig] = &[
 
 pub fn result_shape(func: RobotFn, s: &RobotSummary) -> Shape {
     match func {
+        RobotFn::Qdot => Shape::vec(s.nq),
         RobotFn::MassMatrix => Shape::mat(s.nv, s.nv),
         RobotFn::Bias | RobotFn::Gravity | RobotFn::InverseDynamics => Shape::vec(s.nv),
         RobotFn::Position => Shape::vec(3),

@@ -11,8 +11,8 @@
 mod check;
 pub mod plot;
 pub mod resample;
-pub mod solve;
 mod robot;
+pub mod solve;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;

@@ -433,6 +433,7 @@ fn robot_function(
     };
     let q = || args[0].data.as_slice();
     Ok(match func {
+        RobotFn::Qdot => model.qdot(q(), &args[1].data),
         RobotFn::MassMatrix => mass_matrix_mrp(model, q()).into_iter().flatten().collect(),
         RobotFn::Bias => bias_mrp(model, q(), &args[1].data),
         RobotFn::Gravity => gravity_mrp(model, q()),
