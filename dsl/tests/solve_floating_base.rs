@@ -137,3 +137,34 @@ fn floating_base_solution_satisfies_the_rigid_body_equations() {
     // The base moved where it was asked to, carried by the legs.
     assert!((q[q.len() - 1][2] - 0.47).abs() < 1e-7);
 }
+
+/// The README's main job: the std-lib model solves, and `--set` moves the target.
+#[test]
+fn std_lib_base_shift_model_solves_to_its_target() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../std-lib/models/anymal_kinova/base_shift.brace");
+    let options = brace_dsl::Options::default().set("shift", "[0.0, -0.03, 0.01]");
+    let compiled = brace_dsl::load_file_with(&path, &options).unwrap_or_else(|e| panic!("{e}"));
+    let mut t = brace_dsl::transcribe::transcribe(&compiled.model)
+        .unwrap_or_else(|d| panic!("{}", d.message));
+    let solution = solve(&mut t);
+    assert_eq!(solution.status, Status::Optimal);
+    let traj = t.trajectory(&compiled.model, &solution.x);
+    let q = &traj.states.iter().find(|s| s.name == "q").unwrap().values;
+    let end = &q[q.len() - 1];
+    for (got, want) in end[0..3].iter().zip([0.0, -0.03, 0.4792 + 0.01]) {
+        assert!((got - want).abs() < 1e-8, "base at {got}, wanted {want}");
+    }
+    let lambda = &traj
+        .controls
+        .iter()
+        .find(|s| s.name == "lambda")
+        .unwrap()
+        .values;
+    assert!(
+        lambda
+            .iter()
+            .all(|l| [2, 5, 8, 11].iter().all(|&i| l[i] >= -1e-8)),
+        "feet pull"
+    );
+}
