@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use brace_solvers::ipm::IpmSolver;
-use brace_solvers::{Nlp, Solution, Solver, Status};
+use brace_solvers::ipopt::Ipopt;
+use brace_solvers::nlopt::Nlopt;
+use brace_solvers::{IterationInfo, Nlp, Solution, SolveError, Solver, Status};
 use serde_json::{Map, Value, json};
 
 use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
@@ -32,6 +34,88 @@ const WARM_START_OPTIONS: [(&str, &str); 3] = [
     ("bound_frac", "1e-8"),
 ];
 
+/// The backends `--solver` accepts.
+pub const SOLVERS: [&str; 3] = ["ipm", "ipopt", "nlopt"];
+
+/// A backend chosen by name, with the options of `--option` (and the warm-start ones
+/// when `warm`) applied. Which output the user sees is decided here too: `true` in the
+/// pair when brace must print the iteration table from the callback because the backend
+/// prints none (Ipopt unless `print_level` is given, NLopt always; ipm prints its own).
+pub fn build_solver(
+    name: &str,
+    warm: bool,
+    options: &[(String, String)],
+) -> Result<(Box<dyn Solver>, bool), SolveError> {
+    let mut solver: Box<dyn Solver> = match name {
+        "ipm" => Box::new(IpmSolver::default()),
+        "ipopt" => Box::new(Ipopt::new()),
+        "nlopt" => Box::new(Nlopt::new()),
+        _ => {
+            return Err(SolveError::InvalidOption(format!(
+                "unknown solver `{name}` (known: {})",
+                SOLVERS.join(", ")
+            )));
+        }
+    };
+    // Near a solution: a small barrier and little push away from the bounds (as for
+    // Ipopt's warm starts); `--option` still overrides. NLopt has no barrier.
+    if warm && name != "nlopt" {
+        for (key, value) in WARM_START_OPTIONS {
+            solver.set_option(key, value)?;
+        }
+    }
+    for (key, value) in options {
+        solver.set_option(key, value)?;
+    }
+    let table = match name {
+        "ipopt" => !options.iter().any(|(k, _)| k == "print_level"),
+        "nlopt" => true,
+        _ => false,
+    };
+    Ok((solver, table))
+}
+
+/// The header of the table brace prints for backends without one of their own.
+fn table_header() -> String {
+    format!(
+        "{:>4} {:>14} {:>9} {:>9} {:>7} {:>9} {:>9} {:>9}",
+        "iter", "objective", "inf_pr", "inf_du", "lg(mu)", "||d||", "alpha_du", "alpha_pr"
+    )
+}
+
+/// `v` as C's `%.{digits}e` (sign and two exponent digits), right-aligned in `width`.
+fn sci(v: f64, digits: usize, width: usize) -> String {
+    let text = format!("{v:.digits$e}");
+    let text = match text.split_once('e') {
+        Some((mantissa, exp)) if v.is_finite() => {
+            let e: i32 = exp.parse().unwrap_or(0);
+            format!("{mantissa}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+        }
+        _ => format!("{v}"),
+    };
+    format!("{text:>width$}")
+}
+
+/// One row of that table (NaN where the backend does not report the figure, e.g. NLopt's
+/// dual infeasibility).
+fn table_row(info: &IterationInfo) -> String {
+    let lg_mu = if info.mu > 0.0 {
+        format!("{:7.1}", info.mu.log10())
+    } else {
+        "      -".to_string()
+    };
+    format!(
+        "{:4} {} {} {} {lg_mu} {} {} {}",
+        info.iteration,
+        sci(info.objective, 7, 14),
+        sci(info.inf_pr, 2, 9),
+        sci(info.inf_du, 2, 9),
+        sci(info.step_norm, 2, 9),
+        sci(info.alpha_dual, 2, 9),
+        sci(info.alpha_primal, 2, 9)
+    )
+}
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The problem file.
@@ -39,8 +123,9 @@ pub struct Args {
     /// Override a param: `--set NAME=VALUE` (VALUE in brace syntax, e.g. 2.5 or [0, 1]).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<Override>,
-    /// The NLP solver.
-    #[arg(long, default_value = "ipm", value_parser = ["ipm"])]
+    /// The NLP solver: ipm (brace's own), ipopt or nlopt (system libraries, loaded at
+    /// run time).
+    #[arg(long, default_value = "ipm", value_parser = SOLVERS)]
     pub solver: String,
     /// A solver option: `--option KEY=VALUE` (e.g. tol=1e-9, max_iter=500, print_level=0).
     #[arg(long = "option", value_name = "KEY=VALUE")]
@@ -92,27 +177,22 @@ pub fn run(args: &Args, color: bool) -> u8 {
             return USAGE_ERROR;
         }
     }
-    let mut solver = IpmSolver::default();
-    if args.init.is_some() {
-        // Near a solution: a small barrier and little push away from the bounds (as for
-        // Ipopt's warm starts); `--option` still overrides.
-        for (key, value) in WARM_START_OPTIONS {
-            if let Err(e) = solver.set_option(key, value) {
-                eprintln!("error: {e}");
-                return FAILURE;
-            }
-        }
-    }
+    let mut options = Vec::new();
     for opt in &args.option {
         let Some((key, value)) = opt.split_once('=') else {
             eprintln!("error: `--option {opt}` is not of the form KEY=VALUE");
             return USAGE_ERROR;
         };
-        if let Err(e) = solver.set_option(key.trim(), value.trim()) {
+        options.push((key.trim().to_string(), value.trim().to_string()));
+    }
+    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), &options)
+    {
+        Ok(built) => built,
+        Err(e) => {
             eprintln!("error: {e}");
             return USAGE_ERROR;
         }
-    }
+    };
     eprintln!(
         "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
         model.name,
@@ -123,17 +203,37 @@ pub fn run(args: &Args, color: bool) -> u8 {
         transcription.compile_seconds
     );
     let started = Instant::now();
-    let solution = match solver.solve(&mut transcription.nlp, None) {
+    let mut rows = 0usize;
+    let mut print_row = |info: &IterationInfo| {
+        if rows % 10 == 0 {
+            eprintln!("{}", table_header());
+        }
+        rows += 1;
+        eprintln!("{}", table_row(info));
+        true
+    };
+    let callback: Option<&mut brace_solvers::IterationCallback<'_>> = if print_table {
+        Some(&mut print_row)
+    } else {
+        None
+    };
+    let solution = match solver.solve(&mut transcription.nlp, callback) {
         Ok(s) => s,
+        // Ipopt checks its options only when the solve starts.
+        Err(e @ SolveError::InvalidOption(_)) => {
+            eprintln!("error: {e}");
+            return USAGE_ERROR;
+        }
         Err(e) => {
-            eprintln!("error: the solver could not start: {e}");
+            eprintln!("error: {} could not start: {e}", solver.name());
             return FAILURE;
         }
     };
     let wall = started.elapsed().as_secs_f64();
     let objective = transcription.objective_sign * solution.objective;
     eprintln!(
-        "status: {}\nobjective: {objective:.10e}\niterations: {}\ntime: {wall:.3} s ({:.3} s in evaluation, {:.3} s in the solver)\nconstraint violation: {:.3e}",
+        "solver: {}\nstatus: {}\nobjective: {objective:.10e}\niterations: {}\ntime: {wall:.3} s ({:.3} s in evaluation, {:.3} s in the solver)\nconstraint violation: {:.3e}",
+        solver.name(),
         solution.status,
         solution.iterations,
         solution.eval_time.as_secs_f64(),
@@ -144,7 +244,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(&model.name));
-    if let Err(e) = write_outputs(&dir, model, &transcription, &solution) {
+    if let Err(e) = write_outputs(&dir, model, &transcription, &solution, solver.name()) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
             dir.display()
@@ -189,6 +289,7 @@ pub fn solution_json(
     model: &crate::Model,
     transcription: &Transcription,
     solution: &Solution,
+    solver: &str,
 ) -> Value {
     let traj = transcription.trajectory(model, &solution.x);
     let mut params = Map::new();
@@ -209,6 +310,7 @@ pub fn solution_json(
         .collect();
     json!({
         "status": solution.status.as_str(),
+        "solver": solver,
         "objective": transcription.objective_sign * solution.objective,
         "iterations": solution.iterations,
         "solve_time_s": solution.solve_time.as_secs_f64(),
@@ -286,9 +388,10 @@ fn write_outputs(
     model: &crate::Model,
     transcription: &Transcription,
     solution: &Solution,
+    solver: &str,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let json = serde_json::to_string_pretty(&solution_json(model, transcription, solution))
+    let json = serde_json::to_string_pretty(&solution_json(model, transcription, solution, solver))
         .map_err(std::io::Error::other)?;
     write_whole(&dir.join("solution.json"), &json)?;
     write_whole(
