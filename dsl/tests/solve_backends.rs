@@ -247,3 +247,141 @@ fn nlopt_slsqp_agrees_with_ipm_on_small_meshes() {
     assert_agree("pendulum", Some(10), "nlopt", &slsqp, 1e-3);
     assert_each_confirms_the_other("cart_pole", Some(10), "nlopt", &slsqp, 1e-3);
 }
+
+/// Runs the `brace` binary in `dir`.
+fn brace_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run brace")
+}
+
+/// A fresh folder for one test.
+fn scratch(test: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("brace-backends-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `brace solve --solver ipopt` writes an optimal solution.json, at the objective ipm
+/// reaches through the library, and prints the iteration table from the callback.
+#[test]
+fn cli_solves_the_cart_pole_with_ipopt() {
+    if !backend_present("Ipopt", Ipopt::unavailable_reason()) {
+        return;
+    }
+    let dir = scratch("ipopt");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example_path("cart_pole"),
+            "--solver",
+            "ipopt",
+            "--out",
+            "result",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    assert!(stderr.contains("solver: ipopt"), "{stderr}");
+    assert!(
+        stderr.contains("iter      objective    inf_pr"),
+        "no iteration table: {stderr}"
+    );
+    let text = std::fs::read_to_string(dir.join("result/solution.json")).expect("solution.json");
+    let sol: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    assert_eq!(sol["status"], "optimal");
+    assert_eq!(sol["solver"], "ipopt");
+    let f = sol["objective"].as_f64().expect("objective");
+    let ipm = solve_with(&example_source("cart_pole"), "ipm", &[], None);
+    assert!(
+        (f - ipm.objective).abs() <= OBJECTIVE_RTOL * ipm.objective.abs(),
+        "CLI ipopt {f} vs ipm {}",
+        ipm.objective
+    );
+}
+
+/// Options reach the backend: NLopt rejects one it does not know (exit 2) and honours
+/// an evaluation limit (a run stopped early is not optimal: exit 5).
+#[test]
+fn cli_passes_options_to_nlopt() {
+    if !backend_present("NLopt", Nlopt::unavailable_reason()) {
+        return;
+    }
+    let dir = scratch("nlopt");
+    let source = dir.join("pendulum10.brace");
+    std::fs::write(&source, example_at("pendulum", Some(10))).unwrap();
+    let source = source.to_str().unwrap();
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            source,
+            "--solver",
+            "nlopt",
+            "--option",
+            "mu_init=0.1",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown nlopt option `mu_init`"));
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            source,
+            "--solver",
+            "nlopt",
+            "--option",
+            "max_eval=3",
+            "--out",
+            "r",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(5), "stderr: {stderr}");
+    assert!(stderr.contains("iterations: 3"), "{stderr}");
+}
+
+#[test]
+fn cli_rejects_an_unknown_solver_with_exit_2() {
+    let dir = scratch("unknown");
+    let out = brace_in(
+        &dir,
+        &["solve", &example_path("cart_pole"), "--solver", "snopt"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("snopt") && stderr.contains("ipopt"),
+        "{stderr}"
+    );
+    assert!(!dir.join("cart_pole").exists(), "nothing is written");
+}
+
+/// An option Ipopt rejects (it checks them when the solve starts) is a usage error.
+#[test]
+fn cli_reports_an_option_ipopt_rejects_with_exit_2() {
+    if !backend_present("Ipopt", Ipopt::unavailable_reason()) {
+        return;
+    }
+    let dir = scratch("ipopt-option");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example_path("cart_pole"),
+            "--solver",
+            "ipopt",
+            "--option",
+            "no_such_option=1",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert!(stderr.contains("no_such_option"), "{stderr}");
+}
