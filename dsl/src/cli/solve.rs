@@ -205,7 +205,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
     let started = Instant::now();
     let mut rows = 0usize;
     let mut print_row = |info: &IterationInfo| {
-        if rows % 10 == 0 {
+        if rows.is_multiple_of(10) {
             eprintln!("{}", table_header());
         }
         rows += 1;
