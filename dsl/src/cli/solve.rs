@@ -116,6 +116,16 @@ fn table_row(info: &IterationInfo) -> String {
     )
 }
 
+/// The exit code of a solve that could not start: a rejected option is the user's
+/// argument (Ipopt checks its options only when the solve starts), a missing library or
+/// a malformed NLP means the work could not be done.
+pub fn start_failure_code(error: &SolveError) -> u8 {
+    match error {
+        SolveError::InvalidOption(_) => USAGE_ERROR,
+        SolveError::Unavailable(_) | SolveError::InvalidProblem(_) => FAILURE,
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The problem file.
@@ -219,14 +229,9 @@ pub fn run(args: &Args, color: bool) -> u8 {
     };
     let solution = match solver.solve(&mut transcription.nlp, callback) {
         Ok(s) => s,
-        // Ipopt checks its options only when the solve starts.
-        Err(e @ SolveError::InvalidOption(_)) => {
-            eprintln!("error: {e}");
-            return USAGE_ERROR;
-        }
         Err(e) => {
             eprintln!("error: {} could not start: {e}", solver.name());
-            return FAILURE;
+            return start_failure_code(&e);
         }
     };
     let wall = started.elapsed().as_secs_f64();
@@ -409,4 +414,53 @@ fn write_outputs(
         &dir.join("controls.svg"),
         &super::plot::svg("controls", &controls),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_library_exits_3_and_a_rejected_option_2() {
+        let missing = SolveError::Unavailable("apt-get install coinor-libipopt-dev".into());
+        assert_eq!(start_failure_code(&missing), 3);
+        assert_eq!(
+            start_failure_code(&SolveError::InvalidOption("tol".into())),
+            2
+        );
+    }
+
+    #[test]
+    fn every_listed_solver_builds_and_others_are_refused() {
+        for name in SOLVERS {
+            let (solver, _) = build_solver(name, false, &[]).expect(name);
+            assert_eq!(solver.name(), name);
+        }
+        assert!(build_solver("snopt", false, &[]).is_err());
+    }
+
+    #[test]
+    fn the_table_is_printed_for_backends_that_print_none() {
+        let table = |name, opts: &[(String, String)]| build_solver(name, false, opts).unwrap().1;
+        assert!(!table("ipm", &[]));
+        assert!(table("ipopt", &[]));
+        assert!(!table("ipopt", &[("print_level".into(), "5".into())]));
+        assert!(table("nlopt", &[]));
+    }
+
+    #[test]
+    fn warm_start_options_go_to_the_barrier_methods_only() {
+        assert!(build_solver("ipm", true, &[]).is_ok());
+        assert!(build_solver("ipopt", true, &[]).is_ok());
+        // NLopt rejects mu_init, so it must get none.
+        assert!(Nlopt::new().set_option("mu_init", "1e-6").is_err());
+        assert!(build_solver("nlopt", true, &[]).is_ok());
+    }
+
+    #[test]
+    fn table_rows_use_c_style_exponents() {
+        assert_eq!(sci(59.727, 2, 9), " 5.97e+01");
+        assert_eq!(sci(1.5e-13, 2, 9), " 1.50e-13");
+        assert_eq!(sci(f64::NAN, 2, 9), "      NaN");
+    }
 }
