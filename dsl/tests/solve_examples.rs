@@ -103,16 +103,19 @@ fn goddard_reaches_the_known_altitude_on_50_intervals() {
     assert!((h_final - 1.0128).abs() < 2e-4, "final altitude {h_final}");
 }
 
-/// Known weakness: at the example's 100 intervals ipm ends in restoration (locally
-/// infeasible at a violation of about 1e-4) from the default `mu_init = 0.1`; kept as a
-/// target for the solver.
+/// The example's 100 and 200 intervals from ipm's default options (`mu_init = 0.1`).
+/// Regression: with the KKT's static constraint shift (1e-8) left in the refined system,
+/// steps missed `J dx = -c` by `1e-8 dlambda`, the line search stalled at a violation of
+/// about 1e-5 and the restoration ended `locally_infeasible` at 1e-4.
 #[test]
-#[ignore = "ipm does not converge on Goddard with 100 intervals yet"]
 fn goddard_at_100_intervals() {
-    let (_, mut t) = transcribed(&example_source("goddard"));
-    let s = solve(&mut t);
-    assert_eq!(s.status, Status::Optimal);
-    assert!((t.objective_sign * s.objective - 1.0128).abs() < 2e-4);
+    for n in [100, 200] {
+        let (_, mut t) = transcribed(&with_mesh(&example_source("goddard"), n));
+        let s = solve(&mut t);
+        assert_eq!(s.status, Status::Optimal, "N = {n}");
+        let h_final = t.objective_sign * s.objective;
+        assert!((h_final - 1.0128).abs() < 2e-4, "N = {n}: final altitude {h_final}");
+    }
 }
 
 /// With a smaller initial barrier (`mu_init = 1e-3`) ipm solves the example's 100
