@@ -114,7 +114,10 @@ fn goddard_at_100_intervals() {
         let s = solve(&mut t);
         assert_eq!(s.status, Status::Optimal, "N = {n}");
         let h_final = t.objective_sign * s.objective;
-        assert!((h_final - 1.0128).abs() < 2e-4, "N = {n}: final altitude {h_final}");
+        assert!(
+            (h_final - 1.0128).abs() < 2e-4,
+            "N = {n}: final altitude {h_final}"
+        );
     }
 }
 
