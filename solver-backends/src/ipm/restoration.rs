@@ -74,9 +74,9 @@ impl Ipm<'_> {
         }
         self.resto_last_theta = theta_start;
         let required = KAPPA_RESTO * 0.5f64.powi(self.resto_strictness);
-        let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let mut mu_r = self.mu.max(1e-3 * c_inf.min(1.0));
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
+        let mu_floor = (0.1 * self.opt.tol).max(1e-11);
+        let mut mu_r = self.initial_restoration_mu();
         let mut stall = 0;
         let mut zeta = mu_r.sqrt().max(1e-4);
         let ks = self.opt.kappa_sigma;
@@ -258,7 +258,6 @@ impl Ipm<'_> {
             }
             let scale = c_inf.max(1.0);
             // Stationary for the violation with the barrier nearly gone: infeasible.
-            let mu_floor = (0.1 * self.opt.tol).max(1e-11);
             if mu_r <= mu_floor && g.max(compl) <= INFEASIBILITY_STATIONARITY * scale {
                 return Err(Status::LocallyInfeasible);
             }
@@ -274,6 +273,19 @@ impl Ipm<'_> {
                 return Err(Status::LocallyInfeasible);
             }
         }
+    }
+
+    /// `mu_R` commensurate with `1/2 ||c||^2` at entry: `mu * 1/2 ||c||^2 / n_bounds`, so
+    /// that the barrier term `mu_R sum ln s` is at most a fraction `mu` of the violation
+    /// term. An absolute `mu_R` (such as the barrier iteration's `mu`) dwarfs
+    /// `1/2 ||c||^2` when the violation is small (entering at `||c||_inf ~ 1e-5` on
+    /// Goddard: `||c||^2 ~ 1e-9` vs `mu_R sum ln s ~ 1e-1`), and the Newton step then
+    /// centres the bounds at the cost of feasibility (the violation grew to 7e-2 there,
+    /// and the restoration ended `LocallyInfeasible`).
+    fn initial_restoration_mu(&self) -> f64 {
+        let half_c2 = 0.5 * self.c.iter().map(|v| v * v).sum::<f64>();
+        let bounds = (self.sl.len() + self.su.len()).max(1) as f64;
+        (self.mu.min(1.0) * half_c2 / bounds).max(f64::MIN_POSITIVE)
     }
 
     /// Bound multipliers centred on the new point, constraint multipliers re-estimated.
