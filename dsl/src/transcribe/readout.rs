@@ -24,6 +24,32 @@ pub struct Trajectory {
     pub vars: Vec<Series>,
 }
 
+impl Trajectory {
+    /// The state, control or var called `name` (names are unique across the three).
+    ///
+    /// ```
+    /// let src = "problem hop {\n  horizon 1\n  mesh 4\n  state x: real init 2\n  \
+    ///            control u: real init 0.5\n  dynamics { der(x) == u }\n  minimize final(x)\n}";
+    /// use brace_solvers::Nlp;
+    /// let compiled = brace_dsl::compile(src).unwrap();
+    /// let t = brace_dsl::transcribe::transcribe(&compiled.model).unwrap();
+    /// let mut z = vec![0.0; t.nlp.num_variables()];
+    /// t.nlp.initial_point(&mut z);
+    /// let traj = t.trajectory(&compiled.model, &z);
+    /// let u = traj.get("u").unwrap();
+    /// assert_eq!(u.values, vec![vec![0.5]; 4]); // one value per interval
+    /// assert_eq!(traj.get("x").unwrap().values.len(), 5); // one per mesh point
+    /// assert!(traj.get("y").is_none());
+    /// ```
+    pub fn get(&self, name: &str) -> Option<&Series> {
+        self.states
+            .iter()
+            .chain(&self.controls)
+            .chain(&self.vars)
+            .find(|s| s.name == name)
+    }
+}
+
 fn series(decls: &[Decl], z: &[f64], offsets: impl Iterator<Item = usize>) -> Vec<Series> {
     let starts: Vec<usize> = offsets.collect();
     let mut out = Vec::new();
