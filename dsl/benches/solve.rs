@@ -1,6 +1,7 @@
-//! Compile and solve times of every example with every integrator (ipm), and the share
-//! of the solve spent in NLP evaluations; the baseline for the ratio column is the
-//! example's own integrator in the same run.
+//! Compile and solve times of every example with every integrator: ipm (with the share of
+//! the solve spent in NLP evaluations, and its time relative to the example's own
+//! integrator) and Ipopt on the same NLP in the same run, with the ratio ipm / Ipopt.
+//! Ipopt is skipped with a note when its library is not installed.
 //!
 //! Run: `cargo bench -p brace-dsl --bench solve`. Times are the best of 5 runs.
 
@@ -8,6 +9,7 @@ use std::time::Instant;
 
 use brace_dsl::transcribe::transcribe;
 use brace_solvers::ipm::IpmSolver;
+use brace_solvers::ipopt::Ipopt;
 use brace_solvers::{Solver, Status};
 
 const EXAMPLES: [&str; 5] = [
@@ -33,9 +35,34 @@ fn with_integrator(source: &str, name: &str) -> String {
         .join("\n")
 }
 
+/// Best-of-5 solve time (s) and the last run's status and iterations.
+fn best_solve(
+    make: &dyn Fn() -> Box<dyn Solver>,
+    model: &brace_dsl::Model,
+) -> (f64, f64, Status, usize) {
+    let (mut best, mut best_eval, mut status, mut iterations) =
+        (f64::MAX, f64::MAX, Status::UserStop, 0);
+    for _ in 0..5 {
+        let mut t = transcribe(model).expect("transcribes");
+        let s = make().solve(&mut t.nlp, None).expect("solver starts");
+        best = best.min(s.solve_time.as_secs_f64());
+        best_eval = best_eval.min(s.eval_time.as_secs_f64());
+        status = s.status;
+        iterations = s.iterations;
+    }
+    (best, best_eval, status, iterations)
+}
+
 fn main() {
+    let ipopt = Ipopt::unavailable_reason().is_none();
+    if !ipopt {
+        eprintln!(
+            "Ipopt not available: {}",
+            Ipopt::unavailable_reason().unwrap_or_default()
+        );
+    }
     println!(
-        "{:<16} {:<16} {:>6} {:>6} {:>11} {:>10} {:>10} {:>6} {:>16} {:>9}",
+        "{:<16} {:<16} {:>6} {:>6} {:>11} {:>10} {:>10} {:>6} {:>16} {:>9} {:>10} {:>6} {:>10}",
         "example",
         "integrator",
         "n",
@@ -45,7 +72,10 @@ fn main() {
         "eval ms",
         "iter",
         "status",
-        "vs own"
+        "vs own",
+        "ipopt ms",
+        "iter",
+        "ipm/ipopt"
     );
     for name in EXAMPLES {
         let path = format!("{}/../examples/{name}.brace", env!("CARGO_MANIFEST_DIR"));
@@ -60,22 +90,22 @@ fn main() {
         for integrator in INTEGRATORS {
             let src = with_integrator(&source, integrator);
             let compiled = brace_dsl::compile(&src).expect("compiles");
-            let (mut best_compile, mut best_solve, mut best_eval) = (f64::MAX, f64::MAX, f64::MAX);
-            let (mut status, mut iterations, mut sizes) = (Status::UserStop, 0, (0, 0));
+            let mut best_compile = f64::MAX;
+            let mut sizes = (0, 0);
             for _ in 0..5 {
                 let start = Instant::now();
-                let mut t = transcribe(&compiled.model).expect("transcribes");
+                let t = transcribe(&compiled.model).expect("transcribes");
                 best_compile = best_compile.min(start.elapsed().as_secs_f64());
-                let mut solver = IpmSolver::default();
-                solver.set_option("print_level", "0").unwrap();
-                let s = solver.solve(&mut t.nlp, None).expect("solves");
-                best_solve = best_solve.min(s.solve_time.as_secs_f64());
-                best_eval = best_eval.min(s.eval_time.as_secs_f64());
-                status = s.status;
-                iterations = s.iterations;
                 use brace_solvers::Nlp;
                 sizes = (t.nlp.num_variables(), t.nlp.num_constraints());
             }
+            let ipm = || -> Box<dyn Solver> {
+                let mut solver = IpmSolver::default();
+                solver.set_option("print_level", "0").unwrap();
+                Box::new(solver)
+            };
+            let (best_solve, best_eval, status, iterations) = best_solve(&ipm, &compiled.model);
+            let reference = ipopt.then(|| best_solve_ipopt(&compiled.model));
             rows.push((
                 integrator,
                 sizes,
@@ -84,12 +114,26 @@ fn main() {
                 best_eval,
                 iterations,
                 status,
+                reference,
             ));
         }
         let baseline = rows.iter().find(|r| r.0 == own).map_or(1.0, |r| r.3);
-        for (integrator, (n, m), c, s, e, it, st) in rows {
+        for (integrator, (n, m), c, s, e, it, st, reference) in rows {
+            let ipopt_columns = match reference {
+                Some((t, _, ist, iit)) => format!(
+                    "{:>10.2} {iit:>6} {:>9.2}x{}",
+                    t * 1e3,
+                    s / t,
+                    if ist == st {
+                        ""
+                    } else {
+                        " (ipopt: other status)"
+                    }
+                ),
+                None => format!("{:>10} {:>6} {:>10}", "-", "-", "-"),
+            };
             println!(
-                "{name:<16} {integrator:<16} {n:>6} {m:>6} {:>11.2} {:>10.2} {:>10.2} {it:>6} {:>16} {:>8.2}x",
+                "{name:<16} {integrator:<16} {n:>6} {m:>6} {:>11.2} {:>10.2} {:>10.2} {it:>6} {:>16} {:>8.2}x {ipopt_columns}",
                 c * 1e3,
                 s * 1e3,
                 e * 1e3,
@@ -98,4 +142,8 @@ fn main() {
             );
         }
     }
+}
+
+fn best_solve_ipopt(model: &brace_dsl::Model) -> (f64, f64, Status, usize) {
+    best_solve(&|| Box::new(Ipopt::new()), model)
 }
