@@ -9,6 +9,7 @@
 //! [`solve::NOT_SOLVED`] 5.
 
 mod check;
+pub mod derivatives;
 pub mod plot;
 pub mod resample;
 mod robot;
@@ -44,6 +45,8 @@ pub enum Command {
     Check(check::Args),
     /// Transcribe and solve a problem; write solution.json and trajectory.csv.
     Solve(solve::Args),
+    /// The NLP's values and derivatives at a point, as a diffable JSON file.
+    Derivatives(derivatives::Args),
     /// Resample a solution.json on a uniform grid (e.g. 400 Hz playback) as CSV.
     Resample(resample::Args),
     /// Robot facts and rigid-body values from a URDF.
@@ -64,6 +67,7 @@ fn dispatch(cli: Cli) -> u8 {
     match cli.command {
         Command::Check(args) => check::run(&args, color),
         Command::Solve(args) => solve::run(&args, color),
+        Command::Derivatives(args) => derivatives::run(&args, color),
         Command::Resample(args) => resample::run(&args),
         Command::Robot(args) => robot::run(&args),
     }

@@ -382,7 +382,7 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
 }
 
 /// Writes `contents` to `path` whole: a temporary file in the same folder, then a rename.
-fn write_whole(path: &Path, contents: &str) -> std::io::Result<()> {
+pub(super) fn write_whole(path: &Path, contents: &str) -> std::io::Result<()> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, contents)?;
     std::fs::rename(&tmp, path)
