@@ -20,7 +20,7 @@ const ABS: f64 = 1e-14;
 /// Finite differences: step h_j = STEP * max(1, |x_j|), central; accepted when
 /// |fd - exact| <= FD_TOL * (1 + |exact|) (truncation O(h^2) plus rounding O(eps/h)).
 const STEP: f64 = 1e-6;
-const FD_TOL: f64 = 1e-6;
+const FD_TOL: f64 = 1e-7;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -352,6 +352,73 @@ fn a_bad_point_file_is_refused_with_exit_2() {
         file.to_str().unwrap(),
         "--at",
         "/nonexistent/point.json",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// A solution file (as `brace solve` writes it) with the golden point and every
+/// constraint multiplier equal to `lambda`.
+fn solution_file(golden: &Value, intervals: u64, lambda: f64, name: &str) -> PathBuf {
+    let x: Vec<Value> = golden["variables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["value"].clone())
+        .collect();
+    let m = golden["constraints"].as_array().unwrap().len();
+    let file = serde_json::json!({
+        "intervals": intervals,
+        "nlp": {"x": x},
+        "multipliers": {"constraints": vec![lambda; m]},
+    });
+    let path = temp(name);
+    std::fs::write(&path, file.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn the_hessian_is_linear_in_multipliers_from_a_solution_file() {
+    let file = root().join("examples/goddard.brace");
+    let golden = read(&golden_path("goddard"));
+    let intervals = 100;
+    let hessians: Vec<HashMap<(usize, usize), f64>> = [1.0, 2.0, 3.0]
+        .iter()
+        .map(|&l| {
+            let s = solution_file(&golden, intervals, l, &format!("goddard-solution-{l}.json"));
+            let s = s.to_str().unwrap();
+            let d = derivatives(
+                &file,
+                &temp(&format!("goddard-lambda-{l}.json")),
+                &["--at", s, "--multipliers", s],
+            );
+            // The solution's point is the golden point.
+            assert_eq!(d["variables"], golden["variables"]);
+            triplets(&d["hessian"])
+        })
+        .collect();
+    // H(lambda = c) = H_f + c H_g: H(1) is the golden file's, and H(3) - H(2) = H(2) - H(1).
+    let golden_h = triplets(&golden["hessian"]);
+    let mut moved = 0;
+    for (key, &h1) in &hessians[0] {
+        assert!(close(h1, golden_h[key]), "{key:?}");
+        let (h2, h3) = (hessians[1][key], hessians[2][key]);
+        assert!(
+            ((h3 - h2) - (h2 - h1)).abs() <= 1e-12 * (1.0 + h3.abs()),
+            "{key:?}: {h1} {h2} {h3}"
+        );
+        if (h2 - h1).abs() > 1e-9 {
+            moved += 1;
+        }
+    }
+    assert!(moved > 0, "the multipliers changed no Hessian entry");
+    // Wrong length: exit 2.
+    let short = temp("goddard-short.json");
+    std::fs::write(&short, r#"{"multipliers": {"constraints": [1.0]}}"#).unwrap();
+    let o = brace(&[
+        "derivatives",
+        file.to_str().unwrap(),
+        "--multipliers",
+        short.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
