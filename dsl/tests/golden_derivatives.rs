@@ -1,4 +1,5 @@
-//! Golden derivative files (`tests/golden/*.json`, one per file in `examples/`): a fresh
+//! Golden derivative files (`tests/golden/*.json`, one per file in `examples/` and per
+//! std-lib model in `std-lib/models/*/`, named after the file): a fresh
 //! `brace derivatives` run matches them (relative tolerance 1e-12 per value, identical
 //! structure), they agree with central finite differences of the NLP's own values, and
 //! `--at` moves the point as asked.
@@ -26,15 +27,25 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// Every example and every std-lib model, by file stem.
 fn examples() -> Vec<(String, PathBuf)> {
-    let mut out: Vec<(String, PathBuf)> = std::fs::read_dir(root().join("examples"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "brace"))
+    let brace_files = |dir: PathBuf| -> Vec<PathBuf> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "brace"))
+            .collect()
+    };
+    let mut files = brace_files(root().join("examples"));
+    for robot in std::fs::read_dir(root().join("std-lib/models")).unwrap() {
+        files.extend(brace_files(robot.unwrap().path()));
+    }
+    let mut out: Vec<(String, PathBuf)> = files
+        .into_iter()
         .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
         .collect();
     out.sort();
-    assert!(!out.is_empty());
+    assert!(out.len() >= 6, "examples and std-lib models: {out:?}");
     out
 }
 
@@ -181,7 +192,15 @@ fn lagrangian_gradient(nlp: &mut dyn Nlp, x: &[f64]) -> Vec<f64> {
 }
 
 fn fd_ok(fd: f64, exact: f64) -> bool {
-    (fd - exact).abs() <= FD_TOL * (1.0 + exact.abs())
+    fd_ok_at_scale(fd, exact, 0.0, 1.0)
+}
+
+/// As [`fd_ok`], plus the rounding error of differencing values of size `scale` with step
+/// `h`: about eps * scale / h (a few ulps of each value, divided by 2h). It matters for
+/// rows of large magnitude, such as a robot's dynamics (M / h, gravity, torques).
+fn fd_ok_at_scale(fd: f64, exact: f64, scale: f64, h: f64) -> bool {
+    let rounding = 8.0 * f64::EPSILON * scale / h;
+    (fd - exact).abs() <= FD_TOL * (1.0 + exact.abs()) + rounding
 }
 
 #[test]
@@ -240,7 +259,8 @@ fn golden_files_agree_with_central_finite_differences() {
             for row in 0..m {
                 let fd = (g_plus[row] - g_minus[row]) / (2.0 * h);
                 let exact = jacobian.get(&(row, col)).copied().unwrap_or(0.0);
-                if !fd_ok(fd, exact) {
+                let scale = g_plus[row].abs().max(g_minus[row].abs());
+                if !fd_ok_at_scale(fd, exact, scale, h) {
                     failures.push(format!(
                         "jacobian ({row}, {col}): fd {fd:e}, file {exact:e}"
                     ));
@@ -252,7 +272,8 @@ fn golden_files_agree_with_central_finite_differences() {
                 let fd = (lp[row] - lm[row]) / (2.0 * h);
                 let key = if row >= col { (row, col) } else { (col, row) };
                 let exact = hessian.get(&key).copied().unwrap_or(0.0);
-                if !fd_ok(fd, exact) {
+                let scale = lp[row].abs().max(lm[row].abs());
+                if !fd_ok_at_scale(fd, exact, scale, h) {
                     failures.push(format!("hessian ({row}, {col}): fd {fd:e}, file {exact:e}"));
                 }
             }
