@@ -208,8 +208,9 @@ fn cart_pole_ipm_and_ipopt_agree() {
     }
 }
 
-/// Goddard on 50 intervals, not the file's 100: there ipm fails at its default options
-/// (being fixed separately; see solve_examples.rs).
+/// Goddard on 50 intervals: on the file's 100 the objectives agree too (2.2e-7 relative)
+/// but the thrust on the singular arc is weakly determined and differs by about 1e-2
+/// between the two solvers, beyond the trajectory tolerance.
 #[test]
 fn goddard_ipm_and_ipopt_agree_on_50_intervals() {
     if backend_present("Ipopt", Ipopt::unavailable_reason()) {
@@ -224,13 +225,12 @@ fn pendulum_ipm_and_ipopt_agree() {
     }
 }
 
-/// The swing-up has several local minima: from the same guess ipm ends at 58.98 and
-/// Ipopt at 65.03 (64.78 with `mu_strategy=adaptive`), each optimal. Each confirms the
-/// other's answer instead.
+/// The swing-up has several local minima; from the file's guess (q along a straight
+/// line, dq at the matching constant rate) both reach the same one.
 #[test]
-fn two_link_arm_ipm_and_ipopt_confirm_each_others_local_optimum() {
+fn two_link_arm_ipm_and_ipopt_agree() {
     if backend_present("Ipopt", Ipopt::unavailable_reason()) {
-        assert_each_confirms_the_other("two_link_arm", None, "ipopt", &[], TRAJECTORY_RTOL);
+        assert_agree("two_link_arm", None, "ipopt", &[], TRAJECTORY_RTOL);
     }
 }
 
