@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 
 use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
 use crate::check::Override;
-use crate::transcribe::{Transcription, transcribe};
+use crate::transcribe::Transcription;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -36,32 +36,11 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
-    let options = crate::Options {
-        overrides: args.set.clone(),
-        ..Default::default()
-    };
-    let compiled = match crate::load_file_with(&args.file, &options) {
-        Ok(c) => c,
-        Err(crate::Error::Io { path, message }) => {
-            eprintln!("error: cannot read `{}`: {message}", path.display());
-            return USAGE_ERROR;
-        }
-        Err(crate::Error::Invalid(report)) => {
-            eprint!("{}", report.render(color));
-            return USER_ERROR;
-        }
-    };
-    eprint!("{}", compiled.render_warnings(color));
-    let mut transcription = match transcribe(&compiled.model) {
-        Ok(t) => t,
-        Err(d) => {
-            eprint!(
-                "{}",
-                crate::diagnostics::render_all(&compiled.sources, &[*d], color)
-            );
-            return USER_ERROR;
-        }
-    };
+    let (compiled, mut transcription) =
+        match super::load_and_transcribe(&args.file, &args.set, color) {
+            Ok(loaded) => loaded,
+            Err(code) => return code,
+        };
     let names = Names::of(&compiled, &transcription);
     let x = match point(&args.at, &compiled.model, &mut transcription, &names) {
         Ok(x) => x,

@@ -53,6 +53,42 @@ pub enum Command {
     Robot(robot::Args),
 }
 
+/// Loads `file` with the `--set` overrides and transcribes it, printing warnings; on
+/// failure prints the diagnostics and returns the exit code (2: unreadable file, 1: the
+/// program is wrong). Shared by the commands that need the NLP.
+fn load_and_transcribe(
+    file: &std::path::Path,
+    set: &[crate::check::Override],
+    color: bool,
+) -> Result<(crate::Compiled, crate::transcribe::Transcription), u8> {
+    let options = crate::Options {
+        overrides: set.to_vec(),
+        ..Default::default()
+    };
+    let compiled = match crate::load_file_with(file, &options) {
+        Ok(c) => c,
+        Err(crate::Error::Io { path, message }) => {
+            eprintln!("error: cannot read `{}`: {message}", path.display());
+            return Err(USAGE_ERROR);
+        }
+        Err(crate::Error::Invalid(report)) => {
+            eprint!("{}", report.render(color));
+            return Err(USER_ERROR);
+        }
+    };
+    eprint!("{}", compiled.render_warnings(color));
+    match crate::transcribe::transcribe(&compiled.model) {
+        Ok(t) => Ok((compiled, t)),
+        Err(d) => {
+            eprint!(
+                "{}",
+                crate::diagnostics::render_all(&compiled.sources, &[*d], color)
+            );
+            Err(USER_ERROR)
+        }
+    }
+}
+
 /// Whether diagnostics should be coloured.
 pub fn use_color(choice: &str) -> bool {
     match choice {

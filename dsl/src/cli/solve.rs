@@ -17,10 +17,10 @@ use brace_solvers::nlopt::Nlopt;
 use brace_solvers::{IterationInfo, Nlp, Solution, SolveError, Solver, Status};
 use serde_json::{Map, Value, json};
 
-use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
+use super::{FAILURE, SUCCESS, USAGE_ERROR};
 use crate::check::Override;
+use crate::transcribe::Transcription;
 use crate::transcribe::readout::Series;
-use crate::transcribe::{Transcription, transcribe};
 
 /// Solved to the acceptable (looser) tolerances only.
 pub const ACCEPTABLE: u8 = 4;
@@ -150,33 +150,12 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
-    let options = crate::Options {
-        overrides: args.set.clone(),
-        ..Default::default()
-    };
-    let compiled = match crate::load_file_with(&args.file, &options) {
-        Ok(c) => c,
-        Err(crate::Error::Io { path, message }) => {
-            eprintln!("error: cannot read `{}`: {message}", path.display());
-            return USAGE_ERROR;
-        }
-        Err(crate::Error::Invalid(report)) => {
-            eprint!("{}", report.render(color));
-            return USER_ERROR;
-        }
-    };
-    eprint!("{}", compiled.render_warnings(color));
+    let (compiled, mut transcription) =
+        match super::load_and_transcribe(&args.file, &args.set, color) {
+            Ok(loaded) => loaded,
+            Err(code) => return code,
+        };
     let model = &compiled.model;
-    let mut transcription = match transcribe(model) {
-        Ok(t) => t,
-        Err(d) => {
-            eprint!(
-                "{}",
-                crate::diagnostics::render_all(&compiled.sources, &[*d], color)
-            );
-            return USER_ERROR;
-        }
-    };
     if let Some(path) = &args.init {
         let previous = std::fs::read_to_string(path)
             .map_err(|e| e.to_string())
