@@ -7,7 +7,8 @@
 //! folder) and the paper's Julia figure (Table III: 3801.85 us per evaluation of the
 //! system-dynamics Jacobian, all mesh points).
 //!
-//! Run: `cargo bench -p brace-dsl --bench defect`. Microseconds per call: the mean over a
+//! Tapes run as machine code; the interpreted Jacobian and value are timed as the
+//! baseline. Run: `cargo bench -p brace-dsl --bench defect`. Microseconds per call: the mean over a
 //! batch of calls, best of 30 batches.
 
 use std::hint::black_box;
@@ -124,7 +125,32 @@ fn main() {
     let mut value_jac = vec![0.0; m + jnz];
     let mut hess = vec![0.0; hnz];
 
+    // Machine code for every tape, timed (it is otherwise made on first evaluation).
+    let tapes = [
+        compiled.value_tape(),
+        compiled.jacobian_tape(),
+        compiled.value_and_jacobian_tape(),
+        compiled.hessian_tape(),
+    ];
+    let (native, native_ms) = time_once(|| tapes.iter().all(|t| t.prepare_native()));
+    assert!(
+        native,
+        "the defect tapes translate to machine code (BRACE_JIT=0 set?)"
+    );
+
     let calls = 2_000;
+    let t_jac_interpreted = time_us(calls / 10, || {
+        compiled
+            .jacobian_tape()
+            .interpret(black_box(&x), &mut jac, &mut work);
+        black_box(&jac);
+    });
+    let t_value_interpreted = time_us(calls / 10, || {
+        compiled
+            .value_tape()
+            .interpret(black_box(&x), &mut value, &mut work);
+        black_box(&value);
+    });
     let t_value = time_us(calls, || {
         compiled.value(black_box(&x), &mut value, &mut work);
         black_box(&value);
@@ -152,6 +178,7 @@ fn main() {
     let mut rnea_work = vec![0.0; rnea_graph.work_len()];
     let mut rnea_jac = vec![0.0; rnea_graph.jacobian_pattern().nnz()];
     let qva = &x[..3 * nv];
+    rnea_graph.jacobian_tape().prepare_native();
     let t_rnea_jac = time_us(calls, || {
         rnea_graph.jacobian(black_box(qva), &mut rnea_jac, &mut rnea_work);
         black_box(&rnea_jac);
@@ -223,7 +250,7 @@ fn main() {
     );
     println!("  nnz: Jacobian {jnz} of {}, Hessian (lower) {hnz}", m * n);
     println!(
-        "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms"
+        "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms, machine code for the 4 tapes {native_ms:.1} ms"
     );
     println!();
     println!("per mesh point, us per call (mean of a batch, best of 30 batches)");
@@ -254,6 +281,17 @@ fn main() {
         derivs.map(|p| ("computeRNEADerivatives", p)),
     );
     row("defect Hessian of Lagrangian (tape)", t_hess, None);
+    row("defect value (interpreted tape)", t_value_interpreted, None);
+    row(
+        "defect Jacobian (interpreted tape)",
+        t_jac_interpreted,
+        None,
+    );
+    println!(
+        "  machine code / interpreter: value {:.1}x, Jacobian {:.1}x faster",
+        t_value_interpreted / t_value,
+        t_jac_interpreted / t_jac
+    );
     row(
         "rnea Jacobian (q, v, a; tape)",
         t_rnea_jac,

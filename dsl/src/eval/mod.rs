@@ -22,7 +22,7 @@ mod tape;
 
 pub use compiled::CompiledFunction;
 pub use parallel::BatchError;
-pub use tape::{CompileError, Tape};
+pub use tape::{CompileError, NATIVE_MIN_INSTRUCTIONS, Tape};
 
 /// The index of the first NaN or infinite value, if any: one pass, no allocation.
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {

@@ -87,8 +87,9 @@ impl Tape {
     ) -> Result<(), BatchError> {
         let mut blocks = split_blocks(outputs, output_offsets, self.n_outputs())?;
         let n_in = self.n_inputs();
-        // Points go in groups of `LANES` through the lane evaluator; a last partial group
-        // point by point.
+        // Machine code runs point by point; the interpreter takes points in groups of
+        // `LANES` through the lane evaluator, a last partial group point by point.
+        let native = self.is_native_now();
         blocks.par_chunks_mut(LANES).enumerate().for_each_init(
             || {
                 let lanes_work = vec![[0.0; LANES]; self.work_len()];
@@ -103,7 +104,7 @@ impl Tape {
                 for (l, xl) in x.chunks_mut(n_in.max(1)).take(chunk.len()).enumerate() {
                     gather(first + l, &mut xl[..n_in]);
                 }
-                if let [b0, b1, b2, b3] = chunk {
+                if let ([b0, b1, b2, b3], false) = (&mut *chunk, native) {
                     let xs: [&[f64]; LANES] = std::array::from_fn(|l| &x[l * n_in..(l + 1) * n_in]);
                     self.eval_lanes(xs, [&mut **b0, &mut **b1, &mut **b2, &mut **b3], lanes_work);
                 } else {

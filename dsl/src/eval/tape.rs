@@ -3,7 +3,11 @@
 //! instruction that reads it (liveness-based register allocation in one forward pass, as
 //! node ids are a topological order).
 
+mod native;
+
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, mpsc};
 
 use crate::graph::op::{Arity, Op};
 use crate::graph::{Graph, NodeId};
@@ -171,6 +175,12 @@ impl fmt::Display for CompileError {
 impl std::error::Error for CompileError {}
 
 /// A compiled evaluator of some output nodes as a function of some argument nodes.
+///
+/// A tape of at least [`NATIVE_MIN_INSTRUCTIONS`] instructions is translated to machine
+/// code (Cranelift) by a background thread, requested on its first evaluation; until the
+/// code is ready the tape is interpreted. Both give the same results bit for bit, so the
+/// switch changes only the speed (about 10x). `BRACE_JIT=0` in the environment keeps every
+/// tape interpreted.
 #[derive(Clone, Debug)]
 pub struct Tape {
     instrs: Vec<Instr>,
@@ -178,6 +188,53 @@ pub struct Tape {
     n_inputs: usize,
     n_outputs: usize,
     work_len: usize,
+    /// Shared by clones, which are the same tape.
+    native: Arc<NativeSlot>,
+}
+
+/// A tape's machine code: requested once, made once (`None` inside if it could not be).
+#[derive(Debug, Default)]
+struct NativeSlot {
+    requested: AtomicBool,
+    code: OnceLock<Option<native::NativeCode>>,
+}
+
+/// Tapes shorter than this are always interpreted: translating them costs more than it
+/// saves unless they are evaluated many thousand times.
+pub const NATIVE_MIN_INSTRUCTIONS: usize = 64;
+
+/// Runs translations one after another on one background thread, so that they take at
+/// most one core from the solve that waits for them.
+fn translate_in_background(tape: &Tape) {
+    type Job = Box<dyn FnOnce() + Send>;
+    static QUEUE: OnceLock<Mutex<mpsc::Sender<Job>>> = OnceLock::new();
+    let queue = QUEUE.get_or_init(|| {
+        let (send, receive) = mpsc::channel::<Job>();
+        let spawned = std::thread::Builder::new()
+            .name("brace-native-code".into())
+            .spawn(move || receive.into_iter().for_each(|job| job()));
+        if let Err(e) = spawned {
+            eprintln!("warning: no thread for machine code ({e}); tapes stay interpreted");
+        }
+        Mutex::new(send)
+    });
+    let tape = tape.clone();
+    let job: Job = Box::new(move || {
+        tape.native_code_now();
+    });
+    // A closed queue (no thread) leaves the tape interpreted, as warned above.
+    let _ = queue.lock().map(|q| q.send(job));
+}
+
+/// Whether tapes may be translated to machine code (`BRACE_JIT` is not `0`/`off`).
+fn native_enabled() -> bool {
+    static ENABLED: OnceLock<bool> = OnceLock::new();
+    *ENABLED.get_or_init(|| {
+        !matches!(
+            std::env::var("BRACE_JIT").as_deref(),
+            Ok("0") | Ok("off") | Ok("false")
+        )
+    })
 }
 
 impl Tape {
@@ -292,6 +349,7 @@ impl Tape {
             n_inputs: args.len(),
             n_outputs: outputs.len(),
             work_len: work_len as usize,
+            native: Arc::default(),
         };
         tape.validate();
         Ok(tape)
@@ -319,18 +377,90 @@ impl Tape {
         self.instrs.is_empty()
     }
 
-    /// Evaluates the tape: `outputs[k]` receives output `k`. Allocates nothing.
+    fn may_be_native(&self) -> bool {
+        self.instrs.len() >= NATIVE_MIN_INSTRUCTIONS && native_enabled()
+    }
+
+    /// The machine code if it is ready; else requests it (once) and returns `None`.
+    fn native_code_if_ready(&self) -> Option<&native::NativeCode> {
+        if !self.may_be_native() {
+            return None;
+        }
+        match self.native.code.get() {
+            Some(code) => code.as_ref(),
+            None => {
+                if !self.native.requested.swap(true, Ordering::Relaxed) {
+                    translate_in_background(self);
+                }
+                None
+            }
+        }
+    }
+
+    /// Whether evaluation is native now (requesting the translation if not).
+    pub(super) fn is_native_now(&self) -> bool {
+        self.native_code_if_ready().is_some()
+    }
+
+    /// The machine code, translated now (or waited for) if need be.
+    fn native_code_now(&self) -> Option<&native::NativeCode> {
+        if !self.may_be_native() {
+            return None;
+        }
+        self.native
+            .code
+            .get_or_init(|| {
+                native::NativeCode::compile(self)
+                    .map_err(|e| {
+                        eprintln!(
+                            "warning: a tape of {} instructions stays interpreted: {e}",
+                            self.len()
+                        )
+                    })
+                    .ok()
+            })
+            .as_ref()
+    }
+
+    /// Makes the machine code now rather than in the background (to have it in a timed
+    /// loop from the start); true if evaluation is native from now on.
+    pub fn prepare_native(&self) -> bool {
+        self.native_code_now().is_some()
+    }
+
+    /// Evaluates the tape: `outputs[k]` receives output `k`. Allocates nothing (but the
+    /// first call of a long tape queues its translation to machine code).
     ///
     /// # Panics
     /// If a slice is shorter than [`Tape::n_inputs`], [`Tape::n_outputs`] or
     /// [`Tape::work_len`] (a programmer error; checked once per call).
     pub fn eval(&self, inputs: &[f64], outputs: &mut [f64], work: &mut [f64]) {
+        self.check_lengths(inputs, outputs, work);
+        match self.native_code_if_ready() {
+            // SAFETY: the lengths were checked above.
+            Some(code) => unsafe {
+                code.run(inputs.as_ptr(), outputs.as_mut_ptr(), work.as_mut_ptr())
+            },
+            None => self.interpret(inputs, outputs, work),
+        }
+    }
+
+    fn check_lengths(&self, inputs: &[f64], outputs: &[f64], work: &[f64]) {
         assert!(inputs.len() >= self.n_inputs, "tape input slice too short");
         assert!(
             outputs.len() >= self.n_outputs,
             "tape output slice too short"
         );
         assert!(work.len() >= self.work_len, "tape work buffer too short");
+    }
+
+    /// Evaluates the tape by interpreting it, never as machine code (the reference for
+    /// the native code, and the baseline of benchmarks).
+    ///
+    /// # Panics
+    /// As [`Tape::eval`].
+    pub fn interpret(&self, inputs: &[f64], outputs: &mut [f64], work: &mut [f64]) {
+        self.check_lengths(inputs, outputs, work);
         let c = self.constants.as_ptr();
         let x = inputs.as_ptr();
         let y = outputs.as_mut_ptr();

@@ -1,0 +1,185 @@
+//! Tapes as machine code (eval/tape/native.rs) against the interpreter: every result bit
+//! for bit the same, on random graphs (every operation but `sign`), on a graph with every
+//! operation including `sign` and its kinks, on a long tape whose values cross the
+//! generated functions, and on the flagship's dynamics defect (30,000-instruction
+//! Jacobian). Fixed proptest seed, as in ad_props.
+
+mod graph_common;
+
+use brace_dsl::eval::{CompiledFunction, NATIVE_MIN_INSTRUCTIONS, Tape};
+use brace_dsl::graph::{Function, Graph, InputVector, NodeId};
+use brace_dsl::robot::{ANYMAL_FEET, BaseKind, Model, dynamics_defect_function};
+use graph_common::{build, point, recipe};
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// Runs `tape` both ways at `x`; returns the index of the first output that differs.
+fn first_difference(tape: &Tape, x: &[f64]) -> Option<usize> {
+    assert!(
+        tape.len() < NATIVE_MIN_INSTRUCTIONS || tape.prepare_native(),
+        "a tape of {} instructions must translate to machine code",
+        tape.len()
+    );
+    let mut native = vec![f64::NAN; tape.n_outputs()];
+    let mut interpreted = vec![f64::NAN; tape.n_outputs()];
+    // Garbage in the work buffer must not leak into results.
+    let mut work = vec![1e300; tape.work_len()];
+    tape.eval(x, &mut native, &mut work);
+    work.fill(-3.0);
+    tape.interpret(x, &mut interpreted, &mut work);
+    (0..native.len()).find(|&k| !same(native[k], interpreted[k]))
+}
+
+fn all_tapes(c: &CompiledFunction) -> [&Tape; 5] {
+    [
+        c.value_tape(),
+        c.jacobian_tape(),
+        c.value_and_jacobian_tape(),
+        c.hessian_tape(),
+        c.all_tape(),
+    ]
+}
+
+fn config() -> ProptestConfig {
+    let mut config = ProptestConfig {
+        cases: 48,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = RngSeed::Fixed(0x6e61_7469_7665);
+    }
+    config
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn random_graphs_run_the_same_native_and_interpreted(r in recipe(40, 400), seed in any::<u64>()) {
+        let c = CompiledFunction::new(build(&r)).unwrap();
+        for tape in all_tapes(&c) {
+            let n = tape.n_inputs();
+            for k in 0..3 {
+                let x = point(n, seed.wrapping_add(k));
+                prop_assert_eq!(first_difference(tape, &x), None, "tape of {} instructions", tape.len());
+            }
+        }
+    }
+}
+
+/// Every operation of the graph, `sign` and `abs` at and around their kinks, division by
+/// zero, negative integer powers and fractional powers of negative numbers (NaN).
+#[test]
+fn every_operation_runs_the_same_native_and_interpreted() {
+    let mut g = Graph::new();
+    let x: Vec<NodeId> = (0..3).map(|_| g.input()).collect();
+    let mut outputs = Vec::new();
+    for &a in &x {
+        for &b in &x {
+            let ops = [
+                g.add(a, b),
+                g.sub(a, b),
+                g.mul(a, b),
+                g.div(a, b),
+                g.neg(a),
+                g.powi(a, 2),
+                g.powi(a, -3),
+                g.powi(a, 7),
+                g.powc(a, 0.37),
+                g.pow(a, b),
+                g.sin(a),
+                g.cos(a),
+                g.tan(a),
+                g.exp(a),
+                g.log(a),
+                g.sqrt(a),
+                g.abs(a),
+                g.sign(a),
+            ];
+            let ab = g.mul(a, b);
+            let fused = [g.add(ab, a), g.sub(ab, b), g.sub(b, ab)];
+            outputs.extend(ops);
+            outputs.extend(fused);
+        }
+    }
+    let inputs = InputVector {
+        name: "x".into(),
+        nodes: x,
+    };
+    let f = Function::from_graph("ops", g, vec![inputs], outputs).unwrap();
+    let tape = CompiledFunction::new(f).unwrap().value_tape().clone();
+    assert!(tape.len() >= NATIVE_MIN_INSTRUCTIONS);
+    for x in [
+        [0.7, -1.3, 2.1],
+        [0.0, -0.0, 1.0],
+        [-2.5, 0.0, 1e-300],
+        [1e300, -1e-300, f64::INFINITY],
+        [f64::NAN, 3.0, -4.0],
+    ] {
+        assert_eq!(first_difference(&tape, &x), None, "at {x:?}");
+    }
+}
+
+/// Values made early and read only at the end cross several generated functions (each
+/// holds 4,096 instructions): they must survive in their work slots.
+#[test]
+fn values_live_across_generated_functions() {
+    let mut g = Graph::new();
+    let x: Vec<NodeId> = (0..4).map(|_| g.input()).collect();
+    let early: Vec<NodeId> = (0..300)
+        .map(|k| {
+            let c = g.constant(0.01 * k as f64 + 0.5);
+            let s = g.mul(x[k % 4], c);
+            g.sin(s)
+        })
+        .collect();
+    let mut chain = x[0];
+    for k in 0..15_000 {
+        let c = g.constant(1.0 + 1e-6 * k as f64);
+        let t = g.mul(chain, c);
+        chain = g.cos(t);
+    }
+    let mut outputs: Vec<NodeId> = early.iter().map(|&e| g.add(e, chain)).collect();
+    outputs.push(chain);
+    let inputs = InputVector {
+        name: "x".into(),
+        nodes: x,
+    };
+    let f = Function::from_graph("long", g, vec![inputs], outputs).unwrap();
+    let c = CompiledFunction::new(f).unwrap();
+    let tape = c.value_tape();
+    assert!(tape.len() > 3 * 4096, "the tape spans several functions");
+    assert_eq!(first_difference(tape, &[0.3, -0.8, 1.7, 0.05]), None);
+    assert_eq!(
+        first_difference(c.jacobian_tape(), &[0.3, -0.8, 1.7, 0.05]),
+        None
+    );
+}
+
+#[test]
+fn flagship_dynamics_defect_runs_the_same_native_and_interpreted() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
+    );
+    let model = Model::from_urdf_file(std::path::Path::new(urdf), BaseKind::FloatingMrp).unwrap();
+    let f = dynamics_defect_function(&model, &ANYMAL_FEET, 0.05).unwrap();
+    let c = CompiledFunction::new(f).unwrap();
+    for tape in [c.value_tape(), c.jacobian_tape(), c.hessian_tape()] {
+        let n = tape.n_inputs();
+        for seed in [1, 2] {
+            let x: Vec<f64> = point(n, seed).iter().map(|v| 0.5 * v).collect();
+            assert_eq!(
+                first_difference(tape, &x),
+                None,
+                "tape of {} instructions",
+                tape.len()
+            );
+        }
+    }
+}
