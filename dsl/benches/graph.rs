@@ -15,7 +15,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use brace_dsl::ad::{differentiate, numeric};
-use brace_dsl::eval::{CompiledFunction, Tape};
+use brace_dsl::eval::{CompiledFunction, NATIVE_MAX_INSTRUCTIONS, Tape};
 use brace_dsl::graph::Function;
 use brace_dsl::scalar::Scalar;
 
@@ -230,6 +230,25 @@ fn main() {
             tape.work_len()
         );
     };
+    let tapes = [
+        c.value_tape(),
+        c.jacobian_tape(),
+        c.value_and_jacobian_tape(),
+        c.hessian_tape(),
+        c.all_tape(),
+    ];
+    let t = Instant::now();
+    let native: Vec<usize> = tapes
+        .iter()
+        .filter(|t| t.prepare_native())
+        .map(|t| t.len())
+        .collect();
+    println!(
+        "machine code for {} of the 5 tapes ({} instructions; at most {NATIVE_MAX_INSTRUCTIONS} a tape): {:.0} ms",
+        native.len(),
+        native.iter().sum::<usize>(),
+        t.elapsed().as_secs_f64() * 1e3,
+    );
     println!("tapes (single thread):");
     let t_value = time_per_call(|| c.value(black_box(&x), &mut out, &mut work));
     report("value", c.value_tape(), t_value, function_nodes);
@@ -260,6 +279,29 @@ fn main() {
         t_every,
         function_nodes,
     );
+    println!("the same tapes interpreted (baseline):");
+    let t_value_i = time_per_call(|| {
+        c.value_tape()
+            .interpret(black_box(&x), &mut out, &mut work)
+    });
+    report("value", c.value_tape(), t_value_i, function_nodes);
+    let t_jac_i = time_per_call(|| {
+        c.jacobian_tape()
+            .interpret(black_box(&x), &mut jac, &mut work)
+    });
+    report("jacobian", c.jacobian_tape(), t_jac_i, function_nodes);
+    let t_hess_i = time_per_call(|| {
+        c.hessian_tape()
+            .interpret(black_box(&x_lambda), &mut hess, &mut work)
+    });
+    report("hessian of lagrangian", c.hessian_tape(), t_hess_i, function_nodes);
+    println!(
+        "  machine code / interpreter: value x{:.1}, jacobian x{:.1}, hessian x{:.1} faster",
+        ns(t_value_i) / ns(t_value),
+        ns(t_jac_i) / ns(t_jac),
+        ns(t_hess_i) / ns(t_hess)
+    );
+
     println!(
         "  one shared tape vs value+jacobian and hessian tapes: x{:.2}",
         (ns(t_both) + ns(t_hess)) / ns(t_every)
@@ -326,7 +368,7 @@ fn main() {
         }
     });
     println!(
-        "batch jacobian at {points} points, one thread: 4 lanes per instruction {:.1} us vs scalar x{:.2}",
+        "batch jacobian at {points} points, one thread: 4 interpreted lanes per instruction {:.1} us vs one point at a time x{:.2}",
         ns(t_lanes) / 1e3,
         ns(t_seq) / ns(t_lanes)
     );

@@ -6,7 +6,7 @@
 
 mod graph_common;
 
-use brace_dsl::eval::{CompiledFunction, NATIVE_MIN_INSTRUCTIONS, Tape};
+use brace_dsl::eval::{CompiledFunction, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape};
 use brace_dsl::graph::{Function, Graph, InputVector, NodeId};
 use brace_dsl::robot::{ANYMAL_FEET, BaseKind, Model, dynamics_defect_function};
 use graph_common::{build, point, recipe};
@@ -19,9 +19,11 @@ fn same(a: f64, b: f64) -> bool {
 
 /// Runs `tape` both ways at `x`; returns the index of the first output that differs.
 fn first_difference(tape: &Tape, x: &[f64]) -> Option<usize> {
-    assert!(
-        tape.len() < NATIVE_MIN_INSTRUCTIONS || tape.prepare_native(),
-        "a tape of {} instructions must translate to machine code",
+    let translatable = (NATIVE_MIN_INSTRUCTIONS..=NATIVE_MAX_INSTRUCTIONS).contains(&tape.len());
+    assert_eq!(
+        tape.prepare_native(),
+        translatable,
+        "a tape of {} instructions is native exactly when its length is in range",
         tape.len()
     );
     let mut native = vec![f64::NAN; tape.n_outputs()];

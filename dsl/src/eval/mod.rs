@@ -1,4 +1,5 @@
-//! Compiled evaluation: flat instruction tapes over a work array.
+//! Compiled evaluation: flat instruction tapes over a work array, run by an interpreter
+//! or, once translated in the background, as machine code (`tape/native.rs`).
 //!
 //! [`Tape`] evaluates a set of graph nodes with no allocation; [`CompiledFunction`] holds
 //! the value, Jacobian and Hessian-of-Lagrangian tapes of a function with their sparsity
@@ -22,7 +23,7 @@ mod tape;
 
 pub use compiled::CompiledFunction;
 pub use parallel::BatchError;
-pub use tape::{CompileError, NATIVE_MIN_INSTRUCTIONS, Tape};
+pub use tape::{CompileError, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape};
 
 /// The index of the first NaN or infinite value, if any: one pass, no allocation.
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {

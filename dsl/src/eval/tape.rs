@@ -176,7 +176,8 @@ impl std::error::Error for CompileError {}
 
 /// A compiled evaluator of some output nodes as a function of some argument nodes.
 ///
-/// A tape of at least [`NATIVE_MIN_INSTRUCTIONS`] instructions is translated to machine
+/// A tape of [`NATIVE_MIN_INSTRUCTIONS`] to [`NATIVE_MAX_INSTRUCTIONS`] instructions is
+/// translated to machine
 /// code (Cranelift) by a background thread, requested on its first evaluation; until the
 /// code is ready the tape is interpreted. Both give the same results bit for bit, so the
 /// switch changes only the speed (about 10x). `BRACE_JIT=0` in the environment keeps every
@@ -202,6 +203,13 @@ struct NativeSlot {
 /// Tapes shorter than this are always interpreted: translating them costs more than it
 /// saves unless they are evaluated many thousand times.
 pub const NATIVE_MIN_INSTRUCTIONS: usize = 64;
+
+/// Tapes longer than this are always interpreted: their machine code (about 10 bytes an
+/// instruction) outgrows the L2 cache and then runs hardly faster than the interpreter,
+/// while translating it takes seconds (`cargo bench -p brace-dsl --bench graph`: 0.46 ns
+/// an instruction at 75,000 instructions, 1.4 at 180,000, 2.0 at 520,000, the
+/// interpreter's speed).
+pub const NATIVE_MAX_INSTRUCTIONS: usize = 120_000;
 
 /// Runs translations one after another on one background thread, so that they take at
 /// most one core from the solve that waits for them.
@@ -378,7 +386,8 @@ impl Tape {
     }
 
     fn may_be_native(&self) -> bool {
-        self.instrs.len() >= NATIVE_MIN_INSTRUCTIONS && native_enabled()
+        (NATIVE_MIN_INSTRUCTIONS..=NATIVE_MAX_INSTRUCTIONS).contains(&self.instrs.len())
+            && native_enabled()
     }
 
     /// The machine code if it is ready; else requests it (once) and returns `None`.
