@@ -280,10 +280,7 @@ fn main() {
         function_nodes,
     );
     println!("the same tapes interpreted (baseline):");
-    let t_value_i = time_per_call(|| {
-        c.value_tape()
-            .interpret(black_box(&x), &mut out, &mut work)
-    });
+    let t_value_i = time_per_call(|| c.value_tape().interpret(black_box(&x), &mut out, &mut work));
     report("value", c.value_tape(), t_value_i, function_nodes);
     let t_jac_i = time_per_call(|| {
         c.jacobian_tape()
@@ -294,7 +291,12 @@ fn main() {
         c.hessian_tape()
             .interpret(black_box(&x_lambda), &mut hess, &mut work)
     });
-    report("hessian of lagrangian", c.hessian_tape(), t_hess_i, function_nodes);
+    report(
+        "hessian of lagrangian",
+        c.hessian_tape(),
+        t_hess_i,
+        function_nodes,
+    );
     println!(
         "  machine code / interpreter: value x{:.1}, jacobian x{:.1}, hessian x{:.1} faster",
         ns(t_value_i) / ns(t_value),

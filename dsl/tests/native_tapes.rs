@@ -185,3 +185,42 @@ fn flagship_dynamics_defect_runs_the_same_native_and_interpreted() {
         }
     }
 }
+
+/// The first evaluation queues the translation; the background thread finishes it, after
+/// which evaluation is native without anyone waiting for it.
+#[test]
+fn first_evaluation_queues_a_background_translation() {
+    let mut g = Graph::new();
+    let x: Vec<NodeId> = (0..2).map(|_| g.input()).collect();
+    let mut acc = x[0];
+    for k in 0..200 {
+        let c = g.constant(0.5 + 0.001 * k as f64);
+        let t = g.mul(acc, c);
+        let s = g.sin(t);
+        acc = g.add(s, x[1]);
+    }
+    let inputs = InputVector {
+        name: "x".into(),
+        nodes: x,
+    };
+    let f = Function::from_graph("queued", g, vec![inputs], vec![acc]).unwrap();
+    let tape = CompiledFunction::new(f).unwrap().value_tape().clone();
+    assert!(
+        !tape.runs_native(),
+        "nothing is translated before the first evaluation"
+    );
+    let mut out = [0.0];
+    let mut work = vec![0.0; tape.work_len()];
+    tape.eval(&[0.3, 0.1], &mut out, &mut work);
+    let start = std::time::Instant::now();
+    while !tape.runs_native() {
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the background translation did not finish within a minute"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let mut again = [0.0];
+    tape.eval(&[0.3, 0.1], &mut again, &mut work);
+    assert_eq!(out[0].to_bits(), again[0].to_bits());
+}

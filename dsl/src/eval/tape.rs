@@ -200,6 +200,25 @@ struct NativeSlot {
     code: OnceLock<Option<native::NativeCode>>,
 }
 
+impl NativeSlot {
+    /// The machine code of `tape` (whose slot this is), made now if no other thread is
+    /// making it, else waited for.
+    fn fill(&self, tape: &Tape) -> Option<&native::NativeCode> {
+        self.code
+            .get_or_init(|| {
+                native::NativeCode::compile(tape)
+                    .map_err(|e| {
+                        eprintln!(
+                            "warning: a tape of {} instructions stays interpreted: {e}",
+                            tape.len()
+                        )
+                    })
+                    .ok()
+            })
+            .as_ref()
+    }
+}
+
 /// Tapes shorter than this are always interpreted: translating them costs more than it
 /// saves unless they are evaluated many thousand times.
 pub const NATIVE_MIN_INSTRUCTIONS: usize = 64;
@@ -226,9 +245,18 @@ fn translate_in_background(tape: &Tape) {
         }
         Mutex::new(send)
     });
-    let tape = tape.clone();
+    // The job holds the slot weakly: a tape dropped before its turn is not translated.
+    let slot = Arc::downgrade(&tape.native);
+    let instructions = Tape {
+        instrs: tape.instrs.clone(),
+        constants: tape.constants.clone(),
+        native: Arc::default(),
+        ..*tape
+    };
     let job: Job = Box::new(move || {
-        tape.native_code_now();
+        if let Some(slot) = slot.upgrade() {
+            slot.fill(&instructions);
+        }
     });
     // A closed queue (no thread) leaves the tape interpreted, as warned above.
     let _ = queue.lock().map(|q| q.send(job));
@@ -416,19 +444,12 @@ impl Tape {
         if !self.may_be_native() {
             return None;
         }
-        self.native
-            .code
-            .get_or_init(|| {
-                native::NativeCode::compile(self)
-                    .map_err(|e| {
-                        eprintln!(
-                            "warning: a tape of {} instructions stays interpreted: {e}",
-                            self.len()
-                        )
-                    })
-                    .ok()
-            })
-            .as_ref()
+        self.native.fill(self)
+    }
+
+    /// Whether evaluation runs machine code now (its translation has finished).
+    pub fn runs_native(&self) -> bool {
+        self.native.code.get().is_some_and(Option::is_some)
     }
 
     /// Makes the machine code now rather than in the background (to have it in a timed
