@@ -137,6 +137,32 @@ impl Instr {
     fn out(self) -> u32 {
         self.out_code >> 8
     }
+
+    /// The work slots an instruction reads.
+    fn work_reads(self) -> [Option<u32>; 3] {
+        match self.code() {
+            Code::Const | Code::Input => [None; 3],
+            Code::Store
+            | Code::Neg
+            | Code::Square
+            | Code::PowI
+            | Code::PowC
+            | Code::Sin
+            | Code::Cos
+            | Code::Tan
+            | Code::Exp
+            | Code::Log
+            | Code::Sqrt
+            | Code::Abs
+            | Code::Sign => [Some(self.a), None, None],
+            Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
+                [Some(self.a), Some(self.b), None]
+            }
+            Code::MulAdd | Code::MulSub | Code::NegMulAdd => {
+                [Some(self.a), Some(self.b), Some(self.c)]
+            }
+        }
+    }
 }
 
 /// Why a tape could not be compiled.
@@ -551,29 +577,15 @@ impl Tape {
                 "tape compiler produced an unknown code {ins:?}"
             );
             let out = ins.out();
-            let ok = match ins.code() {
-                Code::Const => ins.a < constants && out < work,
-                Code::Input => (ins.a as usize) < self.n_inputs && out < work,
-                Code::Store => ins.a < work && (out as usize) < self.n_outputs,
-                Code::PowC => ins.a < work && ins.b < constants && out < work,
-                Code::PowI
-                | Code::Neg
-                | Code::Square
-                | Code::Sin
-                | Code::Cos
-                | Code::Tan
-                | Code::Exp
-                | Code::Log
-                | Code::Sqrt
-                | Code::Abs
-                | Code::Sign => ins.a < work && out < work,
-                Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
-                    ins.a < work && ins.b < work && out < work
-                }
-                Code::MulAdd | Code::MulSub | Code::NegMulAdd => {
-                    ins.a < work && ins.b < work && ins.c < work && out < work
-                }
-            };
+            let reads_ok = ins.work_reads().into_iter().flatten().all(|r| r < work);
+            let ok = reads_ok
+                && match ins.code() {
+                    Code::Const => ins.a < constants && out < work,
+                    Code::Input => (ins.a as usize) < self.n_inputs && out < work,
+                    Code::Store => (out as usize) < self.n_outputs,
+                    Code::PowC => ins.b < constants && out < work,
+                    _ => out < work,
+                };
             assert!(
                 ok,
                 "tape compiler produced an out-of-range instruction {ins:?}"

@@ -157,7 +157,7 @@ fn live_in_at_chunks(tape: &Tape) -> Vec<Vec<bool>> {
         if ins.code() != Code::Store {
             live[ins.out() as usize] = false;
         }
-        for r in reads(*ins).into_iter().flatten() {
+        for r in ins.work_reads().into_iter().flatten() {
             live[r as usize] = true;
         }
         if i % CHUNK == 0 {
@@ -165,30 +165,6 @@ fn live_in_at_chunks(tape: &Tape) -> Vec<Vec<bool>> {
         }
     }
     at
-}
-
-/// The work slots an instruction reads.
-fn reads(ins: Instr) -> [Option<u32>; 3] {
-    match ins.code() {
-        Code::Const | Code::Input => [None; 3],
-        Code::Store
-        | Code::Neg
-        | Code::Square
-        | Code::PowI
-        | Code::PowC
-        | Code::Sin
-        | Code::Cos
-        | Code::Tan
-        | Code::Exp
-        | Code::Log
-        | Code::Sqrt
-        | Code::Abs
-        | Code::Sign => [Some(ins.a), None, None],
-        Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
-            [Some(ins.a), Some(ins.b), None]
-        }
-        Code::MulAdd | Code::MulSub | Code::NegMulAdd => [Some(ins.a), Some(ins.b), Some(ins.c)],
-    }
 }
 
 /// Emits one chunk's function into `ctx`. Slots read before being written in the chunk
@@ -240,21 +216,14 @@ fn translate(
                 b.ins().store(mem, v, outputs, offset(ins.out()));
                 continue;
             }
-            Code::Add => {
+            Code::Add | Code::Sub | Code::Mul | Code::Div => {
                 let (x, y) = (slot(&mut b, a), slot(&mut b, bb));
-                b.ins().fadd(x, y)
-            }
-            Code::Sub => {
-                let (x, y) = (slot(&mut b, a), slot(&mut b, bb));
-                b.ins().fsub(x, y)
-            }
-            Code::Mul => {
-                let (x, y) = (slot(&mut b, a), slot(&mut b, bb));
-                b.ins().fmul(x, y)
-            }
-            Code::Div => {
-                let (x, y) = (slot(&mut b, a), slot(&mut b, bb));
-                b.ins().fdiv(x, y)
+                match ins.code() {
+                    Code::Add => b.ins().fadd(x, y),
+                    Code::Sub => b.ins().fsub(x, y),
+                    Code::Mul => b.ins().fmul(x, y),
+                    _ => b.ins().fdiv(x, y),
+                }
             }
             Code::Neg => {
                 let x = slot(&mut b, a);
