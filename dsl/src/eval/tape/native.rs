@@ -2,9 +2,9 @@
 //!
 //! The interpreter in [`Tape::eval`] spends most of its time dispatching: every instruction
 //! is an unpredictable indirect branch. Here the instructions become straight-line machine
-//! code, in functions of at most [`CHUNK`] instructions (compile time stays linear in the
-//! tape length). Within a function values live in registers or on the stack; a value that
-//! crosses into a later function goes through its work slot. Every operation is the same
+//! code, in functions of at most [`CHUNK`] instructions, compiled in parallel (compile time
+//! stays linear in the tape length). Within a function values live in registers or on the
+//! stack; a value that crosses into a later function goes through its work slot. Every operation is the same
 //! IEEE operation as in the interpreter (no fused multiply-add, transcendentals call the
 //! same Rust functions), so native and interpreted results agree bit for bit.
 
@@ -13,11 +13,13 @@ use std::fmt;
 use cranelift_codegen::ir::{
     AbiParam, FuncRef, InstBuilder, MemFlagsData, Signature, UserFuncName, Value, types,
 };
+use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_codegen::{Context, ir};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
-use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use cranelift_module::{Linkage, Module, default_libcall_names};
+use rayon::prelude::*;
 
 use super::{Code, Instr, Tape};
 
@@ -30,16 +32,21 @@ type Entry = unsafe extern "C" fn(*const f64, *mut f64, *mut f64);
 
 /// The machine code of one tape: its functions, called in order.
 pub(super) struct NativeCode {
+    chunks: Vec<NativeChunk>,
+}
+
+/// One generated function with the module that owns its memory.
+struct NativeChunk {
     module: Option<JITModule>,
-    chunks: Vec<Entry>,
+    entry: Entry,
 }
 
 // SAFETY: after `finalize_definitions` the module's code is immutable executable memory;
 // the module itself is only touched again by `Drop`, which has exclusive access.
-unsafe impl Send for NativeCode {}
-// SAFETY: as above: calling the finalized functions from several threads at once only
+unsafe impl Send for NativeChunk {}
+// SAFETY: as above: calling the finalized function from several threads at once only
 // reads the code; each call gets its own inputs, outputs and work buffer.
-unsafe impl Sync for NativeCode {}
+unsafe impl Sync for NativeChunk {}
 
 impl fmt::Debug for NativeCode {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -47,10 +54,10 @@ impl fmt::Debug for NativeCode {
     }
 }
 
-impl Drop for NativeCode {
+impl Drop for NativeChunk {
     fn drop(&mut self) {
         if let Some(module) = self.module.take() {
-            // SAFETY: the entry points die with `self`; no call can be running, as a call
+            // SAFETY: the entry point dies with `self`; no call can be running, as a call
             // borrows the `Tape` that owns this code.
             unsafe { module.free_memory() };
         }
@@ -67,82 +74,97 @@ impl NativeCode {
         for chunk in &self.chunks {
             // SAFETY: the caller's guarantee; each chunk reads and writes only indices
             // that `Tape::validate` proved in range.
-            unsafe { chunk(inputs, outputs, work) };
+            unsafe { (chunk.entry)(inputs, outputs, work) };
         }
     }
 
-    /// Compiles `tape` to machine code for this host.
+    /// Compiles `tape` to machine code for this host, its functions in parallel (rayon).
     pub(super) fn compile(tape: &Tape) -> Result<NativeCode, String> {
-        let mut flags = settings::builder();
-        for (name, value) in [
-            // Cranelift's e-graph pass only lengthens live ranges in straight-line code that
-            // is already free of common subexpressions: "none" compiles 1.5x faster and
-            // runs 1.25x faster than "speed" on the flagship's tapes (BENCHMARKS.md).
-            ("opt_level", "none"),
-            ("regalloc_algorithm", "backtracking"),
-            (
-                "enable_verifier",
-                if cfg!(debug_assertions) {
-                    "true"
-                } else {
-                    "false"
-                },
-            ),
-            ("use_colocated_libcalls", "false"),
-            ("is_pic", "false"),
-        ] {
-            flags.set(name, value).map_err(|e| e.to_string())?;
-        }
-        let isa = cranelift_native::builder()
-            .map_err(|e| format!("host not supported by the code generator: {e}"))?
-            .finish(settings::Flags::new(flags))
-            .map_err(|e| e.to_string())?;
+        let isa = host_isa()?;
+        let live_in = live_in_at_chunks(tape);
+        let chunks = tape
+            .instrs
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(k, instrs)| {
+                let live_out = live_in.get(k + 1).map(Vec::as_slice);
+                NativeChunk::compile(isa.clone(), tape, instrs, live_out)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(NativeCode { chunks })
+    }
+}
+
+/// The code generator for this machine, with the options the tapes are compiled with.
+fn host_isa() -> Result<OwnedTargetIsa, String> {
+    let mut flags = settings::builder();
+    for (name, value) in [
+        // Cranelift's e-graph pass only lengthens live ranges in straight-line code that
+        // is already free of common subexpressions: "none" compiles 1.5x faster and runs
+        // 1.25x faster than "speed" on the flagship's tapes (BENCHMARKS.md).
+        ("opt_level", "none"),
+        ("regalloc_algorithm", "backtracking"),
+        (
+            "enable_verifier",
+            if cfg!(debug_assertions) {
+                "true"
+            } else {
+                "false"
+            },
+        ),
+        ("use_colocated_libcalls", "false"),
+        ("is_pic", "false"),
+    ] {
+        flags.set(name, value).map_err(|e| e.to_string())?;
+    }
+    cranelift_native::builder()
+        .map_err(|e| format!("host not supported by the code generator: {e}"))?
+        .finish(settings::Flags::new(flags))
+        .map_err(|e| e.to_string())
+}
+
+impl NativeChunk {
+    /// Compiles `instrs`, a chunk of `tape`, into a module of its own.
+    fn compile(
+        isa: OwnedTargetIsa,
+        tape: &Tape,
+        instrs: &[Instr],
+        live_out: Option<&[bool]>,
+    ) -> Result<NativeChunk, String> {
         let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
         for (name, _, address) in libm() {
             builder.symbol(name, address);
         }
         let mut module = JITModule::new(builder);
-        let live_in = live_in_at_chunks(tape);
-        let mut ids = Vec::new();
         let mut ctx = module.make_context();
-        let mut builder_ctx = FunctionBuilderContext::new();
+        let mut sig = module.make_signature();
         let ptr = module.target_config().pointer_type();
-        for (k, instrs) in tape.instrs.chunks(CHUNK).enumerate() {
-            let mut sig = module.make_signature();
-            sig.params.extend([AbiParam::new(ptr); 3]);
-            let id = module
-                .declare_function(&format!("chunk{k}"), Linkage::Local, &sig)
-                .map_err(|e| e.to_string())?;
-            ctx.func.signature = sig;
-            ctx.func.name = UserFuncName::user(0, id.as_u32());
-            let live_out = live_in.get(k + 1).map(Vec::as_slice);
-            translate(
-                &mut module,
-                &mut ctx,
-                &mut builder_ctx,
-                tape,
-                instrs,
-                live_out,
-            )?;
-            module
-                .define_function(id, &mut ctx)
-                .map_err(|e| format!("{e:?}"))?;
-            module.clear_context(&mut ctx);
-            ids.push(id);
-        }
+        sig.params.extend([AbiParam::new(ptr); 3]);
+        let id = module
+            .declare_function("chunk", Linkage::Local, &sig)
+            .map_err(|e| e.to_string())?;
+        ctx.func.signature = sig;
+        ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let mut builder_ctx = FunctionBuilderContext::new();
+        translate(
+            &mut module,
+            &mut ctx,
+            &mut builder_ctx,
+            tape,
+            instrs,
+            live_out,
+        )?;
+        module
+            .define_function(id, &mut ctx)
+            .map_err(|e| format!("{e:?}"))?;
         module.finalize_definitions().map_err(|e| e.to_string())?;
-        let chunks = ids
-            .iter()
-            .map(|&id: &FuncId| {
-                let address = module.get_finalized_function(id);
-                // SAFETY: `id` was defined with the `Entry` signature (three pointers, the
-                // host's default C calling convention, no results).
-                unsafe { std::mem::transmute::<*const u8, Entry>(address) }
-            })
-            .collect();
-        Ok(NativeCode {
+        let address = module.get_finalized_function(id);
+        // SAFETY: `id` was defined with the `Entry` signature (three pointers, the host's
+        // default C calling convention, no results).
+        let entry = unsafe { std::mem::transmute::<*const u8, Entry>(address) };
+        Ok(NativeChunk {
             module: Some(module),
-            chunks,
+            entry,
         })
     }
 }
