@@ -8,7 +8,7 @@ mod kkt_common;
 use brace_solvers::ipm::faer_ldl::{FactorVariant, FaerLdl};
 use brace_solvers::ipm::inertia::{InertiaCorrector, InertiaSettings};
 use brace_solvers::ipm::kkt::{KktStructure, KktSystem};
-use brace_solvers::ipm::linear_solver::Inertia;
+use brace_solvers::ipm::linear_solver::{Inertia, SymmetricLinearSolver, SymmetricPattern};
 use brace_solvers::ipm::primal_dual::PrimalDual;
 use kkt_common::{KktCase, load};
 
@@ -252,4 +252,23 @@ fn refined_solves_stay_accurate_with_widely_spread_sigma() {
             "Sigma in [1e-8, 1e8]",
         );
     }
+}
+
+/// `auto` picks the supernodal kernel for the flagship's KKT matrices (dense 24-column
+/// blocks, 30-odd flops per factor entry) and the simplicial one for a tridiagonal matrix
+/// (about 3), on either side of `AUTO_SUPERNODAL_FLOPS_PER_ENTRY`.
+#[test]
+fn auto_kernel_follows_the_flop_density() {
+    for (name, _, _) in REFERENCE {
+        let kkt = system_with(&load(name), |_| 1.0, FactorVariant::Auto);
+        assert_eq!(kkt.linear_solver().is_supernodal(), Some(true), "{name}");
+    }
+    let order = 2000;
+    let entries: Vec<(usize, usize)> = (0..order)
+        .flat_map(|j| std::iter::once((j, j)).chain((j + 1 < order).then_some((j + 1, j))))
+        .collect();
+    let (pattern, _) = SymmetricPattern::from_entries(order, &entries);
+    let mut ldl = FaerLdl::with_variant(FactorVariant::Auto);
+    ldl.analyse(&pattern).unwrap();
+    assert_eq!(ldl.is_supernodal(), Some(false));
 }

@@ -20,7 +20,8 @@ use super::linear_solver::{Inertia, LinearSolverError, SymmetricLinearSolver, Sy
 /// Which of faer's two numeric kernels to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FactorVariant {
-    /// faer decides from the flop count of the symbolic analysis.
+    /// Supernodal when the factorisation's flops per factor entry exceed
+    /// [`AUTO_SUPERNODAL_FLOPS_PER_ENTRY`], else simplicial.
     #[default]
     Auto,
     /// Column by column (best for very sparse factors).
@@ -28,6 +29,16 @@ pub enum FactorVariant {
     /// Dense blocks of columns with the same pattern.
     Supernodal,
 }
+
+/// The `Auto` switch to the supernodal kernel, in flops per entry of L (faer's own rule
+/// switches at 40). Measured with `brace solve --option ldl_kernel=...`: at 32-34 (ANYmal,
+/// 10 and 40 intervals; dense 24-column blocks) supernodal factorises 1.4x faster and
+/// solves 1.3-1.8x slower, a net gain; at 3-6 (the examples) it factorises 3-4x slower.
+pub const AUTO_SUPERNODAL_FLOPS_PER_ENTRY: f64 = 20.0;
+
+/// The flops per entry at which faer's `SupernodalThreshold(1.0)` switches (its
+/// `CHOLESKY_SUPERNODAL_RATIO_FACTOR`, private): thresholds are multiples of it.
+const FAER_SUPERNODAL_FLOPS_PER_ENTRY: f64 = 40.0;
 
 /// faer's sparse LDL^T: one symbolic analysis, numeric factorisations into a fixed buffer.
 #[derive(Default)]
@@ -82,7 +93,9 @@ impl SymmetricLinearSolver for FaerLdl {
         );
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: match self.variant {
-                FactorVariant::Auto => SupernodalThreshold::AUTO,
+                FactorVariant::Auto => SupernodalThreshold(
+                    AUTO_SUPERNODAL_FLOPS_PER_ENTRY / FAER_SUPERNODAL_FLOPS_PER_ENTRY,
+                ),
                 FactorVariant::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
                 FactorVariant::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
             },

@@ -75,8 +75,9 @@ pub struct IpmSettings {
     /// Free mode never sets mu below this factor times the larger of the primal and
     /// dual infeasibility (0: no safeguard, Ipopt's default).
     pub adaptive_mu_safeguard_factor: f64,
-    /// faer kernel for the KKT factorisation: `auto` (default, faer's flop-count rule),
-    /// `simplicial` or `supernodal`.
+    /// faer kernel for the KKT factorisation: `auto` (default: supernodal above 20 flops
+    /// per factor entry, as in robot problems with dense blocks), `simplicial` or
+    /// `supernodal`.
     pub ldl_kernel: FactorVariant,
     /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
     pub diverging_iterates_tol: f64,
