@@ -112,6 +112,10 @@ fn host_isa() -> Result<OwnedTargetIsa, String> {
                 "false"
             },
         ),
+        // A function's spill area can pass the stack's guard page (4,096 values take
+        // 32 KiB): probe it, so that an overflow faults instead of writing past it.
+        ("enable_probestack", "true"),
+        ("probestack_strategy", "inline"),
         ("use_colocated_libcalls", "false"),
         ("is_pic", "false"),
     ] {
