@@ -11,10 +11,11 @@
 //! baseline. Run: `cargo bench -p brace-dsl --bench defect`. Microseconds per call: the mean over a
 //! batch of calls, best of 30 batches.
 
-use std::hint::black_box;
-use std::path::PathBuf;
-use std::time::Instant;
+mod anymal_common;
 
+use std::hint::black_box;
+
+use anymal_common::{folder, pinocchio_table, pinocchio_us, time_once, time_us};
 use brace_dsl::ad::differentiate;
 use brace_dsl::eval::CompiledFunction;
 use brace_dsl::robot::{
@@ -28,62 +29,11 @@ const PAPER_DYNAMICS_JACOBIAN_US: f64 = 3801.85;
 const PAPER_MESH_POINTS: [usize; 3] = [11, 21, 41];
 const H: f64 = 0.05;
 
-fn folder() -> PathBuf {
-    match std::env::var_os("BRACE_ANYMAL_DIR") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/models/anymal_kinova"
-        )),
-    }
-}
-
-/// Best-of-30 mean microseconds per call of `f` over batches of `calls` calls.
-fn time_us(calls: usize, mut f: impl FnMut()) -> f64 {
-    for _ in 0..calls / 10 {
-        f();
-    }
-    (0..30)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..calls {
-                f();
-            }
-            start.elapsed().as_secs_f64() * 1e6 / calls as f64
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Milliseconds of one run of `f`, with its result.
-fn time_once<R>(f: impl FnOnce() -> R) -> (R, f64) {
-    let start = Instant::now();
-    let r = f();
-    (r, start.elapsed().as_secs_f64() * 1e3)
-}
-
-/// The C++ column of PINOCCHIO_TIMINGS.md for the row starting with `call`, as (lo, hi).
-fn pinocchio_us(table: &str, call: &str) -> Option<(f64, f64)> {
-    let line = table
-        .lines()
-        .find(|l| l.trim_start().starts_with(&format!("| {call} |")))?;
-    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-    let nums: Vec<f64> = cells
-        .get(3)?
-        .split('-')
-        .filter_map(|x| x.trim().parse().ok())
-        .collect();
-    match nums.as_slice() {
-        [x] => Some((*x, *x)),
-        [lo, hi] => Some((*lo, *hi)),
-        _ => None,
-    }
-}
-
 fn main() {
     let dir = folder();
     let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
         .unwrap_or_else(|e| panic!("{e}"));
-    let table = std::fs::read_to_string(dir.join("PINOCCHIO_TIMINGS.md")).unwrap_or_default();
+    let table = pinocchio_table();
     let (nv, nu) = (model.nv(), model.nu());
 
     // Build, differentiate, compile.

@@ -6,64 +6,21 @@
 //! batch of calls, best of 30 batches. (Pinocchio's table is best of 5 means over 10,000
 //! calls; more, shorter batches filter the noise of a shared machine better.)
 
-use std::hint::black_box;
-use std::path::PathBuf;
-use std::time::Instant;
+mod anymal_common;
 
+use std::hint::black_box;
+
+use anymal_common::{folder, pinocchio_table, pinocchio_us, time_us};
 use brace_dsl::robot::{
     BaseKind, Configuration, Model, Workspace, crba_into, forward_kinematics, frame_jacobian_lwa,
     frame_placement, rnea_derivatives, rnea_into,
 };
 
-fn folder() -> PathBuf {
-    match std::env::var_os("BRACE_ANYMAL_DIR") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/models/anymal_kinova"
-        )),
-    }
-}
-
-/// Best-of-30 mean microseconds per call of `f` over batches of `calls` calls.
-fn time_us(calls: usize, mut f: impl FnMut()) -> f64 {
-    for _ in 0..calls / 10 {
-        f();
-    }
-    (0..30)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..calls {
-                f();
-            }
-            start.elapsed().as_secs_f64() * 1e6 / calls as f64
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The C++ column of PINOCCHIO_TIMINGS.md for the row starting with `call`, as (lo, hi).
-fn pinocchio_us(table: &str, call: &str) -> Option<(f64, f64)> {
-    let line = table
-        .lines()
-        .find(|l| l.trim_start().starts_with(&format!("| {call} |")))?;
-    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-    let cpp = cells.get(3)?;
-    let nums: Vec<f64> = cpp
-        .split('-')
-        .filter_map(|x| x.trim().parse().ok())
-        .collect();
-    match nums.as_slice() {
-        [x] => Some((*x, *x)),
-        [lo, hi] => Some((*lo, *hi)),
-        _ => None,
-    }
-}
-
 fn main() {
     let dir = folder();
     let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
         .unwrap_or_else(|e| panic!("{e}"));
-    let table = std::fs::read_to_string(dir.join("PINOCCHIO_TIMINGS.md")).unwrap_or_default();
+    let table = pinocchio_table();
     let nv = model.nv();
     // A fixed, generic state (|psi| < 1, joints off zero).
     let q: Vec<f64> = (0..model.nq())
