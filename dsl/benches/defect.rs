@@ -75,6 +75,21 @@ fn main() {
     let mut value_jac = vec![0.0; m + jnz];
     let mut hess = vec![0.0; hnz];
 
+    // The quick tier first, on copies (evaluation meets it before the full tier).
+    let quick: Vec<_> = [compiled.jacobian_tape(), compiled.hessian_tape()]
+        .iter()
+        .map(|t| t.clone_untranslated())
+        .collect();
+    let (_, quick_ms) = time_once(|| quick.iter().all(|t| t.prepare_quick_native()));
+    let t_jac_quick = time_us(2_000, || {
+        quick[0].eval(black_box(&x), &mut jac, &mut work);
+        black_box(&jac);
+    });
+    let t_hess_quick = time_us(500, || {
+        quick[1].eval(black_box(&x_lambda), &mut hess, &mut work);
+        black_box(&hess);
+    });
+
     // Machine code for every tape, timed (it is otherwise made on first evaluation).
     let tapes = [
         compiled.value_tape(),
@@ -200,7 +215,7 @@ fn main() {
     );
     println!("  nnz: Jacobian {jnz} of {}, Hessian (lower) {hnz}", m * n);
     println!(
-        "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms, machine code for the 4 tapes {native_ms:.1} ms"
+        "  build (trace) {trace_ms:.1} ms, differentiate {differentiate_ms:.1} ms, differentiate + compile {differentiate_compile_ms:.1} ms, machine code for the 4 tapes {native_ms:.1} ms (quick tier of the Jacobian and Hessian: {quick_ms:.1} ms)"
     );
     println!();
     println!("per mesh point, us per call (mean of a batch, best of 30 batches)");
@@ -231,6 +246,8 @@ fn main() {
         derivs.map(|p| ("computeRNEADerivatives", p)),
     );
     row("defect Hessian of Lagrangian (tape)", t_hess, None);
+    row("defect Jacobian (quick machine code)", t_jac_quick, None);
+    row("defect Hessian (quick machine code)", t_hess_quick, None);
     row("defect value (interpreted tape)", t_value_interpreted, None);
     row(
         "defect Jacobian (interpreted tape)",

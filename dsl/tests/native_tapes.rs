@@ -1,8 +1,10 @@
 //! Tapes as machine code (eval/tape/native.rs) against the interpreter: every result bit
-//! for bit the same, on random graphs (every operation but `sign`), on a graph with every
-//! operation including `sign` and its kinks, on a long tape whose values cross the
-//! generated functions, and on the flagship's dynamics defect (30,000-instruction
-//! Jacobian). Fixed proptest seed, as in ad_props.
+//! for bit the same, for both tiers of code (quick and fully optimised), on random graphs
+//! (every operation but `sign`), on a graph with every operation including `sign` and its
+//! kinks, on a long tape whose values cross the generated functions, and on the
+//! flagship's dynamics defect (30,000-instruction Jacobian); and the background
+//! translation is seen to finish. Fixed proptest seed, as in ad_props. Assumes `BRACE_JIT`
+//! is not `0`.
 
 mod graph_common;
 
@@ -17,15 +19,26 @@ fn same(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
 
-/// Runs `tape` both ways at `x`; returns the index of the first output that differs.
-fn first_difference(tape: &Tape, x: &[f64]) -> Option<usize> {
+/// Runs `tape` interpreted and as machine code of both tiers (quick, then full) at `x`;
+/// returns the tier and index of the first output that differs.
+fn first_difference(tape: &Tape, x: &[f64]) -> Option<(&'static str, usize)> {
     let translatable = (NATIVE_MIN_INSTRUCTIONS..=NATIVE_MAX_INSTRUCTIONS).contains(&tape.len());
+    // A fresh copy, so that no code of either tier exists yet.
+    let fresh = tape.clone_untranslated();
     assert_eq!(
-        tape.prepare_native(),
+        fresh.prepare_quick_native(),
         translatable,
         "a tape of {} instructions is native exactly when its length is in range",
         tape.len()
     );
+    if let Some(k) = first_difference_now(&fresh, x) {
+        return Some(("quick", k));
+    }
+    assert_eq!(fresh.prepare_native(), translatable);
+    first_difference_now(&fresh, x).map(|k| ("full", k))
+}
+
+fn first_difference_now(tape: &Tape, x: &[f64]) -> Option<usize> {
     let mut native = vec![f64::NAN; tape.n_outputs()];
     let mut interpreted = vec![f64::NAN; tape.n_outputs()];
     // Garbage in the work buffer must not leak into results.

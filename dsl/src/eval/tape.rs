@@ -4,10 +4,12 @@
 //! node ids are a topological order).
 
 mod native;
+mod translation;
 
 use std::fmt;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock, mpsc};
+use std::sync::Arc;
+
+use translation::{NativeSlot, native_enabled};
 
 use crate::graph::op::{Arity, Op};
 use crate::graph::{Graph, NodeId};
@@ -203,11 +205,11 @@ impl std::error::Error for CompileError {}
 /// A compiled evaluator of some output nodes as a function of some argument nodes.
 ///
 /// A tape of [`NATIVE_MIN_INSTRUCTIONS`] to [`NATIVE_MAX_INSTRUCTIONS`] instructions is
-/// translated to machine
-/// code (Cranelift) by a background thread, requested on its first evaluation; until the
-/// code is ready the tape is interpreted. Both give the same results bit for bit, so the
-/// switch changes only the speed (about 10x). `BRACE_JIT=0` in the environment keeps every
-/// tape interpreted.
+/// translated to machine code (Cranelift) by a background thread from its first
+/// evaluation on, quickly first and then fully optimised (`tape/translation.rs`); until
+/// then the tape is interpreted. All give the same results bit for bit, so a switch
+/// changes only the speed (about 10x). `BRACE_JIT=0` in the environment keeps every tape
+/// interpreted.
 #[derive(Clone, Debug)]
 pub struct Tape {
     instrs: Vec<Instr>,
@@ -217,32 +219,6 @@ pub struct Tape {
     work_len: usize,
     /// Shared by clones, which are the same tape.
     native: Arc<NativeSlot>,
-}
-
-/// A tape's machine code: requested once, made once (`None` inside if it could not be).
-#[derive(Debug, Default)]
-struct NativeSlot {
-    requested: AtomicBool,
-    code: OnceLock<Option<native::NativeCode>>,
-}
-
-impl NativeSlot {
-    /// The machine code of `tape` (whose slot this is), made now if no other thread is
-    /// making it, else waited for.
-    fn fill(&self, tape: &Tape) -> Option<&native::NativeCode> {
-        self.code
-            .get_or_init(|| {
-                native::NativeCode::compile(tape)
-                    .map_err(|e| {
-                        eprintln!(
-                            "warning: a tape of {} instructions stays interpreted: {e}",
-                            tape.len()
-                        )
-                    })
-                    .ok()
-            })
-            .as_ref()
-    }
 }
 
 /// Tapes shorter than this are always interpreted: translating them costs more than it
@@ -255,49 +231,6 @@ pub const NATIVE_MIN_INSTRUCTIONS: usize = 64;
 /// an instruction at 75,000 instructions, 1.4 at 180,000, 2.0 at 520,000, the
 /// interpreter's speed).
 pub const NATIVE_MAX_INSTRUCTIONS: usize = 120_000;
-
-/// Runs translations one after another on one background thread, so that they take at
-/// most one core from the solve that waits for them.
-fn translate_in_background(tape: &Tape) {
-    type Job = Box<dyn FnOnce() + Send>;
-    static QUEUE: OnceLock<Mutex<mpsc::Sender<Job>>> = OnceLock::new();
-    let queue = QUEUE.get_or_init(|| {
-        let (send, receive) = mpsc::channel::<Job>();
-        let spawned = std::thread::Builder::new()
-            .name("brace-native-code".into())
-            .spawn(move || receive.into_iter().for_each(|job| job()));
-        if let Err(e) = spawned {
-            eprintln!("warning: no thread for machine code ({e}); tapes stay interpreted");
-        }
-        Mutex::new(send)
-    });
-    // The job holds the slot weakly: a tape dropped before its turn is not translated.
-    let slot = Arc::downgrade(&tape.native);
-    let instructions = Tape {
-        instrs: tape.instrs.clone(),
-        constants: tape.constants.clone(),
-        native: Arc::default(),
-        ..*tape
-    };
-    let job: Job = Box::new(move || {
-        if let Some(slot) = slot.upgrade() {
-            slot.fill(&instructions);
-        }
-    });
-    // A closed queue (no thread) leaves the tape interpreted, as warned above.
-    let _ = queue.lock().map(|q| q.send(job));
-}
-
-/// Whether tapes may be translated to machine code (`BRACE_JIT` is not `0`/`off`).
-fn native_enabled() -> bool {
-    static ENABLED: OnceLock<bool> = OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        !matches!(
-            std::env::var("BRACE_JIT").as_deref(),
-            Ok("0") | Ok("off") | Ok("false")
-        )
-    })
-}
 
 impl Tape {
     /// Compiles `outputs` as a function of `args` (input nodes, in argument order).
@@ -444,44 +377,45 @@ impl Tape {
             && native_enabled()
     }
 
-    /// The machine code if it is ready; else requests it (once) and returns `None`.
+    /// The best machine code ready; the first call queues the translation.
     fn native_code_if_ready(&self) -> Option<&native::NativeCode> {
         if !self.may_be_native() {
             return None;
         }
-        match self.native.code.get() {
-            Some(code) => code.as_ref(),
-            None => {
-                if !self.native.requested.swap(true, Ordering::Relaxed) {
-                    translate_in_background(self);
-                }
-                None
-            }
-        }
+        self.native.ready(self)
     }
 
-    /// Whether evaluation is native now (requesting the translation if not).
+    /// Whether evaluation is native now (queueing the translation if not).
     pub(super) fn is_native_now(&self) -> bool {
         self.native_code_if_ready().is_some()
     }
 
-    /// The machine code, translated now (or waited for) if need be.
-    fn native_code_now(&self) -> Option<&native::NativeCode> {
-        if !self.may_be_native() {
-            return None;
-        }
-        self.native.fill(self)
-    }
-
-    /// Whether evaluation runs machine code now (its translation has finished).
+    /// Whether evaluation runs machine code now (a translation has finished).
     pub fn runs_native(&self) -> bool {
-        self.native.code.get().is_some_and(Option::is_some)
+        self.native.best_ready().is_some()
     }
 
-    /// Makes the machine code now rather than in the background (to have it in a timed
-    /// loop from the start); true if evaluation is native from now on.
+    /// A copy without the machine code (a clone shares the original's), to be translated
+    /// afresh.
+    pub fn clone_untranslated(&self) -> Tape {
+        Tape {
+            instrs: self.instrs.clone(),
+            constants: self.constants.clone(),
+            native: Arc::default(),
+            ..*self
+        }
+    }
+
+    /// Makes the fully optimised machine code now rather than in the background (to have
+    /// it in a timed loop from the start); true if evaluation is native from now on.
     pub fn prepare_native(&self) -> bool {
-        self.native_code_now().is_some()
+        self.may_be_native() && self.native.now(native::Tier::Full, self).is_some()
+    }
+
+    /// Makes only the quickly translated machine code now (which evaluation then uses
+    /// until fully optimised code exists): for tests and benchmarks of that tier.
+    pub fn prepare_quick_native(&self) -> bool {
+        self.may_be_native() && self.native.now(native::Tier::Quick, self).is_some()
     }
 
     /// Evaluates the tape: `outputs[k]` receives output `k`. Allocates nothing (but the
