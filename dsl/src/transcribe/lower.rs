@@ -6,7 +6,8 @@
 //! point, `der` outside the dynamics) is an error with the expression's span.
 
 use crate::check::ir::{
-    BinOp, Builtin, Expr, ExprKind, FnId, Model, RobotFn, Shape, Unary, Value as ConstValue,
+    BinOp, Builtin, Expr, ExprKind, FnId, Model, RobotFn, RobotId, Shape, Unary,
+    Value as ConstValue,
 };
 use crate::diagnostics::Diagnostic;
 use crate::graph::Sym;
@@ -159,6 +160,12 @@ impl<'a> Lowerer<'a> {
                 None => return Err(unsupported(e, "a function `let` outside its function")),
             },
             ExprKind::Neg(a) => self.expr(a, frame)?.map(|x| -x),
+            ExprKind::Binary(BinOp::Add, a, b)
+                if let Some(form) =
+                    InverseDynamicsForm::of(a, b).or_else(|| InverseDynamicsForm::of(b, a)) =>
+            {
+                self.inverse_dynamics_form(form, a, e, frame)?
+            }
             ExprKind::Binary(op, a, b) => {
                 let (a, b) = (self.expr(a, frame)?, self.expr(b, frame)?);
                 binary(*op, &a, &b, e)?
@@ -259,6 +266,55 @@ impl<'a> Lowerer<'a> {
         })
     }
 
+    /// `M(q) x + h(q, v)` (or `+ g(q)`, in either order) as one inverse-dynamics pass,
+    /// `rnea(q, v, x)` (v = 0 for `g`): the same values up to rounding, with a far smaller
+    /// graph and derivatives than the mass matrix times `x` (docs/language.md). `first` is
+    /// the sum's left operand. If the two `q` differ (after hash-consing) the sum is
+    /// lowered as written.
+    fn inverse_dynamics_form(
+        &mut self,
+        form: InverseDynamicsForm<'_>,
+        first: &Expr,
+        e: &Expr,
+        frame: Option<&Frame>,
+    ) -> LowerResult<Val> {
+        let mass_q = self.expr(form.mass_q, frame)?;
+        let x = self.expr(form.x, frame)?;
+        let bias_q = self.expr(form.bias_q, frame)?;
+        let v = match form.v {
+            Some(v) => Some(self.expr(v, frame)?),
+            None => None,
+        };
+        let Some(model) = self.point.robots.get(form.robot.0) else {
+            return Err(unsupported(e, "a robot function without its loaded model"));
+        };
+        if mass_q.data == bias_q.data {
+            let v = v.map_or_else(|| vec![Sym::constant(0.0); model.nv()], |v| v.data);
+            return Ok(Val {
+                shape: e.shape,
+                data: crate::robot::rnea_mrp(model, &mass_q.data, &v, &x.data),
+            });
+        }
+        let mass = Val {
+            shape: Shape::mat(model.nv(), model.nv()),
+            data: robot_function(model, RobotFn::MassMatrix, &[mass_q], None, e)?,
+        };
+        let product = binary(BinOp::Mul, &mass, &x, e)?;
+        let (func, args) = match v {
+            Some(v) => (RobotFn::Bias, vec![bias_q, v]),
+            None => (RobotFn::Gravity, vec![bias_q]),
+        };
+        let bias = Val {
+            shape: product.shape,
+            data: robot_function(model, func, &args, None, e)?,
+        };
+        if std::ptr::eq(first, form.product) {
+            binary(BinOp::Add, &product, &bias, e)
+        } else {
+            binary(BinOp::Add, &bias, &product, e)
+        }
+    }
+
     fn call(&mut self, id: FnId, params: Vec<Val>) -> LowerResult<Val> {
         let func = &self.model.functions[id.0];
         let mut frame = Frame {
@@ -270,6 +326,59 @@ impl<'a> Lowerer<'a> {
             frame.lets.push(v);
         }
         self.expr(&func.body, Some(&frame))
+    }
+}
+
+/// The operands of `M(q) * x + bias(q', v)` or `M(q) * x + gravity(q')`, one robot.
+struct InverseDynamicsForm<'e> {
+    robot: RobotId,
+    /// The `M(q) * x` operand.
+    product: &'e Expr,
+    mass_q: &'e Expr,
+    x: &'e Expr,
+    bias_q: &'e Expr,
+    /// `None` for gravity (v = 0).
+    v: Option<&'e Expr>,
+}
+
+impl<'e> InverseDynamicsForm<'e> {
+    fn of(product: &'e Expr, bias: &'e Expr) -> Option<InverseDynamicsForm<'e>> {
+        let ExprKind::Binary(BinOp::Mul, mass, x) = &product.kind else {
+            return None;
+        };
+        let ExprKind::Robot {
+            robot,
+            func: RobotFn::MassMatrix,
+            args: mass_args,
+            ..
+        } = &mass.kind
+        else {
+            return None;
+        };
+        let ExprKind::Robot {
+            robot: bias_robot,
+            func: bias_func,
+            args: bias_args,
+            ..
+        } = &bias.kind
+        else {
+            return None;
+        };
+        let v = match bias_func {
+            RobotFn::Bias => Some(bias_args.get(1)?),
+            RobotFn::Gravity => None,
+            _ => return None,
+        };
+        (bias_robot == robot && x.shape.cols == 1 && x.shape.rows == mass.shape.cols).then_some(
+            InverseDynamicsForm {
+                robot: *robot,
+                product,
+                mass_q: mass_args.first()?,
+                x,
+                bias_q: bias_args.first()?,
+                v,
+            },
+        )
     }
 }
 
