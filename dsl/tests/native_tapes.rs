@@ -3,12 +3,14 @@
 //! (every operation but `sign`), on a graph with every operation including `sign` and its
 //! kinks, on a long tape whose values cross the generated functions, and on the
 //! flagship's dynamics defect (30,000-instruction Jacobian); and the background
-//! translation is seen to finish. Fixed proptest seed, as in ad_props. Assumes `BRACE_JIT`
-//! is not `0`.
+//! translation is seen to finish. Fixed proptest seed, as in ad_props. With `BRACE_JIT=0`
+//! the tests check instead that no tape is translated.
 
 mod graph_common;
 
-use brace_dsl::eval::{CompiledFunction, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape};
+use brace_dsl::eval::{
+    CompiledFunction, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape, native_enabled,
+};
 use brace_dsl::graph::{Function, Graph, InputVector, NodeId};
 use brace_dsl::robot::{ANYMAL_FEET, BaseKind, Model, dynamics_defect_function};
 use graph_common::{build, point, recipe};
@@ -22,7 +24,8 @@ fn same(a: f64, b: f64) -> bool {
 /// Runs `tape` interpreted and as machine code of both tiers (quick, then full) at `x`;
 /// returns the tier and index of the first output that differs.
 fn first_difference(tape: &Tape, x: &[f64]) -> Option<(&'static str, usize)> {
-    let translatable = (NATIVE_MIN_INSTRUCTIONS..=NATIVE_MAX_INSTRUCTIONS).contains(&tape.len());
+    let translatable = native_enabled()
+        && (NATIVE_MIN_INSTRUCTIONS..=NATIVE_MAX_INSTRUCTIONS).contains(&tape.len());
     // A fresh copy, so that no code of either tier exists yet.
     let fresh = tape.clone_untranslated();
     assert_eq!(
@@ -225,6 +228,11 @@ fn first_evaluation_queues_a_background_translation() {
     let mut out = [0.0];
     let mut work = vec![0.0; tape.work_len()];
     tape.eval(&[0.3, 0.1], &mut out, &mut work);
+    if !native_enabled() {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        assert!(!tape.runs_native(), "BRACE_JIT=0 translates nothing");
+        return;
+    }
     let start = std::time::Instant::now();
     while !tape.runs_native() {
         assert!(

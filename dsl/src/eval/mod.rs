@@ -23,7 +23,9 @@ mod tape;
 
 pub use compiled::CompiledFunction;
 pub use parallel::BatchError;
-pub use tape::{CompileError, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape};
+pub use tape::{
+    CompileError, NATIVE_MAX_INSTRUCTIONS, NATIVE_MIN_INSTRUCTIONS, Tape, native_enabled,
+};
 
 /// The index of the first NaN or infinite value, if any: one pass, no allocation.
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {

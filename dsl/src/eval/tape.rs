@@ -9,7 +9,8 @@ mod translation;
 use std::fmt;
 use std::sync::Arc;
 
-use translation::{NativeSlot, native_enabled};
+use translation::NativeSlot;
+pub use translation::native_enabled;
 
 use crate::graph::op::{Arity, Op};
 use crate::graph::{Graph, NodeId};

@@ -162,8 +162,9 @@ fn work(queue: &Queue) {
     }
 }
 
-/// Whether tapes may be translated to machine code (`BRACE_JIT` is not `0`/`off`).
-pub(super) fn native_enabled() -> bool {
+/// Whether tapes may be translated to machine code (`BRACE_JIT` is not `0`, `off` or
+/// `false`; read once per process).
+pub fn native_enabled() -> bool {
     static ENABLED: OnceLock<bool> = OnceLock::new();
     *ENABLED.get_or_init(|| {
         !matches!(
