@@ -7,11 +7,13 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
-    factorize_symbolic_cholesky, supernodal,
+    factorize_symbolic_cholesky, simplicial, supernodal,
 };
+use faer::sparse::utils::permute_self_adjoint_to_unsorted;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -49,8 +51,9 @@ pub struct FaerLdl {
 }
 
 struct Analysed {
-    pattern: SymbolicSparseColMat<usize>,
     symbolic: SymbolicCholesky<usize>,
+    /// The matrix in the elimination order, as faer's numeric kernels take it.
+    permuted: Permuted,
     l_values: Vec<f64>,
     factor_scratch: MemBuffer,
     solve_scratch: MemBuffer,
@@ -108,8 +111,9 @@ impl SymmetricLinearSolver for FaerLdl {
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
         let solve_req: StackReq = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         let l_values = vec![0.0; symbolic.len_val()];
+        let permuted = Permuted::new(&csc, &symbolic);
         self.state = Some(Analysed {
-            pattern: csc,
+            permuted,
             symbolic,
             l_values,
             factor_scratch: MemBuffer::new(factor_req),
@@ -125,19 +129,31 @@ impl SymmetricLinearSolver for FaerLdl {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(LinearSolverError::Singular);
         }
-        let a = SparseColMatRef::new(st.pattern.as_ref(), values);
+        let p = &mut st.permuted;
+        for (v, &k) in p.values.iter_mut().zip(&p.source) {
+            *v = values[k];
+        }
+        let a = SparseColMatRef::new(p.pattern.as_ref(), &p.values);
         let stack = MemStack::new(&mut st.factor_scratch);
-        st.symbolic
-            .factorize_numeric_ldlt(
+        let factored = match st.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => simplicial::factorize_simplicial_numeric_ldlt(
                 &mut st.l_values,
                 a,
-                Side::Lower,
                 LdltRegularization::default(),
+                s,
+                stack,
+            ),
+            SymbolicCholeskyRaw::Supernodal(s) => supernodal::factorize_supernodal_numeric_ldlt(
+                &mut st.l_values,
+                a,
+                LdltRegularization::default(),
+                s,
                 Par::Seq,
                 stack,
                 Default::default(),
-            )
-            .map_err(|_| LinearSolverError::Singular)?;
+            ),
+        };
+        factored.map_err(|_| LinearSolverError::Singular)?;
         let inertia = pivot_inertia(&st.symbolic, &st.l_values);
         if inertia.zero > 0 {
             return Err(LinearSolverError::Singular);
@@ -161,6 +177,57 @@ impl SymmetricLinearSolver for FaerLdl {
             stack,
         );
         Ok(())
+    }
+}
+
+/// The KKT pattern permuted once into the elimination order (and to the triangle the
+/// kernel reads), with the source of every value: each factorisation then only gathers
+/// the values, where faer's `factorize_numeric_ldlt` would permute the whole matrix again
+/// (5 % of a flagship-sized solve).
+struct Permuted {
+    pattern: SymbolicSparseColMat<usize>,
+    /// `values[k] = kkt_values[source[k]]`.
+    source: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Permuted {
+    fn new(lower: &SymbolicSparseColMat<usize>, symbolic: &SymbolicCholesky<usize>) -> Self {
+        let n = lower.nrows();
+        let nnz = lower.row_idx().len();
+        // Permuting the value indices (exact in f64) tells where every value goes.
+        let indices: Vec<f64> = (0..nnz).map(|k| k as f64).collect();
+        let mut moved = vec![0.0; nnz];
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = vec![0usize; nnz];
+        let out_side = match symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(_) => Side::Upper,
+            SymbolicCholeskyRaw::Supernodal(_) => Side::Lower,
+        };
+        let identity: Vec<usize>;
+        let perm = match symbolic.perm() {
+            Some(perm) => perm,
+            None => {
+                identity = (0..n).collect();
+                PermRef::new_checked(&identity, &identity, n)
+            }
+        };
+        let mut scratch = MemBuffer::new(StackReq::new::<usize>(n));
+        permute_self_adjoint_to_unsorted(
+            &mut moved,
+            &mut col_ptr,
+            &mut row_idx,
+            SparseColMatRef::new(lower.as_ref(), &indices),
+            perm,
+            Side::Lower,
+            out_side,
+            MemStack::new(&mut scratch),
+        );
+        Permuted {
+            pattern: SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, row_idx),
+            source: moved.iter().map(|&k| k as usize).collect(),
+            values: vec![0.0; nnz],
+        }
     }
 }
 
