@@ -4,9 +4,10 @@
 //! is an unpredictable indirect branch. Here the instructions become straight-line machine
 //! code, in functions of at most [`CHUNK`] instructions, compiled in parallel (compile time
 //! stays linear in the tape length). Within a function values live in registers or on the
-//! stack; a value that crosses into a later function goes through its work slot. Every operation is the same
-//! IEEE operation as in the interpreter (no fused multiply-add, transcendentals call the
-//! same Rust functions), so native and interpreted results agree bit for bit.
+//! stack; a value that crosses into a later function goes through its work slot. Every
+//! operation is the same IEEE operation as in the interpreter (no fused multiply-add,
+//! transcendentals call the same Rust functions), so native and interpreted results agree
+//! bit for bit. When the code is made is decided in `translation.rs`.
 
 use std::fmt;
 
