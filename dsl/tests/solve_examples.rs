@@ -189,3 +189,34 @@ fn structure_is_banded_and_linear_in_the_mesh() {
         );
     }
 }
+
+/// `brace check`'s NLP size is the transcription's, explicit or implicit dynamics alike:
+/// every example under every integrator, and the implicit ANYmal model (mass-matrix
+/// equations of motion: slopes become unknowns) under every integrator.
+#[test]
+fn check_summary_counts_what_the_transcription_builds() {
+    let anymal = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../std-lib/models/anymal_kinova/base_shift.brace"
+    ))
+    .unwrap()
+    .replace("    mesh intervals", "    mesh 2\n    integrator euler");
+    let sources = EXAMPLES
+        .iter()
+        .map(|name| with_mesh(&example_source(name), 3))
+        .chain([anymal]);
+    for source in sources {
+        for integrator in INTEGRATORS {
+            let src = with_integrator(&source, integrator);
+            let compiled = brace_dsl::compile(&src).unwrap_or_else(|e| panic!("{e}"));
+            let summary = compiled.summary();
+            let (_, t) = transcribed(&src);
+            assert_eq!(
+                (summary.decision_variables, summary.constraints),
+                (t.nlp.num_variables(), t.nlp.num_constraints()),
+                "{} ({integrator})",
+                summary.name
+            );
+        }
+    }
+}

@@ -441,6 +441,18 @@ impl Integrator {
         Integrator::Trapezoidal,
         Integrator::HermiteSimpson,
     ];
+
+    /// Unknown state-sized vectors per interval under implicit dynamics: the slopes at the
+    /// collocation points (start, midpoint, end) and, for Hermite-Simpson, the midpoint
+    /// state. Each slope brings one residual of the dynamics; every interval also has its
+    /// step equation (and Hermite-Simpson its midpoint equation).
+    pub fn implicit_unknowns(self) -> usize {
+        match self {
+            Integrator::Euler | Integrator::BackwardEuler => 1,
+            Integrator::Trapezoidal => 2,
+            Integrator::HermiteSimpson => 4,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -621,4 +633,12 @@ pub struct Model {
     /// Final values of every `param` (after `--set` overrides), in declaration order.
     pub params: Vec<(String, Value)>,
     pub span: Span,
+}
+
+impl Model {
+    /// Whether some dynamics equation is not of the form `der(x) == f`, so that the
+    /// transcription keeps residuals with the slopes as unknowns.
+    pub fn has_implicit_dynamics(&self) -> bool {
+        !self.dynamics.iter().all(|eq| eq.explicit().is_some())
+    }
 }

@@ -4,9 +4,12 @@ use std::fmt;
 
 use super::ir::{Model, Timing, Uses};
 
-/// Counts of a checked model. Decision variables: states at the N + 1 mesh points,
-/// controls on the N intervals, vars once. Constraints: the dynamics defects (one per
-/// state entry and interval), and each constraint row at every mesh point where it holds.
+/// Counts of a checked model, as the transcription will make them. Decision variables:
+/// states at the N + 1 mesh points, controls on the N intervals, vars once, and with
+/// implicit dynamics the slopes (and Hermite-Simpson midpoints) of each interval.
+/// Constraints: the dynamics defects (one per state entry and interval, plus one residual
+/// per slope with implicit dynamics), and each constraint row at every mesh point where it
+/// holds.
 /// Variable bounds are not counted as constraints. Robust blocks are counted nominally
 /// (one row per constraint row and interval), before the robust counterpart.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -47,6 +50,14 @@ pub fn summarize(m: &Model) -> Summary {
         .flat_map(|b| b.constraints.iter())
         .map(|c| c.rows * n)
         .sum();
+    // Per interval: the implicit unknowns, and the defect rows (each unknown vector has
+    // its residual or midpoint equation, plus the step equation).
+    let (nw, defects) = if m.has_implicit_dynamics() {
+        let k = m.integrator.implicit_unknowns();
+        (k * nx, (k + 1) * nx)
+    } else {
+        (0, nx)
+    };
     Summary {
         name: m.name.clone(),
         states: m.states.len(),
@@ -57,8 +68,8 @@ pub fn summarize(m: &Model) -> Summary {
         var_entries: np,
         intervals: n,
         integrator: m.integrator.name(),
-        decision_variables: nx * (n + 1) + nu * n + np,
-        constraints: nx * n + path + robust,
+        decision_variables: nx * (n + 1) + (nu + nw) * n + np,
+        constraints: defects * n + path + robust,
         robust_blocks: m.robust.len(),
     }
 }

@@ -82,19 +82,13 @@ impl<'m> Builder<'m> {
                 "robust blocks cannot be transcribed yet (the robust counterpart is a later stage)",
             ));
         }
-        let dynamics = if model.dynamics.iter().all(|eq| eq.explicit().is_some()) {
-            Dynamics::Explicit
-        } else {
+        let dynamics = if model.has_implicit_dynamics() {
             Dynamics::Implicit
-        };
-        let slopes = match model.integrator {
-            Integrator::Euler | Integrator::BackwardEuler => 1,
-            Integrator::Trapezoidal => 2,
-            // Slopes at start, midpoint and end, and the midpoint state.
-            Integrator::HermiteSimpson => 4,
+        } else {
+            Dynamics::Explicit
         };
         let nw = if dynamics == Dynamics::Implicit {
-            slopes * nx
+            model.integrator.implicit_unknowns() * nx
         } else {
             0
         };
