@@ -7,6 +7,7 @@
 //! results bit for bit (they differ only in register allocation).
 
 use std::collections::VecDeque;
+use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, OnceLock, Weak};
 
@@ -53,7 +54,19 @@ impl NativeSlot {
             Tier::Full => &self.full,
         };
         cell.get_or_init(|| {
-            NativeCode::compile(tape, tier)
+            // The code generator may panic where it meets a host it cannot serve (e.g. no
+            // executable memory): that too leaves the tape interpreted, with a warning.
+            // Unwind-safe in fact: the tape is only read, and whatever the failed
+            // translation built is dropped with it.
+            std::panic::catch_unwind(AssertUnwindSafe(|| NativeCode::compile(tape, tier)))
+                .unwrap_or_else(|panic| {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    Err(format!("the code generator failed: {what}"))
+                })
                 .map_err(|e| {
                     eprintln!(
                         "warning: a tape of {} instructions stays interpreted: {e}",
