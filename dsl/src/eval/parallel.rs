@@ -51,8 +51,9 @@ impl Tape {
     /// Evaluates the tape at `output_offsets.len()` points: point `k` reads
     /// `inputs[k * n_inputs..(k + 1) * n_inputs]` and writes its `n_outputs` values to
     /// `outputs[output_offsets[k]..]`. Offsets must be increasing and non-overlapping;
-    /// values of `outputs` outside the blocks are left untouched. Points are evaluated
-    /// four at a time ([`Tape::eval_lanes`]) and in parallel (rayon); work buffers are
+    /// values of `outputs` outside the blocks are left untouched. Points are evaluated in
+    /// parallel (rayon), one at a time as machine code once the tape has some, else four
+    /// at a time by the interpreter ([`Tape::eval_lanes`]); work buffers are
     /// allocated once per rayon task, not per point.
     pub fn eval_points(
         &self,
