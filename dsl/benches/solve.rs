@@ -1,6 +1,7 @@
 //! Compile and solve times of every example with every integrator: ipm (with the share of
 //! the solve spent in NLP evaluations, and its time relative to the example's own
-//! integrator) and Ipopt on the same NLP in the same run, with the ratio ipm / Ipopt.
+//! integrator) and Ipopt on the same NLP in the same run, with the ratio ipm / Ipopt; then
+//! the std-lib's ANYmal model (`base_shift`) at 10, 20 and 40 intervals, the same way.
 //! Ipopt is skipped with a note when its library is not installed.
 //!
 //! Run: `cargo bench -p brace-dsl --bench solve`. Times are the best of 5 runs.
@@ -141,6 +142,71 @@ fn main() {
                 s / baseline
             );
         }
+    }
+    anymal_rows(ipopt);
+}
+
+/// The std-lib's floating-base ANYmal model at the paper's mesh sizes (M = N + 1 = 11,
+/// 21, 41): ipm and Ipopt on the same NLP, each with its objective (they may find
+/// different local minima).
+fn anymal_rows(ipopt: bool) {
+    let path = std::path::PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../std-lib/models/anymal_kinova/base_shift.brace"
+    ));
+    println!();
+    println!(
+        "{:<24} {:>6} {:>6} {:>10} {:>10} {:>6} {:>14} {:>10} {:>6} {:>14} {:>10}",
+        "std-lib model",
+        "n",
+        "m",
+        "solve ms",
+        "eval ms",
+        "iter",
+        "objective",
+        "ipopt ms",
+        "iter",
+        "objective",
+        "ipm/ipopt"
+    );
+    for intervals in [10, 20, 40] {
+        let options = brace_dsl::Options::default().set("intervals", &intervals.to_string());
+        let compiled = brace_dsl::load_file_with(&path, &options).expect("base_shift compiles");
+        let model = &compiled.model;
+        let (n, m) = {
+            use brace_solvers::Nlp;
+            let t = transcribe(model).expect("transcribes");
+            (t.nlp.num_variables(), t.nlp.num_constraints())
+        };
+        let ipm = || -> Box<dyn Solver> {
+            let mut solver = IpmSolver::default();
+            solver.set_option("print_level", "0").unwrap();
+            Box::new(solver)
+        };
+        let objective = |make: &dyn Fn() -> Box<dyn Solver>| {
+            let mut t = transcribe(model).expect("transcribes");
+            let s = make().solve(&mut t.nlp, None).expect("solver starts");
+            s.objective
+        };
+        let (s, e, st, it) = best_solve(&ipm, model);
+        let f = objective(&ipm);
+        let reference = ipopt.then(|| {
+            let r = best_solve_ipopt(model);
+            (r, objective(&|| Box::new(Ipopt::new())))
+        });
+        let ipopt_columns = match reference {
+            Some(((t, _, _, iit), g)) => {
+                format!("{:>10.1} {iit:>6} {g:>14.6e} {:>9.2}x", t * 1e3, s / t)
+            }
+            None => format!("{:>10} {:>6} {:>14} {:>10}", "-", "-", "-", "-"),
+        };
+        println!(
+            "{:<24} {n:>6} {m:>6} {:>10.1} {:>10.1} {it:>6} {f:>14.6e} {ipopt_columns}   ({})",
+            format!("base_shift N={intervals}"),
+            s * 1e3,
+            e * 1e3,
+            st.as_str()
+        );
     }
 }
 
