@@ -604,12 +604,12 @@ fn paper_coordinate_functions_differentiate_with_dual_numbers() {
     };
     for k in [0, 2, 3, 4, 5, 6, 13, 20] {
         let mut qd = lift(&q);
-        qd[k].eps = 1.0;
+        qd[k].eps = [1.0];
         let mut out = rnea_mrp(&model, &qd, &lift(&v), &lift(&dv));
         out.extend(mass_matrix_mrp(&model, &qd).concat());
         out.extend(frame_position(&model, &model.configuration(&qd), gripper).0);
         out.extend(frame_jacobian_mrp(&model, &qd, gripper).concat());
-        let ad: Vec<f64> = out.iter().map(|d| d.eps).collect();
+        let ad: Vec<f64> = out.iter().map(|d| d.eps[0]).collect();
         let value: Vec<f64> = out.iter().map(|d| d.re).collect();
         assert_close(&value, &values_f64(&q), 1e-14, "dual value part");
         let hstep = 1e-6;

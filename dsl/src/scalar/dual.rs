@@ -4,162 +4,13 @@
 use super::Scalar;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dual {
-    /// The value.
-    pub re: f64,
-    /// The derivative along the seeded direction.
-    pub eps: f64,
-}
+/// One directional derivative: the one-lane [`DualN`].
+pub type Dual = DualN<1>;
 
 impl Dual {
-    pub fn new(re: f64, eps: f64) -> Self {
-        Dual { re, eps }
-    }
-    /// A variable seeded with derivative 1.
-    pub fn variable(re: f64) -> Self {
-        Dual { re, eps: 1.0 }
-    }
-    pub fn constant(re: f64) -> Self {
-        Dual { re, eps: 0.0 }
-    }
-    /// Chain rule: f(re) with f'(re) = `slope`.
-    fn chain(self, value: f64, slope: f64) -> Self {
-        Dual {
-            re: value,
-            eps: self.eps * slope,
-        }
-    }
-}
-
-impl Add for Dual {
-    type Output = Dual;
-    fn add(self, o: Dual) -> Dual {
-        Dual {
-            re: self.re + o.re,
-            eps: self.eps + o.eps,
-        }
-    }
-}
-impl Sub for Dual {
-    type Output = Dual;
-    fn sub(self, o: Dual) -> Dual {
-        Dual {
-            re: self.re - o.re,
-            eps: self.eps - o.eps,
-        }
-    }
-}
-impl Mul for Dual {
-    type Output = Dual;
-    fn mul(self, o: Dual) -> Dual {
-        Dual {
-            re: self.re * o.re,
-            eps: self.eps * o.re + self.re * o.eps,
-        }
-    }
-}
-impl Div for Dual {
-    type Output = Dual;
-    fn div(self, o: Dual) -> Dual {
-        let re = self.re / o.re;
-        Dual {
-            re,
-            eps: (self.eps - re * o.eps) / o.re,
-        }
-    }
-}
-impl Neg for Dual {
-    type Output = Dual;
-    fn neg(self) -> Dual {
-        Dual {
-            re: -self.re,
-            eps: -self.eps,
-        }
-    }
-}
-impl AddAssign for Dual {
-    fn add_assign(&mut self, o: Dual) {
-        *self = *self + o;
-    }
-}
-impl SubAssign for Dual {
-    fn sub_assign(&mut self, o: Dual) {
-        *self = *self - o;
-    }
-}
-impl MulAssign for Dual {
-    fn mul_assign(&mut self, o: Dual) {
-        *self = *self * o;
-    }
-}
-impl Add<f64> for Dual {
-    type Output = Dual;
-    fn add(self, o: f64) -> Dual {
-        Dual {
-            re: self.re + o,
-            eps: self.eps,
-        }
-    }
-}
-impl Mul<f64> for Dual {
-    type Output = Dual;
-    fn mul(self, o: f64) -> Dual {
-        Dual {
-            re: self.re * o,
-            eps: self.eps * o,
-        }
-    }
-}
-
-impl Scalar for Dual {
-    fn from_f64(value: f64) -> Self {
-        Dual::constant(value)
-    }
-    /// Only a dual with no derivative part is a known constant.
-    fn as_constant(&self) -> Option<f64> {
-        (self.eps == 0.0).then_some(self.re)
-    }
-    fn sin(self) -> Self {
-        self.chain(self.re.sin(), self.re.cos())
-    }
-    fn cos(self) -> Self {
-        self.chain(self.re.cos(), -self.re.sin())
-    }
-    fn tan(self) -> Self {
-        let t = self.re.tan();
-        self.chain(t, 1.0 + t * t)
-    }
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e)
-    }
-    fn ln(self) -> Self {
-        self.chain(self.re.ln(), 1.0 / self.re)
-    }
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s)
-    }
-    fn abs(self) -> Self {
-        self.chain(self.re.abs(), if self.re < 0.0 { -1.0 } else { 1.0 })
-    }
-    fn powf(self, exponent: Self) -> Self {
-        // d(x^y) = y x^(y-1) dx + x^y ln(x) dy; the ln term only when y varies.
-        let value = self.re.powf(exponent.re);
-        let mut eps = exponent.re * self.re.powf(exponent.re - 1.0) * self.eps;
-        if exponent.eps != 0.0 {
-            eps += value * self.re.ln() * exponent.eps;
-        }
-        Dual { re: value, eps }
-    }
-    fn powi(self, exponent: i32) -> Self {
-        let slope = if exponent == 0 {
-            0.0
-        } else {
-            exponent as f64 * self.re.powi(exponent - 1)
-        };
-        self.chain(self.re.powi(exponent), slope)
+    /// `re` with derivative `eps` along the one direction.
+    pub fn with_derivative(re: f64, eps: f64) -> Self {
+        DualN { re, eps: [eps] }
     }
 }
 
@@ -361,12 +212,12 @@ mod tests {
             for (name, f, g) in fs {
                 let h = 1e-6;
                 let fd = (g(x + h) - g(x - h)) / (2.0 * h);
-                let d = f(Dual::variable(x));
+                let d = f(Dual::variable(x, 0));
                 assert!((d.re - g(x)).abs() < 1e-14, "{name} value at {x}");
                 assert!(
-                    (d.eps - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                    (d.eps[0] - fd).abs() < 1e-7 * (1.0 + fd.abs()),
                     "{name}'({x}) = {} vs {fd}",
-                    d.eps
+                    d.eps[0]
                 );
             }
         }
@@ -385,16 +236,19 @@ mod tests {
         let mut y = DualN::<3>::variable(y0, 1);
         y.eps[2] = -1.0;
         let r = f(x, y);
-        let dx = g(Dual::variable(x0), Dual::constant(y0));
-        let dy = g(Dual::constant(x0), Dual::variable(y0));
-        let dz = g(Dual::new(x0, 2.0), Dual::new(y0, -1.0));
+        let dx = g(Dual::variable(x0, 0), Dual::constant(y0));
+        let dy = g(Dual::constant(x0), Dual::variable(y0, 0));
+        let dz = g(
+            Dual::with_derivative(x0, 2.0),
+            Dual::with_derivative(y0, -1.0),
+        );
         assert_eq!(r.re, dx.re);
         for (lane, d) in [dx, dy, dz].iter().enumerate() {
             assert!(
-                (r.eps[lane] - d.eps).abs() < 1e-14,
+                (r.eps[lane] - d.eps[0]).abs() < 1e-14,
                 "lane {lane}: {} vs {}",
                 r.eps[lane],
-                d.eps
+                d.eps[0]
             );
         }
     }
