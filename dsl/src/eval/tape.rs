@@ -432,7 +432,8 @@ impl Tape {
             Some(code) => unsafe {
                 code.run(inputs.as_ptr(), outputs.as_mut_ptr(), work.as_mut_ptr())
             },
-            None => self.interpret(inputs, outputs, work),
+            // SAFETY: the lengths were checked above.
+            None => unsafe { self.run_interpreter(inputs, outputs, work) },
         }
     }
 
@@ -452,6 +453,15 @@ impl Tape {
     /// As [`Tape::eval`].
     pub fn interpret(&self, inputs: &[f64], outputs: &mut [f64], work: &mut [f64]) {
         self.check_lengths(inputs, outputs, work);
+        // SAFETY: the lengths were checked just now.
+        unsafe { self.run_interpreter(inputs, outputs, work) };
+    }
+
+    /// The interpreter loop.
+    ///
+    /// # Safety
+    /// The slices must pass [`Tape::check_lengths`] (the loop indexes them unchecked).
+    unsafe fn run_interpreter(&self, inputs: &[f64], outputs: &mut [f64], work: &mut [f64]) {
         let c = self.constants.as_ptr();
         let x = inputs.as_ptr();
         let y = outputs.as_mut_ptr();
@@ -460,8 +470,8 @@ impl Tape {
             let (a, b, out) = (ins.a as usize, ins.b as usize, ins.out() as usize);
             // SAFETY: `Tape::validate` (run once by `compile`; fields are private and never
             // changed afterwards) proved every code byte is a `Code` and every index below
-            // is within `constants`, `n_inputs`, `n_outputs` or `work_len`, and the slices
-            // were checked above to be at least that long. `work` does not alias `inputs`
+            // is within `constants`, `n_inputs`, `n_outputs` or `work_len`, and the caller
+            // guarantees the slices are at least that long. `work` does not alias `inputs`
             // or `outputs` (`&mut`).
             unsafe {
                 let r = |k: usize| *w.add(k);

@@ -45,10 +45,6 @@ impl NativeSlot {
     /// The code of `tier`, translated now (or waited for, if the background thread is at
     /// it).
     pub(super) fn now(&self, tier: Tier, tape: &Tape) -> Option<&NativeCode> {
-        self.translate(tier, tape)
-    }
-
-    fn translate(&self, tier: Tier, tape: &Tape) -> Option<&NativeCode> {
         let cell = match tier {
             Tier::Quick => &self.quick,
             Tier::Full => &self.full,
@@ -96,12 +92,12 @@ impl Job {
             // Quick code is pointless once full code exists (e.g. made by `prepare_native`).
             Tier::Quick if slot.full.get().is_some() => {}
             Tier::Quick => {
-                if slot.translate(Tier::Quick, &self.tape).is_some() {
+                if slot.now(Tier::Quick, &self.tape).is_some() {
                     queue(Tier::Full, self.tape, self.slot);
                 }
             }
             Tier::Full => {
-                slot.translate(Tier::Full, &self.tape);
+                slot.now(Tier::Full, &self.tape);
             }
         }
     }
