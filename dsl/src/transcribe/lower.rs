@@ -247,9 +247,7 @@ impl<'a> Lowerer<'a> {
                 for a in args {
                     vals.push(self.expr(a, call)?);
                 }
-                let Some(model) = self.point.robots.get(robot.0) else {
-                    return Err(unsupported(e, "a robot function without its loaded model"));
-                };
+                let model = self.robot(*robot, e)?;
                 let data = robot_function(model, *func, &vals, frame.as_deref(), e)?;
                 Val {
                     shape: e.shape,
@@ -264,6 +262,14 @@ impl<'a> Lowerer<'a> {
                 ));
             }
         })
+    }
+
+    /// The loaded model of robot `id`, which `e` uses.
+    fn robot(&self, id: RobotId, e: &Expr) -> LowerResult<&'a RobotModel> {
+        self.point
+            .robots
+            .get(id.0)
+            .ok_or_else(|| unsupported(e, "a robot function without its loaded model"))
     }
 
     /// `M(q) x + h(q, v)` (or `+ g(q)`, in either order) as one inverse-dynamics pass,
@@ -285,9 +291,7 @@ impl<'a> Lowerer<'a> {
             Some(v) => Some(self.expr(v, frame)?),
             None => None,
         };
-        let Some(model) = self.point.robots.get(form.robot.0) else {
-            return Err(unsupported(e, "a robot function without its loaded model"));
-        };
+        let model = self.robot(form.robot, e)?;
         if mass_q.data == bias_q.data {
             let v = v.map_or_else(|| vec![Sym::constant(0.0); model.nv()], |v| v.data);
             return Ok(Val {
