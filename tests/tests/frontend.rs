@@ -288,7 +288,11 @@ fn robot_members_are_constants_and_functions_have_shapes() {
     // dynamics (24 rows), torque limits (18) and four friction pyramids (16).
     let b = &m.robust[0];
     assert_eq!(b.shape, Shape::vec(3));
-    assert!(matches!(&b.set, UncertaintySet::Ball(r) if matches!(r.kind, ExprKind::Control(_))));
+    assert_eq!(b.set.def.name, "ball");
+    assert!(matches!(b.set.radius.kind, ExprKind::Control(_)));
+    // The radius is a decision: the two gains are scaled by it.
+    assert!(b.scaled);
+    assert_eq!(b.gains.len(), 2);
     assert_eq!(b.recourse.len(), 2);
     let rows: Vec<usize> = b.constraints.iter().map(|c| c.rows).collect();
     assert_eq!(rows, [24, 18, 4, 4, 4, 4]);

@@ -1,9 +1,10 @@
 //! Constraints: timings, relations and chains, `for` loops (unrolled), robust blocks with
-//! their recourse, and the affinity of robust constraints in the disturbance.
+//! their sets and recourse (their degrees in the disturbance are checked in `robust.rs`).
 
 use super::Checker;
 use super::ir::*;
 use super::scope::{Place, Sym};
+use super::sets;
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -338,50 +339,24 @@ impl Checker<'_> {
         budget: &mut usize,
         robust_out: &mut Vec<RobustBlock>,
     ) -> Option<RobustBlock> {
+        // Every part is checked even when an earlier one failed, so that all errors are
+        // reported together and the names used here are not reported as unused.
         let shape = self.shape_of(&r.ty);
-        if r.set.name != "ball" {
-            self.error(
-                Diagnostic::error(
-                    r.set.span,
-                    format!("unknown uncertainty set `{}`", r.set.name),
-                )
-                .with_label("not a set")
-                .with_help(
-                    "brace knows `ball(radius)`: every disturbance with Euclidean norm <= radius",
-                ),
-            );
-            return None;
-        }
-        let radius = self.expr(&r.radius, Place::Stage);
-        let shape = shape?;
-        let radius = radius?;
-        if !radius.shape.is_scalar() {
-            self.error(
-                Diagnostic::error(
-                    radius.span,
-                    format!("the radius of a ball is a scalar, found {}", radius.shape),
-                )
-                .with_label("not a scalar"),
-            );
-            return None;
-        }
-        if let Some(v) = radius.as_const().and_then(Value::as_scalar)
-            && v < 0.0
-        {
-            self.error(
-                Diagnostic::error(radius.span, format!("the radius must be >= 0, found {v}"))
-                    .with_label("negative radius"),
-            );
-            return None;
-        }
-        if !self.declare_local(&r.var, Sym::Disturbance(shape)) {
-            return None;
-        }
+        let args: Vec<Option<Expr>> = r
+            .set_args
+            .iter()
+            .map(|a| self.expr(a, Place::Stage))
+            .collect();
+        let set = self.uncertainty_set(r, shape, &args);
+        let declared = match shape {
+            Some(s) => self.declare_local(&r.var, Sym::Disturbance(s)),
+            None => false,
+        };
         self.used.insert(r.var.span);
         let mut recourse = Vec::new();
-        let mut ok = true;
+        let mut ok = set.is_some() && declared;
         for rc in &r.recourse {
-            match self.recourse(rc, &r.var.name) {
+            match self.recourse(rc) {
                 Some(x) => recourse.push(x),
                 None => ok = false,
             }
@@ -398,43 +373,142 @@ impl Checker<'_> {
                 robust_out,
             );
         }
-        self.locals.pop();
-        for c in &constraints {
-            let sides: Vec<&Expr> = match &c.kind {
-                ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
-                ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
-            };
-            for e in sides {
-                if let Err(span) = affine_degree(e) {
-                    self.error(
-                        Diagnostic::error(
-                            span,
-                            format!(
-                                "a robust constraint must be affine in the disturbance `{}`",
-                                r.var.name
-                            ),
-                        )
-                        .with_label(format!("nonlinear in `{}`", r.var.name))
-                        .with_note("the robust counterpart needs each row as a(x) + c(x)' f"),
-                    );
-                    ok = false;
-                }
-            }
+        if declared {
+            self.locals.pop();
         }
         if !ok {
             return None;
         }
         Some(RobustBlock {
             disturbance: r.var.name.clone(),
-            shape,
-            set: UncertaintySet::Ball(radius),
+            shape: shape?,
+            set: set?,
             recourse,
             constraints,
+            gains: Vec::new(),
+            scaled: false,
+            eps: ROBUST_EPS,
             span: r.span,
         })
     }
 
-    pub(super) fn recourse(&mut self, rc: &ast::Recourse, dist: &str) -> Option<Recourse> {
+    /// The set of a robust block from the set table, its arguments checked.
+    fn uncertainty_set(
+        &mut self,
+        r: &ast::Robust,
+        shape: Option<Shape>,
+        args: &[Option<Expr>],
+    ) -> Option<UncertaintySet> {
+        let Some(def) = sets::lookup(&r.set.name) else {
+            let known: Vec<String> = sets::SETS
+                .iter()
+                .map(|s| format!("`{}` ({})", s.syntax, s.meaning))
+                .collect();
+            let mut d = Diagnostic::error(
+                r.set.span,
+                format!("unknown uncertainty set `{}`", r.set.name),
+            )
+            .with_label("not a set");
+            if let Some(c) = super::closest(&r.set.name, sets::SETS.iter().map(|s| s.name)) {
+                d = d.with_help(format!("did you mean `{c}`?"));
+            }
+            self.error(d.with_note(format!("the sets are {}", known.join(", "))));
+            return None;
+        };
+        if args.len() != def.arity() {
+            self.error(
+                Diagnostic::error(
+                    r.set_span,
+                    format!(
+                        "`{}` takes {} argument{} ({}), found {}",
+                        def.name,
+                        def.arity(),
+                        if def.arity() == 1 { "" } else { "s" },
+                        def.arguments(),
+                        args.len()
+                    ),
+                )
+                .with_label(format!("write `{}`", def.syntax)),
+            );
+            return None;
+        }
+        let radius = args[0].clone()?;
+        if !radius.shape.is_scalar() {
+            self.error(
+                Diagnostic::error(
+                    radius.span,
+                    format!("the radius of a set is a scalar, found {}", radius.shape),
+                )
+                .with_label("not a scalar"),
+            );
+            return None;
+        }
+        if let Some(v) = radius.as_const().and_then(Value::as_scalar)
+            && !(v >= 0.0 && v.is_finite())
+        {
+            self.error(
+                Diagnostic::error(
+                    radius.span,
+                    format!("the radius must be finite and >= 0, found {v}"),
+                )
+                .with_label("negative radius"),
+            );
+            return None;
+        }
+        let shape = shape?;
+        if !shape.is_vec() {
+            self.error(
+                Diagnostic::error(
+                    r.ty.span,
+                    format!("a disturbance is a vector or a real, not {shape}"),
+                )
+                .with_label("not a vector"),
+            );
+            return None;
+        }
+        let extra = match args.get(1) {
+            Some(a) => {
+                let a = a.clone()?;
+                match a.as_const() {
+                    Some(v) => Some(v.clone()),
+                    None => {
+                        self.error(
+                            Diagnostic::error(
+                                a.span,
+                                format!("the second argument of `{}` must be a constant", def.name),
+                            )
+                            .with_label("depends on decisions or time"),
+                        );
+                        return None;
+                    }
+                }
+            }
+            None => None,
+        };
+        let embedding = match def.embedding(shape.len(), extra.as_ref()) {
+            Ok(e) => e,
+            Err(message) => {
+                let span = args
+                    .get(1)
+                    .and_then(|a| a.as_ref())
+                    .map_or(r.set_span, |a| a.span);
+                self.error(
+                    Diagnostic::error(span, message).with_label(format!("in `{}`", def.syntax)),
+                );
+                return None;
+            }
+        };
+        Some(UncertaintySet {
+            def,
+            radius,
+            embedding,
+            span: r.set_span,
+        })
+    }
+
+    pub(super) fn recourse(&mut self, rc: &ast::Recourse) -> Option<Recourse> {
+        // The gain expression first, so that its names count as used whatever the target.
+        let delta = self.expr(&rc.delta, Place::Stage);
         let target = match self.lookup(&rc.target, Place::Stage) {
             Some(Sym::Control(id)) => id,
             Some(other) => {
@@ -456,7 +530,7 @@ impl Checker<'_> {
                 return None;
             }
         };
-        let delta = self.expr(&rc.delta, Place::Stage)?;
+        let delta = delta?;
         let want = self.controls[target.0].shape;
         if delta.shape != want {
             self.error(
@@ -471,73 +545,10 @@ impl Checker<'_> {
             );
             return None;
         }
-        match affine_degree(&delta) {
-            Ok(1) => {}
-            Ok(_) => {
-                self.error(
-                    Diagnostic::error(
-                        delta.span,
-                        format!("the recourse must depend on the disturbance `{dist}`"),
-                    )
-                    .with_label(format!("no `{dist}` here"))
-                    .with_help(format!(
-                        "affine recourse is `{} += K * {dist}` with a gain K",
-                        rc.target.name
-                    )),
-                );
-                return None;
-            }
-            Err(span) => {
-                self.error(
-                    Diagnostic::error(
-                        span,
-                        format!("the recourse must be linear in the disturbance `{dist}`"),
-                    )
-                    .with_label(format!("nonlinear in `{dist}`")),
-                );
-                return None;
-            }
-        }
         Some(Recourse {
             target,
             delta,
             span: rc.span,
         })
-    }
-}
-
-/// The degree of an expression in the disturbance: 0 or 1, or the span of a nonlinear
-/// part.
-fn affine_degree(e: &Expr) -> Result<u8, Span> {
-    if !e.uses.has(Uses::DISTURBANCE) {
-        return Ok(0);
-    }
-    let one = |x: &Expr| affine_degree(x);
-    match &e.kind {
-        ExprKind::Disturbance => Ok(1),
-        ExprKind::Neg(x) | ExprKind::Transpose(x) => one(x),
-        ExprKind::Slice { base, .. } => one(base),
-        ExprKind::Binary(op, a, b) => {
-            let (da, db) = (one(a)?, one(b)?);
-            match op {
-                BinOp::Add | BinOp::Sub => Ok(da.max(db)),
-                BinOp::Mul | BinOp::ElemMul if da + db <= 1 => Ok(da + db),
-                BinOp::Div | BinOp::ElemDiv if db == 0 => Ok(da),
-                _ => Err(e.span),
-            }
-        }
-        ExprKind::Concat(xs) | ExprKind::Matrix { entries: xs, .. } => {
-            let mut d = 0;
-            for x in xs {
-                d = d.max(one(x)?);
-            }
-            Ok(d)
-        }
-        ExprKind::Builtin(Builtin::Sum, xs) => one(&xs[0]),
-        ExprKind::Builtin(Builtin::Dot | Builtin::Cross, xs) => {
-            let d = one(&xs[0])? + one(&xs[1])?;
-            if d <= 1 { Ok(d) } else { Err(e.span) }
-        }
-        _ => Err(e.span),
     }
 }

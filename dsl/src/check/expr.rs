@@ -13,7 +13,7 @@ use crate::syntax::ast;
 pub const BUILTIN_NAMES: &[&str] = &[
     "pi", "inf", "t", "der", "sum", "integral", "final", "linspace", "zeros", "ones", "eye", "dot",
     "norm", "cross", "diag", "atan2", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-    "tanh", "exp", "log", "sqrt", "abs", "ball",
+    "tanh", "exp", "log", "sqrt", "abs",
 ];
 
 impl Checker<'_> {

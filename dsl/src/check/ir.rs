@@ -5,6 +5,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
+pub use super::sets::SetDef;
 use crate::diagnostics::Span;
 use crate::robot::{BaseKind, RobotSummary};
 pub use crate::syntax::ast::{BinOp, RelOp};
@@ -551,13 +552,27 @@ pub struct Constraint {
     pub span: Span,
 }
 
+/// The uncertainty set of a robust block: `f = radius * embedding * φ` with φ in the
+/// unit set of its table row ([`super::sets`]).
 #[derive(Debug, Clone, PartialEq)]
-pub enum UncertaintySet {
-    /// The Euclidean ball of the given radius.
-    Ball(Expr),
+pub struct UncertaintySet {
+    pub def: &'static SetDef,
+    /// A scalar: a constant, a param, or an expression of decisions (then `scaled`).
+    pub radius: Expr,
+    /// `E`, nf x nφ: the identity for `ball` and `box`, the matrix of an `ellipsoid`, the
+    /// unit direction of a `segment`.
+    pub embedding: Value,
+    pub span: Span,
 }
 
-/// `target += gain * f`: affine recourse of a control.
+/// A decision that is not a state: a control (per interval) or a var (once).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DecisionId {
+    Control(ControlId),
+    Var(VarId),
+}
+
+/// `target += delta`: affine recourse of a control, `delta` linear in the disturbance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recourse {
     pub target: ControlId,
@@ -566,7 +581,7 @@ pub struct Recourse {
 }
 
 /// A robust block: its constraints hold at every interval for every disturbance of the
-/// set, with the recourse applied. Its `equations` may use `der`.
+/// set, with the recourse applied. Its equations may use `der` (the nominal slopes).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustBlock {
     pub disturbance: String,
@@ -574,8 +589,19 @@ pub struct RobustBlock {
     pub set: UncertaintySet,
     pub recourse: Vec<Recourse>,
     pub constraints: Vec<Constraint>,
+    /// The decisions that appear in the recourse (the gains), each only there.
+    pub gains: Vec<DecisionId>,
+    /// The radius depends on decisions: the gains' NLP entries hold `radius * K`
+    /// (the paper's eq. 26-28), so that no row is bilinear in the radius and a gain.
+    pub scaled: bool,
+    /// Smoothing of norms in the counterpart: `sqrt(norm(c)^2 + eps^2)`, in the units of
+    /// the rows.
+    pub eps: f64,
     pub span: Span,
 }
+
+/// Default smoothing of the counterpart's norms (`RobustBlock::eps`).
+pub const ROBUST_EPS: f64 = 1e-3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sense {

@@ -17,7 +17,9 @@ mod names;
 mod ops;
 mod problem;
 pub mod robots;
+mod robust;
 mod scope;
+pub mod sets;
 pub mod summary;
 mod unused;
 

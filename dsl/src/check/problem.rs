@@ -46,7 +46,7 @@ impl Checker<'_> {
             return None;
         };
         let dynamics = dynamics?;
-        Some(Model {
+        let mut model = Model {
             name: p.name.name.clone(),
             horizon,
             intervals,
@@ -67,7 +67,13 @@ impl Checker<'_> {
             robots: self.robots.clone(),
             params: self.params_out.clone(),
             span: p.span,
-        })
+        };
+        let robust_errors = super::robust::check(&mut model);
+        if !robust_errors.is_empty() {
+            self.diags.extend(robust_errors);
+            return None;
+        }
+        Some(model)
     }
 
     /// Reports a second occurrence of a one-per-problem item.

@@ -30,4 +30,4 @@ pub use build::{Graph, Node, NodeId, SMOOTH_NORM_EPS};
 pub use function::{Function, FunctionError, InputVector};
 pub use matrix::NodeMatrix;
 pub use op::Op;
-pub use trace::{Sym, is_tracing, trace};
+pub use trace::{Sym, is_tracing, trace, with_active_graph};

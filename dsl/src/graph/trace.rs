@@ -88,6 +88,15 @@ pub fn is_tracing() -> bool {
     ACTIVE.with(|stack| !stack.borrow().is_empty())
 }
 
+/// Runs `f` on the active trace's graph, for code that builds nodes directly inside a
+/// trace (derivative sweeps); wrap the nodes it returns with [`Sym::from_node`] after it.
+///
+/// # Panics
+/// With no active trace, or if `f` itself uses a [`Sym`] (the graph is borrowed).
+pub fn with_active_graph<R>(f: impl FnOnce(&mut Graph) -> R) -> R {
+    with_active(|g, _| f(g))
+}
+
 /// Runs `f` on the innermost active graph, returning its trace id too.
 fn with_active<R>(f: impl FnOnce(&mut Graph, u32) -> R) -> R {
     ACTIVE.with(|stack| {

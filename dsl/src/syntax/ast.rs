@@ -267,13 +267,16 @@ pub enum ForIter {
     Names(Vec<(String, Span)>),
 }
 
-/// `robust for f: TYPE in SET(radius) with u += G * f, ... { constraints }`.
+/// `robust for f: TYPE in SET(radius, ...) with u += G * f, ... { constraints }`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robust {
     pub var: Ident,
     pub ty: TypeExpr,
     pub set: Ident,
-    pub radius: Expr,
+    /// The set's arguments, the radius first; the set's table entry checks their number.
+    pub set_args: Vec<Expr>,
+    /// The span of the whole set, name and arguments.
+    pub set_span: Span,
     pub recourse: Vec<Recourse>,
     pub body: Vec<ConstraintStmt>,
     pub span: Span,

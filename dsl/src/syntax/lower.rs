@@ -553,7 +553,10 @@ fn robust(cx: &Ctx, p: P<'_>) -> R<Robust> {
     let sspan = cx.span(&set_pair);
     let mut sit = cx.children(set_pair);
     let set = ident(cx, cx.next(&mut sit, sspan, "set name")?);
-    let radius = expr(cx, cx.next(&mut sit, sspan, "set radius")?)?.0;
+    let mut set_args = Vec::new();
+    for a in cx.children(cx.next(&mut sit, sspan, "set arguments")?) {
+        set_args.push(expr(cx, a)?.0);
+    }
     let mut recourse = Vec::new();
     let mut body = Vec::new();
     for c in it {
@@ -578,7 +581,8 @@ fn robust(cx: &Ctx, p: P<'_>) -> R<Robust> {
         var,
         ty,
         set,
-        radius,
+        set_args,
+        set_span: sspan,
         recourse,
         body,
         span,

@@ -52,8 +52,10 @@ pub struct Point<'a> {
     pub u: Option<&'a [Sym]>,
     pub vars: &'a [Sym],
     pub t: Sym,
-    /// State derivatives (same layout as `x`), only inside the dynamics.
+    /// State derivatives (same layout as `x`), only inside the dynamics and robust blocks.
     pub der: Option<&'a [Sym]>,
+    /// The disturbance of the robust block being lowered.
+    pub disturbance: Option<&'a [Sym]>,
     /// The rigid-body models of the problem's robots, in declaration order.
     pub robots: &'a [RobotModel],
 }
@@ -236,7 +238,13 @@ impl<'a> Lowerer<'a> {
                 }
                 self.call(*id, params)?
             }
-            ExprKind::Disturbance => return Err(unsupported(e, "a disturbance (robust block)")),
+            ExprKind::Disturbance => match self.point.disturbance {
+                Some(f) => Val {
+                    shape: e.shape,
+                    data: f.to_vec(),
+                },
+                None => return Err(unsupported(e, "a disturbance outside its robust block")),
+            },
             ExprKind::Robot {
                 robot,
                 func,

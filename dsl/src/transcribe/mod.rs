@@ -49,6 +49,7 @@ pub mod layout;
 pub mod lower;
 pub mod nlp;
 pub mod readout;
+pub mod robust;
 pub mod stages;
 pub mod warm;
 
@@ -67,10 +68,15 @@ pub struct Transcription {
     pub layout: Layout,
     /// Whether the interval unknowns `w_k` are slopes of implicit dynamics.
     pub implicit: bool,
+    /// How many entries of each `w_k` are slopes (and midpoints); robust auxiliaries
+    /// follow them.
+    pub slopes: usize,
     /// -1 for a maximisation (the NLP minimises the negated objective), else 1.
     pub objective_sign: f64,
     /// Time spent tracing, differentiating and compiling, in seconds.
     pub compile_seconds: f64,
+    /// Gains held as `radius * K` in the NLP (robust blocks with a decision radius).
+    pub gain_scaling: robust::GainScaling,
 }
 
 /// Transcribes `model`; unsupported constructs are errors pointing at their source.
@@ -88,6 +94,9 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
     for i in 0..model.constraints.len() {
         stage_functions.push(builder.constraint(i)?);
     }
+    for (i, &aux) in builder.robust_aux.iter().enumerate() {
+        stage_functions.push(builder.robust(i, aux)?);
+    }
     stage_functions.extend(builder.objective()?);
     let mut compiled = Vec::with_capacity(stage_functions.len());
     for s in stage_functions {
@@ -99,7 +108,9 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
         })?;
         compiled.push((s, c));
     }
-    let vars = variables(model, &builder)?;
+    let mut vars = variables(model, &builder)?;
+    let gain_scaling = robust::GainScaling::new(&builder)?;
+    gain_scaling.apply(model, &layout, &mut vars.init, true);
     let blocks = nlp::Blocks {
         nx: layout.nx,
         nu: layout.nu,
@@ -116,12 +127,14 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
         nlp,
         layout,
         implicit: builder.dynamics == Dynamics::Implicit,
+        slopes: builder.slopes,
         objective_sign: if model.objective.sense == Sense::Maximize {
             -1.0
         } else {
             1.0
         },
         compile_seconds: start.elapsed().as_secs_f64(),
+        gain_scaling,
     })
 }
 
@@ -163,6 +176,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
                         vars: &[],
                         t: args[0][0],
                         der: None,
+                        disturbance: None,
                         robots: &[],
                     },
                 );
@@ -250,6 +264,16 @@ fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Dia
                 } else {
                     init[col] = (b - a) / h;
                 }
+            }
+        }
+    }
+    // Robust auxiliaries (bounds on coefficients' magnitudes) are non-negative.
+    for k in 0..big_n {
+        for (b, (&start, block)) in builder.robust_aux.iter().zip(&model.robust).enumerate() {
+            for i in 0..robust::auxiliaries(block) {
+                let col = layout.w(k) + start + i;
+                names[col] = format!("bound {i} of robust block {b} on interval {k}");
+                lower[col] = 0.0;
             }
         }
     }

@@ -70,9 +70,18 @@ fn series(decls: &[Decl], z: &[f64], offsets: impl Iterator<Item = usize>) -> Ve
 }
 
 impl Transcription {
-    /// The trajectory held in the decision vector `z`.
+    /// The trajectory held in the decision vector `z` (gains as K, not radius * K).
     pub fn trajectory(&self, model: &Model, z: &[f64]) -> Trajectory {
         let l = self.layout;
+        let unscaled;
+        let z = if self.gain_scaling.is_empty() {
+            z
+        } else {
+            let mut copy = z.to_vec();
+            self.gain_scaling.apply(model, &l, &mut copy, false);
+            unscaled = copy;
+            &unscaled
+        };
         let vars = series(&model.vars, z, std::iter::once(l.vars()));
         let horizon = match model.horizon {
             Horizon::Fixed(t) => t,

@@ -49,18 +49,18 @@ pub struct StageFunction {
     pub label: String,
 }
 
-fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
+pub(super) fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
     Box::new(Diagnostic::error(span, message))
 }
 
 /// The arguments of one traced stage, in symbols.
-struct Args<'s> {
-    x0: &'s [Sym],
-    u: &'s [Sym],
-    w: &'s [Sym],
-    x1: &'s [Sym],
-    vars: &'s [Sym],
-    tau: Sym,
+pub(super) struct Args<'s> {
+    pub(super) x0: &'s [Sym],
+    pub(super) u: &'s [Sym],
+    pub(super) w: &'s [Sym],
+    pub(super) x1: &'s [Sym],
+    pub(super) vars: &'s [Sym],
+    pub(super) tau: Sym,
 }
 
 pub struct Builder<'m> {
@@ -69,6 +69,10 @@ pub struct Builder<'m> {
     pub robots: Vec<RobotModel>,
     pub layout: Layout,
     pub dynamics: Dynamics,
+    /// Entries of `w` that are slopes and midpoints of implicit dynamics (they come first).
+    pub slopes: usize,
+    /// Where each robust block's auxiliaries start in `w`.
+    pub robust_aux: Vec<usize>,
 }
 
 impl<'m> Builder<'m> {
@@ -76,22 +80,23 @@ impl<'m> Builder<'m> {
         let nx = model.states.iter().map(|d| d.shape.len()).sum();
         let nu = model.controls.iter().map(|d| d.shape.len()).sum();
         let nv = model.vars.iter().map(|d| d.shape.len()).sum();
-        if let Some(block) = model.robust.first() {
-            return Err(error(
-                block.span,
-                "robust blocks cannot be transcribed yet (the robust counterpart is a later stage)",
-            ));
-        }
         let dynamics = if model.has_implicit_dynamics() {
             Dynamics::Implicit
         } else {
             Dynamics::Explicit
         };
-        let nw = if dynamics == Dynamics::Implicit {
+        let slopes = if dynamics == Dynamics::Implicit {
             model.integrator.implicit_unknowns() * nx
         } else {
             0
         };
+        // The robust blocks' auxiliaries follow the slopes in `w`.
+        let mut robust_aux = Vec::with_capacity(model.robust.len());
+        let mut nw = slopes;
+        for block in &model.robust {
+            robust_aux.push(nw);
+            nw += super::robust::auxiliaries(block);
+        }
         let mut robots = Vec::with_capacity(model.robots.len());
         for r in &model.robots {
             let loaded = RobotModel::from_urdf_file(&r.path, r.base)
@@ -109,10 +114,12 @@ impl<'m> Builder<'m> {
             },
             model,
             dynamics,
+            slopes,
+            robust_aux,
         })
     }
 
-    fn trace(
+    pub(super) fn trace(
         &self,
         name: &str,
         body: impl FnOnce(&Args) -> LowerResult<Vec<Sym>>,
@@ -159,7 +166,7 @@ impl<'m> Builder<'m> {
     }
 
     /// The horizon T and the step h = T / N.
-    fn horizon(&self, vars: &[Sym]) -> (Sym, Sym) {
+    pub(super) fn horizon(&self, vars: &[Sym]) -> (Sym, Sym) {
         let t_final = match self.model.horizon {
             Horizon::Fixed(t) => Sym::constant(t),
             Horizon::Free(id) => {
@@ -186,13 +193,14 @@ impl<'m> Builder<'m> {
                 vars,
                 t,
                 der,
+                disturbance: None,
                 robots: &self.robots,
             },
         )
     }
 
     /// Explicit dynamics `f(x, u, t)`, every state entry defined exactly once.
-    fn rhs(&self, x: &[Sym], u: &[Sym], vars: &[Sym], t: Sym) -> LowerResult<Vec<Sym>> {
+    pub(super) fn rhs(&self, x: &[Sym], u: &[Sym], vars: &[Sym], t: Sym) -> LowerResult<Vec<Sym>> {
         let mut f: Vec<Option<Sym>> = vec![None; self.layout.nx];
         let mut lower = self.lowerer(x, Some(u), vars, t, None);
         for eq in &self.model.dynamics {
@@ -238,7 +246,7 @@ impl<'m> Builder<'m> {
     }
 
     /// Residuals `lhs - rhs` of every dynamics equation with `der(x) = s`.
-    fn residual(
+    pub(super) fn residual(
         &self,
         x: &[Sym],
         u: &[Sym],
@@ -597,14 +605,14 @@ impl<'m> Builder<'m> {
     /// Ranges of the per-interval slopes and midpoint in `w` (implicit dynamics).
     pub fn w_blocks(&self) -> Vec<Range<usize>> {
         let nx = self.layout.nx;
-        (0..self.layout.nw / nx.max(1))
+        (0..self.slopes / nx.max(1))
             .map(|j| j * nx..(j + 1) * nx)
             .collect()
     }
 }
 
 /// `l - r` entry-wise, a scalar side broadcast.
-fn difference(l: &Val, r: &Val) -> Vec<Sym> {
+pub(super) fn difference(l: &Val, r: &Val) -> Vec<Sym> {
     let n = l.data.len().max(r.data.len());
     let at = |v: &Val, i: usize| {
         if v.data.len() == 1 {
@@ -616,7 +624,7 @@ fn difference(l: &Val, r: &Val) -> Vec<Sym> {
     (0..n).map(|i| at(l, i) - at(r, i)).collect()
 }
 
-fn broadcast<T: Copy>(v: &[T], rows: usize) -> Vec<T> {
+pub(super) fn broadcast<T: Copy>(v: &[T], rows: usize) -> Vec<T> {
     if v.len() == 1 && rows != 1 {
         vec![v[0]; rows]
     } else {

@@ -108,13 +108,14 @@ impl Transcription {
         let h = times[1] - times[0];
         let nx = l.nx;
         for k in 0..n {
-            for j in 0..l.nw / nx.max(1) {
+            for j in 0..self.slopes / nx.max(1) {
                 for i in 0..nx {
                     let (a, b) = (x[l.x(k) + i], x[l.x(k + 1) + i]);
                     x[l.w(k) + j * nx + i] = if j == 3 { 0.5 * (a + b) } else { (b - a) / h };
                 }
             }
         }
+        self.gain_scaling.apply(model, &l, &mut x, true);
         let nlp = &mut self.nlp;
         for (i, v) in x.iter_mut().enumerate() {
             *v = v.clamp(nlp.x_lower[i], nlp.x_upper[i]);
