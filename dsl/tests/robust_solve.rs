@@ -1,0 +1,312 @@
+//! Robust blocks solve to answers derived by hand.
+//!
+//! The model: a planar two-link arm holds still at q0 against gravity; a force f at its tip
+//! must be rejected by the torque recourse `tau += K * f` within the torque limits. The
+//! static balance under the disturbance, `tau + J(q)' f == g(q)`, gives the coefficient
+//! equations K = -J' and, row by row, `|g_i| + sigma(rho J'_i) <= tau_max` with sigma the
+//! set's support function. So the largest radius is, per set:
+//! - ball: min_i (tau_max - |g_i|) / norm(J'_i) (with the smoothing: sqrt(d^2 - eps^2) / n);
+//! - box: min_i (tau_max - |g_i|) / sum(abs(J'_i));
+//! - ellipsoid(r, E): the ball's with J'_i replaced by E' J'_i;
+//! - segment(r, d): per row, the push along d loads one side of the limit only.
+//!
+//! Release mode: `cargo test --release -p brace-dsl --test robust_solve`.
+
+mod solve_common;
+
+use brace_dsl::cli::solve::build_solver;
+use brace_solvers::Status;
+use solve_common::*;
+
+const L1: f64 = 0.5;
+const L2: f64 = 0.4;
+const M1: f64 = 2.0;
+const M2: f64 = 1.5;
+const G0: f64 = 9.81;
+const TAU_MAX: f64 = 20.0;
+const Q0: [f64; 2] = [0.3, 0.5];
+const EPS: f64 = 1e-3;
+
+/// The hold problem with the given set and radius declaration, over 4 intervals.
+fn hold(set: &str, radius_decl: &str, gain: &str, objective: &str) -> String {
+    format!(
+        "const l1 = {L1}\nconst l2 = {L2}\nconst m1 = {M1}\nconst m2 = {M2}\nconst g0 = {G0}\n\
+         param tau_max: real = {TAU_MAX}\nparam q0: vec[2] = [{}, {}]\n\
+         fn gravity_torque(q: vec[2]) -> vec[2] {{\n\
+             let c1 = cos(q[0])\n    let c12 = cos(q[0] + q[1])\n\
+             [(m1 * l1 / 2 + m2 * l1) * g0 * c1 + m2 * l2 / 2 * g0 * c12, m2 * l2 / 2 * g0 * c12]\n}}\n\
+         fn tip_jacobian(q: vec[2]) -> mat[2, 2] {{\n\
+             let s1 = sin(q[0])\n    let s12 = sin(q[0] + q[1])\n\
+             let c1 = cos(q[0])\n    let c12 = cos(q[0] + q[1])\n\
+             [-l1 * s1 - l2 * s12, -l2 * s12; l1 * c1 + l2 * c12, l2 * c12]\n}}\n\
+         problem hold {{\n    horizon 1\n    mesh 4\n    state q: vec[2] init q0\n\
+             control tau: vec[2] init gravity_torque(q0)\n    control K: {gain}\n    {radius_decl}\n\
+             dynamics {{ der(q) == [0, 0] }}\n    at start: q == q0\n\
+             robust for f: vec[2] in {set} with tau += K * f {{\n\
+                 tau + tip_jacobian(q)' * f == gravity_torque(q)\n\
+                 -tau_max <= tau <= tau_max\n    }}\n    {objective}\n}}\n",
+        Q0[0], Q0[1]
+    )
+}
+
+/// Gravity torques and the rows of J' (J'_i is column i of J) at q0.
+fn arm() -> ([f64; 2], [[f64; 2]; 2]) {
+    let (q1, q12) = (Q0[0], Q0[0] + Q0[1]);
+    let g = [
+        (M1 * L1 / 2.0 + M2 * L1) * G0 * q1.cos() + M2 * L2 / 2.0 * G0 * q12.cos(),
+        M2 * L2 / 2.0 * G0 * q12.cos(),
+    ];
+    let jt = [
+        [
+            -L1 * q1.sin() - L2 * q12.sin(),
+            L1 * q1.cos() + L2 * q12.cos(),
+        ],
+        [-L2 * q12.sin(), L2 * q12.cos()],
+    ];
+    (g, jt)
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    v[0].hypot(v[1])
+}
+
+/// Solves with ipm (or another backend by name) and returns rho at each interval.
+fn radii(source: &str, solver: &str) -> (Vec<f64>, brace_solvers::Solution, serde_json::Value) {
+    let (model, mut t) = transcribed(source);
+    let options = vec![("print_level".to_string(), "0".to_string())];
+    let (mut backend, _) = build_solver(solver, false, &options).expect("solver");
+    let s = backend.solve(&mut t.nlp, None).expect("solve starts");
+    let traj = t.trajectory(&model, &s.x);
+    let rho = traj
+        .get("rho")
+        .map(|r| r.values.iter().map(|v| v[0]).collect())
+        .unwrap_or_default();
+    let k = traj
+        .get("K")
+        .map(|k| serde_json::json!(k.values))
+        .unwrap_or_default();
+    (rho, s, k)
+}
+
+fn ball_answer() -> f64 {
+    let (g, jt) = arm();
+    (0..2)
+        .map(|i| ((TAU_MAX - g[i].abs()).powi(2) - EPS * EPS).sqrt() / norm(jt[i]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+const RHO: &str = "control rho: real in [0, 1000] init 1";
+
+#[test]
+fn ball_radius_is_the_hand_answer_and_the_gains_are_minus_j_transpose() {
+    let src = hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)");
+    let (rho, s, k) = radii(&src, "ipm");
+    assert_eq!(s.status, Status::Optimal);
+    let want = ball_answer();
+    for r in &rho {
+        assert!((r - want).abs() < 1e-6, "rho {r} against {want}");
+    }
+    // The smoothing lowers the radius below the exact SUF by a few 1e-8 here.
+    let (g, jt) = arm();
+    let exact = (TAU_MAX - g[0].abs()) / norm(jt[0]);
+    assert!(want < exact && exact - want < 1e-6, "{want} {exact}");
+    // K = -J' (reported unscaled, although the NLP holds rho K).
+    let k0: Vec<f64> = serde_json::from_value(k[0].clone()).unwrap();
+    let expect = [-jt[0][0], -jt[0][1], -jt[1][0], -jt[1][1]];
+    for (a, b) in k0.iter().zip(expect) {
+        assert!((a - b).abs() < 1e-6, "K {k0:?} against {expect:?}");
+    }
+}
+
+#[test]
+fn ipopt_reaches_the_same_robust_optimum() {
+    if let Some(reason) = brace_solvers::ipopt::Ipopt::unavailable_reason() {
+        assert!(
+            std::env::var("BRACE_REQUIRE_BACKENDS").as_deref() != Ok("1"),
+            "BRACE_REQUIRE_BACKENDS=1 but Ipopt is unavailable: {reason}"
+        );
+        eprintln!("skipped: Ipopt is unavailable here ({reason})");
+        return;
+    }
+    let src = hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)");
+    let (ipm, a, _) = radii(&src, "ipm");
+    let (ipopt, b, _) = radii(&src, "ipopt");
+    assert_eq!((a.status, b.status), (Status::Optimal, Status::Optimal));
+    assert!((a.objective - b.objective).abs() < 1e-6 * a.objective.abs());
+    for (x, y) in ipm.iter().zip(&ipopt) {
+        assert!((x - y).abs() < 1e-5, "{x} {y}");
+    }
+}
+
+#[test]
+fn box_ellipsoid_and_segment_radii_are_the_hand_answers() {
+    let (g, jt) = arm();
+    let margin = |i: usize| TAU_MAX - g[i].abs();
+    // box: the support of the cube is the l1 norm, written with exact auxiliaries.
+    let want_box = (0..2)
+        .map(|i| margin(i) / (jt[i][0].abs() + jt[i][1].abs()))
+        .fold(f64::INFINITY, f64::min);
+    let (rho, s, _) = radii(
+        &hold("box(rho)", RHO, "mat[2, 2]", "maximize sum(rho)"),
+        "ipm",
+    );
+    assert_eq!(s.status, Status::Optimal);
+    for r in &rho {
+        assert!((r - want_box).abs() < 1e-6, "box: {r} against {want_box}");
+    }
+    // ellipsoid(r, E), E = diag(2, 0.5): f = r E u, so J'_i becomes E' J'_i.
+    let want_ell = (0..2)
+        .map(|i| {
+            let n = norm([2.0 * jt[i][0], 0.5 * jt[i][1]]);
+            (margin(i).powi(2) - EPS * EPS).sqrt() / n
+        })
+        .fold(f64::INFINITY, f64::min);
+    let (rho, s, _) = radii(
+        &hold(
+            "ellipsoid(rho, [2, 0; 0, 0.5])",
+            RHO,
+            "mat[2, 2]",
+            "maximize sum(rho)",
+        ),
+        "ipm",
+    );
+    assert_eq!(s.status, Status::Optimal);
+    for r in &rho {
+        assert!(
+            (r - want_ell).abs() < 1e-6,
+            "ellipsoid: {r} against {want_ell}"
+        );
+    }
+    // segment(r, d), d = +x: f = s r d, s in [0, 1]; tau_i = g_i - s r J'_i[0] must stay in
+    // [-tau_max, tau_max], which only one side of each row limits.
+    let want_seg = (0..2)
+        .map(|i| {
+            let c = -jt[i][0];
+            if c > 0.0 {
+                (TAU_MAX - g[i]) / c
+            } else {
+                (TAU_MAX + g[i]) / -c
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+        .min(1000.0);
+    let (rho, s, _) = radii(
+        &hold(
+            "segment(rho, [3, 0])",
+            RHO,
+            "mat[2, 2]",
+            "maximize sum(rho)",
+        ),
+        "ipm",
+    );
+    assert_eq!(s.status, Status::Optimal);
+    for r in &rho {
+        assert!(
+            (r - want_seg).abs() < 1e-5 * want_seg,
+            "segment: {r} against {want_seg}"
+        );
+    }
+    // A push along one direction is easier to reject than a ball of pushes.
+    assert!(want_seg > ball_answer());
+}
+
+#[test]
+fn a_constant_radius_keeps_the_gains_unscaled() {
+    // Least torque effort with a fixed ball of 3 N: the balance fixes tau = g and K = -J',
+    // and the robust torque rows hold with margin.
+    let src = hold("ball(3)", "", "mat[2, 2]", "minimize sum(dot(tau, tau))");
+    let (model, mut t) = transcribed(&src);
+    let s = solve(&mut t);
+    assert_eq!(s.status, Status::Optimal);
+    let (g, jt) = arm();
+    let traj = t.trajectory(&model, &s.x);
+    let k = &traj.get("K").unwrap().values[2];
+    let expect = [-jt[0][0], -jt[0][1], -jt[1][0], -jt[1][1]];
+    for (a, b) in k.iter().zip(expect) {
+        assert!((a - b).abs() < 1e-7, "K {k:?} against {expect:?}");
+    }
+    let tau = &traj.get("tau").unwrap().values[1];
+    assert!((tau[0] - g[0]).abs() < 1e-7 && (tau[1] - g[1]).abs() < 1e-7);
+    assert!((s.objective - 4.0 * (g[0] * g[0] + g[1] * g[1])).abs() < 1e-6);
+}
+
+#[test]
+fn the_counterpart_written_by_hand_gives_the_same_optimum() {
+    // Eq. 26-34 for the same arm, without a robust block: Kbar = rho K as a decision, the
+    // coefficient equations Kbar + rho J' = 0 and the smoothed torque rows.
+    let robust = hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)");
+    let by_hand = robust
+        .replace("control K: mat[2, 2]", "control Kbar: mat[2, 2]")
+        .replace(
+            "robust for f: vec[2] in ball(rho) with tau += K * f {\n\
+             tau + tip_jacobian(q)' * f == gravity_torque(q)\n\
+             -tau_max <= tau <= tau_max\n    }",
+            "always: tau == gravity_torque(q)\n\
+             always: Kbar + rho * tip_jacobian(q)' == zeros(2, 2)\n\
+             for i in 0..2 {\n\
+                 always: tau[i] + sqrt(dot(Kbar[i, 0..2], Kbar[i, 0..2]) + 1e-6) <= tau_max\n\
+                 always: -tau[i] + sqrt(dot(Kbar[i, 0..2], Kbar[i, 0..2]) + 1e-6) <= tau_max\n\
+             }",
+        );
+    assert_ne!(robust, by_hand, "the replacement must apply");
+    let (a, sa, _) = radii(&robust, "ipm");
+    let (b, sb, _) = radii(&by_hand, "ipm");
+    assert_eq!((sa.status, sb.status), (Status::Optimal, Status::Optimal));
+    assert!(
+        (sa.objective - sb.objective).abs() < 1e-7,
+        "{} {}",
+        sa.objective,
+        sb.objective
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-7);
+    }
+}
+
+#[test]
+fn the_docs_robust_push_solves_with_every_integrator() {
+    // docs/language.md's `robust_push`: nothing limits the push but the force bounds, so
+    // rho reaches its bound 5 at every interval, whatever the integrator.
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/language.md"))
+        .unwrap();
+    let start = docs.find("problem robust_push").unwrap();
+    let end = start + docs[start..].find("\n}\n").unwrap() + 3;
+    let body = &docs[start..end];
+    for integrator in ["euler", "trapezoidal", "hermite_simpson"] {
+        let src = format!(
+            "import std.contact\n{}",
+            body.replace(
+                "mesh 10\n",
+                &format!("mesh 10\n    integrator {integrator}\n")
+            )
+        );
+        let (model, mut t) = transcribed(&src);
+        let s = solve(&mut t);
+        assert_eq!(s.status, Status::Optimal, "{integrator}");
+        assert!(
+            (s.objective - 50.0).abs() < 1e-6,
+            "{integrator}: {}",
+            s.objective
+        );
+        let traj = t.trajectory(&model, &s.x);
+        assert_eq!(traj.get("rho").unwrap().values.len(), 10);
+    }
+}
+
+#[test]
+fn derivatives_of_the_counterpart_match_finite_differences() {
+    for set in [
+        "ball(rho)",
+        "box(rho)",
+        "segment(rho, [1, 2])",
+        "ellipsoid(rho, [1, 0.5; 0, 2])",
+    ] {
+        let src = hold(set, RHO, "mat[2, 2]", "maximize sum(rho)");
+        let (_, mut t) = transcribed(&src);
+        let mut x = vec![0.0; brace_solvers::Nlp::num_variables(&t.nlp)];
+        brace_solvers::Nlp::initial_point(&t.nlp, &mut x);
+        let x = perturbed(&t.nlp, &x);
+        let compared = finite_difference_check(&mut t.nlp, &x, 1e-5);
+        assert!(compared > 50, "{set}: {compared}");
+    }
+}
