@@ -283,11 +283,8 @@ fn the_docs_robust_push_solves_with_every_integrator() {
         let (model, mut t) = transcribed(&src);
         let s = solve(&mut t);
         assert_eq!(s.status, Status::Optimal, "{integrator}");
-        assert!(
-            (s.objective - 50.0).abs() < 1e-6,
-            "{integrator}: {}",
-            s.objective
-        );
+        let objective = t.objective_sign * s.objective;
+        assert!((objective - 50.0).abs() < 1e-6, "{integrator}: {objective}");
         let traj = t.trajectory(&model, &s.x);
         assert_eq!(traj.get("rho").unwrap().values.len(), 10);
     }
