@@ -307,3 +307,81 @@ fn derivatives_of_the_counterpart_match_finite_differences() {
         assert!(compared > 50, "{set}: {compared}");
     }
 }
+
+/// Rows per interval of each robust block's stage function.
+fn robust_rows(t: &brace_dsl::transcribe::Transcription) -> Vec<usize> {
+    t.nlp
+        .stage_summary()
+        .into_iter()
+        .filter(|(label, ..)| label.starts_with("robust block"))
+        .map(|(_, _, outputs, _)| outputs)
+        .collect()
+}
+
+#[test]
+fn the_flagship_sized_block_keeps_18_coefficient_equations_and_no_dynamics_row() {
+    // ANYmal with its arm (tests/inputs/ok/robust_quadruped.brace): the disturbed dynamics
+    // (24 rows, 3 entries of f) give 72 coefficient equations; K_tau enters the 18
+    // actuated ones through S' = [0; I] and is eliminated, leaving the 6 floating-base rows
+    // x 3 = 18 (the paper's eq. 33). The nominal dynamics are not repeated. Torque limits:
+    // 18 x 2 one-sided rows; friction pyramids: 16.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/inputs/ok/robust_quadruped.brace"
+    );
+    let compiled = brace_dsl::load_file(std::path::Path::new(path)).unwrap();
+    let on = brace_dsl::transcribe::transcribe(&compiled.model).unwrap();
+    assert_eq!(robust_rows(&on), [18 + 36 + 16]);
+    let off = brace_dsl::transcribe::transcribe_with(
+        &compiled.model,
+        &brace_dsl::transcribe::Options {
+            eliminate_gains: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(robust_rows(&off), [72 + 36 + 16]);
+    // The eliminated gain's 54 entries per interval are fixed in the NLP.
+    let fixed = |t: &brace_dsl::transcribe::Transcription| {
+        let n = brace_solvers::Nlp::num_variables(&t.nlp);
+        let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+        brace_solvers::Nlp::variable_bounds(&t.nlp, &mut lo, &mut hi);
+        lo.iter().zip(&hi).filter(|(a, b)| a == b).count()
+    };
+    assert_eq!(fixed(&on) - fixed(&off), 54 * 20);
+}
+
+#[test]
+fn elimination_on_and_off_reach_the_same_optimum() {
+    let sources = [
+        hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)"),
+        hold("box(rho)", RHO, "mat[2, 2]", "maximize sum(rho)"),
+        hold("ball(3)", "", "mat[2, 2]", "minimize sum(dot(tau, tau))"),
+    ];
+    for src in &sources {
+        let compiled = brace_dsl::compile(src).unwrap();
+        let mut objective = Vec::new();
+        let mut gains = Vec::new();
+        for eliminate_gains in [true, false] {
+            let options = brace_dsl::transcribe::Options {
+                eliminate_gains,
+                ..Default::default()
+            };
+            let mut t = brace_dsl::transcribe::transcribe_with(&compiled.model, &options).unwrap();
+            let s = solve(&mut t);
+            assert_eq!(s.status, Status::Optimal, "eliminate {eliminate_gains}");
+            objective.push(s.objective);
+            gains.push(
+                t.trajectory(&compiled.model, &s.x)
+                    .get("K")
+                    .unwrap()
+                    .values
+                    .clone(),
+            );
+        }
+        assert!((objective[0] - objective[1]).abs() < 1e-7 * (1.0 + objective[0].abs()));
+        for (a, b) in gains[0].iter().flatten().zip(gains[1].iter().flatten()) {
+            assert!((a - b).abs() < 1e-6, "K {a} against {b}");
+        }
+    }
+}

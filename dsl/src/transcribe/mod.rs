@@ -75,12 +75,37 @@ pub struct Transcription {
     pub objective_sign: f64,
     /// Time spent tracing, differentiating and compiling, in seconds.
     pub compile_seconds: f64,
-    /// Gains held as `radius * K` in the NLP (robust blocks with a decision radius).
-    pub gain_scaling: robust::GainScaling,
+    /// How the NLP holds robust gains (scaled by a decision radius, or eliminated).
+    pub gains: robust::RobustGains,
+}
+
+/// Choices of the transcription that do not change the problem's solutions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Solve robust gains that coefficient equations determine (a selection, as K_tau in
+    /// the paper's eq. 29) and drop those equations; off keeps every coefficient
+    /// equation and every gain a decision.
+    pub eliminate_gains: bool,
+    /// Overrides every robust block's norm smoothing eps.
+    pub robust_eps: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            eliminate_gains: true,
+            robust_eps: None,
+        }
+    }
 }
 
 /// Transcribes `model`; unsupported constructs are errors pointing at their source.
 pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
+    transcribe_with(model, &Options::default())
+}
+
+/// [`transcribe`] with explicit [`Options`].
+pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription, Box<Diagnostic>> {
     let start = std::time::Instant::now();
     if model.intervals == 0 {
         return Err(Box::new(Diagnostic::error(
@@ -88,14 +113,18 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
             "the mesh needs at least one interval",
         )));
     }
-    let builder = Builder::new(model)?;
+    let mut builder = Builder::new(model)?;
+    builder.robust_eps = options.robust_eps;
     let layout = builder.layout;
     let mut stage_functions = vec![builder.defect()?];
     for i in 0..model.constraints.len() {
         stage_functions.push(builder.constraint(i)?);
     }
+    let mut eliminated = Vec::with_capacity(model.robust.len());
     for (i, &aux) in builder.robust_aux.iter().enumerate() {
-        stage_functions.push(builder.robust(i, aux)?);
+        let (stage, gains) = builder.robust(i, aux, options.eliminate_gains)?;
+        stage_functions.push(stage);
+        eliminated.push(gains);
     }
     stage_functions.extend(builder.objective()?);
     let mut compiled = Vec::with_capacity(stage_functions.len());
@@ -109,8 +138,28 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
         compiled.push((s, c));
     }
     let mut vars = variables(model, &builder)?;
-    let gain_scaling = robust::GainScaling::new(&builder)?;
-    gain_scaling.apply(model, &layout, &mut vars.init, true);
+    let gains = robust::RobustGains::new(&builder, &eliminated, options.eliminate_gains)?;
+    gains.to_nlp(model, &layout, &mut vars.init);
+    // An eliminated gain is computed from the other decisions: fixed in the NLP.
+    let control_offsets: Vec<usize> = model
+        .controls
+        .iter()
+        .scan(0, |acc, d| {
+            let o = *acc;
+            *acc += d.shape.len();
+            Some(o)
+        })
+        .collect();
+    for id in gains.eliminated() {
+        for k in 0..model.intervals {
+            let start = layout.u(k) + control_offsets[id.0];
+            for col in start..start + model.controls[id.0].shape.len() {
+                vars.lower[col] = 0.0;
+                vars.upper[col] = 0.0;
+                vars.init[col] = 0.0;
+            }
+        }
+    }
     let blocks = nlp::Blocks {
         nx: layout.nx,
         nu: layout.nu,
@@ -134,7 +183,7 @@ pub fn transcribe(model: &Model) -> Result<Transcription, Box<Diagnostic>> {
             1.0
         },
         compile_seconds: start.elapsed().as_secs_f64(),
-        gain_scaling,
+        gains,
     })
 }
 

@@ -74,11 +74,11 @@ impl Transcription {
     pub fn trajectory(&self, model: &Model, z: &[f64]) -> Trajectory {
         let l = self.layout;
         let unscaled;
-        let z = if self.gain_scaling.is_empty() {
+        let z = if self.gains.is_empty() {
             z
         } else {
             let mut copy = z.to_vec();
-            self.gain_scaling.apply(model, &l, &mut copy, false);
+            self.gains.from_nlp(model, &l, &mut copy);
             unscaled = copy;
             &unscaled
         };

@@ -25,10 +25,19 @@ use super::stages::{
 };
 use crate::ad::symbolic::ForwardSweep;
 use crate::check::ir::{
-    Constraint, ConstraintKind, DecisionId, ExprKind, Integrator, Model, RelOp, RobustBlock, Uses,
+    Constraint, ConstraintKind, ControlId, DecisionId, ExprKind, Integrator, Model, RelOp,
+    RobustBlock, Uses,
 };
 use crate::check::sets::UnitSet;
 use crate::graph::{Function, NodeId, Sym, with_active_graph};
+
+/// A block's counterpart at one interval: rows with their bounds, and the gains solved
+/// from their coefficient equations with their entries' values (in the NLP's units: r K
+/// when scaled).
+struct Counterpart {
+    rows: Vec<(Sym, f64, f64)>,
+    eliminated: Vec<(ControlId, Vec<Sym>)>,
+}
 
 /// One row of a block before the counterpart: `value <= 0`, or `value == 0`.
 struct Row {
@@ -140,6 +149,53 @@ fn coefficients(rows: &[Sym], wrt: &[Sym]) -> Result<Vec<Vec<Option<Sym>>>, usiz
         .collect())
 }
 
+/// The control gains of `block` that its coefficient equations determine explicitly: each
+/// entry of the gain enters exactly one equation, with a constant non-zero coefficient,
+/// and no two entries (of any chosen gain) share an equation. Then the equation
+/// `alpha g + rest = 0` gives `g = -rest / alpha` (the paper's eq. 29 for K_tau, found
+/// here from the model text). Per chosen gain: each entry's equation index and alpha.
+fn selections(
+    model: &Model,
+    block: &RobustBlock,
+    u: &[Sym],
+    control_offsets: &[usize],
+    equations: &[Sym],
+) -> Vec<(ControlId, Vec<(usize, f64)>)> {
+    let equation_nodes: Vec<NodeId> = equations.iter().map(|s| s.node()).collect();
+    with_active_graph(|g| {
+        let mut sweep = ForwardSweep::new(g, &equation_nodes);
+        let mut used = vec![false; equations.len()];
+        let mut chosen = Vec::new();
+        'gains: for gain in &block.gains {
+            let DecisionId::Control(id) = *gain else {
+                continue;
+            };
+            let start = control_offsets[id.0];
+            let mut entries = Vec::new();
+            let mut taken = used.clone();
+            for k in 0..model.controls[id.0].shape.len() {
+                let column = sweep.directional(g, u[start + k].node(), 0);
+                let mut hit = None;
+                for (e, &d) in column.iter().enumerate() {
+                    match g.constant_value(d) {
+                        Some(0.0) => {}
+                        Some(alpha) if hit.is_none() && !taken[e] => hit = Some((e, alpha)),
+                        _ => continue 'gains,
+                    }
+                }
+                let Some((e, alpha)) = hit else {
+                    continue 'gains;
+                };
+                taken[e] = true;
+                entries.push((e, alpha));
+            }
+            used = taken;
+            chosen.push((id, entries));
+        }
+        chosen
+    })
+}
+
 fn offsets_of(decls: &[crate::check::ir::Decl]) -> Vec<usize> {
     let mut acc = 0;
     decls
@@ -219,53 +275,82 @@ impl Builder<'_> {
         Ok(rows)
     }
 
-    /// The counterpart of robust block `index`; its cube auxiliaries start at `aux` in `w`.
-    pub fn robust(&self, index: usize, aux: usize) -> LowerResult<StageFunction> {
+    /// The counterpart of robust block `index` (its cube auxiliaries start at `aux` in
+    /// `w`), and the gains it eliminated (with `eliminate`).
+    pub fn robust(
+        &self,
+        index: usize,
+        aux: usize,
+        eliminate: bool,
+    ) -> LowerResult<(StageFunction, Vec<ControlId>)> {
         let block = &self.model.robust[index];
         self.check_disturbed_dynamics(block)?;
+        let mut bounds = Vec::new();
+        let mut eliminated = Vec::new();
+        let function = self.trace(&format!("robust{index}"), |a| {
+            let c = self.counterpart(block, a, aux, eliminate)?;
+            eliminated = c.eliminated.iter().map(|(id, _)| *id).collect();
+            bounds = c.rows.iter().map(|&(_, lo, hi)| (lo, hi)).collect();
+            Ok(c.rows.into_iter().map(|(v, _, _)| v).collect())
+        })?;
+        let (lo, hi) = bounds.into_iter().unzip();
+        Ok((
+            StageFunction {
+                function,
+                placement: Placement::Intervals,
+                bounds: Some((lo, hi)),
+                label: format!("robust block {index}"),
+            },
+            eliminated,
+        ))
+    }
+
+    /// The counterpart's rows at one interval, in symbols of the active trace.
+    fn counterpart(
+        &self,
+        block: &RobustBlock,
+        a: &Args,
+        aux: usize,
+        eliminate: bool,
+    ) -> LowerResult<Counterpart> {
         let set = &block.set;
         let (nf, nphi) = (set.embedding.shape.rows, set.embedding.shape.cols);
         let control_offsets = offsets_of(&self.model.controls);
-        let mut lower_bounds = Vec::new();
-        let mut upper_bounds = Vec::new();
-        let function = self.trace(&format!("robust{index}"), |a| {
-            let (t_final, _) = self.horizon(a.vars);
-            let t = a.tau * t_final;
-            let der = self.robust_slopes(block, a, t)?;
-            let der = der.as_deref();
-            let radius = self
-                .point_lowerer(a.x0, a.u, a.vars, t, None, None)
-                .lower(&set.radius)?
-                .data[0];
-            let phi = Sym::inputs(nphi);
-            let unit_f: Vec<Sym> = (0..nf)
-                .map(|i| {
-                    let mut s = Sym::constant(0.0);
-                    for (j, &p) in phi.iter().enumerate() {
-                        s += p * set.embedding.data[i * nphi + j];
-                    }
-                    s
-                })
-                .collect();
-            let f: Vec<Sym> = unit_f.iter().map(|&x| x * radius).collect();
-            // Scaled gains hold r K, so the recourse sees the unit disturbance.
-            let recourse_f = if block.scaled { &unit_f } else { &f };
-            let mut u_plus = a.u.to_vec();
-            {
-                let mut lower = self.point_lowerer(a.x0, a.u, a.vars, t, der, Some(recourse_f));
-                for rc in &block.recourse {
-                    let delta: Val = lower.lower(&rc.delta)?;
-                    let start = control_offsets[rc.target.0];
-                    for (i, d) in delta.data.iter().enumerate() {
-                        u_plus[start + i] += *d;
-                    }
+        let (t_final, _) = self.horizon(a.vars);
+        let t = a.tau * t_final;
+        let der = self.robust_slopes(block, a, t)?;
+        let der = der.as_deref();
+        let radius = self
+            .point_lowerer(a.x0, a.u, a.vars, t, None, None)
+            .lower(&set.radius)?
+            .data[0];
+        let phi = Sym::inputs(nphi);
+        let unit_f: Vec<Sym> = (0..nf)
+            .map(|i| {
+                let mut s = Sym::constant(0.0);
+                for (j, &p) in phi.iter().enumerate() {
+                    s += p * set.embedding.data[i * nphi + j];
+                }
+                s
+            })
+            .collect();
+        let f: Vec<Sym> = unit_f.iter().map(|&x| x * radius).collect();
+        // Scaled gains hold r K, so the recourse sees the unit disturbance.
+        let recourse_f = if block.scaled { &unit_f } else { &f };
+        // The rows' coefficients in φ with the controls (gains among them) `u`.
+        let coefficients_with = |u: &[Sym]| -> LowerResult<Vec<Vec<Option<Sym>>>> {
+            let mut u_plus = u.to_vec();
+            let mut lower = self.point_lowerer(a.x0, u, a.vars, t, der, Some(recourse_f));
+            for rc in &block.recourse {
+                let delta: Val = lower.lower(&rc.delta)?;
+                let start = control_offsets[rc.target.0];
+                for (i, d) in delta.data.iter().enumerate() {
+                    u_plus[start + i] += *d;
                 }
             }
             let disturbed = self.block_rows(block, a, &u_plus, t, der, &f)?;
-            let zeros = vec![Sym::constant(0.0); nf];
-            let nominal = self.block_rows(block, a, a.u, t, der, &zeros)?;
             let values: Vec<Sym> = disturbed.iter().map(|(_, r)| r.value).collect();
-            let coefficients = coefficients(&values, &phi).map_err(|i| {
+            coefficients(&values, &phi).map_err(|i| {
                 error(
                     block.constraints[disturbed[i].0].span,
                     format!(
@@ -273,64 +358,109 @@ impl Builder<'_> {
                         block.disturbance
                     ),
                 )
-            })?;
-            let mut out = Vec::new();
-            let mut push = |v: Sym, lo: f64, hi: f64| {
-                out.push(v);
-                lower_bounds.push(lo);
-                upper_bounds.push(hi);
-            };
-            let mut next_aux = aux;
-            for ((_, row), c) in nominal.iter().zip(&coefficients) {
-                let nonzero: Vec<Sym> = c.iter().flatten().copied().collect();
-                let a0 = row.value;
-                if row.equation {
-                    for &cj in &nonzero {
-                        push(cj, 0.0, 0.0);
+            })
+        };
+        let zeros = vec![Sym::constant(0.0); nf];
+        let nominal = self.block_rows(block, a, a.u, t, der, &zeros)?;
+        let mut coefficients = coefficients_with(a.u)?;
+        // Coefficient equations (row, j) and which of them a gain's elimination uses.
+        let equations: Vec<(usize, usize)> = nominal
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, r))| r.equation)
+            .flat_map(|(i, _)| (0..nphi).map(move |j| (i, j)))
+            .filter(|&(i, j)| coefficients[i][j].is_some())
+            .collect();
+        let mut dropped = vec![false; equations.len()];
+        let mut eliminated = Vec::new();
+        if eliminate {
+            let equation_values: Vec<Sym> = equations
+                .iter()
+                .map(|&(i, j)| coefficients[i][j].unwrap_or_else(|| Sym::constant(0.0)))
+                .collect();
+            let chosen = selections(self.model, block, a.u, &control_offsets, &equation_values);
+            if !chosen.is_empty() {
+                let mut without = a.u.to_vec();
+                for (id, entries) in &chosen {
+                    let start = control_offsets[id.0];
+                    for k in 0..entries.len() {
+                        without[start + k] = Sym::constant(0.0);
                     }
-                    if !row.dynamics {
-                        push(a0, 0.0, 0.0);
-                    }
-                    continue;
                 }
-                match set.def.unit {
-                    UnitSet::Ball if nonzero.is_empty() => push(a0, f64::NEG_INFINITY, 0.0),
-                    UnitSet::Ball => push(
-                        a0 + Sym::smooth_norm(&nonzero, block.eps),
-                        f64::NEG_INFINITY,
-                        0.0,
-                    ),
-                    UnitSet::Cube => {
-                        let mut total = a0;
-                        for cj in c {
-                            let tj = a.w[next_aux];
-                            next_aux += 1;
-                            let cj = cj.unwrap_or_else(|| Sym::constant(0.0));
-                            push(tj - cj, 0.0, f64::INFINITY);
-                            push(tj + cj, 0.0, f64::INFINITY);
-                            total += tj;
-                        }
-                        push(total, f64::NEG_INFINITY, 0.0);
+                let rest = coefficients_with(&without)?;
+                let mut solved = a.u.to_vec();
+                for (id, entries) in &chosen {
+                    let start = control_offsets[id.0];
+                    let mut values = Vec::with_capacity(entries.len());
+                    for (k, &(e, alpha)) in entries.iter().enumerate() {
+                        let (i, j) = equations[e];
+                        let r = rest[i][j].unwrap_or_else(|| Sym::constant(0.0));
+                        let g = r * (-1.0 / alpha);
+                        solved[start + k] = g;
+                        values.push(g);
+                        dropped[e] = true;
                     }
-                    UnitSet::Interval => {
-                        push(a0, f64::NEG_INFINITY, 0.0);
-                        if let Some(&c0) = nonzero.first() {
-                            push(a0 + c0, f64::NEG_INFINITY, 0.0);
-                        }
+                    eliminated.push((*id, values));
+                }
+                coefficients = coefficients_with(&solved)?;
+            }
+        }
+        let mut rows = Vec::new();
+        let mut push = |v: Sym, lo: f64, hi: f64| rows.push((v, lo, hi));
+        let mut next_aux = aux;
+        let dropped: Vec<(usize, usize)> = equations
+            .iter()
+            .zip(&dropped)
+            .filter(|(_, d)| **d)
+            .map(|(e, _)| *e)
+            .collect();
+        for (i, ((_, row), c)) in nominal.iter().zip(&coefficients).enumerate() {
+            let a0 = row.value;
+            if row.equation {
+                for (j, cj) in c.iter().enumerate() {
+                    if let Some(cj) = cj
+                        && !dropped.contains(&(i, j))
+                    {
+                        push(*cj, 0.0, 0.0);
+                    }
+                }
+                if !row.dynamics {
+                    push(a0, 0.0, 0.0);
+                }
+                continue;
+            }
+            let nonzero: Vec<Sym> = c.iter().flatten().copied().collect();
+            match set.def.unit {
+                UnitSet::Ball if nonzero.is_empty() => push(a0, f64::NEG_INFINITY, 0.0),
+                UnitSet::Ball => push(
+                    a0 + Sym::smooth_norm(&nonzero, self.robust_eps.unwrap_or(block.eps)),
+                    f64::NEG_INFINITY,
+                    0.0,
+                ),
+                UnitSet::Cube => {
+                    let mut total = a0;
+                    for cj in c {
+                        let tj = a.w[next_aux];
+                        next_aux += 1;
+                        let cj = cj.unwrap_or_else(|| Sym::constant(0.0));
+                        push(tj - cj, 0.0, f64::INFINITY);
+                        push(tj + cj, 0.0, f64::INFINITY);
+                        total += tj;
+                    }
+                    push(total, f64::NEG_INFINITY, 0.0);
+                }
+                UnitSet::Interval => {
+                    push(a0, f64::NEG_INFINITY, 0.0);
+                    if let Some(&c0) = nonzero.first() {
+                        push(a0 + c0, f64::NEG_INFINITY, 0.0);
                     }
                 }
             }
-            if block.scaled && !radius_is_nonnegative(self.model, block) {
-                push(radius, 0.0, f64::INFINITY);
-            }
-            Ok(out)
-        })?;
-        Ok(StageFunction {
-            function,
-            placement: Placement::Intervals,
-            bounds: Some((lower_bounds, upper_bounds)),
-            label: format!("robust block {index}"),
-        })
+        }
+        if block.scaled && !radius_is_nonnegative(self.model, block) {
+            push(radius, 0.0, f64::INFINITY);
+        }
+        Ok(Counterpart { rows, eliminated })
     }
 
     /// An equation with `der` in a robust block is the dynamics under the disturbance:
@@ -424,85 +554,152 @@ fn probe_point(f: &Function, s: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The gains of blocks with a decision radius live in the NLP as `r K`: this turns
-/// guesses of K into NLP entries and NLP entries back into K, interval by interval, with
-/// the radius evaluated at the same point.
-pub struct GainScaling {
-    /// Per scaled block: the radius as a stage function, and the gains.
-    blocks: Vec<(Function, Vec<DecisionId>)>,
+/// How the NLP holds the gains of robust blocks, to read them back as K and to turn
+/// guesses of K into NLP entries: a decision radius scales them (`r K`), and an
+/// eliminated gain is fixed in the NLP and computed from the other decisions.
+pub struct RobustGains {
+    blocks: Vec<BlockGains>,
 }
 
-impl GainScaling {
-    pub(super) fn new(builder: &Builder) -> LowerResult<GainScaling> {
+struct BlockGains {
+    /// The radius as a stage function, when it scales the gains.
+    radius: Option<Function>,
+    gains: Vec<DecisionId>,
+    /// The eliminated gains and a stage function of their entries (NLP units).
+    eliminated: Vec<ControlId>,
+    solved: Option<Function>,
+}
+
+/// A stage function's arguments on interval `k` of `z`.
+fn interval_args(f: &Function, l: &Layout, z: &[f64], k: usize) -> Vec<f64> {
+    let mut x = Vec::with_capacity(f.n_inputs());
+    x.extend_from_slice(&z[l.x(k)..l.x(k) + l.nx]);
+    x.extend_from_slice(&z[l.u(k)..l.u(k) + l.nu]);
+    x.extend_from_slice(&z[l.w(k)..l.w(k) + l.nw]);
+    x.extend_from_slice(&z[l.x(k + 1)..l.x(k + 1) + l.nx]);
+    x.extend_from_slice(&z[l.vars()..l.vars() + l.nv]);
+    x.push(k as f64 / l.intervals as f64);
+    x
+}
+
+impl RobustGains {
+    /// `eliminated[b]`: the gains that block b's counterpart eliminated.
+    pub(super) fn new(
+        builder: &Builder,
+        eliminated: &[Vec<ControlId>],
+        eliminate: bool,
+    ) -> LowerResult<RobustGains> {
         let mut blocks = Vec::new();
         for (b, block) in builder.model.robust.iter().enumerate() {
-            if !block.scaled {
-                continue;
-            }
-            let radius = builder.trace(&format!("radius{b}"), |a| {
-                let (t_final, _) = builder.horizon(a.vars);
-                let t = a.tau * t_final;
-                let r = builder
-                    .point_lowerer(a.x0, a.u, a.vars, t, None, None)
-                    .lower(&block.set.radius)?;
-                Ok(r.data)
-            })?;
-            blocks.push((radius, block.gains.clone()));
+            let radius = if block.scaled {
+                Some(builder.trace(&format!("radius{b}"), |a| {
+                    let (t_final, _) = builder.horizon(a.vars);
+                    let r = builder
+                        .point_lowerer(a.x0, a.u, a.vars, a.tau * t_final, None, None)
+                        .lower(&block.set.radius)?;
+                    Ok(r.data)
+                })?)
+            } else {
+                None
+            };
+            let solved = if eliminated[b].is_empty() {
+                None
+            } else {
+                Some(builder.trace(&format!("eliminated{b}"), |a| {
+                    let c = builder.counterpart(block, a, builder.robust_aux[b], eliminate)?;
+                    Ok(c.eliminated.into_iter().flat_map(|(_, v)| v).collect())
+                })?)
+            };
+            blocks.push(BlockGains {
+                radius,
+                gains: block.gains.clone(),
+                eliminated: eliminated[b].clone(),
+                solved,
+            });
         }
-        Ok(GainScaling { blocks })
+        Ok(RobustGains { blocks })
     }
 
     pub fn is_empty(&self) -> bool {
-        self.blocks.is_empty()
+        self.blocks
+            .iter()
+            .all(|b| b.radius.is_none() && b.eliminated.is_empty())
     }
 
-    /// The radius of a scaled block on interval `k` of `z`.
-    fn radius(radius: &Function, l: &Layout, z: &[f64], k: usize) -> f64 {
-        let n = l.intervals;
-        let mut x = Vec::with_capacity(radius.n_inputs());
-        x.extend_from_slice(&z[l.x(k)..l.x(k) + l.nx]);
-        x.extend_from_slice(&z[l.u(k)..l.u(k) + l.nu]);
-        x.extend_from_slice(&z[l.w(k)..l.w(k) + l.nw]);
-        x.extend_from_slice(&z[l.x(k + 1)..l.x(k + 1) + l.nx]);
-        x.extend_from_slice(&z[l.vars()..l.vars() + l.nv]);
-        x.push(k as f64 / n as f64);
-        radius.eval(&x)[0]
+    /// The eliminated controls of every block: fixed in the NLP.
+    pub fn eliminated(&self) -> impl Iterator<Item = ControlId> + '_ {
+        self.blocks
+            .iter()
+            .flat_map(|b| b.eliminated.iter().copied())
     }
 
-    /// Multiplies (`to_nlp`) or divides the gains' entries of `z` by the radius. A gain
-    /// whose radius is 0 reads as 0 (K is undefined there; `r K = 0` is what the rows
-    /// hold).
-    pub fn apply(&self, model: &Model, l: &Layout, z: &mut [f64], to_nlp: bool) {
-        let control_offsets = offsets_of(&model.controls);
-        let var_offsets = offsets_of(&model.vars);
-        for (radius, gains) in &self.blocks {
-            let r: Vec<f64> = (0..l.intervals)
-                .map(|k| Self::radius(radius, l, z, k))
-                .collect();
-            let factor = |r: f64| {
-                if to_nlp {
-                    r
-                } else if r.abs() > 0.0 {
-                    1.0 / r
-                } else {
-                    0.0
+    /// Guesses of K to NLP entries: scaled by the radius where it is a decision; the
+    /// eliminated gains' entries (fixed) are 0.
+    pub fn to_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
+        let offsets = offsets_of(&model.controls);
+        for b in &self.blocks {
+            self.scale(b, model, l, z, true);
+            for id in &b.eliminated {
+                for k in 0..l.intervals {
+                    let start = l.u(k) + offsets[id.0];
+                    z[start..start + model.controls[id.0].shape.len()].fill(0.0);
                 }
-            };
-            for g in gains {
-                match *g {
-                    DecisionId::Control(id) => {
-                        for (k, &rk) in r.iter().enumerate() {
-                            let start = l.u(k) + control_offsets[id.0];
-                            for v in &mut z[start..start + model.controls[id.0].shape.len()] {
-                                *v *= factor(rk);
-                            }
+            }
+        }
+    }
+
+    /// NLP entries to K: the eliminated gains computed from the other decisions, then
+    /// divided by the radius where it is a decision (a gain whose radius is 0 reads 0:
+    /// K is undefined there, and r K = 0 is what the rows hold).
+    pub fn from_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
+        let offsets = offsets_of(&model.controls);
+        for b in &self.blocks {
+            if let Some(solved) = &b.solved {
+                for k in 0..l.intervals {
+                    let values = solved.eval(&interval_args(solved, l, z, k));
+                    let mut next = values.into_iter();
+                    for id in &b.eliminated {
+                        let start = l.u(k) + offsets[id.0];
+                        for v in &mut z[start..start + model.controls[id.0].shape.len()] {
+                            *v = next.next().unwrap_or(0.0);
                         }
                     }
-                    DecisionId::Var(id) => {
-                        let start = l.vars() + var_offsets[id.0];
-                        for v in &mut z[start..start + model.vars[id.0].shape.len()] {
-                            *v *= factor(r[0]);
+                }
+            }
+            self.scale(b, model, l, z, false);
+        }
+    }
+
+    fn scale(&self, b: &BlockGains, model: &Model, l: &Layout, z: &mut [f64], to_nlp: bool) {
+        let Some(radius) = &b.radius else { return };
+        let control_offsets = offsets_of(&model.controls);
+        let var_offsets = offsets_of(&model.vars);
+        let r: Vec<f64> = (0..l.intervals)
+            .map(|k| radius.eval(&interval_args(radius, l, z, k))[0])
+            .collect();
+        let factor = |r: f64| {
+            if to_nlp {
+                r
+            } else if r != 0.0 {
+                1.0 / r
+            } else {
+                0.0
+            }
+        };
+        for g in &b.gains {
+            match *g {
+                DecisionId::Control(id) => {
+                    for (k, &rk) in r.iter().enumerate() {
+                        let start = l.u(k) + control_offsets[id.0];
+                        for v in &mut z[start..start + model.controls[id.0].shape.len()] {
+                            *v *= factor(rk);
                         }
+                    }
+                }
+                DecisionId::Var(id) => {
+                    let start = l.vars() + var_offsets[id.0];
+                    for v in &mut z[start..start + model.vars[id.0].shape.len()] {
+                        *v *= factor(r[0]);
                     }
                 }
             }

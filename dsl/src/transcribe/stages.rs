@@ -73,6 +73,8 @@ pub struct Builder<'m> {
     pub slopes: usize,
     /// Where each robust block's auxiliaries start in `w`.
     pub robust_aux: Vec<usize>,
+    /// Overrides the robust blocks' norm smoothing.
+    pub robust_eps: Option<f64>,
 }
 
 impl<'m> Builder<'m> {
@@ -116,6 +118,7 @@ impl<'m> Builder<'m> {
             dynamics,
             slopes,
             robust_aux,
+            robust_eps: None,
         })
     }
 

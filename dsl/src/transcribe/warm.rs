@@ -115,7 +115,7 @@ impl Transcription {
                 }
             }
         }
-        self.gain_scaling.apply(model, &l, &mut x, true);
+        self.gains.to_nlp(model, &l, &mut x);
         let nlp = &mut self.nlp;
         for (i, v) in x.iter_mut().enumerate() {
             *v = v.clamp(nlp.x_lower[i], nlp.x_upper[i]);
