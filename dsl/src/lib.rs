@@ -11,7 +11,7 @@
 //!            dynamics { der(x) == u }\n  at start: x == 0\n  minimize final(-x)\n}";
 //! let compiled = brace_dsl::compile(src).expect("a valid problem");
 //! assert_eq!(compiled.model.intervals, 10);
-//! assert_eq!(compiled.summary().decision_variables, 11 + 10);
+//! assert_eq!(compiled.summary().unwrap().decision_variables, 11 + 10);
 //! ```
 
 pub mod scalar;
@@ -43,9 +43,24 @@ pub struct Compiled {
 }
 
 impl Compiled {
-    /// Sizes of the model and of its transcription.
-    pub fn summary(&self) -> Summary {
-        check::summary::summarize(&self.model)
+    /// Sizes of the model and of its transcription; robust blocks counted by their
+    /// counterpart (derived here, which can fail like the transcription).
+    pub fn summary(&self) -> Result<Summary, Box<diagnostics::Diagnostic>> {
+        let mut s = check::summary::summarize(&self.model);
+        if !self.model.robust.is_empty() {
+            let reports =
+                transcribe::robust::describe(&self.model, &transcribe::Options::default())?;
+            let n = self.model.intervals;
+            let rows: usize = reports.iter().map(|r| r.rows_per_interval).sum();
+            let aux: usize = reports.iter().map(|r| r.auxiliaries).sum();
+            let fixed: usize = reports
+                .iter()
+                .flat_map(|r| &r.eliminated)
+                .map(|id| self.model.controls[id.0].shape.len())
+                .sum();
+            s.set_robust(rows * n, aux * n, fixed * n);
+        }
+        Ok(s)
     }
 
     /// The warnings rendered with source lines and carets.

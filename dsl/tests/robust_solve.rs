@@ -385,3 +385,37 @@ fn elimination_on_and_off_reach_the_same_optimum() {
         }
     }
 }
+
+#[test]
+fn check_counts_what_the_counterpart_builds() {
+    // The ellipsoid maps a 3-vector u onto the 2-vector f.
+    for set in [
+        "ball(rho)",
+        "box(rho)",
+        "segment(rho, [1, 2])",
+        "ellipsoid(rho, [1, 0.5, 1; 0, 2, 1])",
+    ] {
+        let src = hold(set, RHO, "mat[2, 2]", "maximize sum(rho)");
+        let compiled = brace_dsl::compile(&src).unwrap();
+        let summary = compiled.summary().unwrap();
+        let (_, t) = transcribed(&src);
+        assert_eq!(
+            (summary.decision_variables, summary.constraints),
+            (
+                brace_solvers::Nlp::num_variables(&t.nlp),
+                brace_solvers::Nlp::num_constraints(&t.nlp)
+            ),
+            "{set}"
+        );
+        // K (4 entries on each of 4 intervals) is eliminated by the balance equations,
+        // except where the set maps fewer parameters than f has entries onto f (the
+        // segment's one, the coefficient K E of a wide ellipsoid): not a selection.
+        let fixed = if set.starts_with("ball") || set.starts_with("box") {
+            16
+        } else {
+            0
+        };
+        assert_eq!(summary.fixed_variables, fixed, "{set}");
+        assert!(summary.to_string().contains("by the robust counterpart"));
+    }
+}

@@ -209,7 +209,7 @@ fn check_summary_counts_what_the_transcription_builds() {
         for integrator in INTEGRATORS {
             let src = with_integrator(&source, integrator);
             let compiled = brace_dsl::compile(&src).unwrap_or_else(|e| panic!("{e}"));
-            let summary = compiled.summary();
+            let summary = compiled.summary().unwrap();
             let (_, t) = transcribed(&src);
             assert_eq!(
                 (summary.decision_variables, summary.constraints),

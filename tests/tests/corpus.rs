@@ -113,7 +113,7 @@ fn ok_files_check_cleanly() {
             Ok(compiled) => {
                 let text = format!(
                     "{}\n{}",
-                    compiled.summary(),
+                    compiled.summary().unwrap(),
                     compiled.render_warnings(false)
                 );
                 insta::assert_snapshot!(format!("ok_{}", stem(path)), text);

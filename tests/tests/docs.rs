@@ -91,7 +91,10 @@ fn the_first_example_prints_the_documented_summary() {
         .find(|l| l.trim_start().starts_with("move: "))
         .unwrap()
         .trim();
-    assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
+    assert_eq!(
+        compile(&code).unwrap().summary().unwrap().to_string(),
+        documented
+    );
 }
 
 #[test]
@@ -107,5 +110,8 @@ fn the_readme_example_checks_and_prints_the_documented_summary() {
         .find(|l| l.trim_start().starts_with("move: "))
         .expect("README shows the summary")
         .trim();
-    assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
+    assert_eq!(
+        compile(&code).unwrap().summary().unwrap().to_string(),
+        documented
+    );
 }

@@ -117,7 +117,7 @@ fn free_final_time_is_a_var() {
         m.objective.expr.as_ref().unwrap().kind,
         ExprKind::Var(_)
     ));
-    let s = c.summary();
+    let s = c.summary().unwrap();
     assert_eq!(
         (s.decision_variables, s.constraints),
         (3 * 51 + 50 + 1, 3 * 50 + 3 + 2)
@@ -199,7 +199,7 @@ fn default_guess_is_zero_moved_into_the_bounds() {
         })
     );
     // A constraint on states at every mesh point: N + 1 rows.
-    assert_eq!(c.summary().constraints, 10 + 11);
+    assert_eq!(c.summary().unwrap().constraints, 10 + 11);
 }
 
 #[test]
@@ -226,7 +226,7 @@ fn mesh_index_timings_and_loops_unroll() {
     };
     assert_eq!(rhs.as_const(), Some(&Value::scalar(2.0)));
     // 10 defects + 2 + 3 point rows + 10 control rows (controls live on intervals).
-    assert_eq!(c.summary().constraints, 10 + 2 + 3 + 10);
+    assert_eq!(c.summary().unwrap().constraints, 10 + 2 + 3 + 10);
 }
 
 #[test]

@@ -103,7 +103,7 @@ fn options() -> Options {
 fn survive(src: &str) {
     match compile_with(src, &options()) {
         Ok(c) => {
-            let _ = c.summary().to_string();
+            let _ = c.summary().map(|s| s.to_string());
             let _ = c.render_warnings(false);
         }
         Err(e) => {

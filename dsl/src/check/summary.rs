@@ -11,7 +11,9 @@ use super::ir::{Model, Timing, Uses};
 /// per slope with implicit dynamics), and each constraint row at every mesh point where it
 /// holds.
 /// Variable bounds are not counted as constraints. Robust blocks are counted nominally
-/// (one row per constraint row and interval), before the robust counterpart.
+/// (one row per constraint row and interval) until [`Summary::set_robust`] gives the
+/// counterpart's own counts, which only its derivation knows (structural zeros,
+/// eliminated gains).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Summary {
     pub name: String,
@@ -26,6 +28,24 @@ pub struct Summary {
     pub decision_variables: usize,
     pub constraints: usize,
     pub robust_blocks: usize,
+    /// Variables fixed in the NLP (eliminated robust gains).
+    pub fixed_variables: usize,
+    /// Whether the robust blocks are counted by their counterpart.
+    pub robust_exact: bool,
+    /// The robust blocks' nominal rows over the mesh (replaced by `set_robust`).
+    nominal_robust: usize,
+}
+
+impl Summary {
+    /// The robust counterpart's counts over the whole mesh: its rows, its auxiliary
+    /// unknowns and the variables it fixes (eliminated gains).
+    pub fn set_robust(&mut self, rows: usize, auxiliaries: usize, fixed: usize) {
+        self.constraints = self.constraints - self.nominal_robust + rows;
+        self.nominal_robust = rows;
+        self.decision_variables += auxiliaries;
+        self.fixed_variables = fixed;
+        self.robust_exact = true;
+    }
 }
 
 pub fn summarize(m: &Model) -> Summary {
@@ -71,6 +91,9 @@ pub fn summarize(m: &Model) -> Summary {
         decision_variables: nx * (n + 1) + (nu + nw) * n + np,
         constraints: defects * n + path + robust,
         robust_blocks: m.robust.len(),
+        fixed_variables: 0,
+        robust_exact: false,
+        nominal_robust: robust,
     }
 }
 
@@ -87,7 +110,7 @@ impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{}: {} ({}), {} ({}), {} ({}), {} ({}); NLP: {}, {}",
+            "{}: {} ({}), {} ({}), {} ({}), {} ({}); NLP: {}",
             self.name,
             count(self.states, "state"),
             count(self.state_entries, "entry"),
@@ -98,14 +121,18 @@ impl fmt::Display for Summary {
             count(self.intervals, "interval"),
             self.integrator,
             count(self.decision_variables, "variable"),
-            count(self.constraints, "constraint"),
         )?;
+        if self.fixed_variables > 0 {
+            write!(f, " ({} fixed: eliminated gains)", self.fixed_variables)?;
+        }
+        write!(f, ", {}", count(self.constraints, "constraint"))?;
         if self.robust_blocks > 0 {
-            write!(
-                f,
-                " ({} counted before the robust counterpart)",
-                count(self.robust_blocks, "robust block")
-            )?;
+            let blocks = count(self.robust_blocks, "robust block");
+            if self.robust_exact {
+                write!(f, "; {blocks} by the robust counterpart")?;
+            } else {
+                write!(f, " ({blocks} counted before the robust counterpart)")?;
+            }
         }
         Ok(())
     }

@@ -22,8 +22,19 @@ pub fn run(args: &Args, color: bool) -> u8 {
     match crate::load_file_with(&args.file, &options) {
         Ok(compiled) => {
             eprint!("{}", compiled.render_warnings(color));
-            println!("{}", compiled.summary());
-            SUCCESS
+            match compiled.summary() {
+                Ok(summary) => {
+                    println!("{summary}");
+                    SUCCESS
+                }
+                Err(d) => {
+                    eprint!(
+                        "{}",
+                        crate::diagnostics::render_all(&compiled.sources, &[*d], color)
+                    );
+                    USER_ERROR
+                }
+            }
         }
         Err(crate::Error::Io { path, message }) => {
             eprintln!("error: cannot read `{}`: {message}", path.display());

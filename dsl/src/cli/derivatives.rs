@@ -36,11 +36,15 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
-    let (compiled, mut transcription) =
-        match super::load_and_transcribe(&args.file, &args.set, color) {
-            Ok(loaded) => loaded,
-            Err(code) => return code,
-        };
+    let (compiled, mut transcription) = match super::load_and_transcribe(
+        &args.file,
+        &args.set,
+        &crate::transcribe::Options::default(),
+        color,
+    ) {
+        Ok(loaded) => loaded,
+        Err(code) => return code,
+    };
     let names = Names::of(&compiled, &transcription);
     let x = match point(&args.at, &compiled.model, &mut transcription, &names) {
         Ok(x) => x,

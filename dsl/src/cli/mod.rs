@@ -10,6 +10,7 @@
 
 mod check;
 pub mod derivatives;
+pub mod inspect;
 pub mod plot;
 pub mod resample;
 mod robot;
@@ -51,6 +52,37 @@ pub enum Command {
     Resample(resample::Args),
     /// Robot facts and rigid-body values from a URDF.
     Robot(robot::Args),
+    /// What the compiler derived: `--robust` shows each robust block's counterpart.
+    Inspect(inspect::Args),
+}
+
+/// The transcription's options on the command line (`brace solve`, `brace inspect`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct TranscriptionArgs {
+    /// Keep every robust gain a decision and every coefficient equation, instead of
+    /// solving the gains that coefficient equations select (docs/robust.md).
+    #[arg(long)]
+    pub no_eliminate: bool,
+    /// The smoothing of the robust counterpart's norms, sqrt(norm(c)^2 + eps^2), in the
+    /// units of the rows (default 1e-3).
+    #[arg(long, value_name = "EPS", value_parser = positive_eps)]
+    pub robust_eps: Option<f64>,
+}
+
+fn positive_eps(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("expected a positive finite number, found `{text}`")),
+    }
+}
+
+impl TranscriptionArgs {
+    pub fn options(&self) -> crate::transcribe::Options {
+        crate::transcribe::Options {
+            eliminate_gains: !self.no_eliminate,
+            robust_eps: self.robust_eps,
+        }
+    }
 }
 
 /// Loads `file` with the `--set` overrides and transcribes it, printing warnings; on
@@ -59,6 +91,7 @@ pub enum Command {
 fn load_and_transcribe(
     file: &std::path::Path,
     set: &[crate::check::Override],
+    transcription: &crate::transcribe::Options,
     color: bool,
 ) -> Result<(crate::Compiled, crate::transcribe::Transcription), u8> {
     let options = crate::Options {
@@ -77,7 +110,7 @@ fn load_and_transcribe(
         }
     };
     eprint!("{}", compiled.render_warnings(color));
-    match crate::transcribe::transcribe(&compiled.model) {
+    match crate::transcribe::transcribe_with(&compiled.model, transcription) {
         Ok(t) => Ok((compiled, t)),
         Err(d) => {
             eprint!(
@@ -106,6 +139,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Derivatives(args) => derivatives::run(&args, color),
         Command::Resample(args) => resample::run(&args),
         Command::Robot(args) => robot::run(&args),
+        Command::Inspect(args) => inspect::run(&args, color),
     }
 }
 

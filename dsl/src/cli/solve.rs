@@ -147,14 +147,20 @@ pub struct Args {
     /// Output folder (default: a folder named after the problem).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub transcription: super::TranscriptionArgs,
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
-    let (compiled, mut transcription) =
-        match super::load_and_transcribe(&args.file, &args.set, color) {
-            Ok(loaded) => loaded,
-            Err(code) => return code,
-        };
+    let (compiled, mut transcription) = match super::load_and_transcribe(
+        &args.file,
+        &args.set,
+        &args.transcription.options(),
+        color,
+    ) {
+        Ok(loaded) => loaded,
+        Err(code) => return code,
+    };
     let model = &compiled.model;
     if let Some(path) = &args.init {
         let previous = std::fs::read_to_string(path)

@@ -37,6 +37,86 @@ use crate::graph::{Function, NodeId, Sym, with_active_graph};
 struct Counterpart {
     rows: Vec<(Sym, f64, f64)>,
     eliminated: Vec<(ControlId, Vec<Sym>)>,
+    families: Vec<Family>,
+}
+
+/// What a family of the counterpart's rows is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FamilyKind {
+    /// The disturbance's coefficients of an equation, = 0.
+    CoefficientEquations,
+    /// An equation at f = 0.
+    NominalEquation,
+    /// `a + sqrt(norm(c)^2 + eps^2) <= 0` (ball, ellipsoid), or `a <= 0` where the row
+    /// has no disturbance term.
+    SmoothedNorm,
+    /// `t_j >= c_j` and `t_j >= -c_j` for the cube's auxiliaries.
+    AuxiliaryBounds,
+    /// `a + sum(t) <= 0` (box).
+    AuxiliarySum,
+    /// `a <= 0` and `a + c <= 0` (segment: the push's two ends).
+    EndPoints,
+    /// A decision radius is >= 0 (eq. 32).
+    RadiusNonnegative,
+}
+
+impl FamilyKind {
+    pub fn describe(self) -> &'static str {
+        match self {
+            FamilyKind::CoefficientEquations => {
+                "coefficient equations (the disturbance's terms vanish)"
+            }
+            FamilyKind::NominalEquation => "nominal equation (f = 0)",
+            FamilyKind::SmoothedNorm => "a + sqrt(norm(c)^2 + eps^2) <= 0",
+            FamilyKind::AuxiliaryBounds => "t >= c and t >= -c (box auxiliaries)",
+            FamilyKind::AuxiliarySum => "a + sum(t) <= 0",
+            FamilyKind::EndPoints => "a <= 0 and a + c <= 0 (both ends of the segment)",
+            FamilyKind::RadiusNonnegative => "radius >= 0",
+        }
+    }
+}
+
+/// A family of rows from one constraint of a block (`None`: from the set).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    pub constraint: Option<usize>,
+    pub kind: FamilyKind,
+    /// Rows per interval.
+    pub rows: usize,
+}
+
+/// The counterpart of one block as `brace check` and `brace inspect --robust` report it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockReport {
+    pub rows_per_interval: usize,
+    pub families: Vec<Family>,
+    pub eliminated: Vec<ControlId>,
+    /// Auxiliary unknowns per interval (box sets).
+    pub auxiliaries: usize,
+}
+
+/// The counterparts of every robust block of `model`, traced but not differentiated.
+pub fn describe(model: &Model, options: &super::Options) -> LowerResult<Vec<BlockReport>> {
+    let mut builder = Builder::new(model)?;
+    builder.robust_eps = options.robust_eps;
+    let mut reports = Vec::new();
+    for (b, block) in model.robust.iter().enumerate() {
+        builder.check_disturbed_dynamics(block)?;
+        let mut report = None;
+        builder.trace(&format!("robust{b}"), |a| {
+            let c =
+                builder.counterpart(block, a, builder.robust_aux[b], options.eliminate_gains)?;
+            report = Some(BlockReport {
+                rows_per_interval: c.rows.len(),
+                families: c.families,
+                eliminated: c.eliminated.iter().map(|(id, _)| *id).collect(),
+                auxiliaries: auxiliaries(block),
+            });
+            Ok(c.rows.into_iter().map(|(v, _, _)| v).collect())
+        })?;
+        reports.extend(report);
+    }
+    Ok(reports)
 }
 
 /// One row of a block before the counterpart: `value <= 0`, or `value == 0`.
@@ -406,7 +486,18 @@ impl Builder<'_> {
             }
         }
         let mut rows = Vec::new();
-        let mut push = |v: Sym, lo: f64, hi: f64| rows.push((v, lo, hi));
+        let mut families: Vec<Family> = Vec::new();
+        let mut push = |v: Sym, lo: f64, hi: f64, constraint: Option<usize>, kind: FamilyKind| {
+            rows.push((v, lo, hi));
+            match families.last_mut() {
+                Some(f) if f.constraint == constraint && f.kind == kind => f.rows += 1,
+                _ => families.push(Family {
+                    constraint,
+                    kind,
+                    rows: 1,
+                }),
+            }
+        };
         let mut next_aux = aux;
         let dropped: Vec<(usize, usize)> = equations
             .iter()
@@ -414,28 +505,34 @@ impl Builder<'_> {
             .filter(|(_, d)| **d)
             .map(|(e, _)| *e)
             .collect();
-        for (i, ((_, row), c)) in nominal.iter().zip(&coefficients).enumerate() {
-            let a0 = row.value;
+        let eps = self.robust_eps.unwrap_or(block.eps);
+        for (i, ((owner, row), c)) in nominal.iter().zip(&coefficients).enumerate() {
+            let (a0, from) = (row.value, Some(*owner));
             if row.equation {
                 for (j, cj) in c.iter().enumerate() {
                     if let Some(cj) = cj
                         && !dropped.contains(&(i, j))
                     {
-                        push(*cj, 0.0, 0.0);
+                        push(*cj, 0.0, 0.0, from, FamilyKind::CoefficientEquations);
                     }
                 }
                 if !row.dynamics {
-                    push(a0, 0.0, 0.0);
+                    push(a0, 0.0, 0.0, from, FamilyKind::NominalEquation);
                 }
                 continue;
             }
             let nonzero: Vec<Sym> = c.iter().flatten().copied().collect();
+            let below = f64::NEG_INFINITY;
             match set.def.unit {
-                UnitSet::Ball if nonzero.is_empty() => push(a0, f64::NEG_INFINITY, 0.0),
+                UnitSet::Ball if nonzero.is_empty() => {
+                    push(a0, below, 0.0, from, FamilyKind::SmoothedNorm)
+                }
                 UnitSet::Ball => push(
-                    a0 + Sym::smooth_norm(&nonzero, self.robust_eps.unwrap_or(block.eps)),
-                    f64::NEG_INFINITY,
+                    a0 + Sym::smooth_norm(&nonzero, eps),
+                    below,
                     0.0,
+                    from,
+                    FamilyKind::SmoothedNorm,
                 ),
                 UnitSet::Cube => {
                     let mut total = a0;
@@ -443,24 +540,46 @@ impl Builder<'_> {
                         let tj = a.w[next_aux];
                         next_aux += 1;
                         let cj = cj.unwrap_or_else(|| Sym::constant(0.0));
-                        push(tj - cj, 0.0, f64::INFINITY);
-                        push(tj + cj, 0.0, f64::INFINITY);
+                        push(
+                            tj - cj,
+                            0.0,
+                            f64::INFINITY,
+                            from,
+                            FamilyKind::AuxiliaryBounds,
+                        );
+                        push(
+                            tj + cj,
+                            0.0,
+                            f64::INFINITY,
+                            from,
+                            FamilyKind::AuxiliaryBounds,
+                        );
                         total += tj;
                     }
-                    push(total, f64::NEG_INFINITY, 0.0);
+                    push(total, below, 0.0, from, FamilyKind::AuxiliarySum);
                 }
                 UnitSet::Interval => {
-                    push(a0, f64::NEG_INFINITY, 0.0);
+                    push(a0, below, 0.0, from, FamilyKind::EndPoints);
                     if let Some(&c0) = nonzero.first() {
-                        push(a0 + c0, f64::NEG_INFINITY, 0.0);
+                        push(a0 + c0, below, 0.0, from, FamilyKind::EndPoints);
                     }
                 }
             }
         }
         if block.scaled && !radius_is_nonnegative(self.model, block) {
-            push(radius, 0.0, f64::INFINITY);
+            push(
+                radius,
+                0.0,
+                f64::INFINITY,
+                None,
+                FamilyKind::RadiusNonnegative,
+            );
         }
-        Ok(Counterpart { rows, eliminated })
+        Ok(Counterpart {
+            rows,
+            eliminated,
+            families,
+        })
     }
 
     /// An equation with `der` in a robust block is the dynamics under the disturbance:
