@@ -213,6 +213,44 @@ fn domain_errors_give_nan_or_inf_not_panics() {
     assert_eq!(first_non_finite(&out), None);
 }
 
+/// The conventions of op.rs at the edges of the inverse trigonometric functions: infinite
+/// slopes of `asin`/`acos` at +-1, NaN outside [-1, 1], NaN partials of `atan2(0, 0)`,
+/// and `atan2` on its branch cut as `f64::atan2`.
+#[test]
+fn inverse_trigonometric_functions_at_the_edges_of_their_domains() {
+    let (mut g, x, y) = two_inputs();
+    let outputs = vec![g.asin(x), g.acos(x), g.atan2(y, x)];
+    let f = Function::from_graph(
+        "edges",
+        g,
+        vec![InputVector {
+            name: "x".into(),
+            nodes: vec![x, y],
+        }],
+        outputs,
+    )
+    .unwrap();
+    let c = CompiledFunction::new(f).unwrap();
+    let mut work = vec![0.0; c.work_len()];
+    let mut out = vec![0.0; 3];
+    let mut jac = vec![0.0; c.jacobian_pattern().nnz()];
+    let at = |jac: &[f64], i: usize, j: usize| jac[c.jacobian_pattern().position(i, j).unwrap()];
+    c.jacobian(&[1.0, 0.0], &mut jac, &mut work);
+    assert_eq!(at(&jac, 0, 0), f64::INFINITY, "asin'(1)");
+    assert_eq!(at(&jac, 1, 0), f64::NEG_INFINITY, "acos'(1)");
+    c.value(&[-1.0, 0.0], &mut out, &mut work);
+    assert_eq!(out[2], std::f64::consts::PI, "atan2(+0, -1)");
+    c.value(&[-1.0, -0.0], &mut out, &mut work);
+    assert_eq!(out[2], -std::f64::consts::PI, "atan2(-0, -1)");
+    c.value(&[1.5, 0.0], &mut out, &mut work);
+    assert!(out[0].is_nan() && out[1].is_nan(), "outside [-1, 1]");
+    c.jacobian(&[0.0, 0.0], &mut jac, &mut work);
+    assert!(
+        at(&jac, 2, 0).is_nan() && at(&jac, 2, 1).is_nan(),
+        "atan2 at the origin"
+    );
+}
+
 #[test]
 fn abs_derivative_at_zero_is_zero_and_smooth_norm_is_differentiable_at_zero() {
     let (mut g, x, y) = two_inputs();

@@ -20,6 +20,8 @@ fn misc<S: Scalar>(x: S, y: S) -> S {
     acc += x.powi(3) * y;
     acc -= (x * x + 1.0).ln();
     acc *= y.exp().sqrt();
+    acc += (x * 0.3).asin() * (y * 0.2).acos() + x.atan2(y) - y.atan();
+    acc += x.sinh() * y.cosh() / (x.tanh() + 2.0);
     acc + x.abs() * y.tan() + (x * x + 2.0).powf(y) / (y * y + 1.0) - -x
 }
 

@@ -91,7 +91,9 @@ proptest! {
 }
 
 /// Every operation of the graph, `sign` and `abs` at and around their kinks, division by
-/// zero, negative integer powers and fractional powers of negative numbers (NaN).
+/// zero, negative integer powers and fractional powers of negative numbers (NaN), inverse
+/// trigonometric functions inside and outside their domains, `atan2` on its branch cut
+/// and at signed zeros, hyperbolic functions past overflow.
 #[test]
 fn every_operation_runs_the_same_native_and_interpreted() {
     let mut g = Graph::new();
@@ -113,6 +115,13 @@ fn every_operation_runs_the_same_native_and_interpreted() {
                 g.sin(a),
                 g.cos(a),
                 g.tan(a),
+                g.asin(a),
+                g.acos(a),
+                g.atan(a),
+                g.atan2(a, b),
+                g.sinh(a),
+                g.cosh(a),
+                g.tanh(a),
                 g.exp(a),
                 g.log(a),
                 g.sqrt(a),
@@ -130,16 +139,30 @@ fn every_operation_runs_the_same_native_and_interpreted() {
         nodes: x,
     };
     let f = Function::from_graph("ops", g, vec![inputs], outputs).unwrap();
-    let tape = CompiledFunction::new(f).unwrap().value_tape().clone();
-    assert!(tape.len() >= NATIVE_MIN_INSTRUCTIONS);
-    for x in [
+    let c = CompiledFunction::new(f).unwrap();
+    assert!(c.value_tape().len() >= NATIVE_MIN_INSTRUCTIONS);
+    let points = [
         [0.7, -1.3, 2.1],
         [0.0, -0.0, 1.0],
         [-2.5, 0.0, 1e-300],
         [1e300, -1e-300, f64::INFINITY],
         [f64::NAN, 3.0, -4.0],
-    ] {
-        assert_eq!(first_difference(&tape, &x), None, "at {x:?}");
+        [0.5, -0.99, 1.0],
+        [-1.0, 1.0, 1.5],
+        [0.0, -0.0, -2.0],
+        [800.0, -800.0, 0.25],
+    ];
+    // The derivative tapes run every operation's partials (and theirs) too.
+    for tape in all_tapes(&c) {
+        for p in points {
+            let x: Vec<f64> = p.iter().cycle().take(tape.n_inputs()).copied().collect();
+            assert_eq!(
+                first_difference(tape, &x),
+                None,
+                "tape of {} instructions at {x:?}",
+                tape.len()
+            );
+        }
     }
 }
 

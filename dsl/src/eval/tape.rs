@@ -46,6 +46,14 @@ enum Code {
     Sin,
     Cos,
     Tan,
+    Asin,
+    Acos,
+    Atan,
+    /// `atan2(work[a], work[b])`
+    Atan2,
+    Sinh,
+    Cosh,
+    Tanh,
     Exp,
     Log,
     Sqrt,
@@ -54,11 +62,12 @@ enum Code {
 }
 
 /// The codes in discriminant order.
-const CODE_LIST: [Code; 23] = {
+const CODE_LIST: [Code; 30] = {
     use Code::*;
     [
         Const, Input, Store, Add, Sub, Mul, Div, Neg, Square, MulAdd, MulSub, NegMulAdd, PowI,
-        PowC, Pow, Sin, Cos, Tan, Exp, Log, Sqrt, Abs, Sign,
+        PowC, Pow, Sin, Cos, Tan, Asin, Acos, Atan, Atan2, Sinh, Cosh, Tanh, Exp, Log, Sqrt, Abs,
+        Sign,
     ]
 };
 
@@ -95,6 +104,13 @@ mod byte {
     pub const SIN: u8 = Code::Sin as u8;
     pub const COS: u8 = Code::Cos as u8;
     pub const TAN: u8 = Code::Tan as u8;
+    pub const ASIN: u8 = Code::Asin as u8;
+    pub const ACOS: u8 = Code::Acos as u8;
+    pub const ATAN: u8 = Code::Atan as u8;
+    pub const ATAN2: u8 = Code::Atan2 as u8;
+    pub const SINH: u8 = Code::Sinh as u8;
+    pub const COSH: u8 = Code::Cosh as u8;
+    pub const TANH: u8 = Code::Tanh as u8;
     pub const EXP: u8 = Code::Exp as u8;
     pub const LOG: u8 = Code::Log as u8;
     pub const SQRT: u8 = Code::Sqrt as u8;
@@ -153,12 +169,18 @@ impl Instr {
             | Code::Sin
             | Code::Cos
             | Code::Tan
+            | Code::Asin
+            | Code::Acos
+            | Code::Atan
+            | Code::Sinh
+            | Code::Cosh
+            | Code::Tanh
             | Code::Exp
             | Code::Log
             | Code::Sqrt
             | Code::Abs
             | Code::Sign => [Some(self.a), None, None],
-            Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow => {
+            Code::Add | Code::Sub | Code::Mul | Code::Div | Code::Pow | Code::Atan2 => {
                 [Some(self.a), Some(self.b), None]
             }
             Code::MulAdd | Code::MulSub | Code::NegMulAdd => {
@@ -498,6 +520,13 @@ impl Tape {
                     byte::SIN => r(a).sin(),
                     byte::COS => r(a).cos(),
                     byte::TAN => r(a).tan(),
+                    byte::ASIN => r(a).asin(),
+                    byte::ACOS => r(a).acos(),
+                    byte::ATAN => r(a).atan(),
+                    byte::ATAN2 => r(a).atan2(r(b)),
+                    byte::SINH => r(a).sinh(),
+                    byte::COSH => r(a).cosh(),
+                    byte::TANH => r(a).tanh(),
                     byte::EXP => r(a).exp(),
                     byte::LOG => r(a).ln(),
                     byte::SQRT => r(a).sqrt(),
@@ -610,6 +639,13 @@ impl Tape {
                     byte::SIN => map(r(a), f64::sin),
                     byte::COS => map(r(a), f64::cos),
                     byte::TAN => map(r(a), f64::tan),
+                    byte::ASIN => map(r(a), f64::asin),
+                    byte::ACOS => map(r(a), f64::acos),
+                    byte::ATAN => map(r(a), f64::atan),
+                    byte::ATAN2 => zip(f64::atan2),
+                    byte::SINH => map(r(a), f64::sinh),
+                    byte::COSH => map(r(a), f64::cosh),
+                    byte::TANH => map(r(a), f64::tanh),
                     byte::EXP => map(r(a), f64::exp),
                     byte::LOG => map(r(a), f64::ln),
                     byte::SQRT => map(r(a), f64::sqrt),
@@ -740,6 +776,13 @@ fn plan_instructions(graph: &Graph, needed: &[bool], outputs: &[NodeId]) -> Vec<
             Op::Sin => unary(Code::Sin),
             Op::Cos => unary(Code::Cos),
             Op::Tan => unary(Code::Tan),
+            Op::Asin => unary(Code::Asin),
+            Op::Acos => unary(Code::Acos),
+            Op::Atan => unary(Code::Atan),
+            Op::Atan2 => binary(Code::Atan2),
+            Op::Sinh => unary(Code::Sinh),
+            Op::Cosh => unary(Code::Cosh),
+            Op::Tanh => unary(Code::Tanh),
             Op::Exp => unary(Code::Exp),
             Op::Log => unary(Code::Log),
             Op::Sqrt => unary(Code::Sqrt),

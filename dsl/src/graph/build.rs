@@ -388,6 +388,28 @@ impl Graph {
     pub fn tan(&mut self, a: NodeId) -> NodeId {
         self.unary(Op::Tan, a)
     }
+    pub fn asin(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Asin, a)
+    }
+    pub fn acos(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Acos, a)
+    }
+    pub fn atan(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Atan, a)
+    }
+    /// `atan2(y, x)`, as `f64::atan2`.
+    pub fn atan2(&mut self, y: NodeId, x: NodeId) -> NodeId {
+        self.binary(Op::Atan2, y, x)
+    }
+    pub fn sinh(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Sinh, a)
+    }
+    pub fn cosh(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Cosh, a)
+    }
+    pub fn tanh(&mut self, a: NodeId) -> NodeId {
+        self.unary(Op::Tanh, a)
+    }
     pub fn exp(&mut self, a: NodeId) -> NodeId {
         self.unary(Op::Exp, a)
     }

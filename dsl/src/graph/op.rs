@@ -9,6 +9,8 @@
 //!   finite number. Constraints that need a norm at zero use [`super::Graph::smooth_norm`].
 //! - `pow(a, b)` with a variable exponent: the exponent partial is `a^b ln a`, NaN for
 //!   `a <= 0` (reported, not hidden).
+//! - `asin`, `acos` at +-1: derivative `+-1 / sqrt(0) = +-Inf`, as for `sqrt` at 0.
+//! - `atan2(0, 0)`: both partials `0 / 0 = NaN` (the angle is undefined there).
 
 use super::{Graph, NodeId};
 
@@ -34,6 +36,17 @@ pub enum Op {
     Sin,
     Cos,
     Tan,
+    Asin,
+    Acos,
+    Atan,
+    /// `atan2(a, b)`: the angle of the point `(b, a)`, as `f64::atan2` (`a` is y).
+    Atan2,
+    /// The hyperbolic functions are operations of their own (not sums of `exp`): libm's
+    /// are accurate near 0, where `(e^x - e^-x) / 2` cancels, and finite where `e^x`
+    /// overflows.
+    Sinh,
+    Cosh,
+    Tanh,
     Exp,
     Log,
     Sqrt,
@@ -59,10 +72,9 @@ impl Op {
         use Op::*;
         match self {
             Const(_) | Input(_) => Arity::Leaf,
-            Add | Sub | Mul | Div | Pow => Arity::Binary,
-            Neg | PowI(_) | PowC(_) | Sin | Cos | Tan | Exp | Log | Sqrt | Abs | Sign => {
-                Arity::Unary
-            }
+            Add | Sub | Mul | Div | Pow | Atan2 => Arity::Binary,
+            Neg | PowI(_) | PowC(_) | Sin | Cos | Tan | Asin | Acos | Atan | Sinh | Cosh | Tanh
+            | Exp | Log | Sqrt | Abs | Sign => Arity::Unary,
         }
     }
 
@@ -91,6 +103,13 @@ impl Op {
             Sin => a.sin(),
             Cos => a.cos(),
             Tan => a.tan(),
+            Asin => a.asin(),
+            Acos => a.acos(),
+            Atan => a.atan(),
+            Atan2 => a.atan2(b),
+            Sinh => a.sinh(),
+            Cosh => a.cosh(),
+            Tanh => a.tanh(),
             Exp => a.exp(),
             Log => a.ln(),
             Sqrt => a.sqrt(),
@@ -118,6 +137,16 @@ impl Op {
             Sin => (a.cos(), 0.0),
             Cos => (-a.sin(), 0.0),
             Tan => (1.0 + y * y, 0.0),
+            Asin => (1.0 / (1.0 - a * a).sqrt(), 0.0),
+            Acos => (-(1.0 / (1.0 - a * a).sqrt()), 0.0),
+            Atan => (1.0 / (1.0 + a * a), 0.0),
+            Atan2 => {
+                let r2 = a * a + b * b;
+                (b / r2, -(a / r2))
+            }
+            Sinh => (a.cosh(), 0.0),
+            Cosh => (a.sinh(), 0.0),
+            Tanh => (1.0 - y * y, 0.0),
             Exp => (y, 0.0),
             Log => (1.0 / a, 0.0),
             Sqrt => (0.5 / y, 0.0),
@@ -181,6 +210,31 @@ impl Op {
                 let y2 = g.powi(y, 2);
                 g.add(one, y2)
             }
+            (Asin, false) => inverse_sqrt_one_minus_square(g, a),
+            (Acos, false) => {
+                let d = inverse_sqrt_one_minus_square(g, a);
+                g.neg(d)
+            }
+            (Atan, false) => {
+                let a2 = g.powi(a, 2);
+                let den = g.add(one, a2);
+                g.div(one, den)
+            }
+            (Atan2, false) => {
+                let r2 = squared_radius(g, a, b);
+                g.div(b, r2)
+            }
+            (Atan2, true) => {
+                let r2 = squared_radius(g, a, b);
+                let q = g.div(a, r2);
+                g.neg(q)
+            }
+            (Sinh, false) => g.cosh(a),
+            (Cosh, false) => g.sinh(a),
+            (Tanh, false) => {
+                let y2 = g.powi(y, 2);
+                g.sub(one, y2)
+            }
             (Exp, false) => y,
             (Log, false) => g.div(one, a),
             (Sqrt, false) => {
@@ -189,9 +243,29 @@ impl Op {
             }
             (Abs, false) => g.sign(a),
             // Unary operations have no second argument.
-            (Neg | PowI(_) | PowC(_) | Sin | Cos | Tan | Exp | Log | Sqrt | Abs, true) => g.zero(),
+            (
+                Neg | PowI(_) | PowC(_) | Sin | Cos | Tan | Asin | Acos | Atan | Sinh | Cosh | Tanh
+                | Exp | Log | Sqrt | Abs,
+                true,
+            ) => g.zero(),
         }
     }
+}
+
+/// `1 / sqrt(1 - a^2)`, the derivative of `asin` (and minus that of `acos`).
+fn inverse_sqrt_one_minus_square(g: &mut Graph, a: NodeId) -> NodeId {
+    let one = g.one();
+    let a2 = g.powi(a, 2);
+    let d = g.sub(one, a2);
+    let s = g.sqrt(d);
+    g.div(one, s)
+}
+
+/// `a^2 + b^2`, the denominator of both partials of `atan2(a, b)`.
+fn squared_radius(g: &mut Graph, a: NodeId, b: NodeId) -> NodeId {
+    let a2 = g.powi(a, 2);
+    let b2 = g.powi(b, 2);
+    g.add(a2, b2)
 }
 
 /// `sign(a)`: -1, 0 or 1 (NaN stays NaN).

@@ -260,6 +260,27 @@ impl Scalar for Sym {
     fn tan(self) -> Self {
         self.unary(Graph::tan)
     }
+    fn asin(self) -> Self {
+        self.unary(Graph::asin)
+    }
+    fn acos(self) -> Self {
+        self.unary(Graph::acos)
+    }
+    fn atan(self) -> Self {
+        self.unary(Graph::atan)
+    }
+    fn atan2(self, x: Self) -> Self {
+        self.binary(x, Graph::atan2)
+    }
+    fn sinh(self) -> Self {
+        self.unary(Graph::sinh)
+    }
+    fn cosh(self) -> Self {
+        self.unary(Graph::cosh)
+    }
+    fn tanh(self) -> Self {
+        self.unary(Graph::tanh)
+    }
     fn exp(self) -> Self {
         self.unary(Graph::exp)
     }

@@ -149,6 +149,33 @@ impl<const N: usize> Scalar for DualN<N> {
         let t = self.re.tan();
         self.chain(t, 1.0 + t * t)
     }
+    fn asin(self) -> Self {
+        self.chain(self.re.asin(), 1.0 / (1.0 - self.re * self.re).sqrt())
+    }
+    fn acos(self) -> Self {
+        self.chain(self.re.acos(), -(1.0 / (1.0 - self.re * self.re).sqrt()))
+    }
+    fn atan(self) -> Self {
+        self.chain(self.re.atan(), 1.0 / (1.0 + self.re * self.re))
+    }
+    fn atan2(self, x: Self) -> Self {
+        let r2 = self.re * self.re + x.re * x.re;
+        let (dy, dx) = (x.re / r2, -(self.re / r2));
+        DualN {
+            re: self.re.atan2(x.re),
+            eps: std::array::from_fn(|k| dy * self.eps[k] + dx * x.eps[k]),
+        }
+    }
+    fn sinh(self) -> Self {
+        self.chain(self.re.sinh(), self.re.cosh())
+    }
+    fn cosh(self) -> Self {
+        self.chain(self.re.cosh(), self.re.sinh())
+    }
+    fn tanh(self) -> Self {
+        let t = self.re.tanh();
+        self.chain(t, 1.0 - t * t)
+    }
     fn exp(self) -> Self {
         let e = self.re.exp();
         self.chain(e, e)
@@ -193,10 +220,26 @@ mod tests {
     /// Each elementary function's derivative against a central difference.
     #[test]
     fn derivatives_match_central_differences() {
-        let fs: [(&str, fn(Dual) -> Dual, fn(f64) -> f64); 9] = [
+        let fs: [(&str, fn(Dual) -> Dual, fn(f64) -> f64); 17] = [
             ("sin", |x| x.sin(), f64::sin),
             ("cos", |x| x.cos(), f64::cos),
             ("tan", |x| x.tan(), f64::tan),
+            ("asin", |x| (x * 0.5).asin(), |x| (x * 0.5).asin()),
+            ("acos", |x| (x * 0.5).acos(), |x| (x * 0.5).acos()),
+            ("atan", |x| x.atan(), f64::atan),
+            (
+                "atan2 y",
+                |x| x.atan2(Dual::constant(-0.4)),
+                |x| x.atan2(-0.4),
+            ),
+            (
+                "atan2 x",
+                |x| Dual::constant(0.8).atan2(x),
+                |x| 0.8f64.atan2(x),
+            ),
+            ("sinh", |x| x.sinh(), f64::sinh),
+            ("cosh", |x| x.cosh(), f64::cosh),
+            ("tanh", |x| x.tanh(), f64::tanh),
             ("exp", |x| x.exp(), f64::exp),
             ("ln", |x| x.ln(), f64::ln),
             ("sqrt", |x| x.sqrt(), f64::sqrt),

@@ -23,7 +23,7 @@ pub struct Recipe {
     outputs: Vec<usize>,
 }
 
-pub const KINDS: u8 = 19;
+pub const KINDS: u8 = 27;
 
 pub fn recipe(min_steps: usize, max_steps: usize) -> impl Strategy<Value = Recipe> {
     let step = (
@@ -138,6 +138,40 @@ fn apply(g: &mut Graph, s: &Step, a: NodeId, b: NodeId) -> NodeId {
             let c = g.constant(s.c);
             g.add(a, c)
         }
+        // Inverse trigonometric functions inside their domains, atan2 off its branch cut
+        // (the negative x axis), hyperbolic functions of bounded arguments.
+        19 => {
+            let s = g.sin(a);
+            let c = g.constant(0.9);
+            let arg = g.mul(c, s);
+            g.asin(arg)
+        }
+        20 => {
+            let s = g.cos(a);
+            let c = g.constant(0.8);
+            let arg = g.mul(c, s);
+            g.acos(arg)
+        }
+        21 => g.atan(a),
+        22 => {
+            let x = positive(g, b, 0.5);
+            g.atan2(a, x)
+        }
+        23 => {
+            let y = positive(g, a, 0.5);
+            g.atan2(y, b)
+        }
+        24 => {
+            let s = g.sin(a);
+            let c = g.constant(1.5);
+            let arg = g.mul(c, s);
+            g.sinh(arg)
+        }
+        25 => {
+            let s = g.cos(a);
+            g.cosh(s)
+        }
+        26 => g.tanh(a),
         _ => g.mul(a, b),
     }
 }

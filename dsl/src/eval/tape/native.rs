@@ -295,9 +295,14 @@ fn translate(
                 let e = b.ins().f64const(tape.constants[bb as usize]);
                 call(&mut b, Libm::Pow, &[x, e])
             }
-            Code::Pow => {
+            Code::Pow | Code::Atan2 => {
                 let (x, y) = (slot(&mut b, a), slot(&mut b, bb));
-                call(&mut b, Libm::Pow, &[x, y])
+                let f = if ins.code() == Code::Pow {
+                    Libm::Pow
+                } else {
+                    Libm::Atan2
+                };
+                call(&mut b, f, &[x, y])
             }
             Code::Sqrt => {
                 let x = slot(&mut b, a);
@@ -312,6 +317,12 @@ fn translate(
                     Code::Sin => Libm::Sin,
                     Code::Cos => Libm::Cos,
                     Code::Tan => Libm::Tan,
+                    Code::Asin => Libm::Asin,
+                    Code::Acos => Libm::Acos,
+                    Code::Atan => Libm::Atan,
+                    Code::Sinh => Libm::Sinh,
+                    Code::Cosh => Libm::Cosh,
+                    Code::Tanh => Libm::Tanh,
                     Code::Exp => Libm::Exp,
                     Code::Log => Libm::Log,
                     Code::Sign => Libm::Sign,
@@ -344,10 +355,17 @@ enum Libm {
     Sin,
     Cos,
     Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
     Exp,
     Log,
     Sign,
     Pow,
+    Atan2,
     PowI,
 }
 
@@ -373,7 +391,7 @@ impl Args {
     }
 }
 
-const LIBM_COUNT: usize = 8;
+const LIBM_COUNT: usize = 15;
 
 /// Symbol, arguments and address of each [`Libm`] function: the same Rust functions the
 /// interpreter calls, so results match it bit for bit.
@@ -382,10 +400,17 @@ fn libm() -> [(&'static str, Args, *const u8); LIBM_COUNT] {
         ("brace_sin", Args::F64, sin as *const u8),
         ("brace_cos", Args::F64, cos as *const u8),
         ("brace_tan", Args::F64, tan as *const u8),
+        ("brace_asin", Args::F64, asin as *const u8),
+        ("brace_acos", Args::F64, acos as *const u8),
+        ("brace_atan", Args::F64, atan as *const u8),
+        ("brace_sinh", Args::F64, sinh as *const u8),
+        ("brace_cosh", Args::F64, cosh as *const u8),
+        ("brace_tanh", Args::F64, tanh as *const u8),
         ("brace_exp", Args::F64, exp as *const u8),
         ("brace_log", Args::F64, log as *const u8),
         ("brace_sign", Args::F64, sign as *const u8),
         ("brace_pow", Args::F64F64, pow as *const u8),
+        ("brace_atan2", Args::F64F64, atan2 as *const u8),
         ("brace_powi", Args::F64I32, powi as *const u8),
     ]
 }
@@ -399,6 +424,24 @@ extern "C" fn cos(x: f64) -> f64 {
 extern "C" fn tan(x: f64) -> f64 {
     x.tan()
 }
+extern "C" fn asin(x: f64) -> f64 {
+    x.asin()
+}
+extern "C" fn acos(x: f64) -> f64 {
+    x.acos()
+}
+extern "C" fn atan(x: f64) -> f64 {
+    x.atan()
+}
+extern "C" fn sinh(x: f64) -> f64 {
+    x.sinh()
+}
+extern "C" fn cosh(x: f64) -> f64 {
+    x.cosh()
+}
+extern "C" fn tanh(x: f64) -> f64 {
+    x.tanh()
+}
 extern "C" fn exp(x: f64) -> f64 {
     x.exp()
 }
@@ -410,6 +453,9 @@ extern "C" fn sign(x: f64) -> f64 {
 }
 extern "C" fn pow(x: f64, y: f64) -> f64 {
     x.powf(y)
+}
+extern "C" fn atan2(y: f64, x: f64) -> f64 {
+    y.atan2(x)
 }
 extern "C" fn powi(x: f64, n: i32) -> f64 {
     x.powi(n)
