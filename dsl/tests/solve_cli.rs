@@ -200,13 +200,15 @@ fn an_unsolvable_problem_exits_5_with_its_status_in_the_file() {
 fn an_untranscribable_construct_is_a_diagnostic() {
     let dir = scratch("unsupported");
     let src = "problem arc {\n  horizon 1\n  mesh 4\n  state x: real\n  control u: real init 0\n  \
-               dynamics { der(x) == atan(u) }\n  at start: x == 0\n  minimize integral(u^2)\n}\n";
+               control k: real\n  dynamics { der(x) == atan(u) }\n  \
+               robust for f: real in ball(0.1) with u += k * f {\n    x + f <= 1\n  }\n  \
+               at start: x == 0\n  minimize integral(u^2)\n}\n";
     std::fs::write(dir.join("arc.brace"), src).unwrap();
     let out = brace_in(&dir, &["solve", "arc.brace"]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = text(&out.stderr);
     assert!(
-        stderr.contains("`atan` cannot be transcribed yet"),
+        stderr.contains("robust blocks cannot be transcribed yet"),
         "{stderr}"
     );
     assert!(!dir.join("arc").exists());

@@ -1,6 +1,7 @@
 //! Every ```brace block of docs/language.md compiles (```brace,items blocks after a tiny
 //! problem is added; ```brace,bad blocks must fail).
 
+use std::collections::BTreeSet;
 use std::path::Path;
 
 use brace_dsl::compile;
@@ -108,4 +109,31 @@ fn the_readme_example_checks_and_prints_the_documented_summary() {
         .expect("README shows the summary")
         .trim();
     assert_eq!(compile(&code).unwrap().summary().to_string(), documented);
+}
+
+/// The reference's list of built-in names is the checker's (whose functions come from one
+/// table), and its table of built-in functions names every one of them.
+#[test]
+fn the_language_reference_lists_every_built_in_name_and_function() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/language.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let list = doc
+        .split("**Built-in names** cannot be redefined:")
+        .nth(1)
+        .and_then(|rest| rest.split('`').nth(1))
+        .expect("the list of built-in names");
+    let documented: BTreeSet<&str> = list.split_whitespace().collect();
+    let reserved: BTreeSet<&str> = brace_dsl::check::builtin_names().collect();
+    assert_eq!(documented, reserved);
+    let table = doc
+        .split("Built-in functions:")
+        .nth(1)
+        .and_then(|rest| rest.split("```").next())
+        .expect("the table of built-in functions");
+    let words: BTreeSet<&str> = table
+        .split(|c: char| !c.is_alphanumeric() && c != '_')
+        .collect();
+    for name in brace_dsl::check::function_names() {
+        assert!(words.contains(name), "`{name}` is not in the table");
+    }
 }

@@ -87,15 +87,7 @@ impl Checker<'_> {
             let (shape, uses) = (x.shape, x.uses);
             return self.node(ExprKind::Unary(*f, Box::new(x)), shape, uses, span);
         }
-        let builtin = match name {
-            "atan2" => Some(Builtin::Atan2),
-            "dot" => Some(Builtin::Dot),
-            "norm" => Some(Builtin::Norm),
-            "cross" => Some(Builtin::Cross),
-            "diag" => Some(Builtin::Diag),
-            "sum" => Some(Builtin::Sum),
-            _ => None,
-        };
+        let builtin = Builtin::ALL.iter().copied().find(|b| b.name() == name);
         match name {
             "sum" if place == Place::Objective => {
                 return self.aggregate(Aggregate::MeshSum, args, span);

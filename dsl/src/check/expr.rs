@@ -9,12 +9,19 @@ use super::scope::{Place, Sym};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
-/// Names the language defines itself; user declarations may not take them.
-pub const BUILTIN_NAMES: &[&str] = &[
-    "pi", "inf", "t", "der", "sum", "integral", "final", "linspace", "zeros", "ones", "eye", "dot",
-    "norm", "cross", "diag", "atan2", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-    "tanh", "exp", "log", "sqrt", "abs", "ball",
+/// Names the language defines itself besides its functions ([`function_names`]).
+const RESERVED_NAMES: &[&str] = &[
+    "pi", "inf", "t", "der", "integral", "final", "linspace", "zeros", "ones", "eye", "ball",
 ];
+
+/// Every name the language defines itself; user declarations may not take them.
+pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+    RESERVED_NAMES.iter().copied().chain(function_names())
+}
+
+pub fn is_builtin_name(name: &str) -> bool {
+    builtin_names().any(|b| b == name)
+}
 
 impl Checker<'_> {
     /// Builds a node, folding it to a constant when it depends on nothing.
@@ -171,7 +178,7 @@ impl Checker<'_> {
             }
             _ => {}
         }
-        if BUILTIN_NAMES.contains(&name) {
+        if is_builtin_name(name) {
             self.error(
                 Diagnostic::error(
                     span,

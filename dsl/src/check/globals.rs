@@ -26,7 +26,7 @@ impl<'a> Checker<'a> {
                     ast::Item::Robot(r) => (GlobalKind::Robot, &r.name, 0),
                     ast::Item::Import(_) | ast::Item::Problem(_) => continue,
                 };
-                if BUILTIN_NAMES.contains(&name.name.as_str()) {
+                if is_builtin_name(name.name.as_str()) {
                     self.error(
                         Diagnostic::error(name.span, format!("`{}` is a built-in name", name.name))
                             .with_label("cannot be redefined"),

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use crate::diagnostics::Span;
 use crate::robot::{BaseKind, RobotSummary};
+use crate::scalar::Scalar;
 pub use crate::syntax::ast::{BinOp, RelOp};
 
 /// The shape of a value: `real` is 1 x 1, `vec[n]` is n x 1 (a column), `mat[r, c]` is r x c.
@@ -63,44 +64,54 @@ impl fmt::Display for Shape {
     }
 }
 
-/// A constant: a shape and its entries in row-major order.
+/// A shape and its entries in row-major order: a constant (`f64`), or a traced value
+/// (`Sym`) while lowering, so that folding and lowering share one definition of every
+/// operation (`ops.rs`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Value {
+pub struct Value<S = f64> {
     pub shape: Shape,
-    pub data: Vec<f64>,
+    pub data: Vec<S>,
 }
 
-impl Value {
-    pub fn scalar(x: f64) -> Value {
+impl<S: Copy> Value<S> {
+    pub fn scalar(x: S) -> Value<S> {
         Value {
             shape: Shape::SCALAR,
             data: vec![x],
         }
     }
 
-    pub fn filled(shape: Shape, x: f64) -> Value {
+    pub fn filled(shape: Shape, x: S) -> Value<S> {
         Value {
             shape,
             data: vec![x; shape.len()],
         }
     }
 
-    pub fn get(&self, r: usize, c: usize) -> f64 {
+    pub fn get(&self, r: usize, c: usize) -> S {
         self.data[r * self.shape.cols + c]
     }
 
-    pub fn as_scalar(&self) -> Option<f64> {
+    pub fn as_scalar(&self) -> Option<S> {
         self.shape.is_scalar().then(|| self.data[0])
     }
 
     /// The same entries with the shape broadcast to `shape` (a scalar fills it).
-    pub fn broadcast(&self, shape: Shape) -> Option<Value> {
+    pub fn broadcast(&self, shape: Shape) -> Option<Value<S>> {
         if self.shape == shape {
             Some(self.clone())
         } else if self.shape.is_scalar() {
             Some(Value::filled(shape, self.data[0]))
         } else {
             None
+        }
+    }
+
+    /// `f` applied to every entry.
+    pub fn map<T>(&self, f: impl Fn(S) -> T) -> Value<T> {
+        Value {
+            shape: self.shape,
+            data: self.data.iter().map(|&x| f(x)).collect(),
         }
     }
 }
@@ -215,7 +226,10 @@ pub struct FnId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct RobotId(pub usize);
 
-/// Element-wise functions of one argument.
+/// Element-wise functions of one argument. With [`Builtin`] this is the one table of the
+/// functions an expression may call: the checker accepts their names and nothing else,
+/// and folding and lowering run the same definitions (`ops.rs`), so whatever checks can
+/// be transcribed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Unary {
     Sin,
@@ -252,7 +266,8 @@ impl Unary {
         }
     }
 
-    pub fn apply(self, x: f64) -> f64 {
+    /// The function on any scalar: `f64` when folding, `Sym` when lowering.
+    pub fn apply<S: Scalar>(self, x: S) -> S {
         match self {
             Unary::Sin => x.sin(),
             Unary::Cos => x.cos(),
@@ -287,7 +302,7 @@ impl Unary {
     ];
 }
 
-/// Built-in functions other than the element-wise ones.
+/// Built-in functions other than the element-wise ones; shape rules and values in `ops.rs`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Builtin {
     /// Element-wise `atan2(y, x)`.
@@ -302,6 +317,44 @@ pub enum Builtin {
     Sum,
     /// `diag(v)`: the square matrix with `v` on its diagonal.
     Diag,
+}
+
+impl Builtin {
+    pub const ALL: [Builtin; 6] = [
+        Builtin::Atan2,
+        Builtin::Dot,
+        Builtin::Norm,
+        Builtin::Cross,
+        Builtin::Sum,
+        Builtin::Diag,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Builtin::Atan2 => "atan2",
+            Builtin::Dot => "dot",
+            Builtin::Norm => "norm",
+            Builtin::Cross => "cross",
+            Builtin::Sum => "sum",
+            Builtin::Diag => "diag",
+        }
+    }
+
+    /// The number of arguments.
+    pub fn arity(self) -> usize {
+        match self {
+            Builtin::Atan2 | Builtin::Dot | Builtin::Cross => 2,
+            Builtin::Norm | Builtin::Sum | Builtin::Diag => 1,
+        }
+    }
+}
+
+/// The names of every function an expression may call: [`Unary`] and [`Builtin`].
+pub fn function_names() -> impl Iterator<Item = &'static str> {
+    Unary::ALL
+        .iter()
+        .map(|f| f.name())
+        .chain(Builtin::ALL.iter().map(|f| f.name()))
 }
 
 /// A function of a robot model: numerics come from the rigid-body module.

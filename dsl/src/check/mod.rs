@@ -14,7 +14,7 @@ mod globals;
 pub mod ir;
 pub mod modules;
 mod names;
-mod ops;
+pub mod ops;
 mod problem;
 pub mod robots;
 mod scope;
@@ -32,7 +32,8 @@ use ir::*;
 use modules::Module;
 use scope::{Local, Place, Sym};
 
-pub use expr::BUILTIN_NAMES;
+pub use expr::{builtin_names, is_builtin_name};
+pub use ir::function_names;
 
 /// `--set NAME=VALUE`: a new value for a `param`, as source text.
 #[derive(Debug, Clone, PartialEq)]

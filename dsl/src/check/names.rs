@@ -27,7 +27,7 @@ impl<'a> Checker<'a> {
             );
             return false;
         }
-        if BUILTIN_NAMES.contains(&name.name.as_str()) {
+        if is_builtin_name(name.name.as_str()) {
             self.error(
                 Diagnostic::error(name.span, format!("`{}` is a built-in name", name.name))
                     .with_label("cannot be redefined"),
@@ -121,7 +121,7 @@ impl<'a> Checker<'a> {
 
     pub(super) fn function_names(&self) -> Vec<String> {
         let mut names: Vec<String> = self.fns.iter().map(|f| f.decl.name.name.clone()).collect();
-        names.extend(BUILTIN_NAMES.iter().map(|s| s.to_string()));
+        names.extend(builtin_names().map(String::from));
         names
     }
 

@@ -1,7 +1,10 @@
-//! Shape rules of the operators and their constant evaluation, side by side so that
-//! folding and checking can never disagree.
+//! Shape rules of the operators and built-ins and their values, side by side so that
+//! folding and checking can never disagree. The values are generic over the scalar:
+//! folding runs them on `f64` and lowering on traced `Sym`, so both do the same
+//! arithmetic and everything that checks can be transcribed.
 
 use super::ir::{BinOp, Builtin, Shape, Unary, Value};
+use crate::scalar::Scalar;
 
 /// The result shape of `a op b`, or what is wrong (naming both shapes) and a hint.
 pub fn binary_shape(op: BinOp, a: Shape, b: Shape) -> Result<Shape, (String, Option<String>)> {
@@ -63,27 +66,32 @@ pub fn binary_shape(op: BinOp, a: Shape, b: Shape) -> Result<Shape, (String, Opt
     }
 }
 
-/// Evaluates `a op b` on constants whose shapes passed [`binary_shape`].
-pub fn binary_value(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
+/// `a op b` on values whose shapes passed [`binary_shape`]: constants when folding,
+/// traced values when lowering (the same arithmetic in the same order).
+pub fn binary_value<S: Scalar>(op: BinOp, a: &Value<S>, b: &Value<S>) -> Option<Value<S>> {
     let shape = binary_shape(op, a.shape, b.shape).ok()?;
     if op == BinOp::Mul && !a.shape.is_scalar() && !b.shape.is_scalar() {
         let (n, m, p) = (a.shape.rows, a.shape.cols, b.shape.cols);
-        let mut data = vec![0.0; n * p];
+        let mut data = Vec::with_capacity(n * p);
         for i in 0..n {
             for j in 0..p {
-                data[i * p + j] = (0..m).map(|k| a.get(i, k) * b.get(k, j)).sum();
+                let mut acc = a.get(i, 0) * b.get(0, j);
+                for k in 1..m {
+                    acc += a.get(i, k) * b.get(k, j);
+                }
+                data.push(acc);
             }
         }
         return Some(Value { shape, data });
     }
     let a = a.broadcast(shape)?;
     let b = b.broadcast(shape)?;
-    let f = |x: f64, y: f64| match op {
+    let f = |x: S, y: S| match op {
         BinOp::Add => x + y,
         BinOp::Sub => x - y,
         BinOp::Mul | BinOp::ElemMul => x * y,
         BinOp::Div | BinOp::ElemDiv => x / y,
-        BinOp::Pow => x.powf(y),
+        BinOp::Pow => power(x, y),
     };
     Some(Value {
         shape,
@@ -91,14 +99,19 @@ pub fn binary_value(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
     })
 }
 
-pub fn unary_value(f: Unary, a: &Value) -> Value {
-    Value {
-        shape: a.shape,
-        data: a.data.iter().map(|&x| f.apply(x)).collect(),
+/// `x^y`: an integer constant exponent is an integer power (defined for negative `x`).
+fn power<S: Scalar>(x: S, y: S) -> S {
+    match y.as_constant() {
+        Some(c) if c.fract() == 0.0 && c.abs() <= i32::MAX as f64 => x.powi(c as i32),
+        _ => x.powf(y),
     }
 }
 
-pub fn transpose_value(a: &Value) -> Value {
+pub fn unary_value<S: Scalar>(f: Unary, a: &Value<S>) -> Value<S> {
+    a.map(|x| f.apply(x))
+}
+
+pub fn transpose_value<S: Copy>(a: &Value<S>) -> Value<S> {
     let s = a.shape;
     let mut data = Vec::with_capacity(s.len());
     for c in 0..s.cols {
@@ -112,7 +125,7 @@ pub fn transpose_value(a: &Value) -> Value {
     }
 }
 
-pub fn slice_value(a: &Value, rows: (usize, usize), cols: (usize, usize)) -> Value {
+pub fn slice_value<S: Copy>(a: &Value<S>, rows: (usize, usize), cols: (usize, usize)) -> Value<S> {
     let mut data = Vec::new();
     for r in rows.0..rows.1 {
         for c in cols.0..cols.1 {
@@ -127,14 +140,11 @@ pub fn slice_value(a: &Value, rows: (usize, usize), cols: (usize, usize)) -> Val
 
 /// The result shape of a built-in, or what is wrong with its arguments.
 pub fn builtin_shape(f: Builtin, args: &[Shape]) -> Result<Shape, String> {
-    let arity = match f {
-        Builtin::Atan2 | Builtin::Dot | Builtin::Cross => 2,
-        Builtin::Norm | Builtin::Sum | Builtin::Diag => 1,
-    };
+    let arity = f.arity();
     if args.len() != arity {
         return Err(format!(
             "`{}` takes {arity} argument{}, found {}",
-            builtin_name(f),
+            f.name(),
             if arity == 1 { "" } else { "s" },
             args.len()
         ));
@@ -177,20 +187,18 @@ pub fn builtin_shape(f: Builtin, args: &[Shape]) -> Result<Shape, String> {
     }
 }
 
-pub fn builtin_name(f: Builtin) -> &'static str {
-    match f {
-        Builtin::Atan2 => "atan2",
-        Builtin::Dot => "dot",
-        Builtin::Norm => "norm",
-        Builtin::Cross => "cross",
-        Builtin::Sum => "sum",
-        Builtin::Diag => "diag",
-    }
-}
-
-pub fn builtin_value(f: Builtin, args: &[Value]) -> Option<Value> {
+/// A built-in on values whose shapes passed [`builtin_shape`]: constants when folding,
+/// traced values when lowering.
+pub fn builtin_value<S: Scalar>(f: Builtin, args: &[Value<S>]) -> Option<Value<S>> {
     let shapes: Vec<Shape> = args.iter().map(|a| a.shape).collect();
     let shape = builtin_shape(f, &shapes).ok()?;
+    let dot = |x: &[S], y: &[S]| {
+        let mut acc = x[0] * y[0];
+        for i in 1..x.len() {
+            acc += x[i] * y[i];
+        }
+        acc
+    };
     Some(match f {
         Builtin::Atan2 => {
             let y = args[0].broadcast(shape)?;
@@ -201,20 +209,19 @@ pub fn builtin_value(f: Builtin, args: &[Value]) -> Option<Value> {
                     .data
                     .iter()
                     .zip(&x.data)
-                    .map(|(y, x)| y.atan2(*x))
+                    .map(|(&y, &x)| y.atan2(x))
                     .collect(),
             }
         }
-        Builtin::Dot => Value::scalar(
-            args[0]
-                .data
-                .iter()
-                .zip(&args[1].data)
-                .map(|(a, b)| a * b)
-                .sum(),
-        ),
-        Builtin::Norm => Value::scalar(args[0].data.iter().map(|a| a * a).sum::<f64>().sqrt()),
-        Builtin::Sum => Value::scalar(args[0].data.iter().sum()),
+        Builtin::Dot => Value::scalar(dot(&args[0].data, &args[1].data)),
+        Builtin::Norm => Value::scalar(dot(&args[0].data, &args[0].data).sqrt()),
+        Builtin::Sum => {
+            let mut acc = args[0].data[0];
+            for &x in &args[0].data[1..] {
+                acc += x;
+            }
+            Value::scalar(acc)
+        }
         Builtin::Cross => {
             let (a, b) = (&args[0].data, &args[1].data);
             Value {
@@ -228,7 +235,7 @@ pub fn builtin_value(f: Builtin, args: &[Value]) -> Option<Value> {
         }
         Builtin::Diag => {
             let n = shape.rows;
-            let mut data = vec![0.0; n * n];
+            let mut data = vec![S::zero(); n * n];
             for i in 0..n {
                 data[i * n + i] = args[0].data[i];
             }

@@ -236,7 +236,7 @@ impl Checker<'_> {
             );
             return None;
         }
-        if super::BUILTIN_NAMES.contains(&d.name.name.as_str()) {
+        if super::is_builtin_name(d.name.name.as_str()) {
             self.error(
                 Diagnostic::error(d.name.span, format!("`{}` is a built-in name", d.name.name))
                     .with_label("cannot be redefined"),
@@ -497,7 +497,7 @@ impl Checker<'_> {
             );
             return;
         }
-        if super::BUILTIN_NAMES.contains(&l.name.name.as_str()) {
+        if super::is_builtin_name(l.name.name.as_str()) {
             self.error(
                 Diagnostic::error(l.name.span, format!("`{}` is a built-in name", l.name.name))
                     .with_label("cannot be redefined"),

@@ -3,46 +3,18 @@
 //! A value is a shape and its entries (row-major) as [`Sym`] handles of the active trace.
 //! The stage being traced supplies the symbols of states, controls, vars, time and state
 //! derivatives through [`Point`]; what the stage does not have (a control at the last mesh
-//! point, `der` outside the dynamics) is an error with the expression's span.
+//! point, `der` outside the dynamics) is an error with the expression's span. Operators
+//! and built-in functions are the checker's own definitions (`check/ops.rs`) run on
+//! `Sym`, so the checker accepts exactly what is lowered here and folds it the same way.
 
-use crate::check::ir::{
-    BinOp, Builtin, Expr, ExprKind, FnId, Model, RobotFn, RobotId, Shape, Unary,
-    Value as ConstValue,
-};
+use crate::check::ir::{BinOp, Expr, ExprKind, FnId, Model, RobotFn, RobotId, Shape, Value};
+use crate::check::ops;
 use crate::diagnostics::Diagnostic;
 use crate::graph::Sym;
 use crate::robot::Model as RobotModel;
-use crate::scalar::Scalar;
 
 /// A traced value: `shape.len()` entries in row-major order.
-#[derive(Clone, Debug)]
-pub struct Val {
-    pub shape: Shape,
-    pub data: Vec<Sym>,
-}
-
-impl Val {
-    fn scalar(x: Sym) -> Val {
-        Val {
-            shape: Shape::SCALAR,
-            data: vec![x],
-        }
-    }
-
-    fn constant(v: &ConstValue) -> Val {
-        Val {
-            shape: v.shape,
-            data: v.data.iter().map(|&x| Sym::constant(x)).collect(),
-        }
-    }
-
-    fn map(&self, f: impl Fn(Sym) -> Sym) -> Val {
-        Val {
-            shape: self.shape,
-            data: self.data.iter().map(|&x| f(x)).collect(),
-        }
-    }
-}
+pub type Val = Value<Sym>;
 
 /// The symbols of one evaluation point of a stage function.
 pub struct Point<'a> {
@@ -118,7 +90,7 @@ impl<'a> Lowerer<'a> {
             data: xs[offset..offset + shape.len()].to_vec(),
         };
         Ok(match &e.kind {
-            ExprKind::Const(v) => Val::constant(v),
+            ExprKind::Const(v) => v.map(Sym::constant),
             ExprKind::State(id) => block(self.point.x, self.state_offsets[id.0], e.shape),
             ExprKind::Control(id) => match self.point.u {
                 Some(u) => block(u, self.control_offsets[id.0], e.shape),
@@ -133,7 +105,7 @@ impl<'a> Lowerer<'a> {
                 }
             },
             ExprKind::Var(id) => block(self.point.vars, self.var_offsets[id.0], e.shape),
-            ExprKind::Time => Val::scalar(self.point.t),
+            ExprKind::Time => Value::scalar(self.point.t),
             ExprKind::Der(id) => match self.point.der {
                 Some(d) => block(d, self.state_offsets[id.0], e.shape),
                 None => {
@@ -170,32 +142,12 @@ impl<'a> Lowerer<'a> {
                 let (a, b) = (self.expr(a, frame)?, self.expr(b, frame)?);
                 binary(*op, &a, &b, e)?
             }
-            ExprKind::Transpose(a) => {
-                let a = self.expr(a, frame)?;
-                let (r, c) = (a.shape.rows, a.shape.cols);
-                let mut data = Vec::with_capacity(r * c);
-                for j in 0..c {
-                    for i in 0..r {
-                        data.push(a.data[i * c + j]);
-                    }
-                }
-                Val {
-                    shape: a.shape.transposed(),
-                    data,
-                }
-            }
+            ExprKind::Transpose(a) => ops::transpose_value(&self.expr(a, frame)?),
             ExprKind::Slice { base, rows, cols } => {
                 let a = self.expr(base, frame)?;
-                let c = a.shape.cols;
-                let mut data = Vec::new();
-                for i in rows.0..rows.1 {
-                    for j in cols.0..cols.1 {
-                        data.push(a.data[i * c + j]);
-                    }
-                }
                 Val {
                     shape: e.shape,
-                    data,
+                    data: ops::slice_value(&a, *rows, *cols).data,
                 }
             }
             ExprKind::Concat(parts) => {
@@ -218,16 +170,13 @@ impl<'a> Lowerer<'a> {
                     data,
                 }
             }
-            ExprKind::Unary(f, a) => {
-                let a = self.expr(a, frame)?;
-                unary(*f, &a, e)?
-            }
+            ExprKind::Unary(f, a) => ops::unary_value(*f, &self.expr(a, frame)?),
             ExprKind::Builtin(b, args) => {
                 let mut vals = Vec::with_capacity(args.len());
                 for a in args {
                     vals.push(self.expr(a, frame)?);
                 }
-                builtin(*b, &vals, e)?
+                ops::builtin_value(*b, &vals).ok_or_else(|| mismatch(e))?
             }
             ExprKind::Call(id, args) => {
                 let mut params = Vec::with_capacity(args.len());
@@ -386,138 +335,17 @@ impl<'e> InverseDynamicsForm<'e> {
     }
 }
 
-/// Pairs entries of `a` and `b`, broadcasting a scalar side.
-fn zip(a: &Val, b: &Val, f: impl Fn(Sym, Sym) -> Sym, e: &Expr) -> LowerResult<Val> {
-    let shape = if a.shape == b.shape || b.shape.is_scalar() {
-        a.shape
-    } else if a.shape.is_scalar() {
-        b.shape
-    } else {
-        return Err(Box::new(Diagnostic::error(
-            e.span,
-            format!("shapes {} and {} do not match", a.shape, b.shape),
-        )));
-    };
-    let at = |v: &Val, i: usize| {
-        if v.shape.is_scalar() {
-            v.data[0]
-        } else {
-            v.data[i]
-        }
-    };
-    Ok(Val {
-        shape,
-        data: (0..shape.len()).map(|i| f(at(a, i), at(b, i))).collect(),
-    })
-}
-
+/// `a op b` by the checker's definition; shapes that do not fit are a checker bug.
 fn binary(op: BinOp, a: &Val, b: &Val, e: &Expr) -> LowerResult<Val> {
-    match op {
-        BinOp::Add => zip(a, b, |x, y| x + y, e),
-        BinOp::Sub => zip(a, b, |x, y| x - y, e),
-        BinOp::ElemMul => zip(a, b, |x, y| x * y, e),
-        BinOp::Div | BinOp::ElemDiv => zip(a, b, |x, y| x / y, e),
-        BinOp::Mul if a.shape.is_scalar() || b.shape.is_scalar() => zip(a, b, |x, y| x * y, e),
-        BinOp::Mul => {
-            let (r, k, c) = (a.shape.rows, a.shape.cols, b.shape.cols);
-            if b.shape.rows != k {
-                return Err(Box::new(Diagnostic::error(
-                    e.span,
-                    format!("cannot multiply {} by {}", a.shape, b.shape),
-                )));
-            }
-            let mut data = Vec::with_capacity(r * c);
-            for i in 0..r {
-                for j in 0..c {
-                    let mut acc = a.data[i * k] * b.data[j];
-                    for l in 1..k {
-                        acc += a.data[i * k + l] * b.data[l * c + j];
-                    }
-                    data.push(acc);
-                }
-            }
-            Ok(Val {
-                shape: Shape::mat(r, c),
-                data,
-            })
-        }
-        BinOp::Pow => zip(a, b, power, e),
-    }
+    ops::binary_value(op, a, b).ok_or_else(|| mismatch(e))
 }
 
-/// `x^y`: an integer constant exponent becomes an integer power (defined for negative x).
-fn power(x: Sym, y: Sym) -> Sym {
-    match y.as_constant() {
-        Some(c) if c.fract() == 0.0 && c.abs() <= i32::MAX as f64 => x.powi(c as i32),
-        _ => x.powf(y),
-    }
-}
-
-fn unary(f: Unary, a: &Val, e: &Expr) -> LowerResult<Val> {
-    let g: fn(Sym) -> Sym = match f {
-        Unary::Sin => Scalar::sin,
-        Unary::Cos => Scalar::cos,
-        Unary::Tan => Scalar::tan,
-        Unary::Exp => Scalar::exp,
-        Unary::Log => Scalar::ln,
-        Unary::Sqrt => Scalar::sqrt,
-        Unary::Abs => Scalar::abs,
-        Unary::Sinh => |x| (x.exp() - (-x).exp()) * 0.5,
-        Unary::Cosh => |x| (x.exp() + (-x).exp()) * 0.5,
-        Unary::Tanh => |x| {
-            let e2 = (x * 2.0).exp();
-            (e2 - 1.0) / (e2 + 1.0)
-        },
-        Unary::Asin | Unary::Acos | Unary::Atan => {
-            return Err(unsupported(e, &format!("`{}`", f.name())));
-        }
-    };
-    Ok(a.map(g))
-}
-
-fn builtin(b: Builtin, args: &[Val], e: &Expr) -> LowerResult<Val> {
-    let dot = |x: &Val, y: &Val| {
-        let mut acc = x.data[0] * y.data[0];
-        for i in 1..x.data.len() {
-            acc += x.data[i] * y.data[i];
-        }
-        acc
-    };
-    Ok(match b {
-        Builtin::Dot => Val::scalar(dot(&args[0], &args[1])),
-        Builtin::Norm => Val::scalar(dot(&args[0], &args[0]).sqrt()),
-        Builtin::Sum => {
-            let mut acc = args[0].data[0];
-            for &x in &args[0].data[1..] {
-                acc += x;
-            }
-            Val::scalar(acc)
-        }
-        Builtin::Cross => {
-            let (a, c) = (&args[0].data, &args[1].data);
-            Val {
-                shape: Shape::vec(3),
-                data: vec![
-                    a[1] * c[2] - a[2] * c[1],
-                    a[2] * c[0] - a[0] * c[2],
-                    a[0] * c[1] - a[1] * c[0],
-                ],
-            }
-        }
-        Builtin::Diag => {
-            let n = args[0].data.len();
-            let zero = Sym::constant(0.0);
-            let mut data = vec![zero; n * n];
-            for i in 0..n {
-                data[i * n + i] = args[0].data[i];
-            }
-            Val {
-                shape: Shape::mat(n, n),
-                data,
-            }
-        }
-        Builtin::Atan2 => return Err(unsupported(e, "`atan2`")),
-    })
+/// Shapes the checker should have rejected.
+fn mismatch(e: &Expr) -> Box<Diagnostic> {
+    Box::new(
+        Diagnostic::error(e.span, "internal error: shapes do not fit")
+            .with_label("the checker accepted this"),
+    )
 }
 
 /// A rigid-body function traced inline on the stage's symbols (paper coordinates, eq. 1-2).
