@@ -109,3 +109,4 @@ impl Scalar for f64 {
 }
 
 pub mod dual;
+pub mod linalg;

@@ -534,6 +534,8 @@ fn affine_degree(e: &Expr) -> Result<u8, Span> {
             Ok(d)
         }
         ExprKind::Builtin(Builtin::Sum, xs) => one(&xs[0]),
+        // Linear in the right-hand side.
+        ExprKind::Builtin(Builtin::Solve, xs) if !xs[0].uses.has(Uses::DISTURBANCE) => one(&xs[1]),
         ExprKind::Builtin(Builtin::Dot | Builtin::Cross, xs) => {
             let d = one(&xs[0])? + one(&xs[1])?;
             if d <= 1 { Ok(d) } else { Err(e.span) }

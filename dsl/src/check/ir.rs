@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use crate::diagnostics::Span;
 use crate::robot::{BaseKind, RobotSummary};
 use crate::scalar::Scalar;
+pub use crate::scalar::linalg::MAX_SOLVE_SIZE;
 pub use crate::syntax::ast::{BinOp, RelOp};
 
 /// The shape of a value: `real` is 1 x 1, `vec[n]` is n x 1 (a column), `mat[r, c]` is r x c.
@@ -317,16 +318,22 @@ pub enum Builtin {
     Sum,
     /// `diag(v)`: the square matrix with `v` on its diagonal.
     Diag,
+    /// `solve(A, B)`: `A^-1 B` for a square `A` of at most [`MAX_SOLVE_SIZE`] rows.
+    Solve,
+    /// `inv(A)`: `A^-1` for a square `A` of at most [`MAX_SOLVE_SIZE`] rows.
+    Inv,
 }
 
 impl Builtin {
-    pub const ALL: [Builtin; 6] = [
+    pub const ALL: [Builtin; 8] = [
         Builtin::Atan2,
         Builtin::Dot,
         Builtin::Norm,
         Builtin::Cross,
         Builtin::Sum,
         Builtin::Diag,
+        Builtin::Solve,
+        Builtin::Inv,
     ];
 
     pub fn name(self) -> &'static str {
@@ -337,14 +344,16 @@ impl Builtin {
             Builtin::Cross => "cross",
             Builtin::Sum => "sum",
             Builtin::Diag => "diag",
+            Builtin::Solve => "solve",
+            Builtin::Inv => "inv",
         }
     }
 
     /// The number of arguments.
     pub fn arity(self) -> usize {
         match self {
-            Builtin::Atan2 | Builtin::Dot | Builtin::Cross => 2,
-            Builtin::Norm | Builtin::Sum | Builtin::Diag => 1,
+            Builtin::Atan2 | Builtin::Dot | Builtin::Cross | Builtin::Solve => 2,
+            Builtin::Norm | Builtin::Sum | Builtin::Diag | Builtin::Inv => 1,
         }
     }
 }

@@ -3,8 +3,8 @@
 //! folding runs them on `f64` and lowering on traced `Sym`, so both do the same
 //! arithmetic and everything that checks can be transcribed.
 
-use super::ir::{BinOp, Builtin, Shape, Unary, Value};
-use crate::scalar::Scalar;
+use super::ir::{BinOp, Builtin, MAX_SOLVE_SIZE, Shape, Unary, Value};
+use crate::scalar::{Scalar, linalg};
 
 /// The result shape of `a op b`, or what is wrong (naming both shapes) and a hint.
 pub fn binary_shape(op: BinOp, a: Shape, b: Shape) -> Result<Shape, (String, Option<String>)> {
@@ -184,6 +184,26 @@ pub fn builtin_shape(f: Builtin, args: &[Shape]) -> Result<Shape, String> {
                 Err(format!("`diag` needs a vector, found {}", args[0]))
             }
         }
+        Builtin::Solve | Builtin::Inv => {
+            let a = args[0];
+            if a.rows != a.cols {
+                return Err(format!("`{}` needs a square matrix, found {a}", f.name()));
+            }
+            if a.rows > MAX_SOLVE_SIZE {
+                return Err(format!(
+                    "`{}` is for matrices up to {MAX_SOLVE_SIZE} x {MAX_SOLVE_SIZE}, found {a}",
+                    f.name()
+                ));
+            }
+            match (f, args.get(1)) {
+                (Builtin::Solve, Some(&b)) if b.rows != a.rows => Err(format!(
+                    "`solve(A, B)` needs B with {} rows like A, found {b}",
+                    a.rows
+                )),
+                (Builtin::Solve, Some(&b)) => Ok(b),
+                _ => Ok(a),
+            }
+        }
     }
 }
 
@@ -241,6 +261,14 @@ pub fn builtin_value<S: Scalar>(f: Builtin, args: &[Value<S>]) -> Option<Value<S
             }
             Value { shape, data }
         }
+        Builtin::Solve => Value {
+            shape,
+            data: linalg::solve(shape.rows, &args[0].data, shape.cols, &args[1].data),
+        },
+        Builtin::Inv => Value {
+            shape,
+            data: linalg::inverse(shape.rows, &args[0].data),
+        },
     })
 }
 
