@@ -199,16 +199,15 @@ fn an_unsolvable_problem_exits_5_with_its_status_in_the_file() {
 #[test]
 fn an_untranscribable_construct_is_a_diagnostic() {
     let dir = scratch("unsupported");
+    // An aggregate inside a nonlinear function: the objective cannot be split into terms.
     let src = "problem arc {\n  horizon 1\n  mesh 4\n  state x: real\n  control u: real init 0\n  \
-               dynamics { der(x) == atan(u) }\n  at start: x == 0\n  minimize integral(u^2)\n}\n";
+               dynamics { der(x) == atan(u) }\n  at start: x == 0\n  \
+               minimize sqrt(integral(u^2) + 1)\n}\n";
     std::fs::write(dir.join("arc.brace"), src).unwrap();
     let out = brace_in(&dir, &["solve", "arc.brace"]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = text(&out.stderr);
-    assert!(
-        stderr.contains("`atan` cannot be transcribed yet"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("cannot be split into terms"), "{stderr}");
     assert!(!dir.join("arc").exists());
 }
 

@@ -125,6 +125,10 @@ impl Degrees<'_> {
             }
             ExprKind::Concat(xs) | ExprKind::Matrix { entries: xs, .. } => all(xs)?,
             ExprKind::Builtin(Builtin::Sum | Builtin::Diag, xs) => self.of(&xs[0], frame)?,
+            // Linear in the right-hand side B of solve(A, B).
+            ExprKind::Builtin(Builtin::Solve, xs) if self.of(&xs[0], frame)?.is_constant() => {
+                self.of(&xs[1], frame)?
+            }
             ExprKind::Builtin(Builtin::Dot | Builtin::Cross, xs) => {
                 self.of(&xs[0], frame)?.product(self.of(&xs[1], frame)?)
             }
