@@ -3,8 +3,8 @@
 //! compile times, graph and tape sizes, and per mesh point the value, the full Jacobian
 //! (w.r.t. q_k, v_k, v_k+1, tau_k, lambda_k) and the Hessian of its Lagrangian; printed
 //! beside our f64 RNEA/CRBA/dual-number derivatives, Pinocchio's figures
-//! (shared/models/anymal_kinova/PINOCCHIO_TIMINGS.md; BRACE_ANYMAL_DIR overrides the
-//! folder) and the paper's Julia figure (Table III: 3801.85 us per evaluation of the
+//! (tests/data/anymal_kinova/PINOCCHIO_TIMINGS.md; BRACE_ANYMAL_DIR names another folder
+//! holding anymal_kinova.urdf and PINOCCHIO_TIMINGS.md) and the paper's Julia figure (Table III: 3801.85 us per evaluation of the
 //! system-dynamics Jacobian, all mesh points).
 //!
 //! Tapes run as machine code; the interpreted Jacobian and value are timed as the
@@ -15,7 +15,7 @@ mod anymal_common;
 
 use std::hint::black_box;
 
-use anymal_common::{folder, pinocchio_table, pinocchio_us, time_once, time_us};
+use anymal_common::{pinocchio_table, pinocchio_us, time_once, time_us, urdf};
 use brace_dsl::ad::differentiate;
 use brace_dsl::eval::CompiledFunction;
 use brace_dsl::robot::{
@@ -30,9 +30,8 @@ const PAPER_MESH_POINTS: [usize; 3] = [11, 21, 41];
 const H: f64 = 0.05;
 
 fn main() {
-    let dir = folder();
-    let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
-        .unwrap_or_else(|e| panic!("{e}"));
+    let model =
+        Model::from_urdf_file(&urdf(), BaseKind::FloatingMrp).unwrap_or_else(|e| panic!("{e}"));
     let table = pinocchio_table();
     let (nv, nu) = (model.nv(), model.nu());
 

@@ -1,6 +1,7 @@
 //! f64 rigid-body speed on anymal_kinova (floating base, nv = 24), printed beside the
-//! Pinocchio 4.1.0 figures of `shared/models/anymal_kinova/PINOCCHIO_TIMINGS.md` (read
-//! from that file; override the folder with BRACE_ANYMAL_DIR).
+//! Pinocchio 4.1.0 figures of `tests/data/anymal_kinova/PINOCCHIO_TIMINGS.md` (read from
+//! that file; BRACE_ANYMAL_DIR names another folder holding anymal_kinova.urdf and
+//! PINOCCHIO_TIMINGS.md).
 //!
 //! Run: `cargo bench -p brace-dsl --bench rbd`. Microseconds per call: the mean over a
 //! batch of calls, best of 30 batches. (Pinocchio's table is best of 5 means over 10,000
@@ -10,16 +11,15 @@ mod anymal_common;
 
 use std::hint::black_box;
 
-use anymal_common::{folder, pinocchio_table, pinocchio_us, time_us};
+use anymal_common::{pinocchio_table, pinocchio_us, time_us, urdf};
 use brace_dsl::robot::{
     BaseKind, Configuration, Model, Workspace, crba_into, forward_kinematics, frame_jacobian_lwa,
     frame_placement, rnea_derivatives, rnea_into,
 };
 
 fn main() {
-    let dir = folder();
-    let model = Model::from_urdf_file(&dir.join("anymal_kinova.urdf"), BaseKind::FloatingMrp)
-        .unwrap_or_else(|e| panic!("{e}"));
+    let model =
+        Model::from_urdf_file(&urdf(), BaseKind::FloatingMrp).unwrap_or_else(|e| panic!("{e}"));
     let table = pinocchio_table();
     let nv = model.nv();
     // A fixed, generic state (|psi| < 1, joints off zero).

@@ -11,17 +11,25 @@ fn brace(args: &[&str]) -> Output {
         .expect("run brace")
 }
 
-fn shared(rel: &str) -> String {
+/// The robot's URDF (the std-lib's copy).
+fn flagship_urdf() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/models/anymal_kinova")
-        .join(rel)
+        .join("../std-lib/robots/anymal_kinova/anymal_kinova.urdf")
+        .display()
+        .to_string()
+}
+
+/// golden_rbd.json, made by Pinocchio from that URDF.
+fn golden_rbd() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/data/anymal_kinova/golden_rbd.json")
         .display()
         .to_string()
 }
 
 #[test]
 fn robot_info_lists_sizes_and_joints_in_order() {
-    let out = brace(&["robot", "info", &shared("anymal_kinova.urdf")]);
+    let out = brace(&["robot", "info", &flagship_urdf()]);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -41,7 +49,7 @@ fn robot_info_lists_sizes_and_joints_in_order() {
 #[test]
 fn robot_eval_reproduces_the_golden_tau_and_mass_matrix() {
     let golden: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(shared("golden_rbd.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(golden_rbd()).unwrap()).unwrap();
     let state = &golden["states"][0];
     let input = serde_json::json!({ "q": state["q"], "v": state["v"], "a": state["a"] });
     let dir = std::env::temp_dir().join(format!("brace-cli-robot-{}", std::process::id()));
@@ -52,7 +60,7 @@ fn robot_eval_reproduces_the_golden_tau_and_mass_matrix() {
     let out = brace(&[
         "robot",
         "eval",
-        &shared("anymal_kinova.urdf"),
+        &flagship_urdf(),
         "--state",
         path.to_str().unwrap(),
     ]);
@@ -102,7 +110,7 @@ fn robot_commands_reject_missing_and_bad_files() {
     let out = brace(&[
         "robot",
         "eval",
-        &shared("anymal_kinova.urdf"),
+        &flagship_urdf(),
         "--state",
         state.to_str().unwrap(),
     ]);

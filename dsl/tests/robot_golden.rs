@@ -10,13 +10,26 @@ use std::path::PathBuf;
 use brace_dsl::robot::{BaseKind, Model, State, robot_eval};
 use serde_json::Value;
 
-fn golden_path() -> PathBuf {
+/// The golden file and the folder of its URDF (`meta.urdf`): `BRACE_GOLDEN_RBD` and its
+/// folder if set, else `tests/data/anymal_kinova/golden_rbd.json` and the std-lib's robot
+/// folder (the same URDF Pinocchio read).
+fn golden_paths() -> (PathBuf, PathBuf) {
     match std::env::var_os("BRACE_GOLDEN_RBD") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/models/anymal_kinova/golden_rbd.json"
-        )),
+        Some(p) => {
+            let p = PathBuf::from(p);
+            let dir = p.parent().unwrap().to_path_buf();
+            (p, dir)
+        }
+        None => (
+            PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../tests/data/anymal_kinova/golden_rbd.json"
+            )),
+            PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../std-lib/robots/anymal_kinova"
+            )),
+        ),
     }
 }
 
@@ -53,12 +66,12 @@ fn scaled_error(ours: &Value, theirs: &Value, what: &str) -> f64 {
 
 #[test]
 fn pinocchio_golden_states() {
-    let path = golden_path();
+    let (path, urdf_dir) = golden_paths();
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     let golden: Value = serde_json::from_str(&text).unwrap();
     let meta = &golden["meta"];
-    let urdf = path.parent().unwrap().join(meta["urdf"].as_str().unwrap());
+    let urdf = urdf_dir.join(meta["urdf"].as_str().unwrap());
     let model = Model::from_urdf_file(&urdf, BaseKind::FloatingMrp).unwrap();
 
     assert_eq!(

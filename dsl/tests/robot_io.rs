@@ -10,11 +10,11 @@ use serde_json::{Value, json};
 
 const FLAGSHIP: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../shared/models/anymal_kinova/anymal_kinova.urdf"
+    "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
 );
 const GOLDEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../shared/models/anymal_kinova/golden_rbd.json"
+    "/../tests/data/anymal_kinova/golden_rbd.json"
 );
 
 fn load(text: &str) -> Result<Model, RobotError> {
@@ -297,16 +297,4 @@ fn eval_json_fixed_base_without_v_and_a_is_gravity() {
         m.contains("`q.base_quaternion_xyzw` must be a list of 4 numbers"),
         "{m}"
     );
-}
-
-/// The robot shipped in std-lib is the shared reference robot (same model, same frames).
-#[test]
-fn std_lib_robot_is_the_reference_robot() {
-    let shipped = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
-    );
-    let a = Model::from_urdf_file(Path::new(shipped), BaseKind::FloatingMrp).unwrap();
-    let b = Model::from_urdf_file(Path::new(FLAGSHIP), BaseKind::FloatingMrp).unwrap();
-    assert_eq!(a, b);
 }

@@ -108,7 +108,7 @@ fn random_urdf(rng: &mut Rng, links: usize) -> String {
 fn flagship(base: BaseKind) -> Model {
     let path = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/models/anymal_kinova/anymal_kinova.urdf"
+        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
     ));
     Model::from_urdf_file(path, base).unwrap()
 }

@@ -6,14 +6,20 @@ use std::path::Path;
 use brace_dsl::robot::{BaseKind, Model, frame_position, named_postures};
 use serde_json::Value;
 
-const DIR: &str = concat!(
+/// The robot's URDF and SRDF (the std-lib's copies).
+const ROBOT: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../shared/models/anymal_kinova"
+    "/../std-lib/robots/anymal_kinova"
+);
+/// golden_rbd.json, made by Pinocchio from those files.
+const GOLDEN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../tests/data/anymal_kinova/golden_rbd.json"
 );
 
 fn flagship() -> Model {
     Model::from_urdf_file(
-        &Path::new(DIR).join("anymal_kinova.urdf"),
+        &Path::new(ROBOT).join("anymal_kinova.urdf"),
         BaseKind::FloatingMrp,
     )
     .unwrap()
@@ -23,16 +29,13 @@ fn flagship() -> Model {
 fn standing_posture_matches_the_golden_reference_state() {
     let model = flagship();
     let postures = model
-        .postures_from_srdf_file(&Path::new(DIR).join("anymal_kinova.srdf"))
+        .postures_from_srdf_file(&Path::new(ROBOT).join("anymal_kinova.srdf"))
         .unwrap();
     assert_eq!(postures.len(), 1);
     let standing = &postures[0];
     assert_eq!(standing.name, "standing_with_arm_up");
 
-    let golden: Value = serde_json::from_str(
-        &std::fs::read_to_string(Path::new(DIR).join("golden_rbd.json")).unwrap(),
-    )
-    .unwrap();
+    let golden: Value = serde_json::from_str(&std::fs::read_to_string(GOLDEN).unwrap()).unwrap();
     let reference = &golden["reference_states"][0];
     assert_eq!(reference["id"], "standing_with_arm_up");
     let qp: Vec<f64> = serde_json::from_value(reference["q_pinocchio"].clone()).unwrap();

@@ -15,7 +15,7 @@ const H: f64 = 0.05;
 fn model(base: BaseKind) -> Model {
     let urdf = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/models/anymal_kinova/anymal_kinova.urdf"
+        "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
     );
     Model::from_urdf_file(std::path::Path::new(urdf), base).unwrap()
 }

@@ -1,8 +1,8 @@
 //! Benchmark: faer LDL^T on the flagship's KKT matrices (symbolic analysis, numeric
 //! factorisation, refined solve), and `ipm` on a large banded optimal-control NLP.
 //!
-//! `cargo bench -p brace-solvers --bench kkt` (set `BRACE_SHARED_DIR` if `shared/` is
-//! not next to the repository; `OCP_INTERVALS` to change the NLP size).
+//! `cargo bench -p brace-solvers --bench kkt` (the matrices are `tests/data/kkt/`, or `kkt/`
+//! under `BRACE_SHARED_DIR` if set; `OCP_INTERVALS` changes the NLP size).
 
 #[path = "../tests/ipm_common/mod.rs"]
 mod ipm_common;

@@ -1,4 +1,4 @@
-//! The KKT linear algebra on the flagship's real matrices (`shared/kkt/`): inertia before
+//! The KKT linear algebra on the flagship's real matrices (`tests/data/kkt/`): inertia before
 //! and after correction against the reference table of `kkt/README.md`, and the residual
 //! of the full primal-dual system after iterative refinement, computed here independently
 //! of the solver's own residual.

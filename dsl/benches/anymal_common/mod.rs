@@ -5,20 +5,29 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// `shared/models/anymal_kinova`, or the folder in `BRACE_ANYMAL_DIR`.
-pub fn folder() -> PathBuf {
+/// The robot's URDF: `anymal_kinova.urdf` in `BRACE_ANYMAL_DIR` if set, else the
+/// std-lib's copy (`std-lib/robots/anymal_kinova/`).
+pub fn urdf() -> PathBuf {
     match std::env::var_os("BRACE_ANYMAL_DIR") {
-        Some(p) => PathBuf::from(p),
+        Some(p) => PathBuf::from(p).join("anymal_kinova.urdf"),
         None => PathBuf::from(concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/models/anymal_kinova"
+            "/../std-lib/robots/anymal_kinova/anymal_kinova.urdf"
         )),
     }
 }
 
-/// The folder's PINOCCHIO_TIMINGS.md (empty if missing: the comparisons are then left out).
+/// PINOCCHIO_TIMINGS.md, from `BRACE_ANYMAL_DIR` if set, else from
+/// `tests/data/anymal_kinova/` (empty if missing: the comparisons are then left out).
 pub fn pinocchio_table() -> String {
-    std::fs::read_to_string(folder().join("PINOCCHIO_TIMINGS.md")).unwrap_or_default()
+    let path = match std::env::var_os("BRACE_ANYMAL_DIR") {
+        Some(p) => PathBuf::from(p).join("PINOCCHIO_TIMINGS.md"),
+        None => PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/data/anymal_kinova/PINOCCHIO_TIMINGS.md"
+        )),
+    };
+    std::fs::read_to_string(path).unwrap_or_default()
 }
 
 /// Best-of-30 mean microseconds per call of `f` over batches of `calls` calls.

@@ -66,7 +66,7 @@ mod tests {
     #[test]
     fn anymal_kinova_sizes_and_joint_order() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../shared/models/anymal_kinova/anymal_kinova.urdf");
+            .join("../std-lib/robots/anymal_kinova/anymal_kinova.urdf");
         let s = summarize_urdf(&path, BaseKind::FloatingMrp).unwrap();
         assert_eq!((s.nq, s.nv, s.nu), (24, 24, 18));
         assert_eq!(

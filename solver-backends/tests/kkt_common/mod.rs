@@ -1,4 +1,4 @@
-//! Loading the flagship's KKT data (`shared/kkt/`, format in its README) into the
+//! Loading the flagship's KKT data (`tests/data/kkt/`, format in its README) into the
 //! structures of `brace_solvers::ipm::kkt`. Shared by the KKT tests and the benchmark.
 #![allow(dead_code)]
 
@@ -14,11 +14,12 @@ pub const CASES: [&str; 4] = [
     "flat_M41_G3_warm",
 ];
 
-/// `BRACE_SHARED_DIR` or the `shared/` folder next to the repository.
-pub fn shared_dir() -> PathBuf {
+/// The folder of the cases: `tests/data/kkt/` in the repository, or `kkt/` under
+/// `BRACE_SHARED_DIR` if that is set.
+pub fn kkt_dir() -> PathBuf {
     match std::env::var_os("BRACE_SHARED_DIR") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared")),
+        Some(d) => PathBuf::from(d).join("kkt"),
+        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/kkt")),
     }
 }
 
@@ -79,7 +80,7 @@ fn finite_flags(v: &Value) -> Vec<bool> {
 }
 
 pub fn load(name: &str) -> KktCase {
-    let dir = shared_dir().join("kkt");
+    let dir = kkt_dir();
     let meta: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join(format!("{name}.json"))).expect("case json"),
     )
