@@ -13,11 +13,12 @@ use brace_solvers::ipm::IpmSolver;
 use brace_solvers::ipopt::Ipopt;
 use brace_solvers::{Solver, Status};
 
-const EXAMPLES: [&str; 5] = [
+const EXAMPLES: [&str; 6] = [
     "brachistochrone",
     "cart_pole",
     "goddard",
     "pendulum",
+    "robust_two_link_arm",
     "two_link_arm",
 ];
 const INTEGRATORS: [&str; 4] = ["euler", "backward_euler", "trapezoidal", "hermite_simpson"];

@@ -234,6 +234,13 @@ fn two_link_arm_ipm_and_ipopt_agree() {
     }
 }
 
+#[test]
+fn robust_two_link_arm_ipm_and_ipopt_agree() {
+    if backend_present("Ipopt", Ipopt::unavailable_reason()) {
+        assert_agree("robust_two_link_arm", None, "ipopt", &[], TRAJECTORY_RTOL);
+    }
+}
+
 /// SLSQP (dense, BFGS) on 10 intervals. It stops on `xtol_rel`, with no dual test, so
 /// its trajectory is held to 1e-3. On the pendulum both reach the same optimum; on the
 /// cart-pole SLSQP finds a lower local minimum (64.49 vs ipm's 66.10), and each backend

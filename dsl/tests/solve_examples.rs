@@ -7,11 +7,12 @@ mod solve_common;
 use brace_solvers::{Nlp, Status};
 use solve_common::*;
 
-const EXAMPLES: [&str; 5] = [
+const EXAMPLES: [&str; 6] = [
     "brachistochrone",
     "cart_pole",
     "goddard",
     "pendulum",
+    "robust_two_link_arm",
     "two_link_arm",
 ];
 const INTEGRATORS: [&str; 4] = ["euler", "backward_euler", "trapezoidal", "hermite_simpson"];

@@ -117,6 +117,7 @@ impl Degrees<'_> {
             ExprKind::Binary(op, a, b) => {
                 let (da, db) = (self.of(a, frame)?, self.of(b, frame)?);
                 match op {
+                    _ if da.is_constant() && db.is_constant() => Degree::CONSTANT,
                     BinOp::Add | BinOp::Sub => da.union(db),
                     BinOp::Mul | BinOp::ElemMul => da.product(db),
                     BinOp::Div | BinOp::ElemDiv if db == Degree::CONSTANT => da,

@@ -15,8 +15,9 @@
 //!   function: a smoothed norm for a ball, auxiliaries `t >= abs(ĉ)` for a cube, the two
 //!   end points for an interval.
 //!
-//! The block is one stage function on the intervals (states at the mesh point, the
-//! interval's controls), traced once whatever the mesh.
+//! The block is one stage function on the intervals, traced once whatever the mesh: on
+//! interval k its rows hold at the state of mesh point k with the interval's controls
+//! (mesh point k + 1 for backward Euler, whose dynamics hold there).
 
 use super::layout::Layout;
 use super::lower::{LowerResult, Lowerer, Point, Val};
@@ -297,18 +298,25 @@ impl Builder<'_> {
         a: &Args,
         t: Sym,
     ) -> LowerResult<Option<Vec<Sym>>> {
-        let Some(c) = block.constraints.iter().find(|c| c.uses.has(Uses::DER)) else {
+        if !block.constraints.iter().any(|c| c.uses.has(Uses::DER)) {
             return Ok(None);
-        };
+        }
+        let (x, _) = self.robust_point(a);
         match self.dynamics {
-            Dynamics::Explicit => Ok(Some(self.rhs(a.x0, a.u, a.vars, t)?)),
-            Dynamics::Implicit if self.model.integrator == Integrator::BackwardEuler => Err(error(
-                c.span,
-                "with `backward_euler` the dynamics hold at the end of each interval, but a robust \
-                 block holds at its start: `der` inside a robust block needs euler, trapezoidal or \
-                 hermite_simpson",
-            )),
+            Dynamics::Explicit => Ok(Some(self.rhs(x, a.u, a.vars, t)?)),
             Dynamics::Implicit => Ok(Some(a.w[..self.layout.nx].to_vec())),
+        }
+    }
+
+    /// Where a block's rows hold on an interval: where its first collocation point is,
+    /// so that `der` there is a slope of the dynamics. The state at the interval's start
+    /// and its time, except for backward Euler, whose dynamics hold at the end.
+    fn robust_point<'a>(&self, a: &Args<'a>) -> (&'a [Sym], Sym) {
+        let (t_final, h) = self.horizon(a.vars);
+        let t0 = a.tau * t_final;
+        match self.model.integrator {
+            Integrator::BackwardEuler => (a.x1, t0 + h),
+            _ => (a.x0, t0),
         }
     }
 
@@ -347,7 +355,8 @@ impl Builder<'_> {
         der: Option<&[Sym]>,
         f: &[Sym],
     ) -> LowerResult<Vec<(usize, Row)>> {
-        let mut lower = self.point_lowerer(a.x0, u, a.vars, t, der, Some(f));
+        let (x, _) = self.robust_point(a);
+        let mut lower = self.point_lowerer(x, u, a.vars, t, der, Some(f));
         let mut rows = Vec::new();
         for (i, c) in block.constraints.iter().enumerate() {
             rows.extend(rows_of(c, &mut lower)?.into_iter().map(|r| (i, r)));
@@ -396,12 +405,11 @@ impl Builder<'_> {
         let set = &block.set;
         let (nf, nphi) = (set.embedding.shape.rows, set.embedding.shape.cols);
         let control_offsets = offsets_of(&self.model.controls);
-        let (t_final, _) = self.horizon(a.vars);
-        let t = a.tau * t_final;
+        let (x, t) = self.robust_point(a);
         let der = self.robust_slopes(block, a, t)?;
         let der = der.as_deref();
         let radius = self
-            .point_lowerer(a.x0, a.u, a.vars, t, None, None)
+            .point_lowerer(x, a.u, a.vars, t, None, None)
             .lower(&set.radius)?
             .data[0];
         let phi = Sym::inputs(nphi);
@@ -420,7 +428,7 @@ impl Builder<'_> {
         // The rows' coefficients in φ with the controls (gains among them) `u`.
         let coefficients_with = |u: &[Sym]| -> LowerResult<Vec<Vec<Option<Sym>>>> {
             let mut u_plus = u.to_vec();
-            let mut lower = self.point_lowerer(a.x0, u, a.vars, t, der, Some(recourse_f));
+            let mut lower = self.point_lowerer(x, u, a.vars, t, der, Some(recourse_f));
             for rc in &block.recourse {
                 let delta: Val = lower.lower(&rc.delta)?;
                 let start = control_offsets[rc.target.0];
@@ -597,8 +605,7 @@ impl Builder<'_> {
         let mut owners = Vec::new();
         let mut n_rows = 0;
         let probe = self.trace("robust_dynamics_probe", |a| {
-            let (t_final, _) = self.horizon(a.vars);
-            let t = a.tau * t_final;
+            let (x, t) = self.robust_point(a);
             let der = self.robust_slopes(block, a, t)?;
             let zeros = vec![Sym::constant(0.0); block.shape.len()];
             let rows = self.block_rows(block, a, a.u, t, der.as_deref(), &zeros)?;
@@ -610,7 +617,7 @@ impl Builder<'_> {
             n_rows = out.len();
             if self.dynamics == Dynamics::Implicit {
                 let s = &a.w[..self.layout.nx];
-                out.extend(self.residual(a.x0, a.u, a.vars, t, s)?);
+                out.extend(self.residual(x, a.u, a.vars, t, s)?);
             }
             Ok(out)
         })?;
@@ -712,9 +719,9 @@ impl RobustGains {
         for (b, block) in builder.model.robust.iter().enumerate() {
             let radius = if block.scaled {
                 Some(builder.trace(&format!("radius{b}"), |a| {
-                    let (t_final, _) = builder.horizon(a.vars);
+                    let (x, t) = builder.robust_point(a);
                     let r = builder
-                        .point_lowerer(a.x0, a.u, a.vars, a.tau * t_final, None, None)
+                        .point_lowerer(x, a.u, a.vars, t, None, None)
                         .lower(&block.set.radius)?;
                     Ok(r.data)
                 })?)
