@@ -53,11 +53,7 @@ impl Compiled {
             let n = self.model.intervals;
             let rows: usize = reports.iter().map(|r| r.rows_per_interval).sum();
             let aux: usize = reports.iter().map(|r| r.auxiliaries).sum();
-            let fixed: usize = reports
-                .iter()
-                .flat_map(|r| &r.eliminated)
-                .map(|id| self.model.controls[id.0].shape.len())
-                .sum();
+            let fixed: usize = reports.iter().map(|r| r.fixed_entries).sum();
             s.set_robust(rows * n, aux * n, fixed * n);
         }
         Ok(s)

@@ -407,13 +407,14 @@ fn check_counts_what_the_counterpart_builds() {
             ),
             "{set}"
         );
-        // K (4 entries on each of 4 intervals) is eliminated by the balance equations,
-        // except where the set maps fewer parameters than f has entries onto f (the
-        // segment's one, the coefficient K E of a wide ellipsoid): not a selection.
-        let fixed = if set.starts_with("ball") || set.starts_with("box") {
-            16
-        } else {
-            0
+        // K (4 entries on each of 4 intervals) is eliminated by the balance equations
+        // for ball and box. The segment sees only K d: its second column is fixed (2
+        // entries per interval) and the first holds K d. The wide ellipsoid's K E is not
+        // a selection: K stays a decision.
+        let fixed = match &set[..3] {
+            "bal" | "box" => 16,
+            "seg" => 8,
+            _ => 0,
         };
         assert_eq!(summary.fixed_variables, fixed, "{set}");
         assert!(summary.to_string().contains("by the robust counterpart"));

@@ -123,7 +123,11 @@ impl fmt::Display for Summary {
             count(self.decision_variables, "variable"),
         )?;
         if self.fixed_variables > 0 {
-            write!(f, " ({} fixed: eliminated gains)", self.fixed_variables)?;
+            write!(
+                f,
+                " ({} fixed: gains the robust counterpart computes)",
+                self.fixed_variables
+            )?;
         }
         write!(f, ", {}", count(self.constraints, "constraint"))?;
         if self.robust_blocks > 0 {

@@ -157,7 +157,15 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
                 DecisionId::Control(_) => "per interval",
                 DecisionId::Var(_) => "once",
             };
-            if eliminated {
+            let reduced = matches!(g, DecisionId::Control(id) if report.reduced.contains(&id));
+            if reduced {
+                let _ = writeln!(
+                    out,
+                    "  gain `{}`: only K E enters the rows; the NLP holds G = K E in its first {} columns (the others fixed) and solutions report K = G E+ (E+ = (E'E)^-1 E')",
+                    name_of(model, g),
+                    e.shape.cols
+                );
+            } else if eliminated {
                 let _ = writeln!(
                     out,
                     "  gain `{}`: eliminated, solved from its coefficient equations ({entries} entries {kind}, fixed in the NLP)",

@@ -140,7 +140,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
     let mut vars = variables(model, &builder)?;
     let gains = robust::RobustGains::new(&builder, &eliminated, options.eliminate_gains)?;
     gains.to_nlp(model, &layout, &mut vars.init);
-    // An eliminated gain is computed from the other decisions: fixed in the NLP.
+    // Derived gains are computed from the other decisions: their fixed entries are fixed.
     let control_offsets: Vec<usize> = model
         .controls
         .iter()
@@ -150,14 +150,12 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
             Some(o)
         })
         .collect();
-    for id in gains.eliminated() {
+    for (id, entry) in gains.fixed() {
         for k in 0..model.intervals {
-            let start = layout.u(k) + control_offsets[id.0];
-            for col in start..start + model.controls[id.0].shape.len() {
-                vars.lower[col] = 0.0;
-                vars.upper[col] = 0.0;
-                vars.init[col] = 0.0;
-            }
+            let col = layout.u(k) + control_offsets[id.0] + entry;
+            vars.lower[col] = 0.0;
+            vars.upper[col] = 0.0;
+            vars.init[col] = 0.0;
         }
     }
     let blocks = nlp::Blocks {

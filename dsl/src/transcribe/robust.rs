@@ -26,7 +26,7 @@ use super::stages::{
 };
 use crate::ad::symbolic::ForwardSweep;
 use crate::check::ir::{
-    Constraint, ConstraintKind, ControlId, DecisionId, ExprKind, Integrator, Model, RelOp,
+    BinOp, Constraint, ConstraintKind, ControlId, DecisionId, ExprKind, Integrator, Model, RelOp,
     RobustBlock, Uses,
 };
 use crate::check::sets::UnitSet;
@@ -37,8 +37,20 @@ use crate::graph::{Function, NodeId, Sym, with_active_graph};
 /// when scaled).
 struct Counterpart {
     rows: Vec<(Sym, f64, f64)>,
-    eliminated: Vec<(ControlId, Vec<Sym>)>,
+    /// Gains whose NLP entries are (partly) fixed and whose values are computed.
+    derived: Vec<DerivedGain>,
     families: Vec<Family>,
+}
+
+/// A gain computed by the counterpart: eliminated (every entry fixed, solved from its
+/// coefficient equations), or reduced (K = G E+ with G = K E in its first nphi columns,
+/// the other columns fixed: a set with fewer parameters than f has entries sees only K E).
+struct DerivedGain {
+    control: ControlId,
+    /// The values of all entries, in the NLP's units (r K when scaled).
+    values: Vec<Sym>,
+    /// Which entries are fixed in the NLP.
+    fixed: Vec<bool>,
 }
 
 /// What a family of the counterpart's rows is.
@@ -92,8 +104,42 @@ pub struct BlockReport {
     pub rows_per_interval: usize,
     pub families: Vec<Family>,
     pub eliminated: Vec<ControlId>,
+    /// Gains kept as K E (segment, an ellipsoid with fewer columns than rows).
+    pub reduced: Vec<ControlId>,
+    /// NLP entries per interval that derived gains fix.
+    pub fixed_entries: usize,
     /// Auxiliary unknowns per interval (box sets).
     pub auxiliaries: usize,
+}
+
+fn eliminated_of(derived: &[DerivedGain]) -> Vec<ControlId> {
+    derived
+        .iter()
+        .filter(|d| d.fixed.iter().all(|&f| f))
+        .map(|d| d.control)
+        .collect()
+}
+
+fn reduced_of(derived: &[DerivedGain]) -> Vec<ControlId> {
+    derived
+        .iter()
+        .filter(|d| !d.fixed.iter().all(|&f| f))
+        .map(|d| d.control)
+        .collect()
+}
+
+/// `(E' E)^-1 E'` (nphi x nf, row-major) of a full-column-rank `E` (nf x nphi).
+fn pseudo_inverse(e: &crate::check::ir::Value) -> Option<Vec<f64>> {
+    let (nf, nphi) = (e.shape.rows, e.shape.cols);
+    let m = nalgebra::DMatrix::from_row_slice(nf, nphi, &e.data);
+    let inverse = (m.transpose() * &m).try_inverse()?;
+    let p = inverse * m.transpose();
+    Some(
+        (0..nphi)
+            .flat_map(|i| (0..nf).map(move |j| (i, j)))
+            .map(|(i, j)| p[(i, j)])
+            .collect(),
+    )
 }
 
 /// The counterparts of every robust block of `model`, traced but not differentiated.
@@ -110,7 +156,13 @@ pub fn describe(model: &Model, options: &super::Options) -> LowerResult<Vec<Bloc
             report = Some(BlockReport {
                 rows_per_interval: c.rows.len(),
                 families: c.families,
-                eliminated: c.eliminated.iter().map(|(id, _)| *id).collect(),
+                eliminated: eliminated_of(&c.derived),
+                reduced: reduced_of(&c.derived),
+                fixed_entries: c
+                    .derived
+                    .iter()
+                    .map(|d| d.fixed.iter().filter(|&&f| f).count())
+                    .sum(),
                 auxiliaries: auxiliaries(block),
             });
             Ok(c.rows.into_iter().map(|(v, _, _)| v).collect())
@@ -239,6 +291,7 @@ fn selections(
     model: &Model,
     block: &RobustBlock,
     u: &[Sym],
+    skip: &[ControlId],
     control_offsets: &[usize],
     equations: &[Sym],
 ) -> Vec<(ControlId, Vec<(usize, f64)>)> {
@@ -251,6 +304,9 @@ fn selections(
             let DecisionId::Control(id) = *gain else {
                 continue;
             };
+            if skip.contains(&id) {
+                continue;
+            }
             let start = control_offsets[id.0];
             let mut entries = Vec::new();
             let mut taken = used.clone();
@@ -365,20 +421,24 @@ impl Builder<'_> {
     }
 
     /// The counterpart of robust block `index` (its cube auxiliaries start at `aux` in
-    /// `w`), and the gains it eliminated (with `eliminate`).
+    /// `w`), and its derived gains: each control with the entries fixed in the NLP.
     pub fn robust(
         &self,
         index: usize,
         aux: usize,
         eliminate: bool,
-    ) -> LowerResult<(StageFunction, Vec<ControlId>)> {
+    ) -> LowerResult<(StageFunction, Vec<(ControlId, Vec<bool>)>)> {
         let block = &self.model.robust[index];
         self.check_disturbed_dynamics(block)?;
         let mut bounds = Vec::new();
         let mut eliminated = Vec::new();
         let function = self.trace(&format!("robust{index}"), |a| {
             let c = self.counterpart(block, a, aux, eliminate)?;
-            eliminated = c.eliminated.iter().map(|(id, _)| *id).collect();
+            eliminated = c
+                .derived
+                .iter()
+                .map(|d| (d.control, d.fixed.clone()))
+                .collect();
             bounds = c.rows.iter().map(|&(_, lo, hi)| (lo, hi)).collect();
             Ok(c.rows.into_iter().map(|(v, _, _)| v).collect())
         })?;
@@ -448,9 +508,47 @@ impl Builder<'_> {
                 )
             })
         };
+        // Gains written `K * f` with a set of fewer parameters than f has entries: only
+        // K E enters the rows, so K = G E+ with G = K E held in K's first nphi columns
+        // (the others, which no row would see, are fixed).
+        let mut base = a.u.to_vec();
+        let mut derived: Vec<DerivedGain> = Vec::new();
+        if nphi < nf
+            && let Some(pinv) = pseudo_inverse(&set.embedding)
+        {
+            for rc in &block.recourse {
+                let ExprKind::Binary(BinOp::Mul, g, d) = &rc.delta.kind else {
+                    continue;
+                };
+                let (ExprKind::Control(id), ExprKind::Disturbance) = (&g.kind, &d.kind) else {
+                    continue;
+                };
+                let shape = self.model.controls[id.0].shape;
+                if shape.cols != nf || derived.iter().any(|d| d.control == *id) {
+                    continue;
+                }
+                let start = control_offsets[id.0];
+                let mut values = Vec::with_capacity(shape.len());
+                for i in 0..shape.rows {
+                    for j in 0..nf {
+                        let mut k = Sym::constant(0.0);
+                        for l in 0..nphi {
+                            k += a.u[start + i * nf + l] * pinv[l * nf + j];
+                        }
+                        values.push(k);
+                    }
+                }
+                base[start..start + shape.len()].copy_from_slice(&values);
+                derived.push(DerivedGain {
+                    control: *id,
+                    values,
+                    fixed: (0..shape.len()).map(|e| e % nf >= nphi).collect(),
+                });
+            }
+        }
         let zeros = vec![Sym::constant(0.0); nf];
-        let nominal = self.block_rows(block, a, a.u, t, der, &zeros)?;
-        let mut coefficients = coefficients_with(a.u)?;
+        let nominal = self.block_rows(block, a, &base, t, der, &zeros)?;
+        let mut coefficients = coefficients_with(&base)?;
         // Coefficient equations (row, j) and which of them a gain's elimination uses.
         let equations: Vec<(usize, usize)> = nominal
             .iter()
@@ -460,15 +558,22 @@ impl Builder<'_> {
             .filter(|&(i, j)| coefficients[i][j].is_some())
             .collect();
         let mut dropped = vec![false; equations.len()];
-        let mut eliminated = Vec::new();
         if eliminate {
             let equation_values: Vec<Sym> = equations
                 .iter()
                 .map(|&(i, j)| coefficients[i][j].unwrap_or_else(|| Sym::constant(0.0)))
                 .collect();
-            let chosen = selections(self.model, block, a.u, &control_offsets, &equation_values);
+            let reduced: Vec<ControlId> = derived.iter().map(|d| d.control).collect();
+            let chosen = selections(
+                self.model,
+                block,
+                a.u,
+                &reduced,
+                &control_offsets,
+                &equation_values,
+            );
             if !chosen.is_empty() {
-                let mut without = a.u.to_vec();
+                let mut without = base.clone();
                 for (id, entries) in &chosen {
                     let start = control_offsets[id.0];
                     for k in 0..entries.len() {
@@ -476,7 +581,7 @@ impl Builder<'_> {
                     }
                 }
                 let rest = coefficients_with(&without)?;
-                let mut solved = a.u.to_vec();
+                let mut solved = base.clone();
                 for (id, entries) in &chosen {
                     let start = control_offsets[id.0];
                     let mut values = Vec::with_capacity(entries.len());
@@ -488,7 +593,11 @@ impl Builder<'_> {
                         values.push(g);
                         dropped[e] = true;
                     }
-                    eliminated.push((*id, values));
+                    derived.push(DerivedGain {
+                        control: *id,
+                        fixed: vec![true; values.len()],
+                        values,
+                    });
                 }
                 coefficients = coefficients_with(&solved)?;
             }
@@ -585,7 +694,7 @@ impl Builder<'_> {
         }
         Ok(Counterpart {
             rows,
-            eliminated,
+            derived,
             families,
         })
     }
@@ -681,8 +790,8 @@ fn probe_point(f: &Function, s: usize) -> Vec<f64> {
 }
 
 /// How the NLP holds the gains of robust blocks, to read them back as K and to turn
-/// guesses of K into NLP entries: a decision radius scales them (`r K`), and an
-/// eliminated gain is fixed in the NLP and computed from the other decisions.
+/// guesses of K into NLP entries: a decision radius scales them (`r K`), and a derived
+/// gain (eliminated or reduced) has fixed entries and is computed from the decisions.
 pub struct RobustGains {
     blocks: Vec<BlockGains>,
 }
@@ -691,9 +800,10 @@ struct BlockGains {
     /// The radius as a stage function, when it scales the gains.
     radius: Option<Function>,
     gains: Vec<DecisionId>,
-    /// The eliminated gains and a stage function of their entries (NLP units).
-    eliminated: Vec<ControlId>,
-    solved: Option<Function>,
+    /// The derived gains with their fixed entries, and a stage function of all their
+    /// entries (NLP units), in that order.
+    derived: Vec<(ControlId, Vec<bool>)>,
+    values: Option<Function>,
 }
 
 /// A stage function's arguments on interval `k` of `z`.
@@ -709,10 +819,10 @@ fn interval_args(f: &Function, l: &Layout, z: &[f64], k: usize) -> Vec<f64> {
 }
 
 impl RobustGains {
-    /// `eliminated[b]`: the gains that block b's counterpart eliminated.
+    /// `derived[b]`: block b's derived gains, as its counterpart returned them.
     pub(super) fn new(
         builder: &Builder,
-        eliminated: &[Vec<ControlId>],
+        derived: &[Vec<(ControlId, Vec<bool>)>],
         eliminate: bool,
     ) -> LowerResult<RobustGains> {
         let mut blocks = Vec::new();
@@ -728,19 +838,19 @@ impl RobustGains {
             } else {
                 None
             };
-            let solved = if eliminated[b].is_empty() {
+            let values = if derived[b].is_empty() {
                 None
             } else {
-                Some(builder.trace(&format!("eliminated{b}"), |a| {
+                Some(builder.trace(&format!("gains{b}"), |a| {
                     let c = builder.counterpart(block, a, builder.robust_aux[b], eliminate)?;
-                    Ok(c.eliminated.into_iter().flat_map(|(_, v)| v).collect())
+                    Ok(c.derived.into_iter().flat_map(|d| d.values).collect())
                 })?)
             };
             blocks.push(BlockGains {
                 radius,
                 gains: block.gains.clone(),
-                eliminated: eliminated[b].clone(),
-                solved,
+                derived: derived[b].clone(),
+                values,
             });
         }
         Ok(RobustGains { blocks })
@@ -749,44 +859,68 @@ impl RobustGains {
     pub fn is_empty(&self) -> bool {
         self.blocks
             .iter()
-            .all(|b| b.radius.is_none() && b.eliminated.is_empty())
+            .all(|b| b.radius.is_none() && b.derived.is_empty())
     }
 
-    /// The eliminated controls of every block: fixed in the NLP.
-    pub fn eliminated(&self) -> impl Iterator<Item = ControlId> + '_ {
-        self.blocks
-            .iter()
-            .flat_map(|b| b.eliminated.iter().copied())
+    /// The fixed entries of derived gains: `(control, entry)`, the same on every interval.
+    pub fn fixed(&self) -> impl Iterator<Item = (ControlId, usize)> + '_ {
+        self.blocks.iter().flat_map(|b| {
+            b.derived.iter().flat_map(|(id, fixed)| {
+                fixed
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, f)| **f)
+                    .map(move |(e, _)| (*id, e))
+            })
+        })
     }
 
-    /// Guesses of K to NLP entries: scaled by the radius where it is a decision; the
-    /// eliminated gains' entries (fixed) are 0.
+    /// Guesses of K to NLP entries: scaled by the radius where it is a decision; a
+    /// reduced gain's free entries get K E, and fixed entries 0.
     pub fn to_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
         let offsets = offsets_of(&model.controls);
         for b in &self.blocks {
             self.scale(b, model, l, z, true);
-            for id in &b.eliminated {
+            for (id, fixed) in &b.derived {
+                let block = model
+                    .robust
+                    .iter()
+                    .find(|r| r.gains.contains(&DecisionId::Control(*id)));
+                let e = block.map(|r| &r.set.embedding);
                 for k in 0..l.intervals {
                     let start = l.u(k) + offsets[id.0];
-                    z[start..start + model.controls[id.0].shape.len()].fill(0.0);
+                    let guess = z[start..start + fixed.len()].to_vec();
+                    for (entry, &f) in fixed.iter().enumerate() {
+                        z[start + entry] = match (f, e) {
+                            (true, _) | (false, None) => 0.0,
+                            // A reduced gain: entry (i, l) of G = K E.
+                            (false, Some(e)) => {
+                                let (nf, nphi) = (e.shape.rows, e.shape.cols);
+                                let (i, col) = (entry / nf, entry % nf);
+                                (0..nf)
+                                    .map(|j| guess[i * nf + j] * e.data[j * nphi + col])
+                                    .sum()
+                            }
+                        };
+                    }
                 }
             }
         }
     }
 
-    /// NLP entries to K: the eliminated gains computed from the other decisions, then
-    /// divided by the radius where it is a decision (a gain whose radius is 0 reads 0:
-    /// K is undefined there, and r K = 0 is what the rows hold).
+    /// NLP entries to K: derived gains computed from the decisions, then divided by the
+    /// radius where it is a decision (a gain whose radius is 0 reads 0: K is undefined
+    /// there, and r K = 0 is what the rows hold).
     pub fn from_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
         let offsets = offsets_of(&model.controls);
         for b in &self.blocks {
-            if let Some(solved) = &b.solved {
+            if let Some(values) = &b.values {
                 for k in 0..l.intervals {
-                    let values = solved.eval(&interval_args(solved, l, z, k));
-                    let mut next = values.into_iter();
-                    for id in &b.eliminated {
+                    let computed = values.eval(&interval_args(values, l, z, k));
+                    let mut next = computed.into_iter();
+                    for (id, fixed) in &b.derived {
                         let start = l.u(k) + offsets[id.0];
-                        for v in &mut z[start..start + model.controls[id.0].shape.len()] {
+                        for v in &mut z[start..start + fixed.len()] {
                             *v = next.next().unwrap_or(0.0);
                         }
                     }
