@@ -190,7 +190,7 @@ fn box_ellipsoid_and_segment_radii_are_the_hand_answers() {
         })
         .fold(f64::INFINITY, f64::min)
         .min(1000.0);
-    let (rho, s, _) = radii(
+    let (rho, s, k) = radii(
         &hold(
             "segment(rho, [3, 0])",
             RHO,
@@ -200,6 +200,12 @@ fn box_ellipsoid_and_segment_radii_are_the_hand_answers() {
         "ipm",
     );
     assert_eq!(s.status, Status::Optimal);
+    // Only K d enters: the solution reports K = (K d) d' with K d = -J' d.
+    let k0: Vec<f64> = serde_json::from_value(k[0].clone()).unwrap();
+    let expect = [-jt[0][0], 0.0, -jt[1][0], 0.0];
+    for (a, b) in k0.iter().zip(expect) {
+        assert!((a - b).abs() < 1e-6, "K {k0:?} against {expect:?}");
+    }
     for r in &rho {
         assert!(
             (r - want_seg).abs() < 1e-5 * want_seg,
