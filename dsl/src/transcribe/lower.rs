@@ -50,6 +50,11 @@ struct Frame {
 
 pub type LowerResult<T> = Result<T, Box<Diagnostic>>;
 
+/// Where each of a list of declarations starts in their concatenation.
+pub fn offsets_of(decls: &[crate::check::ir::Decl]) -> Vec<usize> {
+    offsets(decls.iter().map(|d| d.shape.len()))
+}
+
 fn offsets(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
     let mut acc = 0;
     sizes

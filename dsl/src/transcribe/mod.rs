@@ -141,15 +141,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
     let gains = robust::RobustGains::new(&builder, &eliminated, options.eliminate_gains)?;
     gains.to_nlp(model, &layout, &mut vars.init);
     // Derived gains are computed from the other decisions: their fixed entries are fixed.
-    let control_offsets: Vec<usize> = model
-        .controls
-        .iter()
-        .scan(0, |acc, d| {
-            let o = *acc;
-            *acc += d.shape.len();
-            Some(o)
-        })
-        .collect();
+    let control_offsets = lower::offsets_of(&model.controls);
     for (id, entry) in gains.fixed() {
         for k in 0..model.intervals {
             let col = layout.u(k) + control_offsets[id.0] + entry;

@@ -19,18 +19,26 @@
 //! interval k its rows hold at the state of mesh point k with the interval's controls
 //! (mesh point k + 1 for backward Euler, whose dynamics hold there).
 
-use super::layout::Layout;
-use super::lower::{LowerResult, Lowerer, Point, Val};
+mod elimination;
+mod gains;
+mod probe;
+mod report;
+
+pub use gains::RobustGains;
+pub use report::{BlockReport, Family, FamilyKind, describe};
+
+use super::lower::{LowerResult, Lowerer, Point, Val, offsets_of};
 use super::stages::{
     Args, Builder, Dynamics, Placement, StageFunction, broadcast, difference, error,
 };
 use crate::ad::symbolic::ForwardSweep;
 use crate::check::ir::{
-    BinOp, Constraint, ConstraintKind, ControlId, DecisionId, ExprKind, Integrator, Model, RelOp,
-    RobustBlock, Uses,
+    BinOp, Constraint, ConstraintKind, ControlId, ExprKind, Integrator, Model, RelOp, RobustBlock,
+    Uses,
 };
 use crate::check::sets::UnitSet;
-use crate::graph::{Function, NodeId, Sym, with_active_graph};
+use crate::graph::{NodeId, Sym, with_active_graph};
+use elimination::{pseudo_inverse, selections};
 
 /// A block's counterpart at one interval: rows with their bounds, and the gains solved
 /// from their coefficient equations with their entries' values (in the NLP's units: r K
@@ -51,125 +59,6 @@ struct DerivedGain {
     values: Vec<Sym>,
     /// Which entries are fixed in the NLP.
     fixed: Vec<bool>,
-}
-
-/// What a family of the counterpart's rows is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FamilyKind {
-    /// The disturbance's coefficients of an equation, = 0.
-    CoefficientEquations,
-    /// An equation at f = 0.
-    NominalEquation,
-    /// `a + sqrt(norm(c)^2 + eps^2) <= 0` (ball, ellipsoid), or `a <= 0` where the row
-    /// has no disturbance term.
-    SmoothedNorm,
-    /// `t_j >= c_j` and `t_j >= -c_j` for the cube's auxiliaries.
-    AuxiliaryBounds,
-    /// `a + sum(t) <= 0` (box).
-    AuxiliarySum,
-    /// `a <= 0` and `a + c <= 0` (segment: the push's two ends).
-    EndPoints,
-    /// A decision radius is >= 0 (eq. 32).
-    RadiusNonnegative,
-}
-
-impl FamilyKind {
-    pub fn describe(self) -> &'static str {
-        match self {
-            FamilyKind::CoefficientEquations => {
-                "coefficient equations (the disturbance's terms vanish)"
-            }
-            FamilyKind::NominalEquation => "nominal equation (f = 0)",
-            FamilyKind::SmoothedNorm => "a + sqrt(norm(c)^2 + eps^2) <= 0",
-            FamilyKind::AuxiliaryBounds => "t >= c and t >= -c (box auxiliaries)",
-            FamilyKind::AuxiliarySum => "a + sum(t) <= 0",
-            FamilyKind::EndPoints => "a <= 0 and a + c <= 0 (both ends of the segment)",
-            FamilyKind::RadiusNonnegative => "radius >= 0",
-        }
-    }
-}
-
-/// A family of rows from one constraint of a block (`None`: from the set).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Family {
-    pub constraint: Option<usize>,
-    pub kind: FamilyKind,
-    /// Rows per interval.
-    pub rows: usize,
-}
-
-/// The counterpart of one block as `brace check` and `brace inspect --robust` report it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BlockReport {
-    pub rows_per_interval: usize,
-    pub families: Vec<Family>,
-    pub eliminated: Vec<ControlId>,
-    /// Gains kept as K E (segment, an ellipsoid with fewer columns than rows).
-    pub reduced: Vec<ControlId>,
-    /// NLP entries per interval that derived gains fix.
-    pub fixed_entries: usize,
-    /// Auxiliary unknowns per interval (box sets).
-    pub auxiliaries: usize,
-}
-
-fn eliminated_of(derived: &[DerivedGain]) -> Vec<ControlId> {
-    derived
-        .iter()
-        .filter(|d| d.fixed.iter().all(|&f| f))
-        .map(|d| d.control)
-        .collect()
-}
-
-fn reduced_of(derived: &[DerivedGain]) -> Vec<ControlId> {
-    derived
-        .iter()
-        .filter(|d| !d.fixed.iter().all(|&f| f))
-        .map(|d| d.control)
-        .collect()
-}
-
-/// `(E' E)^-1 E'` (nphi x nf, row-major) of a full-column-rank `E` (nf x nphi).
-fn pseudo_inverse(e: &crate::check::ir::Value) -> Option<Vec<f64>> {
-    let (nf, nphi) = (e.shape.rows, e.shape.cols);
-    let m = nalgebra::DMatrix::from_row_slice(nf, nphi, &e.data);
-    let inverse = (m.transpose() * &m).try_inverse()?;
-    let p = inverse * m.transpose();
-    Some(
-        (0..nphi)
-            .flat_map(|i| (0..nf).map(move |j| (i, j)))
-            .map(|(i, j)| p[(i, j)])
-            .collect(),
-    )
-}
-
-/// The counterparts of every robust block of `model`, traced but not differentiated.
-pub fn describe(model: &Model, options: &super::Options) -> LowerResult<Vec<BlockReport>> {
-    let mut builder = Builder::new(model)?;
-    builder.robust_eps = options.robust_eps;
-    let mut reports = Vec::new();
-    for (b, block) in model.robust.iter().enumerate() {
-        builder.check_disturbed_dynamics(block)?;
-        let mut report = None;
-        builder.trace(&format!("robust{b}"), |a| {
-            let c =
-                builder.counterpart(block, a, builder.robust_aux[b], options.eliminate_gains)?;
-            report = Some(BlockReport {
-                rows_per_interval: c.rows.len(),
-                families: c.families,
-                eliminated: eliminated_of(&c.derived),
-                reduced: reduced_of(&c.derived),
-                fixed_entries: c
-                    .derived
-                    .iter()
-                    .map(|d| d.fixed.iter().filter(|&&f| f).count())
-                    .sum(),
-                auxiliaries: auxiliaries(block),
-            });
-            Ok(c.rows.into_iter().map(|(v, _, _)| v).collect())
-        })?;
-        reports.extend(report);
-    }
-    Ok(reports)
 }
 
 /// One row of a block before the counterpart: `value <= 0`, or `value == 0`.
@@ -280,69 +169,6 @@ fn coefficients(rows: &[Sym], wrt: &[Sym]) -> Result<Vec<Vec<Option<Sym>>>, usiz
                 .collect()
         })
         .collect())
-}
-
-/// The control gains of `block` that its coefficient equations determine explicitly: each
-/// entry of the gain enters exactly one equation, with a constant non-zero coefficient,
-/// and no two entries (of any chosen gain) share an equation. Then the equation
-/// `alpha g + rest = 0` gives `g = -rest / alpha` (the paper's eq. 29 for K_tau, found
-/// here from the model text). Per chosen gain: each entry's equation index and alpha.
-fn selections(
-    model: &Model,
-    block: &RobustBlock,
-    u: &[Sym],
-    skip: &[ControlId],
-    control_offsets: &[usize],
-    equations: &[Sym],
-) -> Vec<(ControlId, Vec<(usize, f64)>)> {
-    let equation_nodes: Vec<NodeId> = equations.iter().map(|s| s.node()).collect();
-    with_active_graph(|g| {
-        let mut sweep = ForwardSweep::new(g, &equation_nodes);
-        let mut used = vec![false; equations.len()];
-        let mut chosen = Vec::new();
-        'gains: for gain in &block.gains {
-            let DecisionId::Control(id) = *gain else {
-                continue;
-            };
-            if skip.contains(&id) {
-                continue;
-            }
-            let start = control_offsets[id.0];
-            let mut entries = Vec::new();
-            let mut taken = used.clone();
-            for k in 0..model.controls[id.0].shape.len() {
-                let column = sweep.directional(g, u[start + k].node(), 0);
-                let mut hit = None;
-                for (e, &d) in column.iter().enumerate() {
-                    match g.constant_value(d) {
-                        Some(0.0) => {}
-                        Some(alpha) if hit.is_none() && !taken[e] => hit = Some((e, alpha)),
-                        _ => continue 'gains,
-                    }
-                }
-                let Some((e, alpha)) = hit else {
-                    continue 'gains;
-                };
-                taken[e] = true;
-                entries.push((e, alpha));
-            }
-            used = taken;
-            chosen.push((id, entries));
-        }
-        chosen
-    })
-}
-
-fn offsets_of(decls: &[crate::check::ir::Decl]) -> Vec<usize> {
-    let mut acc = 0;
-    decls
-        .iter()
-        .map(|d| {
-            let o = acc;
-            acc += d.shape.len();
-            o
-        })
-        .collect()
 }
 
 impl Builder<'_> {
@@ -698,74 +524,6 @@ impl Builder<'_> {
             families,
         })
     }
-
-    /// An equation with `der` in a robust block is the dynamics under the disturbance:
-    /// its nominal part (f = 0) must be one of the problem's dynamics rows (or hold
-    /// identically given explicit dynamics), else the block states something the
-    /// counterpart would silently drop. Checked numerically at a few pseudo-random points.
-    fn check_disturbed_dynamics(&self, block: &RobustBlock) -> LowerResult<()> {
-        if !block
-            .constraints
-            .iter()
-            .any(|c| c.uses.has(Uses::DER) && is_equation(c))
-        {
-            return Ok(());
-        }
-        let mut owners = Vec::new();
-        let mut n_rows = 0;
-        let probe = self.trace("robust_dynamics_probe", |a| {
-            let (x, t) = self.robust_point(a);
-            let der = self.robust_slopes(block, a, t)?;
-            let zeros = vec![Sym::constant(0.0); block.shape.len()];
-            let rows = self.block_rows(block, a, a.u, t, der.as_deref(), &zeros)?;
-            let mut out = Vec::new();
-            for (c, row) in rows.into_iter().filter(|(_, r)| r.dynamics && r.equation) {
-                owners.push(c);
-                out.push(row.value);
-            }
-            n_rows = out.len();
-            if self.dynamics == Dynamics::Implicit {
-                let s = &a.w[..self.layout.nx];
-                out.extend(self.residual(x, a.u, a.vars, t, s)?);
-            }
-            Ok(out)
-        })?;
-        let samples: Vec<Vec<f64>> = (0..3).map(|s| probe_point(&probe, s)).collect();
-        let values: Vec<Vec<f64>> = samples.iter().map(|x| probe.eval(x)).collect();
-        for i in 0..n_rows {
-            let matches = |j: Option<usize>| {
-                let mut ratio = None;
-                values.iter().all(|v| {
-                    let d = v[i];
-                    let Some(j) = j else {
-                        return d.abs() <= 1e-7 * (1.0 + d.abs());
-                    };
-                    let r = v[n_rows + j];
-                    let sigma = *ratio.get_or_insert(if r.abs() > 1e-9 { d / r } else { 1.0 });
-                    (d - sigma * r).abs() <= 1e-7 * (1.0 + d.abs() + r.abs())
-                })
-            };
-            let residuals = values[0].len() - n_rows;
-            let found = matches(None) || (0..residuals).any(|j| matches(Some(j)));
-            if !found {
-                let c = &block.constraints[owners[i]];
-                return Err(Box::new(
-                    crate::diagnostics::Diagnostic::error(
-                        c.span,
-                        "the nominal part of this equation (the disturbance set to 0) is not one of the problem's dynamics equations",
-                    )
-                    .with_label("a disturbed dynamics equation")
-                    .with_note("an equation with `der` in a robust block restates the dynamics with the disturbance added; only its coefficient equations are emitted")
-                    .with_help("write the same equation as in `dynamics`, plus the disturbance's terms"),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-fn is_equation(c: &Constraint) -> bool {
-    matches!(c.kind, ConstraintKind::Compare { op: RelOp::Eq, .. })
 }
 
 /// Whether the radius is a single decision whose bounds already keep it >= 0.
@@ -778,191 +536,6 @@ fn radius_is_nonnegative(model: &Model, block: &RobustBlock) -> bool {
     decl.lower.data.iter().all(|&l| l >= 0.0)
 }
 
-/// A deterministic point in [0.1, 0.9]^n for sample `s` (a low-discrepancy sequence).
-fn probe_point(f: &Function, s: usize) -> Vec<f64> {
-    let golden = 0.618_033_988_749_895;
-    (0..f.n_inputs())
-        .map(|i| {
-            let x = ((i as f64 + 1.0) * golden * (s as f64 + 1.7)).fract();
-            0.1 + 0.8 * x
-        })
-        .collect()
-}
-
-/// How the NLP holds the gains of robust blocks, to read them back as K and to turn
-/// guesses of K into NLP entries: a decision radius scales them (`r K`), and a derived
-/// gain (eliminated or reduced) has fixed entries and is computed from the decisions.
-pub struct RobustGains {
-    blocks: Vec<BlockGains>,
-}
-
-struct BlockGains {
-    /// The radius as a stage function, when it scales the gains.
-    radius: Option<Function>,
-    gains: Vec<DecisionId>,
-    /// The derived gains with their fixed entries, and a stage function of all their
-    /// entries (NLP units), in that order.
-    derived: Vec<(ControlId, Vec<bool>)>,
-    values: Option<Function>,
-}
-
-/// A stage function's arguments on interval `k` of `z`.
-fn interval_args(f: &Function, l: &Layout, z: &[f64], k: usize) -> Vec<f64> {
-    let mut x = Vec::with_capacity(f.n_inputs());
-    x.extend_from_slice(&z[l.x(k)..l.x(k) + l.nx]);
-    x.extend_from_slice(&z[l.u(k)..l.u(k) + l.nu]);
-    x.extend_from_slice(&z[l.w(k)..l.w(k) + l.nw]);
-    x.extend_from_slice(&z[l.x(k + 1)..l.x(k + 1) + l.nx]);
-    x.extend_from_slice(&z[l.vars()..l.vars() + l.nv]);
-    x.push(k as f64 / l.intervals as f64);
-    x
-}
-
-impl RobustGains {
-    /// `derived[b]`: block b's derived gains, as its counterpart returned them.
-    pub(super) fn new(
-        builder: &Builder,
-        derived: &[Vec<(ControlId, Vec<bool>)>],
-        eliminate: bool,
-    ) -> LowerResult<RobustGains> {
-        let mut blocks = Vec::new();
-        for (b, block) in builder.model.robust.iter().enumerate() {
-            let radius = if block.scaled {
-                Some(builder.trace(&format!("radius{b}"), |a| {
-                    let (x, t) = builder.robust_point(a);
-                    let r = builder
-                        .point_lowerer(x, a.u, a.vars, t, None, None)
-                        .lower(&block.set.radius)?;
-                    Ok(r.data)
-                })?)
-            } else {
-                None
-            };
-            let values = if derived[b].is_empty() {
-                None
-            } else {
-                Some(builder.trace(&format!("gains{b}"), |a| {
-                    let c = builder.counterpart(block, a, builder.robust_aux[b], eliminate)?;
-                    Ok(c.derived.into_iter().flat_map(|d| d.values).collect())
-                })?)
-            };
-            blocks.push(BlockGains {
-                radius,
-                gains: block.gains.clone(),
-                derived: derived[b].clone(),
-                values,
-            });
-        }
-        Ok(RobustGains { blocks })
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.blocks
-            .iter()
-            .all(|b| b.radius.is_none() && b.derived.is_empty())
-    }
-
-    /// The fixed entries of derived gains: `(control, entry)`, the same on every interval.
-    pub fn fixed(&self) -> impl Iterator<Item = (ControlId, usize)> + '_ {
-        self.blocks.iter().flat_map(|b| {
-            b.derived.iter().flat_map(|(id, fixed)| {
-                fixed
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, f)| **f)
-                    .map(move |(e, _)| (*id, e))
-            })
-        })
-    }
-
-    /// Guesses of K to NLP entries: scaled by the radius where it is a decision; a
-    /// reduced gain's free entries get K E, and fixed entries 0.
-    pub fn to_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
-        let offsets = offsets_of(&model.controls);
-        for b in &self.blocks {
-            self.scale(b, model, l, z, true);
-            for (id, fixed) in &b.derived {
-                let block = model
-                    .robust
-                    .iter()
-                    .find(|r| r.gains.contains(&DecisionId::Control(*id)));
-                let e = block.map(|r| &r.set.embedding);
-                for k in 0..l.intervals {
-                    let start = l.u(k) + offsets[id.0];
-                    let guess = z[start..start + fixed.len()].to_vec();
-                    for (entry, &f) in fixed.iter().enumerate() {
-                        z[start + entry] = match (f, e) {
-                            (true, _) | (false, None) => 0.0,
-                            // A reduced gain: entry (i, l) of G = K E.
-                            (false, Some(e)) => {
-                                let (nf, nphi) = (e.shape.rows, e.shape.cols);
-                                let (i, col) = (entry / nf, entry % nf);
-                                (0..nf)
-                                    .map(|j| guess[i * nf + j] * e.data[j * nphi + col])
-                                    .sum()
-                            }
-                        };
-                    }
-                }
-            }
-        }
-    }
-
-    /// NLP entries to K: derived gains computed from the decisions, then divided by the
-    /// radius where it is a decision (a gain whose radius is 0 reads 0: K is undefined
-    /// there, and r K = 0 is what the rows hold).
-    pub fn from_nlp(&self, model: &Model, l: &Layout, z: &mut [f64]) {
-        let offsets = offsets_of(&model.controls);
-        for b in &self.blocks {
-            if let Some(values) = &b.values {
-                for k in 0..l.intervals {
-                    let computed = values.eval(&interval_args(values, l, z, k));
-                    let mut next = computed.into_iter();
-                    for (id, fixed) in &b.derived {
-                        let start = l.u(k) + offsets[id.0];
-                        for v in &mut z[start..start + fixed.len()] {
-                            *v = next.next().unwrap_or(0.0);
-                        }
-                    }
-                }
-            }
-            self.scale(b, model, l, z, false);
-        }
-    }
-
-    fn scale(&self, b: &BlockGains, model: &Model, l: &Layout, z: &mut [f64], to_nlp: bool) {
-        let Some(radius) = &b.radius else { return };
-        let control_offsets = offsets_of(&model.controls);
-        let var_offsets = offsets_of(&model.vars);
-        let r: Vec<f64> = (0..l.intervals)
-            .map(|k| radius.eval(&interval_args(radius, l, z, k))[0])
-            .collect();
-        let factor = |r: f64| {
-            if to_nlp {
-                r
-            } else if r != 0.0 {
-                1.0 / r
-            } else {
-                0.0
-            }
-        };
-        for g in &b.gains {
-            match *g {
-                DecisionId::Control(id) => {
-                    for (k, &rk) in r.iter().enumerate() {
-                        let start = l.u(k) + control_offsets[id.0];
-                        for v in &mut z[start..start + model.controls[id.0].shape.len()] {
-                            *v *= factor(rk);
-                        }
-                    }
-                }
-                DecisionId::Var(id) => {
-                    let start = l.vars() + var_offsets[id.0];
-                    for v in &mut z[start..start + model.vars[id.0].shape.len()] {
-                        *v *= factor(r[0]);
-                    }
-                }
-            }
-        }
-    }
+fn is_equation(c: &Constraint) -> bool {
+    matches!(c.kind, ConstraintKind::Compare { op: RelOp::Eq, .. })
 }
