@@ -426,3 +426,57 @@ fn check_counts_what_the_counterpart_builds() {
         assert!(summary.to_string().contains("by the robust counterpart"));
     }
 }
+
+#[test]
+fn elimination_finds_the_selection_however_the_text_writes_it() {
+    // `S' * tau` and `[zeros(6), tau]` select the same rows: K_tau goes either way.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/inputs/ok/robust_quadruped.brace"
+    );
+    let source = std::fs::read_to_string(path).unwrap();
+    let stacked = source.replace(
+        "== S' * tau + Jc' * lambda + Je' * f",
+        "== [zeros(6), tau] + Jc' * lambda + Je' * f",
+    );
+    assert_ne!(source, stacked);
+    let dir = std::path::Path::new(path).parent().unwrap();
+    for src in [&source, &stacked] {
+        let options = brace_dsl::Options {
+            base_dir: Some(dir.to_path_buf()),
+            ..Default::default()
+        };
+        let compiled = brace_dsl::compile_with(src, &options).unwrap();
+        let t = brace_dsl::transcribe::transcribe(&compiled.model).unwrap();
+        assert_eq!(robust_rows(&t), [18 + 36 + 16]);
+    }
+}
+
+#[test]
+fn gain_guesses_are_scaled_by_the_radius_guess_and_set_names_are_not_reserved() {
+    // The NLP starts K (no equation eliminates it here) at its guess 0.5 times rho's
+    // guess 4; and `box` stays a usable name outside the set position.
+    let src = "const box = 2\nproblem p {\n  horizon 1\n  mesh 3\n  state x: real\n  \
+               control u: real init 1\n  control K: real init 0.5\n  \
+               control rho: real in [0, 10] init 4\n  dynamics { der(x) == u }\n  \
+               robust for f: real in box(rho) with u += K * f {\n    u <= box\n  }\n  \
+               maximize sum(rho)\n}\n";
+    let (model, mut t) = transcribed(src);
+    let mut x = vec![0.0; brace_solvers::Nlp::num_variables(&t.nlp)];
+    brace_solvers::Nlp::initial_point(&t.nlp, &mut x);
+    let l = t.layout;
+    // u, K, rho in declaration order on each interval.
+    for k in 0..3 {
+        assert_eq!(x[l.u(k) + 1], 0.5 * 4.0, "interval {k}");
+    }
+    // Read back as K.
+    assert_eq!(
+        t.trajectory(&model, &x).get("K").unwrap().values[0],
+        vec![0.5]
+    );
+    // The rows u + abs(rho K) <= 2 leave rho free (K = 0): it reaches its bound 10 on
+    // each of the 3 intervals.
+    let s = solve(&mut t);
+    assert_eq!(s.status, Status::Optimal);
+    assert!((t.objective_sign * s.objective - 30.0).abs() < 1e-5);
+}
