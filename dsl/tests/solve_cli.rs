@@ -328,3 +328,61 @@ fn resample_writes_the_trajectory_at_the_requested_rate() {
     let out = brace_in(&dir, &["resample", "cp/solution.json", "--rate", "0"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Malformed solutions (tests/inputs/hostile/resample: an empty control, a short state, a
+/// state under a wrong key) and a rate that would write 1e8 rows: exit 2 with the entry
+/// named, no panic, nothing written.
+#[test]
+fn resample_refuses_malformed_solutions_and_huge_rates() {
+    let dir = scratch("hostile-resample");
+    let inputs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/inputs/hostile/resample");
+    for (file, named) in [
+        ("ctrl_empty.json", "control `u` has 0 values"),
+        ("state_short.json", "state `theta` has 5 values"),
+        ("state_wrongkey.json", "state `zzz` has 2 values"),
+    ] {
+        let path = inputs.join(file);
+        let out_csv = dir.join(format!("{file}.csv"));
+        let out = brace_in(
+            &dir,
+            &[
+                "resample",
+                path.to_str().unwrap(),
+                "--rate",
+                "400",
+                "--out",
+                out_csv.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(out.status.code(), Some(2), "{file}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains(named),
+            "{file}: {}",
+            text(&out.stderr)
+        );
+        assert!(!out_csv.exists());
+    }
+    // A sound solution at a rate that would give 1e8 rows.
+    let src = "problem hop {\n  horizon 1\n  mesh 4\n  state x: real\n  control u: real in [-1, 1]\n  \
+               dynamics { der(x) == u }\n  at start: x == 0\n  minimize integral(u^2) - final(x)\n}\n";
+    std::fs::write(dir.join("hop.brace"), src).unwrap();
+    let out = brace_in(&dir, &["solve", "hop.brace", "--option", "print_level=0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = brace_in(&dir, &["resample", "hop/solution.json", "--rate", "1e8"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("more than the limit"),
+        "{}",
+        text(&out.stderr)
+    );
+    let mut sol = read_json(&dir.join("hop/solution.json"));
+    sol["time"][2] = serde_json::json!(0.1);
+    std::fs::write(dir.join("bad_time.json"), sol.to_string()).unwrap();
+    let out = brace_in(&dir, &["resample", "bad_time.json", "--rate", "10"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("must increase strictly"),
+        "{}",
+        text(&out.stderr)
+    );
+}

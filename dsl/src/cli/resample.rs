@@ -31,6 +31,60 @@ pub struct Args {
 /// Columns of one section: names and per-point rows.
 type Columns = Vec<(String, Vec<Vec<f64>>)>;
 
+/// At most this many samples (rows of the CSV): 10 million, e.g. 400 Hz for 7 hours.
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// Every series of `section` has `points` rows of one width, all finite; `what` names the
+/// section and its points in messages.
+fn check_columns(columns: &Columns, points: usize, what: &str, per: &str) -> Result<(), String> {
+    if columns.is_empty() {
+        return Err(format!("the solution has no {what}"));
+    }
+    for (name, rows) in columns {
+        if rows.len() != points {
+            return Err(format!(
+                "{what} `{name}` has {} values, but the solution has {points} {per}",
+                rows.len()
+            ));
+        }
+        let width = rows[0].len();
+        if width == 0 {
+            return Err(format!("{what} `{name}` has empty entries"));
+        }
+        for (k, row) in rows.iter().enumerate() {
+            if row.len() != width {
+                return Err(format!(
+                    "{what} `{name}` has {} entries at point {k} but {width} at point 0",
+                    row.len()
+                ));
+            }
+            if let Some(i) = row.iter().position(|x| !x.is_finite()) {
+                return Err(format!(
+                    "{what} `{name}` entry {i} at point {k} is not finite"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Mesh times: finite and strictly increasing.
+fn check_times(times: &[f64]) -> Result<(), String> {
+    if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+        return Err(format!("`time` entry {k} is not finite"));
+    }
+    if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(format!(
+            "`time` must increase strictly, but entry {} ({}) follows {} ({})",
+            k + 1,
+            times[k + 1],
+            k,
+            times[k]
+        ));
+    }
+    Ok(())
+}
+
 fn columns(section: &Value) -> Result<Columns, String> {
     let map = section.as_object().ok_or("missing states or controls")?;
     let mut out = Vec::new();
@@ -89,10 +143,19 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
     if times.len() < 2 {
         return Err("the solution needs at least two mesh points".into());
     }
+    check_times(&times)?;
     let states = columns(&solution["states"])?;
     let controls = columns(&solution["controls"])?;
+    check_columns(&states, times.len(), "state", "mesh points")?;
+    check_columns(&controls, times.len() - 1, "control", "intervals")?;
     let t_end = times[times.len() - 1];
-    let samples = (t_end * rate).floor() as usize + 1;
+    let count = (t_end * rate).floor() + 1.0;
+    if count > MAX_SAMPLES {
+        return Err(format!(
+            "--rate {rate} over {t_end} s gives {count:.3e} samples, more than the limit of {MAX_SAMPLES:.0e}"
+        ));
+    }
+    let samples = count as usize;
     let mut csv = String::from("t");
     for (name, rows) in states.iter().chain(&controls) {
         let width = rows.first().map_or(0, Vec::len);
