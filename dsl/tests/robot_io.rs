@@ -61,6 +61,24 @@ fn loading_errors_are_clear() {
     );
     assert!(err(load(&looped)).contains("no root link"));
 
+    // A joint whose parent is its child (the hostile input self_loop.urdf), and a loop
+    // hanging beside a tree from the root: errors naming the joint and the link.
+    let self_loop = format!(
+        r#"<robot name="x"><link name="base">{LINK}</link><link name="l1">{LINK}</link>{}</robot>"#,
+        joint("j1", "revolute", "base", "base")
+    );
+    assert!(err(load(&self_loop)).contains("joint `j1` has link `base` as both parent and child"));
+    let detached_loop = format!(
+        r#"<robot name="x"><link name="base">{LINK}</link><link name="a">{LINK}</link><link name="b">{LINK}</link>{}{}</robot>"#,
+        joint("j1", "revolute", "a", "b"),
+        joint("j2", "revolute", "b", "a")
+    );
+    let m = err(load(&detached_loop));
+    assert!(
+        m.contains("link `a` is not connected to the root link `base`"),
+        "{m}"
+    );
+
     let two_parents = format!(
         r#"<robot name="x"><link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link>{}{}</robot>"#,
         joint("j1", "revolute", "a", "c"),

@@ -69,6 +69,12 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
                 )));
             }
         }
+        if joint.parent.link == joint.child.link {
+            return Err(RobotError::new(format!(
+                "`{source}`: joint `{}` has link `{}` as both parent and child",
+                joint.name, joint.child.link
+            )));
+        }
         if !has_parent.insert(joint.child.link.as_str()) {
             return Err(RobotError::new(format!(
                 "`{source}`: link `{}` is the child of more than one joint (a loop); a \
@@ -187,6 +193,18 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
         }
     }
 
+    // A link the traversal from the root never reached hangs on a loop of joints.
+    if let Some(l) = urdf
+        .links
+        .iter()
+        .find(|l| !link_frames.contains_key(l.name.as_str()))
+    {
+        return Err(RobotError::new(format!(
+            "`{source}`: link `{}` is not connected to the root link `{root}` (its joints \
+             form a loop); a robot must be a tree",
+            l.name
+        )));
+    }
     let frames = urdf
         .links
         .iter()
