@@ -5,8 +5,8 @@
 //!
 //! Exit codes: [`SUCCESS`] 0, [`USER_ERROR`] 1 (the program or its data is wrong),
 //! [`USAGE_ERROR`] 2 (bad arguments, missing files), [`FAILURE`] 3 (the work could not be
-//! done, e.g. a solver failed); `brace solve` adds [`solve::ACCEPTABLE`] 4 and
-//! [`solve::NOT_SOLVED`] 5.
+//! done, e.g. a solver failed; for `brace suf`, also: the check failed); `brace solve`
+//! adds [`solve::ACCEPTABLE`] 4 and [`solve::NOT_SOLVED`] 5.
 
 mod check;
 pub mod derivatives;
@@ -15,6 +15,7 @@ pub mod plot;
 pub mod resample;
 mod robot;
 pub mod solve;
+pub mod suf;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -54,6 +55,9 @@ pub enum Command {
     Robot(robot::Args),
     /// What the compiler derived: `--robust` shows each robust block's counterpart.
     Inspect(inspect::Args),
+    /// Check a robust block independently: its radius against the best affine radius
+    /// (an exact SOCP) and an upper estimate over any recourse (LPs), at every interval.
+    Suf(suf::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -140,6 +144,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Resample(args) => resample::run(&args),
         Command::Robot(args) => robot::run(&args),
         Command::Inspect(args) => inspect::run(&args, color),
+        Command::Suf(args) => suf::run(&args, color),
     }
 }
 
