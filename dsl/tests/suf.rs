@@ -395,3 +395,49 @@ fn the_quadruped_solved_radius_is_within_suf_affine_within_suf_lp() {
         assert_eq!(p["optimised"], true);
     }
 }
+
+/// x ramps up at slope 1 (u fixed); `x + f <= 2` admits r = 2 - x where the block holds.
+fn ramp(integrator: &str) -> String {
+    format!(
+        "problem ramp {{\n    horizon 1\n    mesh 4\n    integrator {integrator}\n    \
+         state x: real init linspace(0, 1)\n    control u: real in [1, 1] init 1\n    \
+         control rho: real in [0, 10] init 1\n    dynamics {{ der(x) == u }}\n    \
+         at start: x == 0\n    robust for f: real in ball(rho) {{\n        x + f <= 2\n    }}\n    \
+         maximize sum(rho)\n}}\n"
+    )
+}
+
+#[test]
+fn the_rows_hold_at_the_interval_start_or_for_backward_euler_at_its_end() {
+    let dir = scratch("ramp");
+    for (integrator, shift) in [
+        ("euler", 0.0),
+        ("trapezoidal", 0.0),
+        ("backward_euler", 1.0),
+    ] {
+        let path = dir.join(format!("ramp_{integrator}.brace"));
+        std::fs::write(&path, ramp(integrator)).unwrap();
+        let solution = solve(&path);
+        for (source, report) in [
+            ("guess", check(&path, None, 0)),
+            ("solution", check(&path, Some(&solution), 0)),
+        ] {
+            for p in &report.points {
+                let x = (p.k as f64 + shift) / 4.0;
+                let what = format!("{integrator}, {source}, k = {}", p.k);
+                assert_close(&format!("{what}: t"), p.t, x, 1e-12);
+                assert_close(&format!("{what}: suf_affine"), p.suf_affine, 2.0 - x, 1e-6);
+                assert_close(&format!("{what}: suf_lp"), p.suf_lp, 2.0 - x, 1e-6);
+                if source == "solution" {
+                    // The counterpart holds at the same point: its radius is tight.
+                    let r = p.radius.unwrap();
+                    assert!(
+                        r <= p.suf_affine + p.tol_radius && r > p.suf_affine - 1e-5,
+                        "{what}: {r}"
+                    );
+                }
+            }
+            assert!(report.failures().is_empty(), "{:?}", report.failures());
+        }
+    }
+}

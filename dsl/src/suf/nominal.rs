@@ -1,5 +1,7 @@
-//! The nominal values at each interval's start: from a solution file, read by name, or
-//! from the file's own initial guess.
+//! The nominal values where a block's rows hold on each interval k: the states of mesh
+//! point k (k + 1 for backward Euler, whose dynamics hold at the interval's end) with the
+//! interval's controls, from a solution file read by name, or from the file's own
+//! initial guess.
 //!
 //! Everything but a block's gains and its radius is held fixed by the check, so a
 //! solution of another problem (one without the robust block, say) is fine as long as it
@@ -9,17 +11,28 @@
 use brace_solvers::Nlp;
 use serde_json::Value;
 
-use crate::check::ir::{Decl, Horizon, Model};
+use crate::check::ir::{Decl, Horizon, Integrator, Model};
 use crate::transcribe::Transcription;
+
+/// The mesh point whose states a block's rows see on interval `k`: where the first
+/// collocation point of the dynamics is, so that `der` there is one of their slopes.
+pub fn state_point(model: &Model, k: usize) -> usize {
+    match model.integrator {
+        Integrator::BackwardEuler => k + 1,
+        _ => k,
+    }
+}
 
 /// The values the rows of a block see on interval `k`.
 #[derive(Debug, Clone)]
 pub struct PointValues {
-    /// States at mesh point k, concatenated in declaration order.
+    /// States at the block's mesh point ([`state_point`]), concatenated in declaration
+    /// order.
     pub x: Vec<f64>,
     /// Controls of interval k (gains as K, not radius * K).
     pub u: Vec<f64>,
     pub vars: Vec<f64>,
+    /// The time of the block's mesh point.
     pub t: f64,
     /// The first slope unknown of implicit dynamics on interval k, when the decision
     /// vector holds it.
@@ -68,10 +81,14 @@ pub fn from_guess(model: &Model, t: &Transcription) -> Nominal {
     let vars = concat(traj.vars.iter().map(|s| s.values[0].clone()));
     let points = (0..l.intervals)
         .map(|k| PointValues {
-            x: concat(traj.states.iter().map(|s| s.values[k].clone())),
+            x: concat(
+                traj.states
+                    .iter()
+                    .map(|s| s.values[state_point(model, k)].clone()),
+            ),
             u: concat(traj.controls.iter().map(|s| s.values[k].clone())),
             vars: vars.clone(),
-            t: traj.times[k],
+            t: traj.times[state_point(model, k)],
             slopes: t.implicit.then(|| z[l.w(k)..l.w(k) + l.nx].to_vec()),
         })
         .collect();
@@ -230,10 +247,16 @@ pub fn from_solution(
     };
     let points = (0..n)
         .map(|k| PointValues {
-            x: x_of(k),
+            x: x_of(state_point(model, k)),
             u: concat(controls.iter().map(|c| c[k].clone())),
             vars: vars.clone(),
-            t: (k as f64 / n as f64) * horizon,
+            // As the transcription computes it: tau T, plus h for backward Euler.
+            t: (k as f64 / n as f64) * horizon
+                + if state_point(model, k) > k {
+                    horizon * (1.0 / n as f64)
+                } else {
+                    0.0
+                },
             slopes: slopes.as_ref().map(|s| s[k].clone()),
         })
         .collect();
