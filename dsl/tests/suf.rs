@@ -174,15 +174,17 @@ fn the_arm_gains_are_minus_the_jacobian_transpose() {
 const STATIC_BALL: f64 = 2.873_478_855_663_454; // 3 / sqrt(1.09)
 const STATIC_BOX: f64 = 3.0 / 1.3;
 const STATIC_SEGMENT: f64 = 8.0;
+const STATIC_ELLIPSOID: f64 = 1.479_341_018_164_613_6; // 3 / sqrt(4.1125)
 
 #[test]
-fn ball_box_and_segment_sets_match_their_hand_answers() {
+fn ball_box_segment_and_ellipsoid_sets_match_their_hand_answers() {
     let path = input("robust/static_limits.brace");
     let solution = solve(&path);
     for (block, set, hand) in [
         (0, "ball", STATIC_BALL),
         (1, "box", STATIC_BOX),
         (2, "segment", STATIC_SEGMENT),
+        (3, "ellipsoid", STATIC_ELLIPSOID),
     ] {
         for (source, report) in [
             ("guess", check(&path, None, block)),
@@ -190,7 +192,7 @@ fn ball_box_and_segment_sets_match_their_hand_answers() {
         ] {
             assert_eq!(report.set, set);
             // Box vertices and the segment's end are exact; the ball is sampled.
-            assert_eq!(report.lp_exact, set != "ball");
+            assert_eq!(report.lp_exact, set == "box" || set == "segment");
             for p in &report.points {
                 let what = format!("{set} at the {source}, k = {}", p.k);
                 assert_close(&format!("{what}: suf_affine"), p.suf_affine, hand, 1e-6);
@@ -201,6 +203,7 @@ fn ball_box_and_segment_sets_match_their_hand_answers() {
     }
     // A push along +x admits a bigger radius than a ball (asymmetric limits).
     assert!(STATIC_SEGMENT > STATIC_BALL && STATIC_BALL > STATIC_BOX);
+    assert!((STATIC_ELLIPSOID - 3.0 / 4.1125f64.sqrt()).abs() < 1e-15);
 }
 
 #[test]
@@ -217,6 +220,14 @@ fn an_affine_recourse_can_be_worse_than_the_best_one() {
         assert!(p.gains[0].as_ref().unwrap()[0].abs() < 1e-6);
     }
     assert!(report.failures().is_empty());
+    // In the plane with a ball: the sampled directions and their refinement find the
+    // true SUF 1 / sqrt(1.09) (at chi = [1, 0.3] / sqrt(1.09)).
+    let report = check(&input("robust/kink_ball.brace"), None, 0);
+    assert!(!report.lp_exact);
+    for p in &report.points {
+        assert_close("suf_affine", p.suf_affine, 0.5, 1e-7);
+        assert_close("suf_lp", p.suf_lp, 1.0 / 1.09f64.sqrt(), 1e-7);
+    }
 }
 
 #[test]
