@@ -201,8 +201,10 @@ fn ball_box_segment_and_ellipsoid_sets_match_their_hand_answers() {
             assert!(report.failures().is_empty(), "{:?}", report.failures());
         }
     }
-    // A push along +x admits a bigger radius than a ball (asymmetric limits).
-    assert!(STATIC_SEGMENT > STATIC_BALL && STATIC_BALL > STATIC_BOX);
+    // A push along +x admits a bigger radius than a ball (asymmetric limits), a ball a
+    // bigger one than a box.
+    let at = |block| check(&path, None, block).points[0].suf_affine;
+    assert!(at(2) > at(0) + 5.0 && at(0) > at(1) + 0.5);
     assert!((STATIC_ELLIPSOID - 3.0 / 4.1125f64.sqrt()).abs() < 1e-15);
 }
 
@@ -365,6 +367,16 @@ fn a_solution_that_does_not_fit_exits_2_naming_the_entry() {
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["points"][0]["radius"].is_null());
     assert!((v["points"][0]["suf_affine"].as_f64().unwrap() - hold_hand_answer()).abs() < 1e-6);
+    // Another value of a param: checked all the same, with a warning.
+    let mut other = solution.clone();
+    other["parameters"]["tau_max"] = serde_json::json!(30.0);
+    let out = run(&write("param.json", &other));
+    assert_eq!(out.status.code(), Some(0));
+    assert!(
+        text(&out.stderr).contains("`tau_max` = 30"),
+        "{}",
+        text(&out.stderr)
+    );
     // Another mesh.
     let out = run(&write(
         "mesh.json",

@@ -100,7 +100,12 @@ pub fn run(args: &Args, color: bool) -> u8 {
             };
             let required = suf::required_names(model, args.block);
             match suf::nominal::from_solution(model, &transcription, &value, &required) {
-                Ok(n) => n,
+                Ok(n) => {
+                    for m in &n.param_mismatches {
+                        eprintln!("warning: {m}");
+                    }
+                    n
+                }
                 Err(e) => {
                     eprintln!("error: `{}` does not fit the problem: {e}", path.display());
                     return USAGE_ERROR;

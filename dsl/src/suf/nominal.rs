@@ -56,6 +56,8 @@ pub struct Nominal {
     pub source: Source,
     /// Names absent from the solution (their entries are NaN).
     pub missing: Vec<String>,
+    /// Params whose value in the solution differs from the problem's (`--set`).
+    pub param_mismatches: Vec<String>,
 }
 
 impl Nominal {
@@ -96,6 +98,7 @@ pub fn from_guess(model: &Model, t: &Transcription) -> Nominal {
         points,
         source: Source::InitialGuess,
         missing: Vec::new(),
+        param_mismatches: Vec::new(),
     }
 }
 
@@ -260,10 +263,27 @@ pub fn from_solution(
             slopes: slopes.as_ref().map(|s| s[k].clone()),
         })
         .collect();
+    let mut param_mismatches = Vec::new();
+    for (name, value) in &model.params {
+        let Some(theirs) = solution["parameters"].get(name) else {
+            continue;
+        };
+        let same = numbers(theirs, value.data.len()).is_some_and(|v| {
+            v.iter()
+                .zip(&value.data)
+                .all(|(a, b)| a == b || (a - b).abs() <= 1e-12 * (1.0 + b.abs()))
+        });
+        if !same {
+            param_mismatches.push(format!(
+                "the solution has `{name}` = {theirs}, the problem {value} (use --set to check the solution's)"
+            ));
+        }
+    }
     Ok(Nominal {
         points,
         source: Source::Solution { violation },
         missing,
+        param_mismatches,
     })
 }
 
