@@ -335,7 +335,7 @@ fn through_embedding(e: &crate::check::ir::Value, v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The check at interval `k`, whose nominal values are `p`.
 fn check_point(
     block: &Block,
     nominal: &Nominal,
