@@ -480,3 +480,56 @@ fn gain_guesses_are_scaled_by_the_radius_guess_and_set_names_are_not_reserved() 
     assert_eq!(s.status, Status::Optimal);
     assert!((t.objective_sign * s.objective - 30.0).abs() < 1e-5);
 }
+
+/// `brace suf`'s check (which shares no code with the counterpart) on the solutions of
+/// this file's problems: radius <= suf_affine <= suf_lp at every point, within its
+/// documented tolerances.
+#[test]
+fn every_solved_robust_problem_passes_the_independent_check() {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/language.md"))
+        .unwrap();
+    let start = docs.find("problem robust_push").unwrap();
+    let end = start + docs[start..].find("\n}\n").unwrap() + 3;
+    let mut sources = vec![
+        format!("import std.contact\n{}", &docs[start..end]),
+        example_source("robust_two_link_arm"),
+    ];
+    for set in [
+        "ball(rho)",
+        "box(rho)",
+        "segment(rho, [3, 0])",
+        "ellipsoid(rho, [2, 0; 0, 0.5])",
+    ] {
+        sources.push(hold(set, RHO, "mat[2, 2]", "maximize sum(rho)"));
+    }
+    sources.push(hold(
+        "ball(3)",
+        "",
+        "mat[2, 2]",
+        "minimize sum(dot(tau, tau))",
+    ));
+    for src in &sources {
+        let compiled = brace_dsl::compile(src).unwrap();
+        let model = &compiled.model;
+        let mut t = brace_dsl::transcribe::transcribe(model).unwrap();
+        let s = solve(&mut t);
+        assert_eq!(s.status, Status::Optimal, "{}", model.name);
+        let solution = brace_dsl::cli::solve::solution_json(model, &t, &s, "ipm");
+        let required = brace_dsl::suf::required_names(model, 0);
+        let nominal =
+            brace_dsl::suf::nominal::from_solution(model, &t, &solution, &required).unwrap();
+        let report = brace_dsl::suf::check(
+            model,
+            &nominal,
+            &compiled.sources,
+            &brace_dsl::suf::Options::default(),
+        )
+        .unwrap();
+        assert!(
+            report.failures().is_empty(),
+            "{}: {:?}",
+            model.name,
+            report.failures()
+        );
+    }
+}
