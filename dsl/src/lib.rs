@@ -23,6 +23,7 @@ pub mod diagnostics;
 pub mod eval;
 pub mod graph;
 pub mod robot;
+pub mod std_lib;
 pub mod syntax;
 pub mod transcribe;
 

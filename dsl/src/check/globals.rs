@@ -2,6 +2,8 @@
 //! consts, params (with `--set` overrides), function signatures and robots.
 
 use super::*;
+use crate::robot::{RobotSummary, UrdfSource};
+use crate::std_lib;
 
 impl<'a> Checker<'a> {
     /// Registers every top-level name of every module; duplicates are errors.
@@ -283,49 +285,59 @@ impl<'a> Checker<'a> {
             Some(b) => {
                 let mut d = Diagnostic::error(b.span, format!("unknown base `{}`", b.name))
                     .with_label("expected `fixed` or `floating_mrp`");
-                if let Some(s) = closest(&b.name, ["fixed", "floating_mrp"].into_iter()) {
-                    d = d.with_help(format!("did you mean `{s}`?"));
+                if let Some(help) = did_you_mean(&b.name, ["fixed", "floating_mrp"]) {
+                    d = d.with_help(help);
                 }
                 self.error(d);
                 return None;
             }
         };
         let module = &self.modules[self.globals[g].module];
-        let path = match &r.source {
+        let source = match &r.source {
             ast::RobotSource::Std(parts) => {
                 let name: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
                 let name = name.join(".");
-                match modules::STD_ROBOTS.iter().find(|(n, _)| *n == name) {
-                    Some((_, rel)) => modules::std_lib_dir().join(rel),
+                match std_lib::locate(&std_lib::robot_file(&name)) {
+                    Some(std_lib::Located::Embedded(text)) => UrdfSource::Text {
+                        name: format!("std.{name}"),
+                        text,
+                    },
+                    Some(std_lib::Located::Disk(path)) => UrdfSource::File(path),
                     None => {
-                        let known: Vec<String> = modules::STD_ROBOTS
-                            .iter()
-                            .map(|(n, _)| format!("std.{n}"))
-                            .collect();
-                        self.error(
-                            Diagnostic::error(
-                                r.source_span,
-                                format!("the standard library has no robot `std.{name}`"),
-                            )
-                            .with_label("unknown robot")
-                            .with_help(format!("available: {}", known.join(", "))),
-                        );
+                        let known = std_lib::robot_names();
+                        let mut d = Diagnostic::error(
+                            r.source_span,
+                            format!("the standard library has no robot `std.{name}`"),
+                        )
+                        .with_label("unknown robot");
+                        if let Some(note) = std_lib::override_note() {
+                            d = d.with_note(note);
+                        }
+                        d = match did_you_mean(
+                            &format!("std.{name}"),
+                            known.iter().map(String::as_str),
+                        ) {
+                            Some(help) => d.with_help(help),
+                            None if known.is_empty() => d,
+                            None => d.with_help(format!("available: {}", known.join(", "))),
+                        };
+                        self.error(d);
                         return None;
                     }
                 }
             }
-            ast::RobotSource::Path(p) => match &module.dir {
+            ast::RobotSource::Path(p) => UrdfSource::File(match &module.dir {
                 Some(d) => d.join(p),
                 None => PathBuf::from(p),
-            },
+            }),
         };
-        match crate::robot::summarize_urdf(&path, base) {
-            Ok(summary) => {
+        match source.load(base) {
+            Ok(model) => {
                 self.robots.push(Robot {
                     name: r.name.name.clone(),
-                    path,
+                    source,
                     base,
-                    summary,
+                    summary: RobotSummary::of(&model),
                     span: r.span,
                 });
                 Some(Sym::Robot(self.robots.len() - 1))
@@ -340,8 +352,8 @@ impl<'a> Checker<'a> {
                     d = d.with_note(
                         "robot paths resolve against the directory of the file that declares them",
                     );
-                } else {
-                    d = d.with_note("std robots are read from $BRACE_STD_LIB (default: the std-lib directory of the brace sources)");
+                } else if let Some(note) = std_lib::override_note() {
+                    d = d.with_note(note);
                 }
                 self.error(d);
                 None

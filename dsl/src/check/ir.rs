@@ -3,11 +3,10 @@
 //! span, constants are folded, loops are unrolled.
 
 use std::fmt;
-use std::path::PathBuf;
 
 pub use super::sets::SetDef;
 use crate::diagnostics::Span;
-use crate::robot::{BaseKind, RobotSummary};
+use crate::robot::{BaseKind, RobotSummary, UrdfSource};
 use crate::scalar::Scalar;
 pub use crate::scalar::linalg::MAX_SOLVE_SIZE;
 pub use crate::syntax::ast::{BinOp, RelOp};
@@ -694,7 +693,7 @@ pub struct Function {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
     pub name: String,
-    pub path: PathBuf,
+    pub source: UrdfSource,
     pub base: BaseKind,
     pub summary: RobotSummary,
     pub span: Span,

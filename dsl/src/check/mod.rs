@@ -20,6 +20,7 @@ pub mod robots;
 mod robust;
 mod scope;
 pub mod sets;
+pub mod suggest;
 pub mod summary;
 mod unused;
 
@@ -33,6 +34,7 @@ use crate::syntax::{self, ast};
 use ir::*;
 use modules::Module;
 use scope::{Local, Place, Sym};
+pub(crate) use suggest::{closest, did_you_mean};
 
 pub use expr::{builtin_names, is_builtin_name};
 pub use ir::function_names;
@@ -119,41 +121,6 @@ fn dedup(diags: Vec<Diagnostic>) -> Vec<Diagnostic> {
         .into_iter()
         .filter(|d| seen.insert((d.span, d.message.clone())))
         .collect()
-}
-
-/// The closest candidate by edit distance, if it is close enough to be a likely typo.
-pub(crate) fn closest<'c>(
-    name: &str,
-    candidates: impl Iterator<Item = &'c str>,
-) -> Option<&'c str> {
-    // One edit per three characters: names of one or two characters get no guess.
-    let limit = name.chars().count() / 3;
-    candidates
-        .filter(|c| *c != name)
-        .map(|c| (edit_distance(name, c), c))
-        .filter(|(d, _)| *d <= limit)
-        // Ties go to the alphabetically first name, so messages are deterministic.
-        .min_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(b.1)))
-        .map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for j in 0..b.len() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == b[j] {
-                prev
-            } else {
-                1 + prev.min(row[j]).min(row[j + 1])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()]
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,34 +1,27 @@
-//! Loading a file with its imports: `import std.NAME` from the embedded standard library,
-//! `import "relative.brace"` from disk relative to the importing file. Cycles and missing
-//! files are reported at the import that caused them.
+//! Loading a file with its imports: `import std.NAME` from the standard library
+//! ([`crate::std_lib`]), `import "relative.brace"` from disk relative to the importing
+//! file. Cycles and missing files are reported at the import that caused them.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::diagnostics::{Diagnostic, FileId, SourceMap, Span};
+use crate::std_lib;
 use crate::syntax::{self, ast};
 
-/// The standard library, written in brace and embedded in the binary.
-pub const STD_FILES: &[(&str, &str)] = &[
-    (
-        "rotations",
-        include_str!("../../../std-lib/rotations.brace"),
-    ),
-    ("contact", include_str!("../../../std-lib/contact.brace")),
-];
-
-/// Robots of the standard library: `urdf(std.NAME)` resolves to this path under the
-/// std-lib directory.
-pub const STD_ROBOTS: &[(&str, &str)] =
-    &[("anymal_kinova", "robots/anymal_kinova/anymal_kinova.urdf")];
-
-/// The std-lib directory on disk (robot files live there): `$BRACE_STD_LIB`, else the
-/// directory this crate was built from.
-pub fn std_lib_dir() -> PathBuf {
-    match std::env::var_os("BRACE_STD_LIB") {
-        Some(dir) => PathBuf::from(dir),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../std-lib"),
-    }
+/// The std module (`std.NAME`) that defines function `name`, if one does.
+pub fn std_module_defining(name: &str) -> Option<String> {
+    std_lib::module_names().into_iter().find(|module| {
+        let file = std_lib::module_file(module.trim_start_matches("std."));
+        let Some(text) = std_lib::text(&file) else {
+            return false;
+        };
+        syntax::parse(FileId(u32::MAX), &text).is_ok_and(|ast| {
+            ast.items
+                .iter()
+                .any(|i| matches!(i, ast::Item::Fn(f) if f.name.name == name))
+        })
+    })
 }
 
 /// Imports may nest at most this deep.
@@ -142,59 +135,51 @@ impl<'a> Loader<'a> {
             ast::ImportTarget::Std(parts) => {
                 let joined: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
                 let joined = joined.join(".");
-                let Some((_, text)) = STD_FILES.iter().find(|(n, _)| *n == joined) else {
-                    let known: Vec<String> =
-                        STD_FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
-                    self.diagnostics.push(
-                        Diagnostic::error(
-                            imp.target_span,
-                            format!("the standard library has no module `std.{joined}`"),
+                match std_lib::locate(&std_lib::module_file(&joined)) {
+                    Some(std_lib::Located::Embedded(text)) => (
+                        format!("<std {joined}>"),
+                        format!("std/{joined}.brace"),
+                        None,
+                        text.to_string(),
+                        true,
+                    ),
+                    Some(std_lib::Located::Disk(path)) => {
+                        let text = self.read(&path, imp)?;
+                        (
+                            canonical_key(&path),
+                            display_name(&path),
+                            Some(path),
+                            text,
+                            true,
                         )
-                        .with_label("unknown module")
-                        .with_help(format!("available: {}", known.join(", "))),
-                    );
-                    return None;
-                };
-                (
-                    format!("<std {joined}>"),
-                    format!("std/{joined}.brace"),
-                    None,
-                    text.to_string(),
-                    true,
-                )
+                    }
+                    None => {
+                        let known = std_lib::module_names();
+                        let wanted = format!("std.{joined}");
+                        let mut d = Diagnostic::error(
+                            imp.target_span,
+                            format!("the standard library has no module `{wanted}`"),
+                        )
+                        .with_label("unknown module");
+                        if let Some(note) = std_lib::override_note() {
+                            d = d.with_note(note);
+                        }
+                        d = match super::did_you_mean(&wanted, known.iter().map(String::as_str)) {
+                            Some(help) => d.with_help(help),
+                            None if known.is_empty() => d,
+                            None => d.with_help(format!("available: {}", known.join(", "))),
+                        };
+                        self.diagnostics.push(d);
+                        return None;
+                    }
+                }
             }
             ast::ImportTarget::Path(rel) => {
                 let path = match dir {
                     Some(d) => d.join(rel),
                     None => PathBuf::from(rel),
                 };
-                let text = match std::fs::read(&path) {
-                    Ok(bytes) => match String::from_utf8(bytes) {
-                        Ok(t) => t,
-                        Err(e) => {
-                            self.diagnostics.push(
-                                Diagnostic::error(
-                                    imp.target_span,
-                                    format!(
-                                        "`{}` is not UTF-8 text (invalid byte at offset {})",
-                                        path.display(),
-                                        e.utf8_error().valid_up_to()
-                                    ),
-                                )
-                                .with_label("imported here"),
-                            );
-                            return None;
-                        }
-                    },
-                    Err(e) => {
-                        self.diagnostics.push(
-                            Diagnostic::error(imp.target_span, format!("cannot read imported file `{}`: {e}", path.display()))
-                                .with_label("imported here")
-                                .with_note("relative imports resolve against the directory of the importing file"),
-                        );
-                        return None;
-                    }
-                };
+                let text = self.read(&path, imp)?;
                 let name = display_name(&path);
                 (canonical_key(&path), name, Some(path), text, false)
             }
@@ -220,6 +205,32 @@ impl<'a> Loader<'a> {
             .and_then(|p| p.parent().map(Path::to_path_buf));
         let file = self.sources.add(name.clone(), path, text);
         self.visit(key, name, file, dir, is_std)
+    }
+
+    /// The text of an imported file, or a diagnostic at the import.
+    fn read(&mut self, path: &Path, imp: &ast::Import) -> Option<String> {
+        let error = match std::fs::read(path) {
+            Ok(bytes) => match String::from_utf8(bytes) {
+                Ok(text) => return Some(text),
+                Err(e) => Diagnostic::error(
+                    imp.target_span,
+                    format!(
+                        "`{}` is not UTF-8 text (invalid byte at offset {})",
+                        path.display(),
+                        e.utf8_error().valid_up_to()
+                    ),
+                )
+                .with_label("imported here"),
+            },
+            Err(e) => Diagnostic::error(
+                imp.target_span,
+                format!("cannot read imported file `{}`: {e}", path.display()),
+            )
+            .with_label("imported here")
+            .with_note("relative imports resolve against the directory of the importing file"),
+        };
+        self.diagnostics.push(error);
+        None
     }
 }
 

@@ -3,7 +3,7 @@
 //! moving parent (placements composed, inertias added), one frame per link.
 
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::BaseKind;
 use super::error::RobotError;
@@ -27,6 +27,32 @@ impl Model {
         let urdf = urdf_rs::read_from_string(text)
             .map_err(|e| RobotError::new(format!("`{source}` is not a valid URDF: {e}")))?;
         build(&urdf, base, source)
+    }
+}
+
+/// Where a URDF comes from: a file, or text built into brace (a std-lib robot) with the
+/// name errors give it (`std.anymal_kinova`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum UrdfSource {
+    File(PathBuf),
+    Text { name: String, text: &'static str },
+}
+
+impl UrdfSource {
+    pub fn load(&self, base: BaseKind) -> Result<Model, RobotError> {
+        match self {
+            UrdfSource::File(path) => Model::from_urdf_file(path, base),
+            UrdfSource::Text { name, text } => Model::from_urdf_str(text, base, name),
+        }
+    }
+}
+
+impl std::fmt::Display for UrdfSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UrdfSource::File(path) => write!(f, "{}", path.display()),
+            UrdfSource::Text { name, .. } => f.write_str(name),
+        }
     }
 }
 

@@ -77,7 +77,7 @@ pub use kinematics::{
     Configuration, Workspace, forward_kinematics, frame_jacobian_lwa, frame_placement,
     frame_position, frame_rotation,
 };
-pub use load::GRAVITY;
+pub use load::{GRAVITY, UrdfSource};
 pub use model::{Body, Frame, JointKind, JointLimits, Model};
 pub use srdf::{NamedPosture, named_postures};
 pub use summary::{RobotSummary, summarize_urdf};

@@ -101,7 +101,9 @@ impl<'m> Builder<'m> {
         }
         let mut robots = Vec::with_capacity(model.robots.len());
         for r in &model.robots {
-            let loaded = RobotModel::from_urdf_file(&r.path, r.base)
+            let loaded = r
+                .source
+                .load(r.base)
                 .map_err(|e| error(r.span, format!("cannot load robot `{}`: {e}", r.name)))?;
             robots.push(loaded);
         }
