@@ -137,13 +137,7 @@ impl Checker<'_> {
                 }
             };
         }
-        let mut d = Diagnostic::error(name_id.span, format!("unknown function `{name}`"))
-            .with_label("not defined");
-        let candidates = self.function_names();
-        if let Some(s) = super::closest(name, candidates.iter().map(String::as_str)) {
-            d = d.with_help(format!("did you mean `{s}`?"));
-        }
-        self.error(d);
+        self.unknown_function(name_id);
         None
     }
 
@@ -425,8 +419,8 @@ impl Checker<'_> {
             )
             .with_label("unknown robot function")
             .with_note(format!("robot functions: {}", names.join(", ")));
-            if let Some(s) = super::closest(&func_id.name, names.iter().copied()) {
-                d = d.with_help(format!("did you mean `{s}`?"));
+            if let Some(help) = super::did_you_mean(&func_id.name, names.iter().copied()) {
+                d = d.with_help(help);
             }
             self.error(d);
             return None;

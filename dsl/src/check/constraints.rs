@@ -409,8 +409,9 @@ impl Checker<'_> {
                 format!("unknown uncertainty set `{}`", r.set.name),
             )
             .with_label("not a set");
-            if let Some(c) = super::closest(&r.set.name, sets::SETS.iter().map(|s| s.name)) {
-                d = d.with_help(format!("did you mean `{c}`?"));
+            if let Some(help) = super::did_you_mean(&r.set.name, sets::SETS.iter().map(|s| s.name))
+            {
+                d = d.with_help(help);
             }
             self.error(d.with_note(format!("the sets are {}", known.join(", "))));
             return None;

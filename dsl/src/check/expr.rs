@@ -376,9 +376,10 @@ impl Checker<'_> {
                         "`{}` is a function: call it with arguments",
                         field.name
                     ));
-                } else if let Some(s) = super::closest(&field.name, robots::MEMBERS.iter().copied())
+                } else if let Some(help) =
+                    super::did_you_mean(&field.name, robots::MEMBERS.iter().copied())
                 {
-                    d = d.with_help(format!("did you mean `{s}`?"));
+                    d = d.with_help(help);
                 }
                 self.error(d);
                 None

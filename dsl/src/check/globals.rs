@@ -95,8 +95,8 @@ impl<'a> Checker<'a> {
                         format!("`--set {name}`: there is no param `{name}`"),
                     )
                     .with_label("unknown param");
-                    d = match closest(name, params.iter().copied()) {
-                        Some(s) => d.with_help(format!("did you mean `{s}`?")),
+                    d = match did_you_mean(name, params.iter().copied()) {
+                        Some(help) => d.with_help(help),
                         None if params.is_empty() => d.with_note("this problem declares no params"),
                         None => d.with_note(format!("params: {}", params.join(", "))),
                     };

@@ -112,8 +112,40 @@ impl<'a> Checker<'a> {
             }
             names.extend(self.global_names.keys().map(|s| s.to_string()));
             names.extend(["pi", "inf", "t"].map(String::from));
-            if let Some(s) = closest(&id.name, names.iter().map(String::as_str)) {
-                d = d.with_help(format!("did you mean `{s}`?"));
+            if let Some(help) = did_you_mean(&id.name, names.iter().map(String::as_str)) {
+                d = d.with_help(help);
+            }
+        }
+        self.error(d);
+    }
+
+    /// "unknown function": a robot function called without its robot, a function of a
+    /// std module not imported, or a typo.
+    pub(super) fn unknown_function(&mut self, id: &ast::Ident) {
+        let name = id.name.as_str();
+        let mut d = Diagnostic::error(id.span, format!("unknown function `{name}`"))
+            .with_label("not defined");
+        if super::robots::ROBOT_FUNCTIONS
+            .iter()
+            .any(|f| f.name == name)
+        {
+            d = match self.robots.first() {
+                Some(r) => d.with_help(format!(
+                    "`{name}` is a robot function: call it on a robot, `{}.{name}(...)`",
+                    r.name
+                )),
+                None => d.with_help(format!(
+                    "`{name}` is a robot function: declare `robot R = urdf(...)` and call `R.{name}(...)`"
+                )),
+            };
+        } else if let Some(module) = modules::std_module_defining(name) {
+            d = d.with_help(format!(
+                "`{name}` is defined in `{module}`: add `import {module}`"
+            ));
+        } else {
+            let candidates = self.function_names();
+            if let Some(help) = did_you_mean(name, candidates.iter().map(String::as_str)) {
+                d = d.with_help(help);
             }
         }
         self.error(d);

@@ -139,8 +139,9 @@ impl Checker<'_> {
                             )
                             .with_label("not an integrator")
                             .with_note(format!("integrators: {}", names.join(", ")));
-                            if let Some(s) = super::closest(&id.name, names.iter().copied()) {
-                                d = d.with_help(format!("did you mean `{s}`?"));
+                            if let Some(help) = super::did_you_mean(&id.name, names.iter().copied())
+                            {
+                                d = d.with_help(help);
                             }
                             self.error(d);
                         }
