@@ -143,3 +143,84 @@ fn set_overrides_a_param() {
         text(&out.stderr)
     );
 }
+
+/// An unknown `--set` name: the caret is on the name in the echoed argument, and the
+/// closest params (case ignored) are suggested.
+#[test]
+fn set_of_an_unknown_param_points_at_the_name_and_suggests_the_closest() {
+    let out = brace(&[
+        "check",
+        &repo("examples/cart_pole.brace"),
+        "--set",
+        "L=0.1",
+        "--set",
+        "m_car=2",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    let caret_under = |arg: &str| {
+        let at = lines
+            .iter()
+            .position(|l| l.ends_with(arg))
+            .unwrap_or_else(|| panic!("`{arg}` not echoed: {stderr}"));
+        let (echo, marks) = (lines[at], lines[at + 1]);
+        let start = echo.find("--set ").unwrap() + "--set ".len();
+        let end = start + arg["--set ".len()..].find('=').unwrap();
+        let marked: Vec<usize> = marks
+            .char_indices()
+            .filter(|(_, c)| "─┬".contains(*c))
+            .map(|(i, _)| marks[..i].chars().count())
+            .collect();
+        let echo_start = echo[..start].chars().count();
+        let echo_end = echo[..end].chars().count();
+        assert_eq!(
+            marked,
+            (echo_start..echo_end).collect::<Vec<_>>(),
+            "{stderr}"
+        );
+    };
+    caret_under("--set L=0.1");
+    caret_under("--set m_car=2");
+    assert!(stderr.contains("did you mean `l`?"), "{stderr}");
+    assert!(stderr.contains("did you mean `m_cart`?"), "{stderr}");
+    // A far name gets the list of params instead.
+    let out = brace(&[
+        "check",
+        &repo("examples/cart_pole.brace"),
+        "--set",
+        "gravity=9",
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("params: m_cart, m_pole, l, d_max, u_max"),
+        "{stderr}"
+    );
+}
+
+/// A bad `--set` value is still underlined at the value.
+#[test]
+fn a_bad_set_value_is_underlined_at_the_value() {
+    let out = brace(&[
+        "check",
+        &repo("examples/cart_pole.brace"),
+        "--set",
+        "l=[1, 2]",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("--set l=[1, 2]"), "{stderr}");
+    assert!(
+        stderr.contains("is vec[2], but its type is real"),
+        "{stderr}"
+    );
+    let echo = stderr
+        .lines()
+        .position(|l| l.ends_with("--set l=[1, 2]"))
+        .unwrap();
+    let marks = stderr.lines().nth(echo + 1).unwrap();
+    let echo_line = stderr.lines().nth(echo).unwrap();
+    let first_mark = marks.chars().position(|c| "─┬".contains(c)).unwrap();
+    let value_at = echo_line.chars().count() - "[1, 2]".len();
+    assert_eq!(first_mark, value_at, "{stderr}");
+}

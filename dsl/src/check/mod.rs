@@ -92,12 +92,22 @@ pub fn check(
             diagnostics,
         };
     }
-    // `--set` values are parsed as expressions from their own pseudo-files.
+    // Each `--set` is a pseudo-file `--set NAME=VALUE`: the value is parsed in place
+    // (blanks stand for the prefix, so spans index the line) and errors about the name
+    // point at the name.
     let mut override_exprs = Vec::new();
-    for o in overrides {
-        let id = sources.add(format!("--set {}", o.name), None, o.value.clone());
-        match syntax::parse_expr(id, &o.value) {
-            Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 0, o.value.len()))),
+    for (i, o) in overrides.iter().enumerate() {
+        let prefix = format!("--set {}=", o.name);
+        let line = format!("{prefix}{}", o.value);
+        // Diagnostics tell files apart by name.
+        let name = match overrides[..i].iter().any(|p| p.name == o.name) {
+            true => format!("--set {} ({})", o.name, i + 1),
+            false => format!("--set {}", o.name),
+        };
+        let id = sources.add(name, None, line);
+        let padded = format!("{}{}", " ".repeat(prefix.len()), o.value);
+        match syntax::parse_expr(id, &padded) {
+            Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 6, prefix.len() - 1))),
             Err(d) => diagnostics.push(*d),
         }
     }
@@ -171,6 +181,7 @@ pub(crate) struct Checker<'a> {
     modules: &'a [Module],
     main: usize,
     pub(crate) diags: Vec<Diagnostic>,
+    /// `--set`: the name, the value and the span of the name.
     overrides: Vec<(String, ast::Expr, Span)>,
     globals: Vec<Global<'a>>,
     global_names: HashMap<&'a str, usize>,
