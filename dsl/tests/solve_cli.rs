@@ -328,3 +328,55 @@ fn resample_writes_the_trajectory_at_the_requested_rate() {
     let out = brace_in(&dir, &["resample", "cp/solution.json", "--rate", "0"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A mistyped `--option` gets the closest keys and the docs' list, before any compilation.
+#[test]
+fn an_unknown_option_suggests_the_closest_keys() {
+    let dir = scratch("option-typo");
+    let solve = |solver: &str, option: &str| {
+        let out = brace_in(
+            &dir,
+            &[
+                "solve",
+                &example("cart_pole"),
+                "--solver",
+                solver,
+                "--option",
+                option,
+            ],
+        );
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = text(&out.stderr);
+        assert!(
+            !stderr.contains("compiled in"),
+            "the option is checked before compiling: {stderr}"
+        );
+        assert!(
+            stderr.contains("docs/solve.md (\"Solver options\") lists all"),
+            "{stderr}"
+        );
+        stderr
+    };
+    let stderr = solve("ipm", "max_iters=5");
+    assert!(
+        stderr.contains("`max_iters` is not an option of ipm"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("help: did you mean `max_iter`?"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("kappa_sigma"),
+        "not the whole list: {stderr}"
+    );
+    let stderr = solve("ipm", "mu_int=0.1");
+    assert!(
+        stderr.contains("did you mean `mu_init` or `mu_min`?"),
+        "{stderr}"
+    );
+    let stderr = solve("ipm", "tolerance=1e-9");
+    assert!(!stderr.contains("did you mean"), "{stderr}");
+    let stderr = solve("nlopt", "maxeval=10");
+    assert!(stderr.contains("did you mean `max_eval`?"), "{stderr}");
+}

@@ -143,3 +143,25 @@ fn the_language_reference_lists_every_built_in_name_and_function() {
         assert!(words.contains(name), "`{name}` is not in the table");
     }
 }
+
+/// docs/solve.md's "Solver options", where an unknown `--option` points, names every key
+/// ipm and nlopt accept.
+#[test]
+fn the_solve_docs_list_every_solver_option() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/solve.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let section = doc
+        .split("## Solver options")
+        .nth(1)
+        .and_then(|rest| rest.split("\n## ").next())
+        .expect("a Solver options section");
+    let listed = brace_solvers::ipm::settings::OPTION_NAMES
+        .iter()
+        .chain(brace_solvers::nlopt::OPTION_NAMES);
+    for key in listed {
+        assert!(
+            section.contains(&format!("`{key}`")),
+            "docs/solve.md, Solver options, lacks `{key}`"
+        );
+    }
+}

@@ -65,6 +65,11 @@ pub fn build_solver(
         }
     }
     for (key, value) in options {
+        if let Some(known) = solver.option_names()
+            && !known.contains(&key.as_str())
+        {
+            return Err(SolveError::InvalidOption(unknown_option(name, key, known)));
+        }
         solver.set_option(key, value)?;
     }
     let table = match name {
@@ -73,6 +78,16 @@ pub fn build_solver(
         _ => false,
     };
     Ok((solver, table))
+}
+
+/// "not an option": the closest few keys and where the docs list them all.
+fn unknown_option(solver: &str, key: &str, known: &[&str]) -> String {
+    let guess = crate::check::suggest::did_you_mean(key, known.iter().copied())
+        .map_or_else(String::new, |help| format!("\nhelp: {help}"));
+    format!(
+        "`{key}` is not an option of {solver}{guess}\nnote: docs/solve.md (\"Solver options\") lists all {}",
+        known.len()
+    )
 }
 
 /// The header of the table brace prints for backends without one of their own.
@@ -152,6 +167,23 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
+    // Options first: a mistyped one is reported before a long compilation.
+    let mut options = Vec::new();
+    for opt in &args.option {
+        let Some((key, value)) = opt.split_once('=') else {
+            eprintln!("error: `--option {opt}` is not of the form KEY=VALUE");
+            return USAGE_ERROR;
+        };
+        options.push((key.trim().to_string(), value.trim().to_string()));
+    }
+    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), &options)
+    {
+        Ok(built) => built,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return USAGE_ERROR;
+        }
+    };
     let (compiled, mut transcription) = match super::load_and_transcribe(
         &args.file,
         &args.set,
@@ -172,22 +204,6 @@ pub fn run(args: &Args, color: bool) -> u8 {
             return USAGE_ERROR;
         }
     }
-    let mut options = Vec::new();
-    for opt in &args.option {
-        let Some((key, value)) = opt.split_once('=') else {
-            eprintln!("error: `--option {opt}` is not of the form KEY=VALUE");
-            return USAGE_ERROR;
-        };
-        options.push((key.trim().to_string(), value.trim().to_string()));
-    }
-    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), &options)
-    {
-        Ok(built) => built,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return USAGE_ERROR;
-        }
-    };
     eprintln!(
         "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
         model.name,

@@ -87,6 +87,10 @@ impl Solver for IpmSolver {
         self.settings.set(key, value)
     }
 
+    fn option_names(&self) -> Option<&'static [&'static str]> {
+        Some(settings::OPTION_NAMES)
+    }
+
     fn solve(
         &mut self,
         nlp: &mut dyn Nlp,

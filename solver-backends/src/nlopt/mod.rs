@@ -148,9 +148,27 @@ fn parse<T: std::str::FromStr>(key: &str, value: &str) -> Result<T, SolveError> 
     })
 }
 
+/// The option keys `set_option` accepts (`max_iter` is `max_eval`).
+pub const OPTION_NAMES: &[&str] = &[
+    "algorithm",
+    "local_algorithm",
+    "ftol_rel",
+    "ftol_abs",
+    "xtol_rel",
+    "max_eval",
+    "max_iter",
+    "max_time",
+    "constraint_tol",
+    "feasibility_tol",
+];
+
 impl Solver for Nlopt {
     fn name(&self) -> &'static str {
         "nlopt"
+    }
+
+    fn option_names(&self) -> Option<&'static [&'static str]> {
+        Some(OPTION_NAMES)
     }
 
     fn set_option(&mut self, key: &str, value: &str) -> Result<(), SolveError> {
@@ -190,9 +208,8 @@ impl Solver for Nlopt {
             "feasibility_tol" => self.feasibility_tol = positive(parse(key, value)?)?,
             _ => {
                 return Err(SolveError::InvalidOption(format!(
-                    "unknown nlopt option `{key}` (known: algorithm, local_algorithm, \
-                     ftol_rel, ftol_abs, xtol_rel, max_eval, max_time, constraint_tol, \
-                     feasibility_tol)"
+                    "unknown nlopt option `{key}` (known: {})",
+                    OPTION_NAMES.join(", ")
                 )));
             }
         }
