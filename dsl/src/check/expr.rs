@@ -232,6 +232,26 @@ impl Checker<'_> {
                 })
             }
             Sym::Var(id) => {
+                // In an initial guess the free final time is its own guess.
+                if let Some((_, guess)) = self.horizon_guess.filter(|(v, _)| *v == id)
+                    && place == Place::Init
+                {
+                    let Some(g) = guess else {
+                        self.error(
+                            Diagnostic::error(
+                                span,
+                                format!(
+                                    "the final time `{}` cannot be used in its own initial guess",
+                                    self.vars[id.0].name
+                                ),
+                            )
+                            .with_label("circular guess")
+                            .with_help("give the guess as a constant, e.g. `init 1.5`"),
+                        );
+                        return None;
+                    };
+                    return Some(Expr::constant(Value::scalar(g), span));
+                }
                 if matches!(place, Place::Constant | Place::Function | Place::Init) {
                     let d = self.trajectory_misuse(span, &what, place);
                     self.error(d);
@@ -322,7 +342,7 @@ impl Checker<'_> {
             Place::Function => ("a function body", "pass it to the function as an argument"),
             Place::Init => (
                 "an initial guess",
-                "an initial guess may use constants, `t` and `linspace(a, b)`",
+                "an initial guess may use constants, `t`, `linspace(a, b)` and the free final time (as its guess)",
             ),
             Place::Objective => (
                 "the objective outside `sum`, `integral` or `final`",

@@ -209,6 +209,9 @@ pub(crate) struct Checker<'a> {
     bad_decls: HashSet<Span>,
     /// Globals used from the main file (an import is used if one of its names is).
     used_from_main: HashSet<Span>,
+    /// The free final time and its initial guess (once checked), which it stands for in
+    /// other guesses.
+    horizon_guess: Option<(VarId, Option<f64>)>,
 }
 
 impl<'a> Checker<'a> {
@@ -239,6 +242,7 @@ impl<'a> Checker<'a> {
             silenced_unknown: false,
             bad_decls: HashSet::new(),
             used_from_main: HashSet::new(),
+            horizon_guess: None,
         }
     }
 

@@ -214,7 +214,12 @@ impl Checker<'_> {
                 let Sym::Var(var) = id else { return None };
                 // The final time counts as used: it scales every step.
                 self.used.insert(name.span);
-                let checked = self.decl_details(&decl, Shape::SCALAR)?;
+                self.horizon_guess = Some((var, None));
+                let Some(checked) = self.decl_details(&decl, Shape::SCALAR) else {
+                    // Its error is reported: other guesses may use `T` without more.
+                    self.horizon_guess = Some((var, Some(1.0)));
+                    return None;
+                };
                 let lo = checked.lower.data[0];
                 if lo <= 0.0 {
                     self.error(
@@ -226,6 +231,10 @@ impl Checker<'_> {
                         .with_note("the step h = T / N must stay positive"),
                     );
                     return None;
+                }
+                if let Init::Const(g) = &checked.init {
+                    let hi = checked.upper.data[0];
+                    self.horizon_guess = Some((var, Some(g.data[0].clamp(lo, hi))));
                 }
                 self.vars[var.0] = checked;
                 Some(Horizon::Free(var))
@@ -448,8 +457,8 @@ impl Checker<'_> {
                 ));
                 return None;
             }
-            let a = self.expr(&args[0], Place::Constant);
-            let b = self.expr(&args[1], Place::Constant);
+            let a = self.expr(&args[0], Place::Init);
+            let b = self.expr(&args[1], Place::Init);
             let (a, b) = (a?, b?);
             let va = self.constant_of(&a, "a linspace end")?;
             let vb = self.constant_of(&b, "a linspace end")?;

@@ -57,7 +57,7 @@ pub enum Place {
     Constant,
     /// A function body: parameters and constants.
     Function,
-    /// An initial guess: constants, `t` and `linspace`.
+    /// An initial guess: constants, `t`, `linspace` and the free final time (its guess).
     Init,
     /// A problem-level `let`, constraint or radius: decisions and `t`.
     Stage,

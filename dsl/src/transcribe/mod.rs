@@ -187,14 +187,17 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
     })
 }
 
-/// The horizon length at the initial guess.
+/// The horizon length at the initial guess (within the final time's bounds).
 pub fn initial_horizon(model: &Model) -> f64 {
     match model.horizon {
         Horizon::Fixed(t) => t,
-        Horizon::Free(id) => initial_values(model, &model.vars[id.0], 0.0, 1.0)
-            .ok()
-            .and_then(|v| v.first().copied())
-            .unwrap_or(1.0),
+        Horizon::Free(id) => {
+            let d = &model.vars[id.0];
+            initial_values(model, d, 0.0, 1.0)
+                .ok()
+                .and_then(|v| v.first().copied())
+                .map_or(1.0, |g| g.clamp(d.lower.data[0], d.upper.data[0]))
+        }
     }
 }
 
