@@ -1,9 +1,10 @@
-//! Rules of the transcription, pinned on its NLP: in initial guesses the free final time
-//! `T` stands for its own guess.
+//! Two rules of the transcription, pinned on its NLP: controls inside `final(e)` are
+//! those of the last interval, and in initial guesses the free final time `T` stands for
+//! its own guess.
 
 use std::collections::HashMap;
 
-use brace_solvers::Nlp;
+use brace_solvers::{Nlp, Solver, Status, ipm::IpmSolver};
 
 /// The transcribed NLP of `src` and its variables' indices by name (`u at k = 3`, `T`).
 fn transcribe(src: &str) -> (brace_dsl::transcribe::Transcription, HashMap<String, usize>) {
@@ -13,6 +14,34 @@ fn transcribe(src: &str) -> (brace_dsl::transcribe::Transcription, HashMap<Strin
         .map(|i| (t.nlp.variable_name(i), i))
         .collect();
     (t, names)
+}
+
+const FINAL_WITH_CONTROL: &str = "problem p {
+    horizon 1
+    mesh 4
+    state x: real
+    control u: real in [-1, 1]
+    dynamics { der(x) == u }
+    at start: x == 0
+    maximize final(x + 10 * u)
+}";
+
+#[test]
+fn controls_inside_final_are_those_of_the_last_interval() {
+    let (mut t, names) = transcribe(FINAL_WITH_CONTROL);
+    let mut x = vec![0.0; t.nlp.num_variables()];
+    for k in 0..4 {
+        x[names[&format!("u at k = {k}")]] = 100.0 + k as f64;
+    }
+    x[names["x at k = 4"]] = 4.0;
+    // minimize -(x_N + 10 u_{N-1}).
+    assert_eq!(t.nlp.objective(&x).unwrap(), -(4.0 + 10.0 * 103.0));
+    // Solved: every u at its upper bound, x_N = 1, so the maximum is 1 + 10.
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    let s = solver.solve(&mut t.nlp, None).unwrap();
+    assert_eq!(s.status, Status::Optimal);
+    assert!((-s.objective - 11.0).abs() < 1e-6, "{}", -s.objective);
 }
 
 #[test]

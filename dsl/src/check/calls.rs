@@ -220,21 +220,8 @@ impl Checker<'_> {
             );
             return None;
         }
-        if agg == Aggregate::Final && x.uses.has(Uses::CONTROL) {
-            let (what, cspan) = self.find_control(&x).unwrap_or_default();
-            self.error(
-                Diagnostic::error(
-                    cspan,
-                    format!("{what} does not exist at the last mesh point"),
-                )
-                .with_label("used inside `final`")
-                .with_secondary(span, "evaluated at the last mesh point")
-                .with_note(
-                    "controls are defined on the N intervals, states on the N + 1 mesh points",
-                ),
-            );
-            return None;
-        }
+        // Controls inside `final` are those of the last interval: u_{N-1} at t_N, as the
+        // trapezoidal and backward Euler formulas use them.
         let uses = (x.uses | Uses::AGGREGATE) & !Uses::TIME_VARYING;
         Some(Expr {
             kind: ExprKind::Aggregate(agg, Box::new(x)),
