@@ -305,8 +305,9 @@ fn cli_solves_the_cart_pole_with_ipopt() {
     );
 }
 
-/// Options reach the backend: NLopt rejects one it does not know (exit 2) and honours
-/// an evaluation limit (a run stopped early is not optimal: exit 5).
+/// Options reach the backend: one NLopt does not have is refused (exit 2; the CLI checks
+/// the backend's list of keys) and an evaluation limit is honoured (a run stopped early
+/// is not optimal: exit 5).
 #[test]
 fn cli_passes_options_to_nlopt() {
     if !backend_present("NLopt", Nlopt::unavailable_reason()) {
@@ -328,7 +329,7 @@ fn cli_passes_options_to_nlopt() {
         ],
     );
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown nlopt option `mu_init`"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`mu_init` is not an option of nlopt"));
     let out = brace_in(
         &dir,
         &[
