@@ -137,13 +137,7 @@ impl Checker<'_> {
                 }
             };
         }
-        let mut d = Diagnostic::error(name_id.span, format!("unknown function `{name}`"))
-            .with_label("not defined");
-        let candidates = self.function_names();
-        if let Some(s) = super::closest(name, candidates.iter().map(String::as_str)) {
-            d = d.with_help(format!("did you mean `{s}`?"));
-        }
-        self.error(d);
+        self.unknown_function(name_id);
         None
     }
 
@@ -226,21 +220,8 @@ impl Checker<'_> {
             );
             return None;
         }
-        if agg == Aggregate::Final && x.uses.has(Uses::CONTROL) {
-            let (what, cspan) = self.find_control(&x).unwrap_or_default();
-            self.error(
-                Diagnostic::error(
-                    cspan,
-                    format!("{what} does not exist at the last mesh point"),
-                )
-                .with_label("used inside `final`")
-                .with_secondary(span, "evaluated at the last mesh point")
-                .with_note(
-                    "controls are defined on the N intervals, states on the N + 1 mesh points",
-                ),
-            );
-            return None;
-        }
+        // Controls inside `final` are those of the last interval: u_{N-1} at t_N, as the
+        // trapezoidal and backward Euler formulas use them.
         let uses = (x.uses | Uses::AGGREGATE) & !Uses::TIME_VARYING;
         Some(Expr {
             kind: ExprKind::Aggregate(agg, Box::new(x)),
@@ -425,8 +406,8 @@ impl Checker<'_> {
             )
             .with_label("unknown robot function")
             .with_note(format!("robot functions: {}", names.join(", ")));
-            if let Some(s) = super::closest(&func_id.name, names.iter().copied()) {
-                d = d.with_help(format!("did you mean `{s}`?"));
+            if let Some(help) = super::did_you_mean(&func_id.name, names.iter().copied()) {
+                d = d.with_help(help);
             }
             self.error(d);
             return None;

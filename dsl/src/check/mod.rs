@@ -20,6 +20,7 @@ pub mod robots;
 mod robust;
 mod scope;
 pub mod sets;
+pub mod suggest;
 pub mod summary;
 mod unused;
 
@@ -33,6 +34,7 @@ use crate::syntax::{self, ast};
 use ir::*;
 use modules::Module;
 use scope::{Local, Place, Sym};
+pub(crate) use suggest::{closest, did_you_mean};
 
 pub use expr::{builtin_names, is_builtin_name};
 pub use ir::function_names;
@@ -90,12 +92,22 @@ pub fn check(
             diagnostics,
         };
     }
-    // `--set` values are parsed as expressions from their own pseudo-files.
+    // Each `--set` is a pseudo-file `--set NAME=VALUE`: the value is parsed in place
+    // (blanks stand for the prefix, so spans index the line) and errors about the name
+    // point at the name.
     let mut override_exprs = Vec::new();
-    for o in overrides {
-        let id = sources.add(format!("--set {}", o.name), None, o.value.clone());
-        match syntax::parse_expr(id, &o.value) {
-            Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 0, o.value.len()))),
+    for (i, o) in overrides.iter().enumerate() {
+        let prefix = format!("--set {}=", o.name);
+        let line = format!("{prefix}{}", o.value);
+        // Diagnostics tell files apart by name.
+        let name = match overrides[..i].iter().any(|p| p.name == o.name) {
+            true => format!("--set {} ({})", o.name, i + 1),
+            false => format!("--set {}", o.name),
+        };
+        let id = sources.add(name, None, line);
+        let padded = format!("{}{}", " ".repeat(prefix.len()), o.value);
+        match syntax::parse_expr(id, &padded) {
+            Ok(e) => override_exprs.push((o.name.clone(), e, Span::new(id, 6, prefix.len() - 1))),
             Err(d) => diagnostics.push(*d),
         }
     }
@@ -119,41 +131,6 @@ fn dedup(diags: Vec<Diagnostic>) -> Vec<Diagnostic> {
         .into_iter()
         .filter(|d| seen.insert((d.span, d.message.clone())))
         .collect()
-}
-
-/// The closest candidate by edit distance, if it is close enough to be a likely typo.
-pub(crate) fn closest<'c>(
-    name: &str,
-    candidates: impl Iterator<Item = &'c str>,
-) -> Option<&'c str> {
-    // One edit per three characters: names of one or two characters get no guess.
-    let limit = name.chars().count() / 3;
-    candidates
-        .filter(|c| *c != name)
-        .map(|c| (edit_distance(name, c), c))
-        .filter(|(d, _)| *d <= limit)
-        // Ties go to the alphabetically first name, so messages are deterministic.
-        .min_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(b.1)))
-        .map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for j in 0..b.len() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == b[j] {
-                prev
-            } else {
-                1 + prev.min(row[j]).min(row[j + 1])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()]
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -204,6 +181,7 @@ pub(crate) struct Checker<'a> {
     modules: &'a [Module],
     main: usize,
     pub(crate) diags: Vec<Diagnostic>,
+    /// `--set`: the name, the value and the span of the name.
     overrides: Vec<(String, ast::Expr, Span)>,
     globals: Vec<Global<'a>>,
     global_names: HashMap<&'a str, usize>,
@@ -231,6 +209,9 @@ pub(crate) struct Checker<'a> {
     bad_decls: HashSet<Span>,
     /// Globals used from the main file (an import is used if one of its names is).
     used_from_main: HashSet<Span>,
+    /// The free final time and its initial guess (once checked), which it stands for in
+    /// other guesses.
+    horizon_guess: Option<(VarId, Option<f64>)>,
 }
 
 impl<'a> Checker<'a> {
@@ -261,6 +242,7 @@ impl<'a> Checker<'a> {
             silenced_unknown: false,
             bad_decls: HashSet::new(),
             used_from_main: HashSet::new(),
+            horizon_guess: None,
         }
     }
 

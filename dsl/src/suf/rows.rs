@@ -223,7 +223,7 @@ impl<'m> Block<'m> {
         let var_offsets = offsets(model.vars.iter().map(|d| d.shape.len()));
         let mut robots = Vec::with_capacity(model.robots.len());
         for r in &model.robots {
-            let loaded = RobotModel::from_urdf_file(&r.path, r.base).map_err(|e| {
+            let loaded = r.source.load(r.base).map_err(|e| {
                 SufError::Model(Box::new(Diagnostic::error(
                     r.span,
                     format!("cannot load robot `{}`: {e}", r.name),
