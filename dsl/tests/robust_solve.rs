@@ -95,6 +95,15 @@ fn ball_answer() -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The `robust_push` problem of docs/language.md.
+fn docs_robust_push() -> String {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/language.md"))
+        .unwrap();
+    let start = docs.find("problem robust_push").unwrap();
+    let end = start + docs[start..].find("\n}\n").unwrap() + 3;
+    docs[start..end].to_string()
+}
+
 const RHO: &str = "control rho: real in [0, 1000] init 1";
 
 #[test]
@@ -273,11 +282,8 @@ fn the_counterpart_written_by_hand_gives_the_same_optimum() {
 fn the_docs_robust_push_solves_with_every_integrator() {
     // docs/language.md's `robust_push`: nothing limits the push but the force bounds, so
     // rho reaches its bound 5 at every interval, whatever the integrator.
-    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/language.md"))
-        .unwrap();
-    let start = docs.find("problem robust_push").unwrap();
-    let end = start + docs[start..].find("\n}\n").unwrap() + 3;
-    let body = &docs[start..end];
+    let body = docs_robust_push();
+    let body = body.as_str();
     for integrator in ["euler", "trapezoidal", "hermite_simpson"] {
         let src = format!(
             "import std.contact\n{}",
@@ -486,12 +492,8 @@ fn gain_guesses_are_scaled_by_the_radius_guess_and_set_names_are_not_reserved() 
 /// documented tolerances.
 #[test]
 fn every_solved_robust_problem_passes_the_independent_check() {
-    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/language.md"))
-        .unwrap();
-    let start = docs.find("problem robust_push").unwrap();
-    let end = start + docs[start..].find("\n}\n").unwrap() + 3;
     let mut sources = vec![
-        format!("import std.contact\n{}", &docs[start..end]),
+        format!("import std.contact\n{}", docs_robust_push()),
         example_source("robust_two_link_arm"),
     ];
     for set in [
