@@ -142,6 +142,21 @@ fn set_overrides_a_param() {
         "{}",
         text(&out.stderr)
     );
+    // A param set twice is an error, not the last (or first) value silently.
+    let out = brace(&[
+        "check",
+        path.to_str().unwrap(),
+        "--set",
+        "n=5",
+        "--set",
+        "n=6",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("`--set n` is given twice"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 /// An unknown `--set` name: the caret is on the name in the echoed argument, and the

@@ -963,6 +963,10 @@ fn options_are_validated() {
     assert!(s.set_option("max_iter", "2.5").is_err());
     assert!(s.set_option("ldl_kernel", "supernodal").is_ok());
     assert!(s.set_option("ldl_kernel", "dense").is_err());
+    // A literal beyond f64 is refused; `inf` itself only where it is allowed.
+    assert!(s.set_option("acceptable_tol", "1e400").is_err());
+    assert!(s.set_option("acceptable_tol", "inf").is_ok());
+    assert!(s.set_option("tol", "inf").is_err());
 }
 
 #[test]

@@ -59,7 +59,16 @@ impl<'a> Checker<'a> {
 
     pub(super) fn check_overrides(&mut self) {
         let overrides = self.overrides.clone();
-        for (name, _, span) in &overrides {
+        for (i, (name, _, span)) in overrides.iter().enumerate() {
+            if let Some((_, _, first)) = overrides[..i].iter().find(|(n, _, _)| n == name) {
+                self.error(
+                    Diagnostic::error(*span, format!("`--set {name}` is given twice"))
+                        .with_label("second value")
+                        .with_secondary(*first, "first value")
+                        .with_help("give each param once"),
+                );
+                continue;
+            }
             match self
                 .global_names
                 .get(name.as_str())

@@ -178,6 +178,16 @@ fn positive(key: &str, value: &str, allow_inf: bool) -> Result<f64, SolveError> 
     if v.is_nan() || v <= 0.0 || (v.is_infinite() && !allow_inf) {
         return Err(bad(key, value, "a positive number"));
     }
+    // `inf` written as such is allowed where it is; a finite literal beyond f64 is not.
+    let written_inf = ["inf", "+inf", "infinity", "+infinity"]
+        .contains(&value.trim().to_ascii_lowercase().as_str());
+    if v.is_infinite() && !written_inf {
+        return Err(bad(
+            key,
+            value,
+            "a number that fits a 64-bit float (or `inf`)",
+        ));
+    }
     Ok(v)
 }
 
