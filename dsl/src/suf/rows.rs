@@ -16,7 +16,7 @@ use crate::diagnostics::{Diagnostic, Span};
 use crate::graph::op::Op;
 use crate::graph::{Function, Sym};
 use crate::robot::Model as RobotModel;
-use crate::transcribe::lower::{LowerResult, Lowerer, Point, Val};
+use crate::transcribe::lower::{LowerResult, Lowerer, Point, Val, offsets_of};
 
 use super::SufError;
 use super::nominal::PointValues;
@@ -114,17 +114,6 @@ pub struct Block<'m> {
     slopes: Slopes,
 }
 
-fn offsets(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
-    let mut acc = 0;
-    sizes
-        .map(|n| {
-            let o = acc;
-            acc += n;
-            o
-        })
-        .collect()
-}
-
 fn at(v: &Val, i: usize) -> Sym {
     if v.data.len() == 1 {
         v.data[0]
@@ -219,8 +208,8 @@ impl<'m> Block<'m> {
         let nu: usize = model.controls.iter().map(|d| d.shape.len()).sum();
         let nv: usize = model.vars.iter().map(|d| d.shape.len()).sum();
         let nf = block.shape.len();
-        let control_offsets = offsets(model.controls.iter().map(|d| d.shape.len()));
-        let var_offsets = offsets(model.vars.iter().map(|d| d.shape.len()));
+        let control_offsets = offsets_of(&model.controls);
+        let var_offsets = offsets_of(&model.vars);
         let mut robots = Vec::with_capacity(model.robots.len());
         for r in &model.robots {
             let loaded = r.source.load(r.base).map_err(|e| {
@@ -539,7 +528,7 @@ fn explicit_rhs(
     robots: &[RobotModel],
     inputs: &[(&str, usize)],
 ) -> Result<Function, SufError> {
-    let state_offsets = offsets(model.states.iter().map(|d| d.shape.len()));
+    let state_offsets = offsets_of(&model.states);
     traced(model, "suf_rhs", inputs, |a| {
         let mut lower = point_lowerer(model, robots, a, &a[1], None, None);
         let mut rhs: Vec<Option<Sym>> = vec![None; nx];
