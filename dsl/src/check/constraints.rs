@@ -31,6 +31,19 @@ impl Checker<'_> {
         robust_out: &mut Vec<RobustBlock>,
     ) {
         match c {
+            ast::ConstraintStmt::If(b) => {
+                let chosen = match self.choices.decide(&b.condition) {
+                    Ok(true) => &b.then,
+                    Ok(false) => &b.otherwise,
+                    Err(d) => {
+                        self.error(*d);
+                        return;
+                    }
+                };
+                for s in chosen {
+                    self.constraint_stmt(s, timing, robust_span, n, budget, out, robust_out);
+                }
+            }
             ast::ConstraintStmt::Relation(rel) => {
                 if timing.is_none() && robust_span.is_none() {
                     self.error(

@@ -112,6 +112,18 @@ impl Checker<'_> {
             ast::ExprKind::Matrix { rows, is_matrix } => {
                 self.matrix(rows, *is_matrix, e.span, place)
             }
+            ast::ExprKind::If {
+                condition,
+                then,
+                otherwise,
+            } => match self.choices.decide(condition) {
+                Ok(true) => self.expr(then, place),
+                Ok(false) => self.expr(otherwise, place),
+                Err(d) => {
+                    self.error(*d);
+                    None
+                }
+            },
         }
     }
 

@@ -283,6 +283,16 @@ impl<'a> Checker<'a> {
                 let c = size(self, c);
                 Some(Shape::mat(r?, c?))
             }
+            ast::TypeKind::Enum(_) => {
+                self.error(
+                    Diagnostic::error(ty.span, "only a param can be a choice")
+                        .with_label("`enum` here")
+                        .with_help(
+                            "declare `param NAME: enum[a, b] = a` and compare it in an `if`",
+                        ),
+                );
+                None
+            }
         }
     }
 

@@ -719,7 +719,19 @@ pub struct Model {
     pub robots: Vec<Robot>,
     /// Final values of every `param` (after `--set` overrides), in declaration order.
     pub params: Vec<(String, Value)>,
+    /// The choice params and the variant of each in this case.
+    pub choices: Vec<Choice>,
     pub span: Span,
+}
+
+/// A choice param's value in one case of the model (check/cases.rs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub param: String,
+    pub value: String,
+    pub variants: Vec<String>,
+    /// The variant whose solution this case starts from (`G3 from G1`).
+    pub from: Option<String>,
 }
 
 impl Model {

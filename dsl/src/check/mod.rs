@@ -6,6 +6,7 @@
 //! come back with the model.
 
 mod calls;
+pub mod cases;
 mod constraints;
 mod eval;
 mod expr;
@@ -111,9 +112,20 @@ pub fn check(
             Err(d) => diagnostics.push(*d),
         }
     }
-    let mut checker = Checker::new(&modules_list, main);
+    // Choice params are decided first: the `if` blocks keep their chosen branches.
+    let mut choices = cases::Choices::collect(&modules_list, &mut diagnostics);
+    override_exprs.retain(|(name, e, _)| match choices.set(name, e) {
+        Ok(()) => choices.param(name).is_none(),
+        Err(d) => {
+            diagnostics.push(*d);
+            false
+        }
+    });
+    let resolved = choices.resolve(&modules_list, &mut diagnostics);
+    let mut checker = Checker::new(&resolved, main);
     checker.diags = diagnostics;
     checker.overrides = override_exprs;
+    checker.choices = choices;
     let model = checker.run();
     let mut diagnostics = dedup(checker.diags);
     let has_errors = diagnostics.iter().any(Diagnostic::is_error);
@@ -183,6 +195,8 @@ pub(crate) struct Checker<'a> {
     pub(crate) diags: Vec<Diagnostic>,
     /// `--set`: the name, the value and the span of the name.
     overrides: Vec<(String, ast::Expr, Span)>,
+    /// The choice params and their values in this case.
+    choices: cases::Choices,
     globals: Vec<Global<'a>>,
     global_names: HashMap<&'a str, usize>,
     fns: Vec<FnSlot<'a>>,
@@ -221,6 +235,7 @@ impl<'a> Checker<'a> {
             main,
             diags: Vec::new(),
             overrides: Vec::new(),
+            choices: cases::Choices::default(),
             globals: Vec::new(),
             global_names: HashMap::new(),
             fns: Vec::new(),

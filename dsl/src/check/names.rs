@@ -94,6 +94,21 @@ impl<'a> Checker<'a> {
         if std::mem::take(&mut self.silenced_unknown) {
             return;
         }
+        if let Some(c) = self.choices.param(&id.name) {
+            let variants: Vec<&str> = c.names().collect();
+            self.error(
+                Diagnostic::error(
+                    id.span,
+                    format!("`{}` is a choice param, not a value", id.name),
+                )
+                .with_label("compare it in an `if`")
+                .with_help(format!(
+                    "e.g. `if {} == {} {{ .. }} else {{ .. }}`",
+                    id.name, variants[0]
+                )),
+            );
+            return;
+        }
         let mut d = Diagnostic::error(id.span, format!("unknown name `{}`", id.name))
             .with_label("not defined");
         if self.in_problem

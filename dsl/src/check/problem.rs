@@ -66,6 +66,20 @@ impl Checker<'_> {
                 .collect(),
             robots: self.robots.clone(),
             params: self.params_out.clone(),
+            choices: self
+                .choices
+                .params
+                .iter()
+                .map(|c| {
+                    let value = self.choices.values[&c.name].clone();
+                    Choice {
+                        from: c.from_of(&value).map(str::to_string),
+                        param: c.name.clone(),
+                        variants: c.names().map(str::to_string).collect(),
+                        value,
+                    }
+                })
+                .collect(),
             span: p.span,
         };
         let robust_errors = super::robust::check(&mut model);

@@ -100,12 +100,40 @@ pub struct RobotDecl {
     pub span: Span,
 }
 
-/// `real`, `vec[n]` or `mat[r, c]`, sizes as unevaluated expressions.
+/// `real`, `vec[n]` or `mat[r, c]`, sizes as unevaluated expressions; `enum[a, b]` for a
+/// choice param.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TypeKind {
     Real,
     Vec(Box<Expr>),
     Mat(Box<Expr>, Box<Expr>),
+    Enum(Vec<Variant>),
+}
+
+/// A variant of a choice param; `G3 from G1`: the case G3 starts from the solution of G1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    pub name: Ident,
+    pub from: Option<Ident>,
+}
+
+/// `scenario == ramp`, `scenario != flat` (negated) or `objective in [G2, G3]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    pub param: Ident,
+    pub negated: bool,
+    pub variants: Vec<Ident>,
+    pub span: Span,
+}
+
+/// `if CONDITION { .. } else { .. }` around problem items or constraints; `else if` nests
+/// in `otherwise`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IfBlock<T> {
+    pub condition: Condition,
+    pub then: Vec<T>,
+    pub otherwise: Vec<T>,
+    pub span: Span,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -131,6 +159,7 @@ pub enum ProblemItem {
     Dynamics(Vec<Relation>, Span),
     Objective(Objective),
     Constraint(ConstraintStmt),
+    If(IfBlock<ProblemItem>),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -246,6 +275,7 @@ pub enum ConstraintStmt {
         span: Span,
     },
     Robust(Robust),
+    If(IfBlock<ConstraintStmt>),
 }
 
 impl ConstraintStmt {
@@ -254,6 +284,7 @@ impl ConstraintStmt {
             ConstraintStmt::Relation(r) => r.span,
             ConstraintStmt::Timed { span, .. } | ConstraintStmt::For { span, .. } => *span,
             ConstraintStmt::Robust(r) => r.span,
+            ConstraintStmt::If(b) => b.span,
         }
     }
 }
@@ -347,6 +378,12 @@ pub enum ExprKind {
         rows: Vec<Vec<Expr>>,
         is_matrix: bool,
     },
+    /// `if scenario == ramp { a } else { b }`: one branch, chosen when the file is checked.
+    If {
+        condition: Condition,
+        then: Box<Expr>,
+        otherwise: Box<Expr>,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -358,5 +395,17 @@ pub struct Expr {
 impl Expr {
     pub fn new(kind: ExprKind, span: Span) -> Expr {
         Expr { kind, span }
+    }
+}
+
+impl From<IfBlock<ProblemItem>> for ProblemItem {
+    fn from(b: IfBlock<ProblemItem>) -> ProblemItem {
+        ProblemItem::If(b)
+    }
+}
+
+impl From<IfBlock<ConstraintStmt>> for ConstraintStmt {
+    fn from(b: IfBlock<ConstraintStmt>) -> ConstraintStmt {
+        ConstraintStmt::If(b)
     }
 }

@@ -47,6 +47,10 @@ const RESERVED: &[&str] = &[
     "vec",
     "mat",
     "std",
+    "enum",
+    "if",
+    "else",
+    "from",
 ];
 
 /// Whether `word` is reserved by the grammar.
@@ -85,6 +89,9 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_with
             | Rule::kw_init
             | Rule::kw_std
+            | Rule::kw_if
+            | Rule::kw_else
+            | Rule::kw_from
     )
 }
 
@@ -322,6 +329,16 @@ fn ty(cx: &Ctx, p: P<'_>) -> R<TypeExpr> {
             let c = expr(cx, cx.next(&mut d, span, "mat columns")?)?.0;
             TypeKind::Mat(Box::new(r), Box::new(c))
         }
+        Rule::ty_enum => {
+            let mut variants = Vec::new();
+            for v in cx.children(inner) {
+                let mut vi = cx.children(v);
+                let name = ident(cx, cx.next(&mut vi, span, "variant")?);
+                let from = vi.next().map(|f| ident(cx, f));
+                variants.push(Variant { name, from });
+            }
+            TypeKind::Enum(variants)
+        }
         _ => return Err(cx.broken(span, "type")),
     };
     Ok(TypeExpr { kind, span })
@@ -360,7 +377,48 @@ fn problem_item(cx: &Ctx, p: P<'_>) -> R<ProblemItem> {
             ProblemItem::Dynamics(eqs, span)
         }
         Rule::objective => ProblemItem::Objective(objective(cx, p)?),
+        Rule::problem_if => ProblemItem::If(if_block(cx, p, Rule::problem_if, problem_item)?),
         _ => ProblemItem::Constraint(constraint_stmt(cx, p)?),
+    })
+}
+
+/// `scenario == ramp`, `scenario != flat`, `objective in [G2, G3]`.
+fn condition(cx: &Ctx, p: P<'_>) -> R<Condition> {
+    let span = cx.span(&p);
+    let mut it = cx.children(p);
+    let param = ident(cx, cx.next(&mut it, span, "condition param")?);
+    let test = cx.next(&mut it, span, "condition test")?;
+    let negated = test.as_rule() == Rule::cond_ne;
+    let variants = cx.children(test).map(|v| ident(cx, v)).collect();
+    Ok(Condition {
+        param,
+        negated,
+        variants,
+        span,
+    })
+}
+
+/// An `if` block of problem items (`rule` = `problem_if`) or constraints: its branches
+/// lowered by `child`, `else if` nested as the only item of `otherwise`.
+fn if_block<T>(cx: &Ctx, p: P<'_>, rule: Rule, child: fn(&Ctx, P<'_>) -> R<T>) -> R<IfBlock<T>>
+where
+    IfBlock<T>: Into<T>,
+{
+    let span = cx.span(&p);
+    let mut it = cx.children(p);
+    let condition = condition(cx, cx.next(&mut it, span, "if condition")?)?;
+    let body = |q: P<'_>| -> R<Vec<T>> { cx.children(q).map(|c| child(cx, c)).collect() };
+    let then = body(cx.next(&mut it, span, "if body")?)?;
+    let otherwise = match it.next() {
+        None => Vec::new(),
+        Some(q) if q.as_rule() == rule => vec![if_block(cx, q, rule, child)?.into()],
+        Some(q) => body(q)?,
+    };
+    Ok(IfBlock {
+        condition,
+        then,
+        otherwise,
+        span,
     })
 }
 
@@ -540,6 +598,9 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
             }
         }
         Rule::robust => ConstraintStmt::Robust(robust(cx, p)?),
+        Rule::constraint_if => {
+            ConstraintStmt::If(if_block(cx, p, Rule::constraint_if, constraint_stmt)?)
+        }
         _ => return Err(cx.broken(span, "constraint")),
     })
 }
@@ -762,6 +823,23 @@ fn index_arg(cx: &Ctx, p: P<'_>) -> R<(IndexArg, u32)> {
 fn primary(cx: &Ctx, p: P<'_>) -> R<Deep> {
     let span = cx.span(&p);
     match p.as_rule() {
+        Rule::if_expr => {
+            let mut it = cx.children(p);
+            let condition = condition(cx, cx.next(&mut it, span, "if condition")?)?;
+            let (then, a) = expr(cx, cx.next(&mut it, span, "if branch")?)?;
+            let next = cx.next(&mut it, span, "else branch")?;
+            let (otherwise, b) = if next.as_rule() == Rule::if_expr {
+                primary(cx, next)?
+            } else {
+                expr(cx, next)?
+            };
+            let kind = ExprKind::If {
+                condition,
+                then: Box::new(then),
+                otherwise: Box::new(otherwise),
+            };
+            combine(kind, span, a.max(b) + 1)
+        }
         Rule::number => number(cx, p),
         Rule::string => Ok((Expr::new(ExprKind::Str(string_value(&p)), span), 1)),
         Rule::path => Ok((Expr::new(ExprKind::Path(std_path(cx, p)), span), 1)),

@@ -1,0 +1,296 @@
+//! Choice params and the cases of a model.
+//!
+//! `param scenario: enum[flat, ramp] = flat` is a param whose value is one of its variants.
+//! `if scenario == ramp { .. } else { .. }` (around problem items, constraints, or two
+//! expressions) keeps one branch, decided before the rest of the checking: each assignment
+//! of the choice params is one *case* of the model, an ordinary problem. `brace check`
+//! checks every case; `--set scenario=ramp` picks one. A variant `G3 from G1` says that
+//! the case G3 starts from the solution of the case G1 (the solve chain, docs/solve.md).
+
+use std::collections::HashMap;
+
+use super::modules::Module;
+use super::suggest::did_you_mean;
+use crate::diagnostics::{Diagnostic, Span};
+use crate::syntax::ast;
+
+/// A declared choice param.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChoiceParam {
+    pub name: String,
+    /// Variant names in declaration order, each with the variant it starts from.
+    pub variants: Vec<(String, Option<String>)>,
+    pub default: String,
+    pub span: Span,
+}
+
+impl ChoiceParam {
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.variants.iter().map(|(v, _)| v.as_str())
+    }
+
+    /// The variant `value` starts from, if any.
+    pub fn from_of(&self, value: &str) -> Option<&str> {
+        self.variants
+            .iter()
+            .find(|(v, _)| v == value)
+            .and_then(|(_, f)| f.as_deref())
+    }
+}
+
+/// The choice params of a model and the value of each in the case being checked.
+#[derive(Debug, Clone, Default)]
+pub struct Choices {
+    pub params: Vec<ChoiceParam>,
+    pub values: HashMap<String, String>,
+}
+
+impl Choices {
+    /// Collects the choice params of every module, with their defaults as values.
+    pub fn collect(modules: &[Module], diags: &mut Vec<Diagnostic>) -> Choices {
+        let mut out = Choices::default();
+        for m in modules {
+            for item in &m.ast.items {
+                let ast::Item::Param(p) = item else { continue };
+                let ast::TypeKind::Enum(variants) = &p.ty.kind else {
+                    continue;
+                };
+                if let Some(c) = choice_param(p, variants, diags) {
+                    out.values.insert(c.name.clone(), c.default.clone());
+                    out.params.push(c);
+                }
+            }
+        }
+        out
+    }
+
+    pub fn param(&self, name: &str) -> Option<&ChoiceParam> {
+        self.params.iter().find(|p| p.name == name)
+    }
+
+    /// `--set NAME=VALUE` of a choice param: the value must name a variant.
+    pub fn set(&mut self, name: &str, value: &ast::Expr) -> Result<(), Box<Diagnostic>> {
+        let Some(p) = self.param(name) else {
+            return Ok(());
+        };
+        let variant = match &value.kind {
+            ast::ExprKind::Path(path) if path.len() == 1 => path[0].name.as_str(),
+            _ => {
+                return Err(Box::new(
+                    Diagnostic::error(value.span, format!("`{name}` is one of its variants"))
+                        .with_label("not a variant name")
+                        .with_help(format!("the variants: {}", list(p.names()))),
+                ));
+            }
+        };
+        if !p.names().any(|v| v == variant) {
+            return Err(unknown_variant(p, variant, value.span));
+        }
+        self.values.insert(name.to_string(), variant.to_string());
+        Ok(())
+    }
+
+    /// Whether the condition holds in this case.
+    pub fn decide(&self, c: &ast::Condition) -> Result<bool, Box<Diagnostic>> {
+        let Some(p) = self.param(&c.param.name) else {
+            let mut d = Diagnostic::error(
+                c.param.span,
+                format!("`{}` is not a choice param", c.param.name),
+            )
+            .with_label("`if` compares a choice param with its variants");
+            d = match did_you_mean(&c.param.name, self.params.iter().map(|p| p.name.as_str())) {
+                Some(help) => d.with_help(help),
+                None => d.with_help(
+                    "declare one as `param NAME: enum[a, b] = a`; other values are not compared",
+                ),
+            };
+            return Err(Box::new(d));
+        };
+        for v in &c.variants {
+            if !p.names().any(|n| n == v.name) {
+                return Err(unknown_variant(p, &v.name, v.span));
+            }
+        }
+        let value = &self.values[&p.name];
+        let found = c.variants.iter().any(|v| &v.name == value);
+        Ok(found != c.negated)
+    }
+
+    /// The modules with every `if` block of problem items replaced by its chosen branch
+    /// (the checker reads a problem's items in several passes) and the choice params
+    /// removed (they are not values). The `if`s of constraints and expressions are left
+    /// to the checker, which keeps the chosen branch with [`Choices::decide`].
+    pub fn resolve(&self, modules: &[Module], diags: &mut Vec<Diagnostic>) -> Vec<Module> {
+        modules
+            .iter()
+            .map(|m| Module {
+                file: m.file,
+                ast: ast::File {
+                    items: m
+                        .ast
+                        .items
+                        .iter()
+                        .filter(|i| {
+                            !matches!(i, ast::Item::Param(p) if matches!(p.ty.kind, ast::TypeKind::Enum(_)))
+                        })
+                        .map(|i| match i {
+                            ast::Item::Problem(p) => ast::Item::Problem(ast::Problem {
+                                name: p.name.clone(),
+                                items: self.problem_items(&p.items, diags),
+                                span: p.span,
+                            }),
+                            other => other.clone(),
+                        })
+                        .collect(),
+                    span: m.ast.span,
+                },
+                imports: m.imports.clone(),
+                dir: m.dir.clone(),
+                is_std: m.is_std,
+            })
+            .collect()
+    }
+
+    fn branch<'b, T>(&self, b: &'b ast::IfBlock<T>, diags: &mut Vec<Diagnostic>) -> &'b [T] {
+        match self.decide(&b.condition) {
+            Ok(true) => &b.then,
+            Ok(false) => &b.otherwise,
+            Err(d) => {
+                diags.push(*d);
+                &[]
+            }
+        }
+    }
+
+    fn problem_items(
+        &self,
+        items: &[ast::ProblemItem],
+        diags: &mut Vec<Diagnostic>,
+    ) -> Vec<ast::ProblemItem> {
+        let mut out = Vec::with_capacity(items.len());
+        for item in items {
+            match item {
+                ast::ProblemItem::If(b) => {
+                    let chosen = self.branch(b, diags);
+                    out.extend(self.problem_items(chosen, diags));
+                }
+                other => out.push(other.clone()),
+            }
+        }
+        out
+    }
+}
+
+fn choice_param(
+    p: &ast::ParamDecl,
+    variants: &[ast::Variant],
+    diags: &mut Vec<Diagnostic>,
+) -> Option<ChoiceParam> {
+    let mut ok = true;
+    for (i, v) in variants.iter().enumerate() {
+        if let Some(first) = variants[..i].iter().find(|w| w.name.name == v.name.name) {
+            diags.push(
+                Diagnostic::error(
+                    v.name.span,
+                    format!("variant `{}` is listed twice", v.name.name),
+                )
+                .with_label("again here")
+                .with_secondary(first.name.span, "first here"),
+            );
+            ok = false;
+        }
+        if let Some(f) = &v.from {
+            if f.name == v.name.name {
+                diags.push(
+                    Diagnostic::error(f.span, format!("variant `{}` starts from itself", f.name))
+                        .with_label("name another variant"),
+                );
+                ok = false;
+            } else if !variants.iter().any(|w| w.name.name == f.name) {
+                let mut d = Diagnostic::error(
+                    f.span,
+                    format!("`{}` is not a variant of `{}`", f.name, p.name.name),
+                )
+                .with_label("not a variant");
+                if let Some(help) =
+                    did_you_mean(&f.name, variants.iter().map(|w| w.name.name.as_str()))
+                {
+                    d = d.with_help(help);
+                }
+                diags.push(d);
+                ok = false;
+            }
+        }
+    }
+    // `from` chains end: each variant reaches a variant without `from`.
+    if ok {
+        for v in variants {
+            let mut at = v;
+            let mut steps = 0;
+            while let Some(f) = &at.from {
+                steps += 1;
+                at = variants.iter().find(|w| w.name.name == f.name)?;
+                if steps > variants.len() {
+                    diags.push(
+                        Diagnostic::error(
+                            v.name.span,
+                            format!(
+                                "the cases of `{}` start from each other in a cycle",
+                                p.name.name
+                            ),
+                        )
+                        .with_label(format!("`{}` is on the cycle", v.name.name))
+                        .with_help(
+                            "one variant of the chain must start from its own initial guess",
+                        ),
+                    );
+                    return None;
+                }
+            }
+        }
+    }
+    let default = match &p.value.kind {
+        ast::ExprKind::Path(path) if path.len() == 1 => path[0].name.clone(),
+        _ => {
+            diags.push(
+                Diagnostic::error(
+                    p.value.span,
+                    format!("`{}` is one of its variants", p.name.name),
+                )
+                .with_label("not a variant name"),
+            );
+            return None;
+        }
+    };
+    let c = ChoiceParam {
+        name: p.name.name.clone(),
+        variants: variants
+            .iter()
+            .map(|v| (v.name.name.clone(), v.from.as_ref().map(|f| f.name.clone())))
+            .collect(),
+        default,
+        span: p.name.span,
+    };
+    if !c.names().any(|v| v == c.default) {
+        diags.push(*unknown_variant(&c, &c.default, p.value.span));
+        return None;
+    }
+    ok.then_some(c)
+}
+
+fn unknown_variant(p: &ChoiceParam, name: &str, span: Span) -> Box<Diagnostic> {
+    let mut d = Diagnostic::error(span, format!("`{name}` is not a variant of `{}`", p.name))
+        .with_label("unknown variant");
+    d = match did_you_mean(name, p.names()) {
+        Some(help) => d.with_help(help),
+        None => d.with_help(format!("the variants: {}", list(p.names()))),
+    };
+    Box::new(d)
+}
+
+fn list<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    names
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
