@@ -181,6 +181,41 @@ impl Choices {
     }
 }
 
+/// At most this many cases are enumerated (`brace check` checks each).
+pub const MAX_CASES: usize = 256;
+
+/// Every case of a model: each assignment of the choice params not in `fixed`, in
+/// declaration order with the first param varying slowest; `None` beyond [`MAX_CASES`].
+pub fn assignments(
+    choices: &[super::ir::Choice],
+    fixed: &[super::Override],
+) -> Option<Vec<Vec<(String, String)>>> {
+    let free: Vec<&super::ir::Choice> = choices
+        .iter()
+        .filter(|c| !fixed.iter().any(|o| o.name == c.param))
+        .collect();
+    let count = free
+        .iter()
+        .try_fold(1usize, |n, c| n.checked_mul(c.variants.len()))?;
+    if count > MAX_CASES {
+        return None;
+    }
+    let mut out = vec![Vec::new()];
+    for c in free {
+        out = out
+            .into_iter()
+            .flat_map(|case| {
+                c.variants.iter().map(move |v| {
+                    let mut next = case.clone();
+                    next.push((c.param.clone(), v.clone()));
+                    next
+                })
+            })
+            .collect();
+    }
+    Some(out)
+}
+
 fn choice_param(
     p: &ast::ParamDecl,
     variants: &[ast::Variant],

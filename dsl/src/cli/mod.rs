@@ -8,6 +8,7 @@
 //! done, e.g. a solver failed; for `brace suf`, also: the check failed); `brace solve`
 //! adds [`solve::ACCEPTABLE`] 4 and [`solve::NOT_SOLVED`] 5.
 
+mod chain;
 mod check;
 pub mod derivatives;
 pub mod inspect;

@@ -159,9 +159,14 @@ pub struct Args {
     /// interpolated and controls resampled on another).
     #[arg(long, value_name = "SOLUTION.json")]
     pub init: Option<PathBuf>,
-    /// Output folder (default: a folder named after the problem).
+    /// Output folder (default: a folder named after the problem). The cases solved
+    /// before this one (the solve chain) write theirs to `OUT/stages/PARAM=VARIANT/`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Solve only the case asked for, from its own initial guess, not first the cases
+    /// its choice variants start from (`G3 from G1`).
+    #[arg(long)]
+    pub no_chain: bool,
     #[command(flatten)]
     pub transcription: super::TranscriptionArgs,
 }
@@ -176,15 +181,11 @@ pub fn run(args: &Args, color: bool) -> u8 {
         };
         options.push((key.trim().to_string(), value.trim().to_string()));
     }
-    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), &options)
-    {
-        Ok(built) => built,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return USAGE_ERROR;
-        }
-    };
-    let (compiled, mut transcription) = match super::load_and_transcribe(
+    if let Err(e) = build_solver(&args.solver, args.init.is_some(), &options) {
+        eprintln!("error: {e}");
+        return USAGE_ERROR;
+    }
+    let (compiled, transcription) = match super::load_and_transcribe(
         &args.file,
         &args.set,
         &args.transcription.options(),
@@ -193,6 +194,68 @@ pub fn run(args: &Args, color: bool) -> u8 {
         Ok(loaded) => loaded,
         Err(code) => return code,
     };
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&compiled.model.name));
+    // The cases this one starts from, unless told where to start.
+    let earlier = if args.init.is_some() || args.no_chain {
+        Vec::new()
+    } else {
+        let mut compile = |set: &[Override]| {
+            let options = crate::Options {
+                overrides: set.to_vec(),
+                ..Default::default()
+            };
+            crate::load_file_with(&args.file, &options)
+                .ok()
+                .map(|c| c.model)
+        };
+        super::chain::earlier_cases(&args.set, &mut compile, &compiled.model)
+    };
+    let mut previous: Option<Value> = None;
+    for set in &earlier {
+        let (c, t) =
+            match super::load_and_transcribe(&args.file, set, &args.transcription.options(), color)
+            {
+                Ok(loaded) => loaded,
+                Err(code) => return code,
+            };
+        let label = super::chain::label(&c.model);
+        let stage_dir = dir.join("stages").join(label.replace(", ", "_"));
+        eprintln!(
+            "brace: the case {label} first (`from` in its choice param; --no-chain skips it)"
+        );
+        let (code, json) = solve_case(args, &options, &c, t, previous.as_ref(), &stage_dir);
+        match code {
+            SUCCESS | ACCEPTABLE => previous = json,
+            _ => {
+                eprintln!("error: the case {label} was not solved; the chain stops there");
+                return code;
+            }
+        }
+    }
+    solve_case(
+        args,
+        &options,
+        &compiled,
+        transcription,
+        previous.as_ref(),
+        &dir,
+    )
+    .0
+}
+
+/// Solves one case and writes its results to `dir`: from `--init`, from the previous case
+/// of the chain, or from the model's guess. The exit code and the solution.json written.
+fn solve_case(
+    args: &Args,
+    options: &[(String, String)],
+    compiled: &crate::Compiled,
+    mut transcription: Transcription,
+    previous: Option<&Value>,
+    dir: &Path,
+) -> (u8, Option<Value>) {
     let model = &compiled.model;
     if let Some(path) = &args.init {
         let previous = std::fs::read_to_string(path)
@@ -201,12 +264,43 @@ pub fn run(args: &Args, color: bool) -> u8 {
         let applied = previous.and_then(|v| transcription.warm_start(model, &v));
         if let Err(e) = applied {
             eprintln!("error: cannot start from `{}`: {e}", path.display());
-            return USAGE_ERROR;
+            return (USAGE_ERROR, None);
+        }
+    } else if let Some(previous) = previous {
+        let started =
+            super::chain::with_robust_start(model, &transcription, &compiled.sources, previous)
+                .and_then(|(start, notes)| {
+                    transcription.start_from_case(model, &start)?;
+                    Ok(notes)
+                });
+        match started {
+            Ok(notes) => {
+                for n in notes {
+                    eprintln!("brace: {n}");
+                }
+            }
+            Err(e) => {
+                eprintln!("error: cannot start from the previous case: {e}");
+                return (FAILURE, None);
+            }
         }
     }
+    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), options) {
+        Ok(built) => built,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return (USAGE_ERROR, None);
+        }
+    };
+    let case = super::chain::label(model);
     eprintln!(
-        "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
+        "brace: {}{} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
         model.name,
+        if case.is_empty() {
+            String::new()
+        } else {
+            format!(" [{case}]")
+        },
         model.intervals,
         model.integrator.name(),
         transcription.nlp.num_variables(),
@@ -232,7 +326,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {} could not start: {e}", solver.name());
-            return start_failure_code(&e);
+            return (start_failure_code(&e), None);
         }
     };
     let wall = started.elapsed().as_secs_f64();
@@ -246,26 +340,24 @@ pub fn run(args: &Args, color: bool) -> u8 {
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(&model.name));
-    if let Err(e) = write_outputs(&dir, model, &transcription, &solution, solver.name()) {
+    let json = solution_json(model, &transcription, &solution, solver.name());
+    if let Err(e) = write_outputs(dir, model, &transcription, &solution, &json) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
             dir.display()
         );
-        return FAILURE;
+        return (FAILURE, None);
     }
     eprintln!(
         "wrote solution.json, trajectory.csv, states.svg and controls.svg to {}",
         dir.display()
     );
-    match solution.status {
+    let code = match solution.status {
         Status::Optimal => SUCCESS,
         Status::Acceptable => ACCEPTABLE,
         _ => NOT_SOLVED,
-    }
+    };
+    (code, Some(json))
 }
 
 fn value_json(v: &crate::check::ir::Value) -> Value {
@@ -301,6 +393,9 @@ pub fn solution_json(
     let mut params = Map::new();
     for (name, v) in &model.params {
         params.insert(name.clone(), value_json(v));
+    }
+    for c in &model.choices {
+        params.insert(c.param.clone(), json!(c.value));
     }
     let mut vars = Map::new();
     for s in &traj.vars {
@@ -394,11 +489,10 @@ fn write_outputs(
     model: &crate::Model,
     transcription: &Transcription,
     solution: &Solution,
-    solver: &str,
+    json: &Value,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let json = serde_json::to_string_pretty(&solution_json(model, transcription, solution, solver))
-        .map_err(std::io::Error::other)?;
+    let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
     write_whole(&dir.join("solution.json"), &json)?;
     write_whole(
         &dir.join("trajectory.csv"),

@@ -117,6 +117,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         block: args.block,
         directions: args.directions.max(1),
         prune: !args.every_direction,
+        lp: true,
     };
     let report = match suf::check(model, &nominal, &compiled.sources, &options) {
         Ok(r) => r,

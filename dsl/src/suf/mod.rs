@@ -77,6 +77,9 @@ pub struct Options {
     /// Skip the LP of a direction whose affine lower bound already reaches the smallest
     /// `alpha` found (it cannot lower it); `false` solves every direction's LP.
     pub prune: bool,
+    /// Search the LP bound `suf_lp`; `false` solves the affine program only (the gains
+    /// and `suf_affine`, e.g. to start a robust solve) and reports `suf_lp` as NaN.
+    pub lp: bool,
 }
 
 impl Default for Options {
@@ -85,6 +88,7 @@ impl Default for Options {
             block: 0,
             directions: 1000,
             prune: true,
+            lp: true,
         }
     }
 }
@@ -471,7 +475,7 @@ fn check_point(
     } else {
         lp::Lp::Structured(&coefficients)
     };
-    let search = if affine.radius.is_infinite() {
+    let search = if affine.radius.is_infinite() || !options.lp {
         // suf_lp >= suf_affine: nothing to search.
         lp::Search::unbounded()
     } else {
@@ -496,7 +500,10 @@ fn check_point(
             .map_err(|m| SufError::Solver(format!("k = {k}, {m}")))?;
         search
     };
-    let (suf_lp, worst_direction) = search.best();
+    let (suf_lp, worst_direction) = match options.lp {
+        true => search.best(),
+        false => (f64::NAN, Vec::new()),
+    };
     let r = affine.radius;
     let gains = block
         .gains

@@ -42,12 +42,31 @@ fn rows(section: &Value, d: &Decl) -> Result<Vec<Vec<f64>>, String> {
 impl Transcription {
     /// Takes the initial point (and, on the same mesh, the multipliers) from `solution`.
     pub fn warm_start(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
+        self.start_from(model, solution, false)
+    }
+
+    /// Takes the decisions that `solution` (of another case of the model) names from it;
+    /// the others keep their initial guesses, and the solver starts its multipliers
+    /// afresh (the constraints may differ).
+    pub fn start_from_case(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
+        self.start_from(model, solution, true)
+    }
+
+    fn start_from(
+        &mut self,
+        model: &Model,
+        solution: &Value,
+        other_case: bool,
+    ) -> Result<(), String> {
         let l = self.layout;
         let n = l.intervals;
         let nlp = &mut self.nlp;
         let same_nlp = solution["intervals"].as_u64() == Some(n as u64)
             && solution["nlp"]["x"].as_array().map(Vec::len) == Some(nlp.n);
-        if same_nlp {
+        // Decisions missing from another case's solution keep their guesses.
+        let known =
+            |section: &str, d: &Decl| !other_case || solution[section].get(&d.name).is_some();
+        if same_nlp && !other_case {
             let x = number_list(&solution["nlp"]["x"], nlp.n)
                 .ok_or("`nlp.x` is not a list of numbers")?;
             nlp.x_init = x;
@@ -62,9 +81,15 @@ impl Transcription {
             }
             return Ok(());
         }
+        // In the model's units (K, not radius * K), as the solution holds them.
         let mut x = nlp.x_init.clone();
+        self.gains.from_nlp(model, &l, &mut x);
         let mut offset = 0;
         for d in &model.states {
+            if !known("states", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let old = rows(&solution["states"], d)?;
             if old.len() < 2 {
                 return Err(format!("`{}` needs at least two mesh points", d.name));
@@ -82,6 +107,10 @@ impl Transcription {
         }
         let mut offset = 0;
         for d in &model.controls {
+            if !known("controls", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let old = rows(&solution["controls"], d)?;
             if old.is_empty() {
                 return Err(format!(
@@ -98,6 +127,10 @@ impl Transcription {
         }
         let mut offset = 0;
         for d in &model.vars {
+            if !known("vars", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let v = number_list(&solution["vars"][&d.name], d.shape.len())
                 .ok_or_else(|| format!("the initial solution has no value for `{}`", d.name))?;
             x[l.vars() + offset..l.vars() + offset + d.shape.len()].copy_from_slice(&v);
