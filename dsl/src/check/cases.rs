@@ -43,6 +43,8 @@ impl ChoiceParam {
 pub struct Choices {
     pub params: Vec<ChoiceParam>,
     pub values: HashMap<String, String>,
+    /// Names mentioned by the problem-item branches not taken (see [`mentioned_in_expr`]).
+    pub mentioned: std::cell::RefCell<std::collections::HashSet<String>>,
 }
 
 impl Choices {
@@ -151,10 +153,20 @@ impl Choices {
             .collect()
     }
 
-    fn branch<'b, T>(&self, b: &'b ast::IfBlock<T>, diags: &mut Vec<Diagnostic>) -> &'b [T] {
+    fn branch<'b>(
+        &self,
+        b: &'b ast::IfBlock<ast::ProblemItem>,
+        diags: &mut Vec<Diagnostic>,
+    ) -> &'b [ast::ProblemItem] {
         match self.decide(&b.condition) {
-            Ok(true) => &b.then,
-            Ok(false) => &b.otherwise,
+            Ok(true) => {
+                mentioned_in_items_of(&b.otherwise, &self.mentioned);
+                &b.then
+            }
+            Ok(false) => {
+                mentioned_in_items_of(&b.then, &self.mentioned);
+                &b.otherwise
+            }
             Err(d) => {
                 diags.push(*d);
                 &[]
@@ -328,4 +340,146 @@ fn list<'a>(names: impl Iterator<Item = &'a str>) -> String {
         .map(|n| format!("`{n}`"))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Names that a branch not taken mentions (the first segment of each path and callee):
+/// a declaration used only in other cases is not reported unused in this one.
+pub fn mentioned_in_expr(e: &ast::Expr, out: &mut std::collections::HashSet<String>) {
+    use ast::ExprKind as E;
+    match &e.kind {
+        E::Number(_) | E::Str(_) => {}
+        E::Path(p) => {
+            out.insert(p[0].name.clone());
+        }
+        E::Call { callee, args } => {
+            out.insert(callee[0].name.clone());
+            args.iter().for_each(|a| mentioned_in_expr(a, out));
+        }
+        E::Neg(a) | E::Transpose(a) => mentioned_in_expr(a, out),
+        E::Binary(_, a, b) => {
+            mentioned_in_expr(a, out);
+            mentioned_in_expr(b, out);
+        }
+        E::Index(a, args) => {
+            mentioned_in_expr(a, out);
+            for arg in args {
+                match arg {
+                    ast::IndexArg::At(x) => mentioned_in_expr(x, out),
+                    ast::IndexArg::Range(x, y, _) => {
+                        mentioned_in_expr(x, out);
+                        mentioned_in_expr(y, out);
+                    }
+                }
+            }
+        }
+        E::Matrix { rows, .. } => rows
+            .iter()
+            .flatten()
+            .for_each(|x| mentioned_in_expr(x, out)),
+        E::If {
+            then, otherwise, ..
+        } => {
+            mentioned_in_expr(then, out);
+            mentioned_in_expr(otherwise, out);
+        }
+    }
+}
+
+fn mentioned_in_type(t: &ast::TypeExpr, out: &mut std::collections::HashSet<String>) {
+    match &t.kind {
+        ast::TypeKind::Vec(n) => mentioned_in_expr(n, out),
+        ast::TypeKind::Mat(r, c) => {
+            mentioned_in_expr(r, out);
+            mentioned_in_expr(c, out);
+        }
+        ast::TypeKind::Real | ast::TypeKind::Enum(_) => {}
+    }
+}
+
+fn mentioned_in_relation(r: &ast::Relation, out: &mut std::collections::HashSet<String>) {
+    mentioned_in_expr(&r.first, out);
+    r.rest
+        .iter()
+        .for_each(|(_, _, e)| mentioned_in_expr(e, out));
+}
+
+pub fn mentioned_in_constraints(
+    stmts: &[ast::ConstraintStmt],
+    out: &mut std::collections::HashSet<String>,
+) {
+    use ast::ConstraintStmt as C;
+    for s in stmts {
+        match s {
+            C::Relation(r) => mentioned_in_relation(r, out),
+            C::Timed { timing, body, .. } => {
+                if let ast::Timing::Index(e) = timing {
+                    mentioned_in_expr(e, out);
+                }
+                mentioned_in_constraints(body, out);
+            }
+            C::For { iter, body, .. } => {
+                if let ast::ForIter::Range(a, b) = iter {
+                    mentioned_in_expr(a, out);
+                    mentioned_in_expr(b, out);
+                }
+                mentioned_in_constraints(body, out);
+            }
+            C::Robust(r) => {
+                mentioned_in_type(&r.ty, out);
+                r.set_args.iter().for_each(|a| mentioned_in_expr(a, out));
+                r.recourse
+                    .iter()
+                    .for_each(|rc| mentioned_in_expr(&rc.delta, out));
+                mentioned_in_constraints(&r.body, out);
+            }
+            C::If(b) => {
+                mentioned_in_constraints(&b.then, out);
+                mentioned_in_constraints(&b.otherwise, out);
+            }
+        }
+    }
+}
+
+pub fn mentioned_in_items(items: &[ast::ProblemItem], out: &mut std::collections::HashSet<String>) {
+    use ast::ProblemItem as P;
+    for item in items {
+        match item {
+            P::Horizon(ast::Horizon::Fixed { duration, .. }) => mentioned_in_expr(duration, out),
+            P::Horizon(ast::Horizon::Free { bounds, init, .. }) => {
+                mentioned_in_expr(&bounds.lo, out);
+                mentioned_in_expr(&bounds.hi, out);
+                init.iter().for_each(|e| mentioned_in_expr(e, out));
+            }
+            P::Mesh(e, _) => mentioned_in_expr(e, out),
+            P::Integrator(..) => {}
+            P::Decl(d) => {
+                mentioned_in_type(&d.ty, out);
+                if let Some(b) = &d.bounds {
+                    mentioned_in_expr(&b.lo, out);
+                    mentioned_in_expr(&b.hi, out);
+                }
+                d.init.iter().for_each(|e| mentioned_in_expr(e, out));
+            }
+            P::Let(l) => mentioned_in_expr(&l.value, out),
+            P::Dynamics(rels, _) => rels.iter().for_each(|r| mentioned_in_relation(r, out)),
+            P::Objective(o) => match &o.kind {
+                ast::ObjectiveKind::Minimize(e) | ast::ObjectiveKind::Maximize(e) => {
+                    mentioned_in_expr(e, out)
+                }
+                ast::ObjectiveKind::Feasible => {}
+            },
+            P::Constraint(c) => mentioned_in_constraints(std::slice::from_ref(c), out),
+            P::If(b) => {
+                mentioned_in_items(&b.then, out);
+                mentioned_in_items(&b.otherwise, out);
+            }
+        }
+    }
+}
+
+fn mentioned_in_items_of(
+    items: &[ast::ProblemItem],
+    into: &std::cell::RefCell<std::collections::HashSet<String>>,
+) {
+    mentioned_in_items(items, &mut into.borrow_mut());
 }

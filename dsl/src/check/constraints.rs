@@ -1,10 +1,10 @@
 //! Constraints: timings, relations and chains, `for` loops (unrolled), robust blocks with
 //! their sets and recourse (their degrees in the disturbance are checked in `robust.rs`).
 
-use super::Checker;
 use super::ir::*;
 use super::scope::{Place, Sym};
 use super::sets;
+use super::{Checker, cases};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -33,8 +33,16 @@ impl Checker<'_> {
         match c {
             ast::ConstraintStmt::If(b) => {
                 let chosen = match self.choices.decide(&b.condition) {
-                    Ok(true) => &b.then,
-                    Ok(false) => &b.otherwise,
+                    Ok(true) => {
+                        let mut seen = self.choices.mentioned.borrow_mut();
+                        cases::mentioned_in_constraints(&b.otherwise, &mut seen);
+                        &b.then
+                    }
+                    Ok(false) => {
+                        let mut seen = self.choices.mentioned.borrow_mut();
+                        cases::mentioned_in_constraints(&b.then, &mut seen);
+                        &b.otherwise
+                    }
                     Err(d) => {
                         self.error(*d);
                         return;

@@ -1,11 +1,11 @@
 //! Checking of expressions: names resolved, shapes inferred, constants folded. Each
 //! function returns `None` after reporting an error, so one mistake is reported once.
 
-use super::Checker;
 use super::ir::*;
 use super::ops;
 use super::robots;
 use super::scope::{Place, Sym};
+use super::{Checker, cases};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -117,8 +117,14 @@ impl Checker<'_> {
                 then,
                 otherwise,
             } => match self.choices.decide(condition) {
-                Ok(true) => self.expr(then, place),
-                Ok(false) => self.expr(otherwise, place),
+                Ok(true) => {
+                    cases::mentioned_in_expr(otherwise, &mut self.choices.mentioned.borrow_mut());
+                    self.expr(then, place)
+                }
+                Ok(false) => {
+                    cases::mentioned_in_expr(then, &mut self.choices.mentioned.borrow_mut());
+                    self.expr(otherwise, place)
+                }
                 Err(d) => {
                     self.error(*d);
                     None
@@ -382,7 +388,7 @@ impl Checker<'_> {
             self.error(
                 Diagnostic::error(span, format!("{what} has no members"))
                     .with_label("only robots have members")
-                    .with_note("robots have `nq`, `nv`, `nu`, `q_lower`, `q_upper`, `v_limit` and `tau_limit`"),
+                    .with_note("robots have `nq`, `nv`, `nu`, `q_lower`, `q_upper`, `v_limit`, `tau_limit`, `q_min`, `q_max` and `v_max`"),
             );
             return None;
         };

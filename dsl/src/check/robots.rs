@@ -115,9 +115,14 @@ pub const MEMBERS: &[&str] = &[
     "q_upper",
     "v_limit",
     "tau_limit",
+    "q_min",
+    "q_max",
+    "v_max",
 ];
 
-/// A constant member: sizes, and the joint limits of the actuated joints (vec[nu]).
+/// A constant member: sizes, the joint limits of the actuated joints (vec[nu]), and the
+/// same limits as bounds of the whole of q and v (`q_min`, `q_max`: vec[nq]; `v_max`:
+/// vec[nv]), a floating base's entries unbounded.
 pub fn member(name: &str, s: &RobotSummary) -> Option<Value> {
     let vector = |xs: &[f64]| Value {
         shape: Shape::vec(xs.len()),
@@ -131,6 +136,16 @@ pub fn member(name: &str, s: &RobotSummary) -> Option<Value> {
         "q_upper" => vector(&s.position_upper),
         "v_limit" => vector(&s.velocity_limit),
         "tau_limit" => vector(&s.effort_limit),
+        "q_min" => vector(&with_base(s.nq - s.nu, -f64::INFINITY, &s.position_lower)),
+        "q_max" => vector(&with_base(s.nq - s.nu, f64::INFINITY, &s.position_upper)),
+        "v_max" => vector(&with_base(s.nv - s.nu, f64::INFINITY, &s.velocity_limit)),
         _ => return None,
     })
+}
+
+/// `base` entries of `fill`, then the joints' `limits`.
+fn with_base(base: usize, fill: f64, limits: &[f64]) -> Vec<f64> {
+    let mut out = vec![fill; base];
+    out.extend_from_slice(limits);
+    out
 }

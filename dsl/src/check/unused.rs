@@ -27,6 +27,7 @@ impl<'a> Checker<'a> {
         for g in &self.globals {
             if g.module == self.main
                 && !self.used.contains(&g.name.span)
+                && !self.choices.mentioned.borrow().contains(&g.name.name)
                 && !g.name.name.starts_with('_')
             {
                 let kind = match g.kind {

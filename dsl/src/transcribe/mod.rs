@@ -183,7 +183,8 @@ pub fn initial_horizon(model: &Model) -> f64 {
         Horizon::Fixed(t) => t,
         Horizon::Free(id) => {
             let d = &model.vars[id.0];
-            initial_values(model, d, 0.0, 1.0)
+            initial_guess(model, d, &[])
+                .map(|g| g(0.0, 1.0))
                 .ok()
                 .and_then(|v| v.first().copied())
                 .map_or(1.0, |g| g.clamp(d.lower.data[0], d.upper.data[0]))
@@ -191,21 +192,28 @@ pub fn initial_horizon(model: &Model) -> f64 {
     }
 }
 
-/// A declaration's initial guess at time `t` (fraction `s = t / T` of the horizon).
-fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, Box<Diagnostic>> {
+/// A declaration's initial guess as a function of the time `t` and the fraction
+/// `s = t / T` of the horizon; an expression guess is traced once, with the robots
+/// loaded (a guess may call robot functions, e.g. a static balance).
+type Guess = Box<dyn Fn(f64, f64) -> Vec<f64>>;
+
+fn initial_guess(
+    model: &Model,
+    d: &Decl,
+    robots: &[crate::robot::Model],
+) -> Result<Guess, Box<Diagnostic>> {
     let n = d.shape.len();
-    let fill = |v: &[f64]| {
-        if v.len() == 1 {
-            vec![v[0]; n]
-        } else {
-            v.to_vec()
-        }
+    let fill = move |v: Vec<f64>| {
+        if v.len() == 1 { vec![v[0]; n] } else { v }
     };
     Ok(match &d.init {
-        Init::Const(v) => fill(&v.data),
+        Init::Const(v) => {
+            let v = fill(v.data.clone());
+            Box::new(move |_, _| v.clone())
+        }
         Init::Linspace(a, b) => {
-            let (a, b) = (fill(&a.data), fill(&b.data));
-            a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect()
+            let (a, b) = (fill(a.data.clone()), fill(b.data.clone()));
+            Box::new(move |_, s| a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect())
         }
         Init::OfTime(e) => {
             let mut failure = None;
@@ -219,7 +227,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
                         t: args[0][0],
                         der: None,
                         disturbance: None,
-                        robots: &[],
+                        robots,
                     },
                 );
                 match lower.lower(e) {
@@ -236,7 +244,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
             let f = f.map_err(|err| {
                 Box::new(Diagnostic::error(d.span, format!("initial guess: {err}")))
             })?;
-            fill(&f.eval(&[t]))
+            Box::new(move |t, _| fill(f.eval(&[t])))
         }
     })
 }
@@ -258,32 +266,46 @@ fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Dia
             format!("{}[{i}]", d.name)
         }
     };
-    let mut place =
-        |decls: &[Decl], start: usize, k: Option<usize>| -> Result<(), Box<Diagnostic>> {
-            let mut offset = start;
-            let s = k.map_or(0.0, |k| k as f64 / big_n as f64);
-            for d in decls {
-                let values = initial_values(model, d, s * horizon, s)?;
-                for i in 0..d.shape.len() {
-                    lower[offset + i] = d.lower.data[i];
-                    upper[offset + i] = d.upper.data[i];
-                    init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
-                    names[offset + i] = match k {
-                        Some(k) => format!("{} at k = {k}", entry_name(d, i)),
-                        None => entry_name(d, i),
-                    };
-                }
-                offset += d.shape.len();
+    let mut place = |decls: &[Decl],
+                     guesses: &[Guess],
+                     start: usize,
+                     k: Option<usize>|
+     -> Result<(), Box<Diagnostic>> {
+        let mut offset = start;
+        let s = k.map_or(0.0, |k| k as f64 / big_n as f64);
+        for (d, guess) in decls.iter().zip(guesses) {
+            let values = guess(s * horizon, s);
+            for i in 0..d.shape.len() {
+                lower[offset + i] = d.lower.data[i];
+                upper[offset + i] = d.upper.data[i];
+                init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
+                names[offset + i] = match k {
+                    Some(k) => format!("{} at k = {k}", entry_name(d, i)),
+                    None => entry_name(d, i),
+                };
             }
-            Ok(())
-        };
+            offset += d.shape.len();
+        }
+        Ok(())
+    };
+    let guesses = |decls: &[Decl]| -> Result<Vec<Guess>, Box<Diagnostic>> {
+        decls
+            .iter()
+            .map(|d| initial_guess(model, d, &builder.robots))
+            .collect()
+    };
+    let (states, controls, vars) = (
+        guesses(&model.states)?,
+        guesses(&model.controls)?,
+        guesses(&model.vars)?,
+    );
     for k in 0..=big_n {
-        place(&model.states, layout.x(k), Some(k))?;
+        place(&model.states, &states, layout.x(k), Some(k))?;
         if k < big_n {
-            place(&model.controls, layout.u(k), Some(k))?;
+            place(&model.controls, &controls, layout.u(k), Some(k))?;
         }
     }
-    place(&model.vars, layout.vars(), None)?;
+    place(&model.vars, &vars, layout.vars(), None)?;
     // Interval unknowns of implicit dynamics: slopes from the initial states' differences,
     // the midpoint state (Hermite-Simpson) as their average, within the state bounds.
     let h = horizon / big_n as f64;
