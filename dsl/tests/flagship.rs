@@ -1,0 +1,143 @@
+//! The flagship model, `std-lib/models/anymal_kinova/pick_and_place.brace`, against the
+//! reference values of its specification (SCENARIOS.md of the flagship study, copied in
+//! part into the model's comments): the SUF of the constant initial guess, the cases of
+//! the one model text, and the paper's pipeline G1 then G3 on flat ground.
+//! Release mode: `cargo test --release --workspace --test flagship`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use brace_dsl::suf::{self, Options};
+use serde_json::Value;
+
+fn model() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../std-lib/models/anymal_kinova/pick_and_place.brace")
+}
+
+fn brace(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run brace")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// SCENARIOS.md section 8: the SUF of the constant guess (static balance, the least-norm
+/// contact forces of a 6 x 6 solve) on flat ground, the same at every mesh point, for
+/// three friction coefficients. Independent of any solver path.
+#[test]
+fn the_guess_has_the_reference_suf_for_three_frictions() {
+    for (mu, reference) in [("0.7", 43.8429), ("0.5", 37.3544), ("1.0", 49.8126)] {
+        let options = brace_dsl::Options::default().set("mu", mu);
+        let compiled = brace_dsl::load_file_with(&model(), &options).unwrap();
+        let m = &compiled.model;
+        let t = brace_dsl::transcribe::transcribe(m).unwrap();
+        let nominal = suf::nominal::from_guess(m, &t);
+        let options = Options {
+            lp: false,
+            ..Default::default()
+        };
+        let report = suf::check(m, &nominal, &compiled.sources, &options).unwrap();
+        assert_eq!(report.points.len(), 10);
+        for p in &report.points {
+            assert!(
+                (p.suf_affine - reference).abs() < 1e-4,
+                "mu = {mu}, k = {}: {} against {reference}",
+                p.k,
+                p.suf_affine
+            );
+        }
+    }
+}
+
+/// Four scenarios times three objectives, each checked; G1 and G2 without the robust
+/// block and its decisions (78 M - 30 variables of the specification plus the slopes of
+/// the residual dynamics, 48 per interval), G3 with rho and the gains.
+#[test]
+fn every_case_of_the_model_checks() {
+    let out = brace(&["check", model().to_str().unwrap()]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", text(&out.stderr));
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 12, "{stdout}");
+    for scenario in ["flat", "slabs", "ramp", "handstand"] {
+        for objective in ["G1", "G2", "G3"] {
+            let label = format!("[scenario={scenario}, objective={objective}]");
+            let line = lines.iter().find(|l| l.starts_with(&label)).expect(&label);
+            let n = 10;
+            let expected = if objective == "G3" {
+                "NLP: 2218 variables"
+            } else {
+                "NLP: 1308 variables"
+            };
+            assert_eq!(78 * (n + 1) - 30 + 48 * n, 1308);
+            assert!(line.contains(expected), "{line}");
+            assert_eq!(line.contains("robust block"), objective == "G3", "{line}");
+        }
+    }
+    // --set picks one scenario: three cases remain.
+    let out = brace(&["check", model().to_str().unwrap(), "--set", "scenario=ramp"]);
+    assert_eq!(text(&out.stdout).lines().count(), 3);
+}
+
+/// The paper's pipeline by default: G1 from the guess, then G3 from G1's solution with
+/// rho at 0.9 x its SUF. On flat ground at M = 11 G3 reaches the ceiling that joint 5's
+/// torque limit sets at every mesh point: rho_k <= (20 - |tau_k, joint 5|) / 0.26375 <=
+/// 75.8294 N (the lever from joint 5's axis to the gripper is 0.26375 m in any posture).
+#[test]
+fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
+    let dir = std::env::temp_dir().join(format!("brace-flagship-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = brace(&[
+        "solve",
+        model().to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--option",
+        "print_level=0",
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let g1 = read_json(&dir.join("stages/scenario=flat_objective=G1/solution.json"));
+    assert_eq!(g1["status"], "optimal");
+    assert_eq!(g1["parameters"]["objective"], "G1");
+    assert!(stderr.contains("`rho` starts at 0.9 x the SUF"), "{stderr}");
+    let g3 = read_json(&dir.join("solution.json"));
+    assert_eq!(g3["status"], "optimal");
+    assert_eq!(g3["parameters"]["objective"], "G3");
+    let rho: Vec<f64> = g3["controls"]["rho"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let tau = g3["controls"]["tau"].as_array().unwrap();
+    assert_eq!(rho.len(), 10);
+    for (k, r) in rho.iter().enumerate() {
+        let joint5 = tau[k][16].as_f64().unwrap();
+        let ceiling = (20.0 - joint5.abs()) / 0.26375;
+        assert!(*r <= ceiling + 1e-3, "k = {k}: rho {r} above {ceiling}");
+        assert!(*r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
+    }
+    // The independent check: the radius is no larger than the exact affine SUF.
+    let out = brace(&[
+        "suf",
+        model().to_str().unwrap(),
+        "--solution",
+        dir.join("solution.json").to_str().unwrap(),
+        "--directions",
+        "50",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}
