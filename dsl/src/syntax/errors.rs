@@ -17,6 +17,8 @@ const EXPRESSION_STARTS: &[Rule] = &[
     Rule::call,
     Rule::path,
     Rule::paren,
+    Rule::kw_if,
+    Rule::if_expr,
     Rule::range,
     Rule::args,
     Rule::row,
@@ -39,6 +41,8 @@ const PROBLEM_ITEM_STARTS: &[Rule] = &[
     Rule::kw_at,
     Rule::kw_always,
     Rule::kw_robust,
+    Rule::problem_if,
+    Rule::constraint_if,
     Rule::horizon,
     Rule::mesh,
     Rule::integrator,
@@ -136,6 +140,9 @@ fn rule_name(rule: Rule) -> String {
         Rule::kw_with => "`with`",
         Rule::kw_init => "`init`",
         Rule::kw_std => "`std`",
+        Rule::kw_if => "`if`",
+        Rule::kw_else => "`else`",
+        Rule::kw_from => "`from`",
         other => return format!("{other:?}"),
     };
     s.to_string()
@@ -162,7 +169,7 @@ pub(super) fn expected_words(positives: &[Rule]) -> Vec<String> {
             &mut words,
             "a problem item (`horizon`, `mesh`, `integrator`, `state`, `control`, `var`, \
              `let`, `dynamics`, `minimize`, `maximize`, `find feasible`, `at`, `always`, \
-             `for` or `robust`)"
+             `for`, `robust` or `if`)"
                 .into(),
         );
     }
