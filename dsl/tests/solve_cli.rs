@@ -75,6 +75,17 @@ fn solve_writes_a_solution_and_a_trajectory_and_exits_0() {
     );
     assert_eq!(sol["controls"]["theta"].as_array().unwrap().len(), 50);
     assert!(sol["iterations"].as_u64().unwrap() > 0);
+    // ipm counts its linear algebra: at least one factorisation and solve per iteration.
+    let la = &sol["linear_algebra"];
+    let iterations = sol["iterations"].as_f64().unwrap();
+    let factorizations = la["factorizations"].as_f64().unwrap();
+    assert!(factorizations >= iterations, "{la}");
+    assert!(la["solves"].as_f64().unwrap() >= iterations, "{la}");
+    assert!(la["refinement_steps"].as_u64().is_some(), "{la}");
+    assert_eq!(
+        la["factorizations_per_iteration"].as_f64().unwrap(),
+        factorizations / iterations
+    );
     assert_eq!(
         sol["multipliers"]["constraints"].as_array().unwrap().len(),
         sol["multipliers"]["constraint_names"]

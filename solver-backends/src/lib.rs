@@ -20,5 +20,7 @@ pub mod nlopt;
 pub mod testset;
 
 pub use nlp::{EvalError, Nlp};
-pub use solution::{IterationCallback, IterationInfo, Solution, SolveError, Status};
+pub use solution::{
+    IterationCallback, IterationInfo, LinearAlgebraStats, Solution, SolveError, Status,
+};
 pub use solver::Solver;

@@ -97,6 +97,28 @@ pub struct Solution {
     pub eval_time: Duration,
     /// Max-norm constraint violation (constraints and bounds) at `x`.
     pub constraint_violation: f64,
+    /// The linear algebra's work, from backends that count it (ipm).
+    pub linear_algebra: Option<LinearAlgebraStats>,
+}
+
+/// Work of the Newton systems in one solve: the numbers that decide its cost on large
+/// problems, reported in the solve summary and the solution file.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinearAlgebraStats {
+    /// Numeric factorisations (inertia-correction retries included).
+    pub factorizations: usize,
+    /// Solves with a factor, and the iterative-refinement steps among them.
+    pub solves: usize,
+    pub refinement_steps: usize,
+    pub factor_time: Duration,
+    pub solve_time: Duration,
+}
+
+impl LinearAlgebraStats {
+    /// Factorisations per iteration (the iteration count of the same solve).
+    pub fn per_iteration(&self, iterations: usize) -> f64 {
+        self.factorizations as f64 / iterations.max(1) as f64
+    }
 }
 
 /// A solve that could not start.

@@ -246,6 +246,15 @@ pub fn run(args: &Args, color: bool) -> u8 {
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
+    if let Some(la) = &solution.linear_algebra {
+        eprintln!(
+            "linear algebra: {} factorisations ({:.2} per iteration), {} solves, {} refinement steps",
+            la.factorizations,
+            la.per_iteration(solution.iterations),
+            la.solves,
+            la.refinement_steps
+        );
+    }
     let dir = args
         .out
         .clone()
@@ -323,6 +332,14 @@ pub fn solution_json(
         "eval_time_s": solution.eval_time.as_secs_f64(),
         "compile_time_s": transcription.compile_seconds,
         "constraint_violation": solution.constraint_violation,
+        "linear_algebra": solution.linear_algebra.map(|la| json!({
+            "factorizations": la.factorizations,
+            "factorizations_per_iteration": la.per_iteration(solution.iterations),
+            "solves": la.solves,
+            "refinement_steps": la.refinement_steps,
+            "factor_time_s": la.factor_time.as_secs_f64(),
+            "solve_time_s": la.solve_time.as_secs_f64(),
+        })),
         "problem": model.name,
         "integrator": model.integrator.name(),
         "intervals": model.intervals,

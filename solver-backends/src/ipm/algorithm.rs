@@ -16,7 +16,9 @@ use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
 use super::settings::{IpmSettings, MuStrategy};
 use crate::nlp::EvalError;
-use crate::solution::{IterationCallback, IterationInfo, Solution, SolveError, Status};
+use crate::solution::{
+    IterationCallback, IterationInfo, LinearAlgebraStats, Solution, SolveError, Status,
+};
 
 /// Line-search constants of Waechter & Biegler (2006), section 2.
 pub(super) const GAMMA_THETA: f64 = 1e-5;
@@ -247,7 +249,14 @@ impl<'p> Ipm<'p> {
             resto_z_l: vec![0.0; nl],
             resto_z_u: vec![0.0; nu],
             kkt,
-            inertia: InertiaCorrector::new(InertiaSettings::default()),
+            inertia: InertiaCorrector::new(InertiaSettings {
+                keep_shift_after: if opt.keep_inertia_shift {
+                    1
+                } else {
+                    usize::MAX
+                },
+                ..InertiaSettings::default()
+            }),
             filter: Filter::new(4096),
             mu: opt.mu_init,
             theta_max: f64::INFINITY,
@@ -812,6 +821,13 @@ impl<'p> Ipm<'p> {
             } else {
                 viol.max(0.0)
             },
+            linear_algebra: Some(LinearAlgebraStats {
+                factorizations: self.kkt.factorizations,
+                solves: self.kkt.solves,
+                refinement_steps: self.kkt.refinement_steps,
+                factor_time: self.kkt.factor_time,
+                solve_time: self.kkt.solve_time,
+            }),
         }
     }
 }

@@ -4,6 +4,16 @@
 //! inertia (n, m, 0). Otherwise the Hessian block is shifted by `delta_w I`, growing from
 //! the last successful shift; a singular matrix (rank-deficient Jacobian) gets a small
 //! `delta_c = dc_bar mu^kappa_c` on the constraint block.
+//!
+//! Algorithm IC tries the unshifted matrix first in every iteration. Where the Hessian is
+//! singular or indefinite at every iterate (the robot problems: variables that enter
+//! linearly, rotations), that trial and the constraint-shift retry after it always fail,
+//! two wasted factorisations per iteration. So after `keep_shift_after` iterations in a
+//! row that needed a shift, the corrector starts from the shift (the same first shift
+//! Algorithm IC tries after the failed zero trial, `kappa_w^- delta_w_last`, with the last
+//! constraint shift) and tries the unshifted matrix again only after `probe_zero_after`
+//! iterations in a row whose first shifted trial succeeded (the shift may no longer be
+//! needed). Ipopt's structural-degeneracy test (`degen_iters_max`) plays the same part.
 
 use super::kkt::KktSystem;
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
@@ -22,6 +32,11 @@ pub struct InertiaSettings {
     pub kappa_w_minus: f64,
     pub delta_c_bar: f64,
     pub kappa_c: f64,
+    /// Iterations in a row that needed a shift before the next starts from one (1).
+    pub keep_shift_after: usize,
+    /// Iterations in a row started from the kept shift and correct at once before the
+    /// unshifted matrix is tried again (5).
+    pub probe_zero_after: usize,
 }
 
 impl Default for InertiaSettings {
@@ -35,6 +50,8 @@ impl Default for InertiaSettings {
             kappa_w_minus: 1.0 / 3.0,
             delta_c_bar: 1e-8,
             kappa_c: 0.25,
+            keep_shift_after: 1,
+            probe_zero_after: 5,
         }
     }
 }
@@ -53,11 +70,18 @@ pub struct InertiaFailure {
     pub factorizations: usize,
 }
 
-/// Remembers the last shift between iterations.
+/// Remembers the last shifts between iterations, and whether to start from them.
 #[derive(Debug, Clone)]
 pub struct InertiaCorrector {
     pub settings: InertiaSettings,
     last_delta_w: f64,
+    last_delta_c: f64,
+    /// Iterations in a row whose matrix needed `delta_w > 0`.
+    shifted_in_a_row: usize,
+    /// Start from the kept shift instead of the unshifted matrix.
+    keep: bool,
+    /// Iterations in a row started from the kept shift and correct at the first trial.
+    kept_at_once: usize,
 }
 
 impl InertiaCorrector {
@@ -65,6 +89,39 @@ impl InertiaCorrector {
         Self {
             settings,
             last_delta_w: 0.0,
+            last_delta_c: 0.0,
+            shifted_in_a_row: 0,
+            keep: false,
+            kept_at_once: 0,
+        }
+    }
+
+    /// Whether the next iteration starts from the kept shift.
+    pub fn keeps_shift(&self) -> bool {
+        self.keep
+    }
+
+    /// Updates the memory after the first successful factorisation of an iteration.
+    fn remember(&mut self, started_kept: bool, at_once: bool, delta_w: f64) {
+        let s = self.settings;
+        if delta_w > 0.0 {
+            self.shifted_in_a_row += 1;
+        } else {
+            self.shifted_in_a_row = 0;
+            self.keep = false;
+        }
+        if started_kept {
+            self.kept_at_once = if at_once { self.kept_at_once + 1 } else { 0 };
+            if self.kept_at_once >= s.probe_zero_after {
+                // Probe the unshifted matrix next time; one more shifted iteration
+                // brings the kept shift back.
+                self.keep = false;
+                self.kept_at_once = 0;
+                self.shifted_in_a_row = s.keep_shift_after.saturating_sub(1);
+            }
+        } else if self.shifted_in_a_row >= s.keep_shift_after.max(1) {
+            self.keep = true;
+            self.kept_at_once = 0;
         }
     }
 
@@ -74,7 +131,9 @@ impl InertiaCorrector {
 
     /// Factorises `kkt` with the smallest shifts of the sequence that give inertia (n, m, 0).
     /// `force_delta_c` asks for the constraint shift from the start (after a solve that
-    /// refinement could not make accurate).
+    /// refinement could not make accurate: a second factorisation of the same iteration,
+    /// which leaves the memory of [`Self::keeps_shift`] alone), `min_delta_w` a floor on
+    /// the shift.
     pub fn factor<L: SymmetricLinearSolver>(
         &mut self,
         kkt: &mut KktSystem<L>,
@@ -85,8 +144,17 @@ impl InertiaCorrector {
         let s = self.settings;
         let (n, m) = (kkt.structure.n, kkt.structure.m);
         let delta_c_singular = s.delta_c_bar * mu.max(0.0).powf(s.kappa_c);
-        let mut delta_c = if force_delta_c { delta_c_singular } else { 0.0 };
-        let mut delta_w = min_delta_w;
+        let started_kept = self.keep && self.last_delta_w > 0.0;
+        let mut delta_c = if force_delta_c || (started_kept && self.last_delta_c > 0.0) {
+            delta_c_singular.max(f64::MIN_POSITIVE)
+        } else {
+            0.0
+        };
+        let mut delta_w = if started_kept {
+            min_delta_w.max((s.kappa_w_minus * self.last_delta_w).max(s.delta_w_min))
+        } else {
+            min_delta_w
+        };
         let mut shifted = delta_w > 0.0;
         let mut count = 0;
         loop {
@@ -98,6 +166,10 @@ impl InertiaCorrector {
                 {
                     if delta_w > 0.0 {
                         self.last_delta_w = delta_w;
+                    }
+                    self.last_delta_c = delta_c;
+                    if !force_delta_c {
+                        self.remember(started_kept, count == 1, delta_w);
                     }
                     return Ok(Regularization {
                         delta_w,
@@ -137,5 +209,65 @@ impl InertiaCorrector {
                 });
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipm::faer_ldl::FaerLdl;
+    use crate::ipm::kkt::KktStructure;
+
+    /// `min h0 x0^2 / 2 + h1 x1^2 / 2` s.t. `x0 = 0`: K = [[h0, 0, 1], [0, h1, 0], [1, 0, 0]].
+    fn system() -> KktSystem<FaerLdl> {
+        let structure = KktStructure {
+            n: 2,
+            m: 1,
+            slack_rows: vec![],
+            lower: vec![],
+            upper: vec![],
+            hessian: vec![(0, 0), (1, 1)],
+            jacobian: vec![(0, 0)],
+        };
+        KktSystem::new(structure, FaerLdl::default()).unwrap()
+    }
+
+    fn set(kkt: &mut KktSystem<FaerLdl>, h1: f64) {
+        kkt.set_point(&[1.0, h1], &[1.0], &[], &[], &[], &[]);
+    }
+
+    #[test]
+    fn a_needed_shift_is_kept_and_zero_is_probed_again_later() {
+        let mut kkt = system();
+        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        // Negative curvature: the first iteration climbs from zero.
+        set(&mut kkt, -1.0);
+        let first = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert!(first.delta_w > 1.0, "{first:?}");
+        assert!(first.factorizations >= 3, "{first:?}");
+        assert!(corrector.keeps_shift());
+        // The next starts from a third of that shift: no unshifted trial.
+        let before = kkt.factorizations;
+        let second = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert!(second.delta_w > 1.0);
+        assert!(second.factorizations < first.factorizations, "{second:?}");
+        assert_eq!(kkt.factorizations - before, second.factorizations);
+        // Convex now: the kept shift decays, and after `probe_zero_after` iterations
+        // correct at once the unshifted matrix is tried and accepted.
+        set(&mut kkt, 1.0);
+        let probe_after = corrector.settings.probe_zero_after;
+        let mut shifts = Vec::new();
+        for _ in 0..probe_after {
+            let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+            assert_eq!(r.factorizations, 1);
+            shifts.push(r.delta_w);
+        }
+        assert!(shifts.windows(2).all(|w| w[1] < w[0]), "{shifts:?}");
+        assert!(!corrector.keeps_shift());
+        let unshifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert_eq!((unshifted.delta_w, unshifted.factorizations), (0.0, 1));
+        // The inertia is what the step needs at each answer.
+        let i = kkt.factor(unshifted.delta_w, unshifted.delta_c).unwrap();
+        assert_eq!((i.positive, i.negative, i.zero), (2, 1, 0));
     }
 }

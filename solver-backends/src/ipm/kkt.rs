@@ -123,6 +123,8 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     pub solve_time: std::time::Duration,
     pub factorizations: usize,
     pub solves: usize,
+    /// Iterative-refinement steps over all solves (each one more triangular solve).
+    pub refinement_steps: usize,
     // workspaces
     reduced: Vec<f64>,
     residual: PrimalDual,
@@ -171,6 +173,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             solve_time: std::time::Duration::ZERO,
             factorizations: 0,
             solves: 0,
+            refinement_steps: 0,
             reduced: vec![0.0; n + m],
             residual: zeros.clone(),
             correction: zeros.clone(),
@@ -261,6 +264,9 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         let result = self.solve_refined(rhs, sol, &mut residual, &mut correction);
         self.solve_time += start.elapsed();
         self.solves += 1;
+        if let Ok(report) = &result {
+            self.refinement_steps += report.refinement_steps;
+        }
         self.residual = residual;
         self.correction = correction;
         result

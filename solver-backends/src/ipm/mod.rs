@@ -113,14 +113,17 @@ impl Solver for IpmSolver {
         }
         let status = ipm.run(callback);
         let solution = ipm.solution(status);
-        if print_level >= 5 {
-            let k = &ipm.kkt;
+        if print_level >= 5
+            && let Some(la) = &solution.linear_algebra
+        {
             eprintln!(
-                "ipm: {} factorisations in {:.3} s, {} refined solves in {:.3} s",
-                k.factorizations,
-                k.factor_time.as_secs_f64(),
-                k.solves,
-                k.solve_time.as_secs_f64()
+                "ipm: {} factorisations ({:.2} per iteration) in {:.3} s, {} solves with {} refinement steps in {:.3} s",
+                la.factorizations,
+                la.per_iteration(solution.iterations),
+                la.factor_time.as_secs_f64(),
+                la.solves,
+                la.refinement_steps,
+                la.solve_time.as_secs_f64()
             );
         }
         if print_level >= 1 {

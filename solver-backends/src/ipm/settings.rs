@@ -79,6 +79,10 @@ pub struct IpmSettings {
     /// per factor entry, as in robot problems with dense blocks), `simplicial` or
     /// `supernodal`.
     pub ldl_kernel: FactorVariant,
+    /// Start an iteration from the last inertia-correction shift once the previous one
+    /// needed a shift (yes; `no` tries the unshifted matrix first every iteration, as
+    /// Algorithm IC of Waechter & Biegler does). See [`super::inertia`].
+    pub keep_inertia_shift: bool,
     /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
     pub diverging_iterates_tol: f64,
     /// 0: silent; 1: final summary; 3: iteration table; 5 (default): table and problem
@@ -121,6 +125,7 @@ impl Default for IpmSettings {
             adaptive_mu_kkterror_red_iters: 4,
             adaptive_mu_safeguard_factor: 0.0,
             ldl_kernel: FactorVariant::Auto,
+            keep_inertia_shift: true,
             diverging_iterates_tol: 1e20,
             print_level: 5,
         }
@@ -161,6 +166,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "adaptive_mu_kkterror_red_iters",
     "adaptive_mu_safeguard_factor",
     "ldl_kernel",
+    "keep_inertia_shift",
     "diverging_iterates_tol",
     "print_level",
 ];
@@ -295,6 +301,7 @@ impl IpmSettings {
                     _ => return Err(bad(key, value, "`auto`, `simplicial` or `supernodal`")),
                 }
             }
+            "keep_inertia_shift" => self.keep_inertia_shift = flag(key, value)?,
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
             "adaptive_mu_safeguard_factor" => {
                 let v: f64 = value

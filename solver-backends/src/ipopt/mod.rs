@@ -201,6 +201,7 @@ impl Solver for Ipopt {
             solve_time: start.elapsed(),
             eval_time,
             constraint_violation,
+            linear_algebra: None,
         })
     }
 }

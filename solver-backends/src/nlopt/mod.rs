@@ -351,6 +351,7 @@ impl Solver for Nlopt {
             solve_time: start.elapsed(),
             eval_time: data.eval_time,
             constraint_violation: violation,
+            linear_algebra: None,
         })
     }
 }
