@@ -340,6 +340,15 @@ fn solve_case(
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
+    if let Some(la) = &solution.linear_algebra {
+        eprintln!(
+            "linear algebra: {} factorisations ({:.2} per iteration), {} solves, {} refinement steps",
+            la.factorizations,
+            la.per_iteration(solution.iterations),
+            la.solves,
+            la.refinement_steps
+        );
+    }
     let json = solution_json(model, &transcription, &solution, solver.name());
     if let Err(e) = write_outputs(dir, model, &transcription, &solution, &json) {
         eprintln!(
@@ -418,6 +427,14 @@ pub fn solution_json(
         "eval_time_s": solution.eval_time.as_secs_f64(),
         "compile_time_s": transcription.compile_seconds,
         "constraint_violation": solution.constraint_violation,
+        "linear_algebra": solution.linear_algebra.map(|la| json!({
+            "factorizations": la.factorizations,
+            "factorizations_per_iteration": la.per_iteration(solution.iterations),
+            "solves": la.solves,
+            "refinement_steps": la.refinement_steps,
+            "factor_time_s": la.factor_time.as_secs_f64(),
+            "solve_time_s": la.solve_time.as_secs_f64(),
+        })),
         "problem": model.name,
         "integrator": model.integrator.name(),
         "intervals": model.intervals,
