@@ -294,7 +294,13 @@ impl Checker<'_> {
             }
         }
         let uses = sides.iter().fold(Uses::NONE, |u, e| u | e.uses);
-        let decisions = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::VAR.0 | Uses::DISTURBANCE.0);
+        let decisions = Uses(
+            Uses::STATE.0
+                | Uses::CONTROL.0
+                | Uses::NODE_CONTROL.0
+                | Uses::VAR.0
+                | Uses::DISTURBANCE.0,
+        );
         if !uses.has(decisions) {
             self.error(
                 Diagnostic::error(rel.span, "this constraint involves no decision variable")
@@ -512,6 +518,23 @@ impl Checker<'_> {
         let delta = self.expr(&rc.delta, Place::Stage);
         let target = match self.lookup(&rc.target, Place::Stage) {
             Some(Sym::Control(id)) => id,
+            Some(Sym::NodeControl(_)) => {
+                self.error(
+                    Diagnostic::error(
+                        rc.target.span,
+                        format!(
+                            "recourse acts on piecewise-constant controls; `{}` is a node control",
+                            rc.target.name
+                        ),
+                    )
+                    .with_label("declared `at nodes`")
+                    .with_note(
+                        "a robust block holds on each interval, with one recourse per interval",
+                    )
+                    .with_help(format!("declare `{}` without `at nodes`", rc.target.name)),
+                );
+                return None;
+            }
             Some(other) => {
                 self.error(
                     Diagnostic::error(

@@ -231,6 +231,18 @@ impl Checker<'_> {
                     span,
                 })
             }
+            Sym::NodeControl(id) => {
+                if !trajectory(self) {
+                    return None;
+                }
+                let shape = self.node_controls[id.0].shape;
+                Some(Expr {
+                    kind: ExprKind::NodeControl(id),
+                    shape,
+                    uses: Uses::NODE_CONTROL,
+                    span,
+                })
+            }
             Sym::Var(id) => {
                 // In an initial guess the free final time is its own guess.
                 if let Some((_, guess)) = self.horizon_guess.filter(|(v, _)| *v == id)

@@ -164,6 +164,9 @@ impl Uses {
     pub const LOCAL: Uses = Uses(128);
     /// A robot function: numerics come from the rigid-body module, never folded here.
     pub const ROBOT: Uses = Uses(256);
+    /// A node control (`control u: real at nodes`): it exists at every mesh point, unlike
+    /// [`Uses::CONTROL`] (piecewise constant, none at the last point).
+    pub const NODE_CONTROL: Uses = Uses(512);
 
     pub fn has(self, other: Uses) -> bool {
         self.0 & other.0 != 0
@@ -177,7 +180,7 @@ impl Uses {
     /// Varies along the trajectory (states, controls, time or derivatives).
     pub fn is_time_varying(self) -> bool {
         self.has(Uses(
-            Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0 | Uses::DER.0,
+            Uses::STATE.0 | Uses::CONTROL.0 | Uses::NODE_CONTROL.0 | Uses::TIME.0 | Uses::DER.0,
         ))
     }
 }
@@ -211,13 +214,17 @@ impl std::ops::Not for Uses {
 
 impl Uses {
     /// States, controls and time: what an objective aggregate consumes.
-    pub const TIME_VARYING: Uses = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0);
+    pub const TIME_VARYING: Uses =
+        Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::NODE_CONTROL.0 | Uses::TIME.0);
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct StateId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ControlId(pub usize);
+/// A control at the mesh points ([`Model::node_controls`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NodeControlId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct VarId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -407,6 +414,8 @@ pub enum ExprKind {
     Const(Value),
     State(StateId),
     Control(ControlId),
+    /// A control at the mesh points.
+    NodeControl(NodeControlId),
     Var(VarId),
     /// A problem-level `let`, shared by every use.
     Let(LetId),
@@ -504,6 +513,12 @@ impl Integrator {
         Integrator::HermiteSimpson,
     ];
 
+    /// Whether each interval has a collocation point inside it (the midpoint), where
+    /// node controls get a value of their own as a decision (Betts' Hermite-Simpson).
+    pub fn has_midpoint(self) -> bool {
+        self == Integrator::HermiteSimpson
+    }
+
     /// Unknown state-sized vectors per interval under implicit dynamics: the slopes at the
     /// collocation points (start, midpoint, end) and, for Hermite-Simpson, the midpoint
     /// state. Each slope brings one residual of the dynamics; every interval also has its
@@ -584,8 +599,8 @@ impl Equation {
 pub enum Timing {
     Start,
     End,
-    /// Every mesh point where the constraint's variables exist: 0..=N with only states
-    /// and vars, 0..N with controls.
+    /// Every mesh point where the constraint's variables exist: 0..=N with only states,
+    /// node controls and vars, 0..N with piecewise-constant controls.
     Always,
     /// The mesh point with this index (0..=N).
     At(usize),
@@ -708,7 +723,11 @@ pub struct Model {
     pub intervals: usize,
     pub integrator: Integrator,
     pub states: Vec<Decl>,
+    /// Piecewise-constant controls: one value per interval (mesh points 0..N-1).
     pub controls: Vec<Decl>,
+    /// Controls at the mesh points (`at nodes`): one value per point 0..N, linear in
+    /// between; Hermite-Simpson adds each interval's midpoint value as a decision.
+    pub node_controls: Vec<Decl>,
     pub vars: Vec<Decl>,
     pub lets: Vec<LetDef>,
     pub dynamics: Vec<Equation>,

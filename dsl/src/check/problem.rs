@@ -53,6 +53,7 @@ impl Checker<'_> {
             integrator: setup.integrator,
             states: std::mem::take(&mut self.states),
             controls: std::mem::take(&mut self.controls),
+            node_controls: std::mem::take(&mut self.node_controls),
             vars: std::mem::take(&mut self.vars),
             lets: std::mem::take(&mut self.lets),
             dynamics,
@@ -206,6 +207,7 @@ impl Checker<'_> {
                         kind: ast::TypeKind::Real,
                         span: name.span,
                     },
+                    at_nodes: None,
                     bounds: Some(bounds.clone()),
                     init: init.clone(),
                     span: *span,
@@ -259,6 +261,20 @@ impl Checker<'_> {
             );
             return None;
         }
+        if let Some(at) = d.at_nodes.filter(|_| d.kind != ast::DeclKind::Control) {
+            let why = match d.kind {
+                ast::DeclKind::State => "a state has a value at every mesh point already",
+                _ => "a var is one value, constant in time",
+            };
+            self.error(
+                Diagnostic::error(
+                    at,
+                    format!("`at nodes` is for controls, not a {}", d.kind.word()),
+                )
+                .with_label("only a control can be placed at the nodes")
+                .with_note(why),
+            );
+        }
         let placeholder = Decl {
             name: d.name.name.clone(),
             shape: Shape::SCALAR,
@@ -271,6 +287,10 @@ impl Checker<'_> {
             ast::DeclKind::State => {
                 self.states.push(placeholder);
                 Sym::State(StateId(self.states.len() - 1))
+            }
+            ast::DeclKind::Control if d.at_nodes.is_some() => {
+                self.node_controls.push(placeholder);
+                Sym::NodeControl(NodeControlId(self.node_controls.len() - 1))
             }
             ast::DeclKind::Control => {
                 self.controls.push(placeholder);
@@ -309,6 +329,7 @@ impl Checker<'_> {
             match sym {
                 Sym::State(id) => self.states[id.0] = checked,
                 Sym::Control(id) => self.controls[id.0] = checked,
+                Sym::NodeControl(id) => self.node_controls[id.0] = checked,
                 Sym::Var(id) => self.vars[id.0] = checked,
                 _ => {}
             }

@@ -105,6 +105,7 @@ impl Degrees<'_> {
             ExprKind::Const(_)
             | ExprKind::State(_)
             | ExprKind::Control(_)
+            | ExprKind::NodeControl(_)
             | ExprKind::Var(_)
             | ExprKind::Time
             | ExprKind::Der(_)
@@ -170,6 +171,40 @@ fn decisions(model: &Model, e: &Expr, out: &mut Vec<(DecisionId, Span)>) {
     }
 }
 
+/// The first node control that `e` mentions, through problem-level lets too.
+fn node_control(model: &Model, e: &Expr) -> Option<(NodeControlId, Span)> {
+    let mut stack = vec![e];
+    while let Some(x) = stack.pop() {
+        if !x.uses.has(Uses::NODE_CONTROL) {
+            continue;
+        }
+        match &x.kind {
+            ExprKind::NodeControl(id) => return Some((*id, x.span)),
+            ExprKind::Let(id) => stack.push(&model.lets[id.0].value),
+            _ => super::expr::children(x, &mut stack),
+        }
+    }
+    None
+}
+
+/// Node controls have no place in a robust block: its rows hold on each interval with
+/// that interval's controls and recourse (the paper's eq. 16-17), and `brace suf` checks
+/// them from the same per-interval values.
+fn refuse_node_controls(model: &Model, block: &RobustBlock) -> Option<Diagnostic> {
+    let exprs = std::iter::once(&block.set.radius)
+        .chain(block.recourse.iter().map(|rc| &rc.delta))
+        .chain(block.constraints.iter().flat_map(sides));
+    let (id, span) = exprs.into_iter().find_map(|e| node_control(model, e))?;
+    let name = &model.node_controls[id.0].name;
+    Some(
+        Diagnostic::error(span, format!("node control `{name}` cannot appear in a robust block"))
+            .with_label("declared `at nodes`")
+            .with_secondary(block.span, "in this robust block")
+            .with_note("a robust block holds on each interval, with that interval's piecewise-constant controls")
+            .with_help(format!("declare `{name}` without `at nodes` to use it here")),
+    )
+}
+
 fn sides(c: &Constraint) -> Vec<&Expr> {
     match &c.kind {
         ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
@@ -209,6 +244,10 @@ fn check_block(
     block: &RobustBlock,
     diags: &mut Vec<Diagnostic>,
 ) -> (Vec<(DecisionId, Span)>, bool) {
+    if let Some(d) = refuse_node_controls(model, block) {
+        diags.push(d);
+        return (Vec::new(), false);
+    }
     let f = &block.disturbance;
     let radius = &block.set.radius;
     let scaled = radius

@@ -1,6 +1,6 @@
 //! What a name means where it is used, and which kinds of expression a context allows.
 
-use super::ir::{ControlId, LetId, Shape, StateId, Value, VarId};
+use super::ir::{ControlId, LetId, NodeControlId, Shape, StateId, Value, VarId};
 use crate::diagnostics::Span;
 
 /// What a resolved name refers to.
@@ -12,6 +12,7 @@ pub enum Sym {
     Robot(usize),
     State(StateId),
     Control(ControlId),
+    NodeControl(NodeControlId),
     Var(VarId),
     Let(LetId, Shape),
     FnParam(usize, Shape),
@@ -32,6 +33,7 @@ impl Sym {
             Sym::Robot(_) => "robot",
             Sym::State(_) => "state",
             Sym::Control(_) => "control",
+            Sym::NodeControl(_) => "node control",
             Sym::Var(_) => "var",
             Sym::Let(..) | Sym::FnLet(..) => "let binding",
             Sym::FnParam(..) => "function parameter",

@@ -5,8 +5,9 @@ use std::fmt;
 use super::ir::{Model, Timing, Uses};
 
 /// Counts of a checked model, as the transcription will make them. Decision variables:
-/// states at the N + 1 mesh points, controls on the N intervals, vars once, and with
-/// implicit dynamics the slopes (and Hermite-Simpson midpoints) of each interval.
+/// states at the N + 1 mesh points, controls on the N intervals, node controls at the
+/// N + 1 points (and, for Hermite-Simpson, at each interval's midpoint), vars once, and
+/// with implicit dynamics the slopes (and Hermite-Simpson midpoints) of each interval.
 /// Constraints: the dynamics defects (one per state entry and interval, plus one residual
 /// per slope with implicit dynamics), and each constraint row at every mesh point where it
 /// holds.
@@ -21,6 +22,8 @@ pub struct Summary {
     pub state_entries: usize,
     pub controls: usize,
     pub control_entries: usize,
+    pub node_controls: usize,
+    pub node_control_entries: usize,
     pub vars: usize,
     pub var_entries: usize,
     pub intervals: usize,
@@ -52,10 +55,18 @@ pub fn summarize(m: &Model) -> Summary {
     let n = m.intervals;
     let entries = |ds: &[super::ir::Decl]| ds.iter().map(|d| d.shape.len()).sum::<usize>();
     let (nx, nu, np) = (entries(&m.states), entries(&m.controls), entries(&m.vars));
+    let nc = entries(&m.node_controls);
+    // Node controls at every point, and at every midpoint when the integrator has one.
+    let node_values = nc * (n + 1)
+        + if m.integrator.has_midpoint() {
+            nc * n
+        } else {
+            0
+        };
     let points = |timing: Timing, uses: Uses| match timing {
         Timing::Start | Timing::End | Timing::At(_) => 1,
         Timing::Always if uses.has(Uses::CONTROL) => n,
-        Timing::Always if uses.has(Uses::STATE) || uses.has(Uses::TIME) => n + 1,
+        Timing::Always if uses.has(Uses::STATE | Uses::NODE_CONTROL | Uses::TIME) => n + 1,
         // A condition on vars alone is imposed once.
         Timing::Always => 1,
     };
@@ -84,11 +95,13 @@ pub fn summarize(m: &Model) -> Summary {
         state_entries: nx,
         controls: m.controls.len(),
         control_entries: nu,
+        node_controls: m.node_controls.len(),
+        node_control_entries: nc,
         vars: m.vars.len(),
         var_entries: np,
         intervals: n,
         integrator: m.integrator.name(),
-        decision_variables: nx * (n + 1) + (nu + nw) * n + np,
+        decision_variables: nx * (n + 1) + (nu + nw) * n + node_values + np,
         constraints: defects * n + path + robust,
         robust_blocks: m.robust.len(),
         fixed_variables: 0,
@@ -110,12 +123,24 @@ impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{}: {} ({}), {} ({}), {} ({}), {} ({}); NLP: {}",
+            "{}: {} ({}), {} ({}), ",
             self.name,
             count(self.states, "state"),
             count(self.state_entries, "entry"),
             count(self.controls, "control"),
             self.control_entries,
+        )?;
+        if self.node_controls > 0 {
+            write!(
+                f,
+                "{} ({}), ",
+                count(self.node_controls, "node control"),
+                self.node_control_entries
+            )?;
+        }
+        write!(
+            f,
+            "{} ({}), {} ({}); NLP: {}",
             count(self.vars, "var"),
             self.var_entries,
             count(self.intervals, "interval"),

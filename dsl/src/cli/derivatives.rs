@@ -87,8 +87,9 @@ pub struct Names {
 }
 
 impl Names {
-    /// `x[2]@3` (component 2 of x at mesh point 3), `T` (a var), `slope(x[0])@3` and
-    /// `midpoint(x[0])@3` (interval unknowns of implicit dynamics); constraints
+    /// `x[2]@3` (component 2 of x at mesh point 3; a node control `u@3` too), `T` (a var),
+    /// `slope(x[0])@3` and `midpoint(x[0])@3` (interval unknowns of implicit dynamics; a
+    /// node control's Hermite-Simpson midpoint value `midpoint(u)@3`); constraints
     /// `line12[1]@3` (row 1 of the constraint on source line 12 at mesh point 3) and
     /// `defect[1]@3` (row 1 of the dynamics defect of interval 3). A repeated name gets
     /// `#2`, `#3`, ... in order of the columns.

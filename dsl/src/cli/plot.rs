@@ -19,7 +19,8 @@ pub struct Curve {
     pub steps: Option<f64>,
 }
 
-/// Curves of every entry of `series` at `times` (states) or on the intervals (controls).
+/// Curves of every entry of `series` at `times` (states, node controls: straight lines
+/// between mesh points) or on the intervals (piecewise-constant controls: steps).
 pub fn curves(series: &[Series], times: &[f64], piecewise_constant: bool) -> Vec<Curve> {
     let mut out = Vec::new();
     for s in series {

@@ -4,7 +4,8 @@
 //! States: linear between mesh points (`--states linear`, the paper's choice) or cubic
 //! Hermite (`--states hermite`) with slopes from the three-point differences of the mesh
 //! values (one-sided at the ends). Controls are held constant on each interval, which is
-//! exact for this transcription.
+//! exact for this transcription; node controls (a value at every mesh point) are linear
+//! between mesh points.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -147,7 +148,17 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
     let states = columns(&solution["states"])?;
     let controls = columns(&solution["controls"])?;
     check_columns(&states, times.len(), "state", "mesh points")?;
-    check_columns(&controls, times.len() - 1, "control", "intervals")?;
+    // A node control has a value at every mesh point, the others one per interval.
+    let (nodes, steps): (Columns, Columns) = controls
+        .iter()
+        .cloned()
+        .partition(|(_, rows)| rows.len() == times.len());
+    if !steps.is_empty() || nodes.is_empty() {
+        check_columns(&steps, times.len() - 1, "control", "intervals")?;
+    }
+    if !nodes.is_empty() {
+        check_columns(&nodes, times.len(), "node control", "mesh points")?;
+    }
     let t_end = times[times.len() - 1];
     let count = (t_end * rate).floor() + 1.0;
     if count > MAX_SAMPLES {
@@ -182,6 +193,13 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
             .saturating_sub(1)
             .min(times.len() - 2);
         for (_, rows) in &controls {
+            if rows.len() == times.len() {
+                for i in 0..rows[0].len() {
+                    let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+                    let _ = write!(csv, ",{}", interpolate(&times, &ys, t, false));
+                }
+                continue;
+            }
             for v in &rows[k.min(rows.len() - 1)] {
                 let _ = write!(csv, ",{v}");
             }

@@ -329,7 +329,7 @@ pub fn solution_json(
         "parameters": Value::Object(params),
         "time": traj.times,
         "states": series_json(&traj.states),
-        "controls": series_json(&traj.controls),
+        "controls": series_json(&traj.all_controls()),
         "vars": Value::Object(vars),
         "nlp": { "x": solution.x },
         "multipliers": {
@@ -342,9 +342,10 @@ pub fn solution_json(
 }
 
 /// One row per mesh point: time, every state entry, every control entry (empty at the
-/// last point, where there are no controls).
+/// last point for piecewise-constant controls; node controls have a value there).
 pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[f64]) -> String {
     let traj = transcription.trajectory(model, x);
+    let controls = traj.all_controls();
     let mut out = String::from("t");
     let header = |out: &mut String, series: &[Series]| {
         for s in series {
@@ -358,7 +359,7 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
         }
     };
     header(&mut out, &traj.states);
-    header(&mut out, &traj.controls);
+    header(&mut out, &controls);
     out.push('\n');
     for (k, t) in traj.times.iter().enumerate() {
         let _ = write!(out, "{t}");
@@ -367,7 +368,7 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
                 let _ = write!(out, ",{v}");
             }
         }
-        for s in &traj.controls {
+        for s in &controls {
             for i in 0..s.len {
                 match s.values.get(k) {
                     Some(v) => {
@@ -406,7 +407,8 @@ fn write_outputs(
     )?;
     let traj = transcription.trajectory(model, &solution.x);
     let states = super::plot::curves(&traj.states, &traj.times, false);
-    let controls = super::plot::curves(&traj.controls, &traj.times, true);
+    let mut controls = super::plot::curves(&traj.controls, &traj.times, true);
+    controls.extend(super::plot::curves(&traj.node_controls, &traj.times, false));
     write_whole(
         &dir.join("states.svg"),
         &super::plot::svg("states", &states),

@@ -175,6 +175,8 @@ pub struct Decl {
     pub kind: DeclKind,
     pub name: Ident,
     pub ty: TypeExpr,
+    /// `at nodes`: a control at every mesh point (piecewise linear), with its span.
+    pub at_nodes: Option<Span>,
     pub bounds: Option<Bounds>,
     pub init: Option<Expr>,
     pub span: Span,

@@ -97,6 +97,8 @@ fn rule_name(rule: Rule) -> String {
         Rule::decl_kind => "`state`, `control` or `var`",
         Rule::bounds => "bounds `in [lo, hi]`",
         Rule::init => "`init`",
+        Rule::at_nodes => "`at nodes`",
+        Rule::kw_nodes => "`nodes`",
         Rule::recourse => "`with`",
         Rule::recourse_item => "a recourse `name += expression`",
         Rule::constraint_block => "`{`",

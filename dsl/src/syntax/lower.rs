@@ -402,8 +402,10 @@ fn decl(cx: &Ctx, p: P<'_>) -> R<Decl> {
     let ty = ty(cx, cx.next(&mut it, span, "declaration type")?)?;
     let mut b = None;
     let mut guess = None;
+    let mut at_nodes = None;
     for c in it {
         match c.as_rule() {
+            Rule::at_nodes => at_nodes = Some(cx.span(&c)),
             Rule::bounds => b = Some(bounds(cx, c)?),
             _ => guess = Some(init(cx, c)?),
         }
@@ -412,6 +414,7 @@ fn decl(cx: &Ctx, p: P<'_>) -> R<Decl> {
         kind,
         name,
         ty,
+        at_nodes,
         bounds: b,
         init: guess,
         span,

@@ -1,17 +1,21 @@
 //! Where each decision lives in the NLP vector: mesh point by mesh point, so the KKT
 //! matrix is banded, with the problem's vars once at the end.
 //!
-//! `z = [x_0, u_0, w_0, x_1, u_1, w_1, ..., x_{N-1}, u_{N-1}, w_{N-1}, x_N, vars]` where
-//! `x_k` are the states at mesh point k, `u_k` the controls on interval k (the paper's
-//! eq. 5: none at the last point) and `w_k` the interval's extra unknowns of implicit
-//! dynamics (state slopes, the Hermite-Simpson midpoint state).
+//! `z = [p_0, u_0, w_0, p_1, u_1, w_1, ..., p_{N-1}, u_{N-1}, w_{N-1}, p_N, vars]` where
+//! the point block `p_k = [x_k, c_k]` holds the states and the node controls at mesh point
+//! k, `u_k` the piecewise-constant controls on interval k (the paper's eq. 5: none at the
+//! last point) and `w_k` the interval's extra unknowns (slopes of implicit dynamics, the
+//! Hermite-Simpson midpoint state and node controls, robust auxiliaries).
 
 /// Sizes and offsets of the decision vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
     /// N, the number of intervals.
     pub intervals: usize,
+    /// State entries per mesh point.
     pub nx: usize,
+    /// Node-control entries per mesh point (they follow the states).
+    pub nc: usize,
     pub nu: usize,
     /// Extra unknowns per interval.
     pub nw: usize,
@@ -20,27 +24,37 @@ pub struct Layout {
 
 impl Layout {
     fn stride(&self) -> usize {
-        self.nx + self.nu + self.nw
+        self.point() + self.nu + self.nw
     }
 
-    /// Offset of the states at mesh point `k` (0..=N).
+    /// Length of a point block: the states and node controls at one mesh point.
+    pub fn point(&self) -> usize {
+        self.nx + self.nc
+    }
+
+    /// Offset of the point block (states, then node controls) at mesh point `k` (0..=N).
     pub fn x(&self, k: usize) -> usize {
         k * self.stride()
     }
 
+    /// Offset of the node controls at mesh point `k` (0..=N).
+    pub fn c(&self, k: usize) -> usize {
+        self.x(k) + self.nx
+    }
+
     /// Offset of the controls on interval `k` (0..N).
     pub fn u(&self, k: usize) -> usize {
-        k * self.stride() + self.nx
+        k * self.stride() + self.point()
     }
 
     /// Offset of the extra unknowns of interval `k` (0..N).
     pub fn w(&self, k: usize) -> usize {
-        k * self.stride() + self.nx + self.nu
+        self.u(k) + self.nu
     }
 
     /// Offset of the vars.
     pub fn vars(&self) -> usize {
-        self.intervals * self.stride() + self.nx
+        self.intervals * self.stride() + self.point()
     }
 
     /// Length of the decision vector.
@@ -62,6 +76,7 @@ mod tests {
         let l = Layout {
             intervals: 3,
             nx: 2,
+            nc: 3,
             nu: 1,
             nw: 4,
             nv: 1,
@@ -70,6 +85,9 @@ mod tests {
         for k in 0..=3 {
             for i in 0..2 {
                 owner[l.x(k) + i] += 1;
+            }
+            for i in 0..3 {
+                owner[l.c(k) + i] += 1;
             }
             if k < 3 {
                 owner[l.u(k)] += 1;
@@ -80,6 +98,6 @@ mod tests {
         }
         owner[l.vars()] += 1;
         assert!(owner.iter().all(|&c| c == 1), "{owner:?}");
-        assert_eq!(l.len(), 3 * 7 + 2 + 1);
+        assert_eq!(l.len(), 3 * 10 + 5 + 1);
     }
 }

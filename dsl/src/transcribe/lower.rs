@@ -18,7 +18,9 @@ pub type Val = Value<Sym>;
 
 /// The symbols of one evaluation point of a stage function.
 pub struct Point<'a> {
-    /// All states, concatenated in declaration order.
+    /// The point block: all states, then all node controls, each in declaration order
+    /// (a point without node controls, such as an initial guess, may stop after the
+    /// states).
     pub x: &'a [Sym],
     /// All controls, or `None` where there are none (the last mesh point).
     pub u: Option<&'a [Sym]>,
@@ -38,6 +40,8 @@ pub struct Lowerer<'a> {
     point: Point<'a>,
     state_offsets: Vec<usize>,
     control_offsets: Vec<usize>,
+    /// Where each node control starts in the point block (after the states).
+    node_offsets: Vec<usize>,
     var_offsets: Vec<usize>,
     lets: Vec<Option<Val>>,
 }
@@ -78,6 +82,13 @@ impl<'a> Lowerer<'a> {
         Lowerer {
             state_offsets: offsets(model.states.iter().map(|d| d.shape.len())),
             control_offsets: offsets(model.controls.iter().map(|d| d.shape.len())),
+            node_offsets: {
+                let nx: usize = model.states.iter().map(|d| d.shape.len()).sum();
+                offsets(model.node_controls.iter().map(|d| d.shape.len()))
+                    .into_iter()
+                    .map(|o| nx + o)
+                    .collect()
+            },
             var_offsets: offsets(model.vars.iter().map(|d| d.shape.len())),
             lets: vec![None; model.lets.len()],
             model,
@@ -111,6 +122,22 @@ impl<'a> Lowerer<'a> {
                     ));
                 }
             },
+            ExprKind::NodeControl(id) => {
+                let start = self.node_offsets[id.0];
+                if self.point.x.len() < start + e.shape.len() {
+                    return Err(Box::new(
+                        Diagnostic::error(
+                            e.span,
+                            format!(
+                                "node control `{}` has no value here",
+                                self.model.node_controls[id.0].name
+                            ),
+                        )
+                        .with_label("used where only states are known"),
+                    ));
+                }
+                block(self.point.x, start, e.shape)
+            }
             ExprKind::Var(id) => block(self.point.vars, self.var_offsets[id.0], e.shape),
             ExprKind::Time => Value::scalar(self.point.t),
             ExprKind::Der(id) => match self.point.der {

@@ -8,13 +8,15 @@
 //! - [`nlp`]: the NLP assembled from the stage patterns at precomputed offsets.
 //!
 //! Mesh: N equal intervals of `h = T / N` (T a var for a free horizon), states at the
-//! N + 1 points, controls constant on each interval. Defects per integrator, with
-//! `f_k = f(x_k, u_k, t_k)` and `f_{k+1} = f(x_{k+1}, u_k, t_{k+1})`:
+//! N + 1 points, controls constant on each interval, node controls `c` at the N + 1
+//! points (and, for Hermite-Simpson, at each midpoint). Defects per integrator, with
+//! `f_k = f(x_k, c_k, u_k, t_k)` and `f_{k+1} = f(x_{k+1}, c_{k+1}, u_k, t_{k+1})`:
 //! - explicit Euler (the paper's eq. 14): `x_{k+1} - x_k - h f_k`;
 //! - backward Euler: `x_{k+1} - x_k - h f_{k+1}`;
 //! - trapezoidal: `x_{k+1} - x_k - h/2 (f_k + f_{k+1})`;
 //! - Hermite-Simpson (compressed): `x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1})`,
-//!   `x_{k+1} - x_k - h/6 (f_k + 4 f(x_m, u_k, t_k + h/2) + f_{k+1})`.
+//!   `x_{k+1} - x_k - h/6 (f_k + 4 f(x_m, c_m, u_k, t_k + h/2) + f_{k+1})`, `c_m` a
+//!   decision.
 //!
 //! Implicit dynamics (a residual `R(x, u, der(x)) = 0` such as `M(q) der(v) + h = tau`)
 //! make the slopes unknowns of the interval (`w_k`): one slope for the Euler variants,
@@ -68,9 +70,11 @@ pub struct Transcription {
     pub layout: Layout,
     /// Whether the interval unknowns `w_k` are slopes of implicit dynamics.
     pub implicit: bool,
-    /// How many entries of each `w_k` are slopes (and midpoints); robust auxiliaries
-    /// follow them.
+    /// How many entries of each `w_k` are slopes (and midpoints); the node controls'
+    /// midpoint values (Hermite-Simpson), then robust auxiliaries follow them.
     pub slopes: usize,
+    /// Where the node controls' Hermite-Simpson midpoint values start in each `w_k`.
+    pub node_midpoints: usize,
     /// -1 for a maximisation (the NLP minimises the negated objective), else 1.
     pub objective_sign: f64,
     /// Time spent tracing, differentiating and compiling, in seconds.
@@ -151,7 +155,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         }
     }
     let blocks = nlp::Blocks {
-        nx: layout.nx,
+        nx: layout.point(),
         nu: layout.nu,
         nw: layout.nw,
         nv: layout.nv,
@@ -167,6 +171,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         layout,
         implicit: builder.dynamics == Dynamics::Implicit,
         slopes: builder.slopes,
+        node_midpoints: builder.node_midpoints,
         objective_sign: if model.objective.sense == Sense::Maximize {
             -1.0
         } else {
@@ -279,11 +284,32 @@ fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Dia
         };
     for k in 0..=big_n {
         place(&model.states, layout.x(k), Some(k))?;
+        place(&model.node_controls, layout.c(k), Some(k))?;
         if k < big_n {
             place(&model.controls, layout.u(k), Some(k))?;
         }
     }
     place(&model.vars, layout.vars(), None)?;
+    // Hermite-Simpson midpoint values of the node controls: bounds and guess of the control
+    // at the interval's middle.
+    if model.integrator.has_midpoint() {
+        for k in 0..big_n {
+            let (s, mut offset) = (
+                (k as f64 + 0.5) / big_n as f64,
+                layout.w(k) + builder.node_midpoints,
+            );
+            for d in &model.node_controls {
+                let values = initial_values(model, d, s * horizon, s)?;
+                for i in 0..d.shape.len() {
+                    lower[offset + i] = d.lower.data[i];
+                    upper[offset + i] = d.upper.data[i];
+                    init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
+                    names[offset + i] = format!("midpoint of {} on interval {k}", entry_name(d, i));
+                }
+                offset += d.shape.len();
+            }
+        }
+    }
     // Interval unknowns of implicit dynamics: slopes from the initial states' differences,
     // the midpoint state (Hermite-Simpson) as their average, within the state bounds.
     let h = horizon / big_n as f64;

@@ -18,14 +18,17 @@ pub struct Trajectory {
     pub times: Vec<f64>,
     /// States at the N + 1 mesh points.
     pub states: Vec<Series>,
-    /// Controls on the N intervals.
+    /// Piecewise-constant controls on the N intervals.
     pub controls: Vec<Series>,
+    /// Node controls at the N + 1 mesh points (linear in between; Hermite-Simpson's
+    /// midpoint values are in the decision vector only).
+    pub node_controls: Vec<Series>,
     /// Vars (one value each).
     pub vars: Vec<Series>,
 }
 
 impl Trajectory {
-    /// The state, control or var called `name` (names are unique across the three).
+    /// The state, control, node control or var called `name` (names are unique).
     ///
     /// ```
     /// let src = "problem hop {\n  horizon 1\n  mesh 4\n  state x: real init 2\n  \
@@ -45,8 +48,19 @@ impl Trajectory {
         self.states
             .iter()
             .chain(&self.controls)
+            .chain(&self.node_controls)
             .chain(&self.vars)
             .find(|s| s.name == name)
+    }
+
+    /// Both kinds of control, piecewise constant first: the `controls` of the output
+    /// files, where a node control is told by its N + 1 values.
+    pub fn all_controls(&self) -> Vec<Series> {
+        self.controls
+            .iter()
+            .chain(&self.node_controls)
+            .cloned()
+            .collect()
     }
 }
 
@@ -92,6 +106,7 @@ impl Transcription {
             times: (0..=n).map(|k| horizon * k as f64 / n as f64).collect(),
             states: series(&model.states, z, (0..=n).map(|k| l.x(k))),
             controls: series(&model.controls, z, (0..n).map(|k| l.u(k))),
+            node_controls: series(&model.node_controls, z, (0..=n).map(|k| l.c(k))),
             vars,
         }
     }

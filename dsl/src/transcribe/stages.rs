@@ -1,11 +1,16 @@
 //! The stage functions, traced once whatever the number of mesh points.
 //!
-//! Every stage function has the same arguments `(x0, u, w, x1, vars, tau)`: the states at
-//! the start and end of an interval, its controls and extra unknowns, the vars, and the
-//! normalised time `tau = t / T` of its start (a per-instance constant, never a decision).
-//! Point functions use `x0` only (with the controls of the nearest interval); unused
-//! arguments simply have no derivative entries. The step is `h = T / N` with `T` the
-//! fixed horizon or the free-time var.
+//! Every stage function has the same arguments `(x0, u, w, x1, vars, tau)`: the point
+//! blocks (states and node controls) at the start and end of an interval, its controls
+//! and extra unknowns, the vars, and the normalised time `tau = t / T` of its start (a
+//! per-instance constant, never a decision). Point functions use `x0` only (with the
+//! controls of the nearest interval); unused arguments simply have no derivative entries.
+//! The step is `h = T / N` with `T` the fixed horizon or the free-time var.
+//!
+//! Node controls enter every collocation point with their value there: `c_k` at the
+//! start, `c_{k+1}` at the end, and for Hermite-Simpson the midpoint value `c_m`, a
+//! decision of its own in `w` (Betts' formulation), so that a node control is piecewise
+//! linear for the trapezoidal rule and piecewise quadratic for Hermite-Simpson.
 
 use std::ops::Range;
 
@@ -71,6 +76,9 @@ pub struct Builder<'m> {
     pub dynamics: Dynamics,
     /// Entries of `w` that are slopes and midpoints of implicit dynamics (they come first).
     pub slopes: usize,
+    /// Where the Hermite-Simpson midpoint values of the node controls start in `w` (after
+    /// the slopes; `layout.nc` entries, none for the other integrators).
+    pub node_midpoints: usize,
     /// Where each robust block's auxiliaries start in `w`.
     pub robust_aux: Vec<usize>,
     /// Overrides the robust blocks' norm smoothing.
@@ -81,6 +89,7 @@ impl<'m> Builder<'m> {
     pub fn new(model: &'m Model) -> LowerResult<Builder<'m>> {
         let nx = model.states.iter().map(|d| d.shape.len()).sum();
         let nu = model.controls.iter().map(|d| d.shape.len()).sum();
+        let nc: usize = model.node_controls.iter().map(|d| d.shape.len()).sum();
         let nv = model.vars.iter().map(|d| d.shape.len()).sum();
         let dynamics = if model.has_implicit_dynamics() {
             Dynamics::Implicit
@@ -92,9 +101,16 @@ impl<'m> Builder<'m> {
         } else {
             0
         };
-        // The robust blocks' auxiliaries follow the slopes in `w`.
+        // The node controls' midpoints follow the slopes in `w`, the robust blocks'
+        // auxiliaries follow them.
+        let node_midpoints = slopes;
+        let mut nw = slopes
+            + if model.integrator.has_midpoint() {
+                nc
+            } else {
+                0
+            };
         let mut robust_aux = Vec::with_capacity(model.robust.len());
-        let mut nw = slopes;
         for block in &model.robust {
             robust_aux.push(nw);
             nw += super::robust::auxiliaries(block);
@@ -112,6 +128,7 @@ impl<'m> Builder<'m> {
             layout: Layout {
                 intervals: model.intervals,
                 nx,
+                nc,
                 nu,
                 nw,
                 nv,
@@ -119,6 +136,7 @@ impl<'m> Builder<'m> {
             model,
             dynamics,
             slopes,
+            node_midpoints,
             robust_aux,
             robust_eps: None,
         })
@@ -134,10 +152,10 @@ impl<'m> Builder<'m> {
         let f = Function::trace(
             name,
             &[
-                ("x0", l.nx),
+                ("x0", l.point()),
                 ("u", l.nu),
                 ("w", l.nw),
-                ("x1", l.nx),
+                ("x1", l.point()),
                 ("vars", l.nv),
                 ("tau", 1),
             ],
@@ -325,7 +343,7 @@ impl<'m> Builder<'m> {
                         let xm: Vec<Sym> = (0..nx)
                             .map(|i| (a.x0[i] + a.x1[i]) * 0.5 + h * 0.125 * (f0[i] - f1[i]))
                             .collect();
-                        let fm = self.rhs(&xm, a.u, a.vars, tm)?;
+                        let fm = self.rhs(&self.with_nodes(xm, a), a.u, a.vars, tm)?;
                         out.extend((0..nx).map(|i| {
                             step(
                                 a.x1[i],
@@ -356,8 +374,9 @@ impl<'m> Builder<'m> {
                         }
                         Integrator::HermiteSimpson => {
                             let (sa, sm, sb, xm) = (s(0), s(1), s(2), s(3));
+                            let pm = self.with_nodes(xm.to_vec(), a);
                             out.extend(self.residual(a.x0, a.u, a.vars, t0, sa)?);
-                            out.extend(self.residual(xm, a.u, a.vars, tm, sm)?);
+                            out.extend(self.residual(&pm, a.u, a.vars, tm, sm)?);
                             out.extend(self.residual(a.x1, a.u, a.vars, t1, sb)?);
                             out.extend((0..nx).map(|i| {
                                 xm[i] - (a.x0[i] + a.x1[i]) * 0.5 - h * 0.125 * (sa[i] - sb[i])
@@ -590,21 +609,33 @@ impl<'m> Builder<'m> {
         })
     }
 
-    /// The Hermite-Simpson midpoint state of an interval.
+    /// The Hermite-Simpson midpoint of an interval as a point block: the midpoint state
+    /// and the node controls' midpoint values.
     fn midpoint(&self, a: &Args) -> LowerResult<Vec<Sym>> {
         let nx = self.layout.nx;
-        match self.dynamics {
-            Dynamics::Implicit => Ok(a.w[3 * nx..4 * nx].to_vec()),
+        let xm = match self.dynamics {
+            Dynamics::Implicit => a.w[3 * nx..4 * nx].to_vec(),
             Dynamics::Explicit => {
                 let (t_final, h) = self.horizon(a.vars);
                 let t0 = a.tau * t_final;
                 let f0 = self.rhs(a.x0, a.u, a.vars, t0)?;
                 let f1 = self.rhs(a.x1, a.u, a.vars, t0 + h)?;
-                Ok((0..nx)
+                (0..nx)
                     .map(|i| (a.x0[i] + a.x1[i]) * 0.5 + h * 0.125 * (f0[i] - f1[i]))
-                    .collect())
+                    .collect()
             }
+        };
+        Ok(self.with_nodes(xm, a))
+    }
+
+    /// The point block of an interval's midpoint: the states `xm` followed by the node
+    /// controls' midpoint values in `w` (empty without node controls).
+    fn with_nodes(&self, mut xm: Vec<Sym>, a: &Args) -> Vec<Sym> {
+        let nc = self.layout.nc;
+        if nc > 0 {
+            xm.extend_from_slice(&a.w[self.node_midpoints..self.node_midpoints + nc]);
         }
+        xm
     }
 
     /// Ranges of the per-interval slopes and midpoint in `w` (implicit dynamics).

@@ -2,9 +2,10 @@
 //!
 //! The same mesh (and the same NLP size): the previous decision vector and multipliers
 //! are taken whole. Another number of intervals: states are interpolated linearly in
-//! normalised time `t / T`, controls are sampled (piecewise constant), vars copied; the
-//! interval unknowns of implicit dynamics are rebuilt from the states, and the solver
-//! starts its multipliers afresh.
+//! normalised time `t / T`, controls are sampled (piecewise constant), node controls
+//! interpolated like states, vars copied; the interval unknowns of implicit dynamics and
+//! the node controls' midpoints are rebuilt from the mesh points, and the solver starts
+//! its multipliers afresh.
 
 use serde_json::Value;
 
@@ -39,6 +40,25 @@ fn rows(section: &Value, d: &Decl) -> Result<Vec<Vec<f64>>, String> {
         .collect()
 }
 
+/// The linear interpolation of mesh-point rows `old` (at least two) at `k / n` of the horizon.
+fn interpolate(old: &[Vec<f64>], k: usize, n: usize) -> Vec<f64> {
+    let s = k as f64 / n as f64 * (old.len() - 1) as f64;
+    let i = (s.floor() as usize).min(old.len() - 2);
+    let w = s - i as f64;
+    old[i]
+        .iter()
+        .zip(&old[i + 1])
+        .map(|(a, b)| a + w * (b - a))
+        .collect()
+}
+
+/// The row of interval rows `old` (at least one) that holds at `k / n` of the horizon,
+/// sampled at the middle of interval `k` (`mid`) or at mesh point `k`.
+fn sample(old: &[Vec<f64>], k: usize, n: usize, mid: bool) -> &[f64] {
+    let at = (k as f64 + if mid { 0.5 } else { 0.0 }) / n as f64;
+    &old[((at * old.len() as f64) as usize).min(old.len() - 1)]
+}
+
 impl Transcription {
     /// Takes the initial point (and, on the same mesh, the multipliers) from `solution`.
     pub fn warm_start(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
@@ -69,14 +89,32 @@ impl Transcription {
             if old.len() < 2 {
                 return Err(format!("`{}` needs at least two mesh points", d.name));
             }
-            let old_n = (old.len() - 1) as f64;
             for k in 0..=n {
-                let s = k as f64 / n as f64 * old_n;
-                let i = (s.floor() as usize).min(old.len() - 2);
-                let w = s - i as f64;
-                for (e, (a, b)) in old[i].iter().zip(&old[i + 1]).enumerate() {
-                    x[l.x(k) + offset + e] = a + w * (b - a);
-                }
+                let row = interpolate(&old, k, n);
+                x[l.x(k) + offset..l.x(k) + offset + d.shape.len()].copy_from_slice(&row);
+            }
+            offset += d.shape.len();
+        }
+        // Node controls: mesh-point values interpolated; from a solution where the control
+        // was piecewise constant (one row per interval), sampled.
+        let old_intervals = solution["intervals"].as_u64().map(|m| m as usize);
+        let mut offset = 0;
+        for d in &model.node_controls {
+            let old = rows(&solution["controls"], d)?;
+            if old.is_empty() {
+                return Err(format!(
+                    "`{}` has no values in the initial solution",
+                    d.name
+                ));
+            }
+            let at_nodes = old.len() >= 2 && old_intervals != Some(old.len());
+            for k in 0..=n {
+                let row = if at_nodes {
+                    interpolate(&old, k, n)
+                } else {
+                    sample(&old, k, n, false).to_vec()
+                };
+                x[l.c(k) + offset..l.c(k) + offset + d.shape.len()].copy_from_slice(&row);
             }
             offset += d.shape.len();
         }
@@ -90,8 +128,7 @@ impl Transcription {
                 ));
             }
             for k in 0..n {
-                let i = ((k as f64 + 0.5) / n as f64 * old.len() as f64) as usize;
-                let row = &old[i.min(old.len() - 1)];
+                let row = sample(&old, k, n, true);
                 x[l.u(k) + offset..l.u(k) + offset + d.shape.len()].copy_from_slice(row);
             }
             offset += d.shape.len();
@@ -112,6 +149,14 @@ impl Transcription {
                 for i in 0..nx {
                     let (a, b) = (x[l.x(k) + i], x[l.x(k + 1) + i]);
                     x[l.w(k) + j * nx + i] = if j == 3 { 0.5 * (a + b) } else { (b - a) / h };
+                }
+            }
+        }
+        if model.integrator.has_midpoint() {
+            for k in 0..n {
+                for i in 0..l.nc {
+                    let (a, b) = (x[l.c(k) + i], x[l.c(k + 1) + i]);
+                    x[l.w(k) + self.node_midpoints + i] = 0.5 * (a + b);
                 }
             }
         }

@@ -27,10 +27,10 @@ struct BlockGains {
 /// A stage function's arguments on interval `k` of `z`.
 fn interval_args(f: &Function, l: &Layout, z: &[f64], k: usize) -> Vec<f64> {
     let mut x = Vec::with_capacity(f.n_inputs());
-    x.extend_from_slice(&z[l.x(k)..l.x(k) + l.nx]);
+    x.extend_from_slice(&z[l.x(k)..l.x(k) + l.point()]);
     x.extend_from_slice(&z[l.u(k)..l.u(k) + l.nu]);
     x.extend_from_slice(&z[l.w(k)..l.w(k) + l.nw]);
-    x.extend_from_slice(&z[l.x(k + 1)..l.x(k + 1) + l.nx]);
+    x.extend_from_slice(&z[l.x(k + 1)..l.x(k + 1) + l.point()]);
     x.extend_from_slice(&z[l.vars()..l.vars() + l.nv]);
     x.push(k as f64 / l.intervals as f64);
     x
