@@ -7,8 +7,9 @@ mod solve_common;
 use brace_solvers::{Nlp, Status};
 use solve_common::*;
 
-const EXAMPLES: [&str; 6] = [
+const EXAMPLES: [&str; 7] = [
     "brachistochrone",
+    "brachistochrone_nodes",
     "cart_pole",
     "goddard",
     "pendulum",
@@ -32,19 +33,6 @@ fn derivatives_match_finite_differences_for_every_example_and_integrator() {
             assert!(compared > 0, "{name} / {integrator}");
         }
     }
-}
-
-/// The brachistochrone's minimal time is that of the cycloid through the end point:
-/// `x = R (th - sin th)`, `y = R (1 - cos th)`, `T = th_f sqrt(R / g)`.
-fn cycloid_time(x_f: f64, y_f: f64, g: f64) -> f64 {
-    let ratio = |th: f64| (1.0 - th.cos()) / (th - th.sin()) - y_f / x_f;
-    let (mut lo, mut hi) = (1e-6, 2.0 * std::f64::consts::PI - 1e-9);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if ratio(mid) > 0.0 { lo = mid } else { hi = mid }
-    }
-    let r = y_f / (1.0 - lo.cos());
-    lo * (r / g).sqrt()
 }
 
 #[test]
@@ -147,7 +135,7 @@ fn structure_is_banded_and_linear_in_the_mesh() {
         for n in [10, 20, 40] {
             let (_, t) = transcribed(&with_mesh(&example_source(name), n));
             let l = t.layout;
-            let band = 2 * l.nx + l.nu + l.nw;
+            let band = 2 * l.point() + l.nu + l.nw;
             let m = t.nlp.num_constraints();
             let (mut lo, mut hi) = (vec![usize::MAX; m], vec![0; m]);
             for (r, c) in t.nlp.jacobian_structure() {

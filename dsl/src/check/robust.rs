@@ -198,7 +198,7 @@ fn refuse_node_controls(model: &Model, block: &RobustBlock) -> Option<Diagnostic
     let name = &model.node_controls[id.0].name;
     Some(
         Diagnostic::error(span, format!("node control `{name}` cannot appear in a robust block"))
-            .with_label("declared `at nodes`")
+            .with_label("a node control (declared `at nodes`)")
             .with_secondary(block.span, "in this robust block")
             .with_note("a robust block holds on each interval, with that interval's piecewise-constant controls")
             .with_help(format!("declare `{name}` without `at nodes` to use it here")),

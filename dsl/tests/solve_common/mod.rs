@@ -152,6 +152,32 @@ pub fn finite_difference_check(nlp: &mut dyn Nlp, x: &[f64], tol: f64) -> usize 
     compared
 }
 
+/// The cycloid from the origin through `(x_f, y_f)` (y downwards) under gravity `g`:
+/// `x = R (th - sin th)`, `y = R (1 - cos th)`; returns the final parameter th_f and R.
+fn cycloid(x_f: f64, y_f: f64) -> (f64, f64) {
+    let ratio = |th: f64| (1.0 - th.cos()) / (th - th.sin()) - y_f / x_f;
+    let (mut lo, mut hi) = (1e-6, 2.0 * std::f64::consts::PI - 1e-9);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if ratio(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    (lo, y_f / (1.0 - lo.cos()))
+}
+
+/// The brachistochrone's minimal time is that of the cycloid through the end point:
+/// `T = th_f sqrt(R / g)`.
+pub fn cycloid_time(x_f: f64, y_f: f64, g: f64) -> f64 {
+    let (th_f, r) = cycloid(x_f, y_f);
+    th_f * (r / g).sqrt()
+}
+
+/// Along the cycloid the path's angle to the vertical is `th / 2` with `th = t sqrt(g / R)`:
+/// linear in time at this rate.
+pub fn cycloid_angle_rate(x_f: f64, y_f: f64, g: f64) -> f64 {
+    let (_, r) = cycloid(x_f, y_f);
+    0.5 * (g / r).sqrt()
+}
+
 /// The source with its `mesh N` line set to `intervals`.
 pub fn with_mesh(source: &str, intervals: usize) -> String {
     let line = source
