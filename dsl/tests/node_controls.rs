@@ -267,3 +267,75 @@ fn outputs_and_warm_starts_carry_the_node_values() {
     assert_eq!(warm.status, Status::Optimal);
     assert!((warm.objective - s.objective).abs() < 1e-5);
 }
+
+/// `brace solve` draws a node control as a line through its N + 1 values (a step plot
+/// would have two points per interval), and `brace resample` interpolates it linearly.
+#[test]
+fn plots_and_resampling_treat_a_node_control_as_piecewise_linear() {
+    let dir = std::env::temp_dir().join(format!("brace-node-controls-{}", std::process::id()));
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_brace"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let file = example_path("brachistochrone_nodes");
+    let out = dir.to_str().unwrap();
+    run(&["solve", &file, "--out", out, "--option", "print_level=0"]);
+    let svg = std::fs::read_to_string(dir.join("controls.svg")).unwrap();
+    let line = svg
+        .lines()
+        .find(|l| l.starts_with("<polyline"))
+        .expect("a curve");
+    assert_eq!(line.matches(',').count(), 21, "{line}");
+    assert!(svg.contains(">theta<"));
+
+    let solution: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("solution.json")).unwrap()).unwrap();
+    let times: Vec<f64> = solution["time"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let theta: Vec<f64> = solution["controls"]["theta"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let csv = dir.join("resampled.csv");
+    run(&[
+        "resample",
+        dir.join("solution.json").to_str().unwrap(),
+        "--rate",
+        "1000",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "theta").unwrap();
+    let mut between = 0;
+    for row in text.lines().skip(1) {
+        let cells: Vec<f64> = row.split(',').map(|c| c.parse().unwrap()).collect();
+        let t = cells[0];
+        let k = times
+            .partition_point(|&tk| tk <= t)
+            .saturating_sub(1)
+            .min(19);
+        let s = (t - times[k]) / (times[k + 1] - times[k]);
+        let want = theta[k] + s * (theta[k + 1] - theta[k]);
+        assert!(
+            (cells[col] - want).abs() < 1e-12,
+            "t = {t}: {} vs {want}",
+            cells[col]
+        );
+        if s > 0.1 && s < 0.9 {
+            between += 1;
+        }
+    }
+    assert!(between > 100, "{between} samples inside intervals");
+    let _ = std::fs::remove_dir_all(&dir);
+}
