@@ -77,8 +77,9 @@ fn solve_with(
         build_solver(solver, init.is_some(), &options).expect("options accepted");
     let solution = backend.solve(&mut t.nlp, None).expect("solver starts");
     let traj = t.trajectory(&model, &solution.x);
+    let controls = traj.all_controls();
     let mut series = traj.states;
-    series.extend(traj.controls);
+    series.extend(controls);
     series.extend(traj.vars);
     Outcome {
         objective: t.objective_sign * solution.objective,
@@ -198,6 +199,15 @@ fn assert_each_confirms_the_other(
 fn brachistochrone_ipm_and_ipopt_agree() {
     if backend_present("Ipopt", Ipopt::unavailable_reason()) {
         assert_agree("brachistochrone", None, "ipopt", &[], TRAJECTORY_RTOL);
+    }
+}
+
+/// The brachistochrone with its angle at the mesh points (Hermite-Simpson midpoints as
+/// decisions): the node values are compared too.
+#[test]
+fn brachistochrone_nodes_ipm_and_ipopt_agree() {
+    if backend_present("Ipopt", Ipopt::unavailable_reason()) {
+        assert_agree("brachistochrone_nodes", None, "ipopt", &[], TRAJECTORY_RTOL);
     }
 }
 
