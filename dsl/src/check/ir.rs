@@ -628,6 +628,23 @@ pub struct Constraint {
     pub span: Span,
 }
 
+impl Constraint {
+    /// The mesh points where the constraint holds on a mesh of `intervals`: the one
+    /// rule that `brace check` counts and the transcription places. `always` holds where
+    /// its decisions exist: 0..N-1 with a piecewise-constant control, 0..=N with states,
+    /// node controls or `t` only, once on vars alone.
+    pub fn points(&self, intervals: usize) -> Vec<usize> {
+        match self.timing {
+            Timing::Start => vec![0],
+            Timing::End => vec![intervals],
+            Timing::At(k) => vec![k],
+            Timing::Always if !self.uses.is_time_varying() => vec![0],
+            Timing::Always if self.uses.has(Uses::CONTROL) => (0..intervals).collect(),
+            Timing::Always => (0..=intervals).collect(),
+        }
+    }
+}
+
 /// The uncertainty set of a robust block: `f = radius * embedding * φ` with φ in the
 /// unit set of its table row ([`super::sets`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use super::ir::{Model, Timing, Uses};
+use super::ir::Model;
 
 /// Counts of a checked model, as the transcription will make them. Decision variables:
 /// states at the N + 1 mesh points, controls on the N intervals, node controls at the
@@ -63,17 +63,10 @@ pub fn summarize(m: &Model) -> Summary {
         } else {
             0
         };
-    let points = |timing: Timing, uses: Uses| match timing {
-        Timing::Start | Timing::End | Timing::At(_) => 1,
-        Timing::Always if uses.has(Uses::CONTROL) => n,
-        Timing::Always if uses.has(Uses::STATE | Uses::NODE_CONTROL | Uses::TIME) => n + 1,
-        // A condition on vars alone is imposed once.
-        Timing::Always => 1,
-    };
     let path: usize = m
         .constraints
         .iter()
-        .map(|c| c.rows * points(c.timing, c.uses))
+        .map(|c| c.rows * c.points(n).len())
         .sum();
     let robust: usize = m
         .robust

@@ -413,16 +413,8 @@ impl<'m> Builder<'m> {
                 "constraints on `der` cannot be transcribed yet",
             ));
         }
-        let varying = c.uses.is_time_varying();
         let uses_control = c.uses.has(Uses::CONTROL);
-        let points: Vec<usize> = match c.timing {
-            Timing::Start => vec![0],
-            Timing::End => vec![n],
-            Timing::At(k) => vec![k],
-            Timing::Always if !varying => vec![0],
-            Timing::Always if uses_control => (0..n).collect(),
-            Timing::Always => (0..=n).collect(),
-        };
+        let points = c.points(n);
         let placement = if uses_control {
             Placement::Points(points)
         } else {
