@@ -49,6 +49,25 @@ fn examples() -> Vec<(String, PathBuf)> {
     out
 }
 
+/// The case of a model with choice params whose derivatives are pinned (`--set`).
+/// The flagship's: G2 (least effort), whose Hessian is smooth at the guess. G3's guess
+/// (rho = 0, K = 0) sits where every smoothed norm sqrt(|c|^2 + eps^2) has curvature
+/// 1 / eps, so central differences there are exact only to (h / eps)^2 ~ 1e-6; robust
+/// counterparts are pinned by `robust_two_link_arm` and tested in robust_solve.rs.
+fn case_of(name: &str) -> &'static [(&'static str, &'static str)] {
+    match name {
+        "pick_and_place" => &[("objective", "G2")],
+        _ => &[],
+    }
+}
+
+fn case_args(name: &str) -> Vec<String> {
+    case_of(name)
+        .iter()
+        .flat_map(|(k, v)| ["--set".to_string(), format!("{k}={v}")])
+        .collect()
+}
+
 fn golden_path(name: &str) -> PathBuf {
     root().join("tests/golden").join(format!("{name}.json"))
 }
@@ -144,7 +163,9 @@ fn golden_files_match_a_fresh_run() {
     let bless = std::env::var_os("BRACE_BLESS").is_some_and(|v| v == "1");
     for (name, file) in examples() {
         let out = temp(&format!("{name}.json"));
-        let fresh = derivatives(&file, &out, &[]);
+        let args = case_args(&name);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let fresh = derivatives(&file, &out, &args);
         if bless {
             std::fs::copy(&out, golden_path(&name)).unwrap();
             continue;
@@ -207,7 +228,10 @@ fn fd_ok_at_scale(fd: f64, exact: f64, scale: f64, h: f64) -> bool {
 fn golden_files_agree_with_central_finite_differences() {
     for (name, file) in examples() {
         let golden = read(&golden_path(&name));
-        let compiled = brace_dsl::load_file_with(&file, &Default::default()).unwrap();
+        let options = case_of(&name)
+            .iter()
+            .fold(brace_dsl::Options::default(), |o, (k, v)| o.set(k, v));
+        let compiled = brace_dsl::load_file_with(&file, &options).unwrap();
         let mut t = brace_dsl::transcribe::transcribe(&compiled.model).unwrap();
         let names = brace_dsl::cli::derivatives::Names::of(&compiled, &t);
         let nlp = &mut t.nlp;

@@ -558,7 +558,29 @@ pub struct Decl {
     pub lower: Value,
     pub upper: Value,
     pub init: Init,
+    /// Names of the entries when the type is sized by a robot (`vec[anymal.nq]`,
+    /// `vec[anymal.nv]`, `vec[anymal.nu]`): its coordinates, velocities or joints.
+    pub entry_names: Option<Vec<String>>,
     pub span: Span,
+}
+
+impl Decl {
+    /// The label of entry `i`: `q.LF_HAA` for a robot-sized vector, `lambda[3]`, `rho`.
+    pub fn entry_label(&self, i: usize) -> String {
+        match &self.entry_names {
+            Some(names) => format!("{}.{}", self.name, names[i]),
+            None if self.shape.len() == 1 => self.name.clone(),
+            None if self.shape.rows > 1 && self.shape.cols > 1 => {
+                format!(
+                    "{}[{}, {}]",
+                    self.name,
+                    i / self.shape.cols,
+                    i % self.shape.cols
+                )
+            }
+            None => format!("{}[{i}]", self.name),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]

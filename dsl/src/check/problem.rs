@@ -295,6 +295,7 @@ impl Checker<'_> {
             lower: Value::scalar(f64::NEG_INFINITY),
             upper: Value::scalar(f64::INFINITY),
             init: Init::Const(Value::scalar(0.0)),
+            entry_names: None,
             span: d.span,
         };
         let sym = match d.kind {
@@ -409,12 +410,14 @@ impl Checker<'_> {
                 Init::Const(Value { shape, data })
             }
         };
+        let entry_names = self.robot_entry_names(&d.ty, shape);
         Some(Decl {
             name: name.clone(),
             shape,
             lower,
             upper,
             init,
+            entry_names,
             span: d.span,
         })
     }
@@ -448,6 +451,22 @@ impl Checker<'_> {
                 None
             }
         }
+    }
+
+    /// The entry names of a vector sized by a robot's `nq`, `nv` or `nu`.
+    fn robot_entry_names(&self, ty: &ast::TypeExpr, shape: Shape) -> Option<Vec<String>> {
+        let ast::TypeKind::Vec(size) = &ty.kind else {
+            return None;
+        };
+        let ast::ExprKind::Path(path) = &size.kind else {
+            return None;
+        };
+        let [robot, member] = path.as_slice() else {
+            return None;
+        };
+        let r = self.robots.iter().find(|r| r.name == robot.name)?;
+        let names = super::robots::entry_names(&member.name, &r.summary)?;
+        (names.len() == shape.len()).then_some(names)
     }
 
     fn init(

@@ -149,3 +149,27 @@ fn with_base(base: usize, fill: f64, limits: &[f64]) -> Vec<f64> {
     out.extend_from_slice(limits);
     out
 }
+
+/// Names of the entries of q (`nq`), v (`nv`) or the torques (`nu`): a floating base's
+/// coordinates (position, MRP; world linear and base angular velocity), then the joints.
+pub fn entry_names(member: &str, s: &RobotSummary) -> Option<Vec<String>> {
+    let floating = s.nq > s.nu;
+    let base: &[&str] = match member {
+        "nq" if floating => &[
+            "base_x",
+            "base_y",
+            "base_z",
+            "base_mrp_x",
+            "base_mrp_y",
+            "base_mrp_z",
+        ],
+        "nv" if floating => &[
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ],
+        "nq" | "nv" | "nu" => &[],
+        _ => return None,
+    };
+    let mut out: Vec<String> = base.iter().map(|b| b.to_string()).collect();
+    out.extend(s.joint_names.iter().cloned());
+    Some(out)
+}

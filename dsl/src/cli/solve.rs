@@ -461,12 +461,9 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
     let mut out = String::from("t");
     let header = |out: &mut String, series: &[Series]| {
         for s in series {
-            for i in 0..s.len {
-                if s.len == 1 {
-                    let _ = write!(out, ",{}", s.name);
-                } else {
-                    let _ = write!(out, ",{}[{i}]", s.name);
-                }
+            for label in &s.labels {
+                // A comma inside a matrix entry's label would split the column.
+                let _ = write!(out, ",{}", label.replace(", ", ";"));
             }
         }
     };
@@ -517,9 +514,11 @@ fn write_outputs(
         &trajectory_csv(model, transcription, &solution.x),
     )?;
     let traj = transcription.trajectory(model, &solution.x);
-    let states = super::plot::curves(&traj.states, &traj.times, false);
-    let mut controls = super::plot::curves(&traj.controls, &traj.times, true);
-    controls.extend(super::plot::curves(&traj.node_controls, &traj.times, false));
+    let states = super::plot::plot(&traj.states, &traj.times, false);
+    let mut controls = super::plot::plot(&traj.controls, &traj.times, true);
+    let nodes = super::plot::plot(&traj.node_controls, &traj.times, false);
+    controls.panels.extend(nodes.panels);
+    controls.not_drawn.extend(nodes.not_drawn);
     write_whole(
         &dir.join("states.svg"),
         &super::plot::svg("states", &states),

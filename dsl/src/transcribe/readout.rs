@@ -9,6 +9,12 @@ pub struct Series {
     pub name: String,
     pub len: usize,
     pub values: Vec<Vec<f64>>,
+    /// Per entry: its label (`q.LF_HAA`, `lambda[3]`, `K[1, 2]`) and bounds.
+    pub labels: Vec<String>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// A matrix with more than one row and column (gains).
+    pub is_matrix: bool,
 }
 
 /// The decisions of a solution, by name.
@@ -73,6 +79,10 @@ fn series(decls: &[Decl], z: &[f64], offsets: impl Iterator<Item = usize>) -> Ve
         out.push(Series {
             name: d.name.clone(),
             len,
+            labels: (0..len).map(|i| d.entry_label(i)).collect(),
+            lower: d.lower.data.clone(),
+            upper: d.upper.data.clone(),
+            is_matrix: d.shape.rows > 1 && d.shape.cols > 1,
             values: starts
                 .iter()
                 .map(|&s| z[s + within..s + within + len].to_vec())
