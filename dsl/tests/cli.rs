@@ -239,3 +239,32 @@ fn a_bad_set_value_is_underlined_at_the_value() {
     let value_at = echo_line.chars().count() - "[1, 2]".len();
     assert_eq!(first_mark, value_at, "{stderr}");
 }
+
+/// A reader that stops early (`brace check FILE | head -1`): brace ends quietly, as other
+/// command-line tools do, not with an internal error.
+#[test]
+fn a_closed_output_pipe_ends_brace_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args([
+            "check",
+            &repo("std-lib/models/anymal_kinova/pick_and_place.brace"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run brace");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    // The pipe is closed here, with eleven summary lines still to come.
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        first.starts_with("[scenario=flat, objective=G1]"),
+        "{first}"
+    );
+    let stderr = text(&out.stderr);
+    assert!(!stderr.contains("internal error"), "{stderr}");
+}

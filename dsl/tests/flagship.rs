@@ -128,6 +128,36 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
         assert!(*r <= ceiling + 1e-3, "k = {k}: rho {r} above {ceiling}");
         assert!(*r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
     }
+    // Output a person can read: columns and plots named after the robot's joints, the
+    // plots grouped per limb.
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for column in [
+        "q.base_mrp_z",
+        "q.LF_HAA",
+        "v.base_wx",
+        "tau.j2s6s200_joint_5",
+        "rho",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "{column} in {header}"
+        );
+    }
+    let states = std::fs::read_to_string(dir.join("states.svg")).unwrap();
+    for panel in [
+        "q: base position",
+        "q: LF",
+        "q: j2s6s200",
+        "v: base angular velocity (base)",
+    ] {
+        assert!(states.contains(panel), "{panel}");
+    }
+    let controls = std::fs::read_to_string(dir.join("controls.svg")).unwrap();
+    assert!(
+        controls.contains("not drawn (matrices"),
+        "the gains are listed"
+    );
     // The independent check: the radius is no larger than the exact affine SUF.
     let out = brace(&[
         "suf",
