@@ -251,7 +251,7 @@ impl<'p> Ipm<'p> {
             kkt,
             inertia: InertiaCorrector::new(InertiaSettings {
                 keep_shift_after: if opt.keep_inertia_shift {
-                    1
+                    InertiaSettings::default().keep_shift_after
                 } else {
                     usize::MAX
                 },

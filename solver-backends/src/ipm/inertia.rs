@@ -5,15 +5,17 @@
 //! the last successful shift; a singular matrix (rank-deficient Jacobian) gets a small
 //! `delta_c = dc_bar mu^kappa_c` on the constraint block.
 //!
-//! Algorithm IC tries the unshifted matrix first in every iteration. Where the Hessian is
-//! singular or indefinite at every iterate (the robot problems: variables that enter
-//! linearly, rotations), that trial and the constraint-shift retry after it always fail,
-//! two wasted factorisations per iteration. So after `keep_shift_after` iterations in a
-//! row that needed a shift, the corrector starts from the shift (the same first shift
-//! Algorithm IC tries after the failed zero trial, `kappa_w^- delta_w_last`, with the last
-//! constraint shift) and tries the unshifted matrix again only after `probe_zero_after`
-//! iterations in a row whose first shifted trial succeeded (the shift may no longer be
-//! needed). Ipopt's structural-degeneracy test (`degen_iters_max`) plays the same part.
+//! Algorithm IC tries the unshifted matrix first in every iteration. Where the Hessian
+//! block is singular at every iterate (the robot problems: variables that enter linearly),
+//! that trial and the constraint-shift retry after it always fail, two wasted
+//! factorisations per iteration. So after `keep_shift_after` iterations in a row whose
+//! unshifted matrix was singular (structural degeneracy, as Ipopt's `degen_iters_max`
+//! test), the corrector starts from the shift (the same first shift Algorithm IC tries
+//! after the failed zero trial, `kappa_w^- delta_w_last`, with the last constraint shift)
+//! and tries the unshifted matrix again only after `probe_zero_after` iterations in a row
+//! whose first shifted trial succeeded (the shift may no longer be needed). A matrix that
+//! factorises unshifted with the wrong inertia (negative curvature, which comes and goes)
+//! does not count: keeping a shift there changed the iterates of small problems.
 
 use super::kkt::KktSystem;
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
@@ -32,7 +34,8 @@ pub struct InertiaSettings {
     pub kappa_w_minus: f64,
     pub delta_c_bar: f64,
     pub kappa_c: f64,
-    /// Iterations in a row that needed a shift before the next starts from one (1).
+    /// Iterations in a row whose unshifted matrix was singular before the next starts
+    /// from the shift (2).
     pub keep_shift_after: usize,
     /// Iterations in a row started from the kept shift and correct at once before the
     /// unshifted matrix is tried again (5).
@@ -50,7 +53,7 @@ impl Default for InertiaSettings {
             kappa_w_minus: 1.0 / 3.0,
             delta_c_bar: 1e-8,
             kappa_c: 0.25,
-            keep_shift_after: 1,
+            keep_shift_after: 2,
             probe_zero_after: 5,
         }
     }
@@ -76,8 +79,8 @@ pub struct InertiaCorrector {
     pub settings: InertiaSettings,
     last_delta_w: f64,
     last_delta_c: f64,
-    /// Iterations in a row whose matrix needed `delta_w > 0`.
-    shifted_in_a_row: usize,
+    /// Iterations in a row whose unshifted matrix was singular.
+    singular_in_a_row: usize,
     /// Start from the kept shift instead of the unshifted matrix.
     keep: bool,
     /// Iterations in a row started from the kept shift and correct at the first trial.
@@ -90,7 +93,7 @@ impl InertiaCorrector {
             settings,
             last_delta_w: 0.0,
             last_delta_c: 0.0,
-            shifted_in_a_row: 0,
+            singular_in_a_row: 0,
             keep: false,
             kept_at_once: 0,
         }
@@ -102,12 +105,13 @@ impl InertiaCorrector {
     }
 
     /// Updates the memory after the first successful factorisation of an iteration.
-    fn remember(&mut self, started_kept: bool, at_once: bool, delta_w: f64) {
+    /// `zero_singular`: the unshifted trials (if any) all found the matrix singular.
+    fn remember(&mut self, started_kept: bool, at_once: bool, delta_w: f64, zero_singular: bool) {
         let s = self.settings;
-        if delta_w > 0.0 {
-            self.shifted_in_a_row += 1;
+        if delta_w > 0.0 && zero_singular {
+            self.singular_in_a_row += 1;
         } else {
-            self.shifted_in_a_row = 0;
+            self.singular_in_a_row = 0;
             self.keep = false;
         }
         if started_kept {
@@ -117,9 +121,9 @@ impl InertiaCorrector {
                 // brings the kept shift back.
                 self.keep = false;
                 self.kept_at_once = 0;
-                self.shifted_in_a_row = s.keep_shift_after.saturating_sub(1);
+                self.singular_in_a_row = s.keep_shift_after.saturating_sub(1);
             }
-        } else if self.shifted_in_a_row >= s.keep_shift_after.max(1) {
+        } else if self.singular_in_a_row >= s.keep_shift_after.max(1) {
             self.keep = true;
             self.kept_at_once = 0;
         }
@@ -156,6 +160,7 @@ impl InertiaCorrector {
             min_delta_w
         };
         let mut shifted = delta_w > 0.0;
+        let mut zero_singular = true;
         let mut count = 0;
         loop {
             count += 1;
@@ -169,7 +174,7 @@ impl InertiaCorrector {
                     }
                     self.last_delta_c = delta_c;
                     if !force_delta_c {
-                        self.remember(started_kept, count == 1, delta_w);
+                        self.remember(started_kept, count == 1, delta_w, zero_singular);
                     }
                     return Ok(Regularization {
                         delta_w,
@@ -177,7 +182,12 @@ impl InertiaCorrector {
                         factorizations: count,
                     });
                 }
-                Ok(inertia) => inertia.negative < m || inertia.zero > 0,
+                Ok(inertia) => {
+                    if delta_w == 0.0 {
+                        zero_singular = false;
+                    }
+                    inertia.negative < m || inertia.zero > 0
+                }
                 Err(LinearSolverError::Singular) => true,
                 Err(_) => {
                     return Err(InertiaFailure {
@@ -237,21 +247,36 @@ mod tests {
     }
 
     #[test]
-    fn a_needed_shift_is_kept_and_zero_is_probed_again_later() {
+    fn negative_curvature_alone_keeps_no_shift() {
         let mut kkt = system();
         let mut corrector = InertiaCorrector::new(InertiaSettings::default());
-        // Negative curvature: the first iteration climbs from zero.
         set(&mut kkt, -1.0);
-        let first = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-        assert!(first.delta_w > 1.0, "{first:?}");
-        assert!(first.factorizations >= 3, "{first:?}");
+        for _ in 0..5 {
+            let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+            assert!(r.delta_w > 1.0 && r.factorizations >= 2, "{r:?}");
+            assert!(!corrector.keeps_shift());
+        }
+    }
+
+    #[test]
+    fn a_structurally_needed_shift_is_kept_and_zero_is_probed_again_later() {
+        let mut kkt = system();
+        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        // A singular Hessian block: each iteration tries zero, zero with the constraint
+        // shift, then a shift, until `keep_shift_after` such iterations.
+        set(&mut kkt, 0.0);
+        for _ in 0..corrector.settings.keep_shift_after {
+            assert!(!corrector.keeps_shift());
+            let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+            assert!(r.delta_w > 0.0 && r.factorizations == 3, "{r:?}");
+        }
         assert!(corrector.keeps_shift());
         // The next starts from a third of that shift: no unshifted trial.
         let before = kkt.factorizations;
-        let second = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-        assert!(second.delta_w > 1.0);
-        assert!(second.factorizations < first.factorizations, "{second:?}");
-        assert_eq!(kkt.factorizations - before, second.factorizations);
+        let kept = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert!(kept.delta_w > 0.0);
+        assert_eq!(kept.factorizations, 1, "{kept:?}");
+        assert_eq!(kkt.factorizations - before, 1);
         // Convex now: the kept shift decays, and after `probe_zero_after` iterations
         // correct at once the unshifted matrix is tried and accepted.
         set(&mut kkt, 1.0);
