@@ -20,6 +20,10 @@ pub enum Status {
     Unbounded,
     MaxIterations,
     TimeLimit,
+    /// The iteration stopped making progress (steps at rounding level of the iterate, or
+    /// the barrier parameter at its floor after a tiny step) short of the tolerances,
+    /// even the acceptable ones: the tolerance may be below what the arithmetic reaches.
+    Stalled,
     /// Evaluation kept failing (NaN/Inf) and the step could not be cut further.
     EvaluationError,
     /// The linear algebra or line search broke down.
@@ -38,6 +42,7 @@ impl Status {
             Status::Unbounded => "unbounded",
             Status::MaxIterations => "max_iterations",
             Status::TimeLimit => "time_limit",
+            Status::Stalled => "stalled",
             Status::EvaluationError => "evaluation_error",
             Status::NumericalError => "numerical_error",
             Status::UserStop => "user_stop",

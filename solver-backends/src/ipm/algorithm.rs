@@ -31,6 +31,11 @@ pub(super) const KAPPA_SOC: f64 = 0.99;
 pub(super) const ALPHA_MIN_FRAC: f64 = 0.05;
 /// Optimality-error scaling s_max (eq. 5).
 const S_MAX: f64 = 100.0;
+/// Iterations in a row whose step moved neither x (relative `STALL_STEP`) nor mu before
+/// the solve ends as stalled: a stall otherwise prints the same table row until the
+/// iteration limit.
+const STALL_ITERATIONS: usize = 10;
+const STALL_STEP: f64 = 1e-12;
 
 /// f, grad f, g and J at one point (scaled problem).
 #[derive(Debug, Clone)]
@@ -128,6 +133,11 @@ pub(super) struct Ipm<'p> {
     /// not reduced (each halves the violation the restoration must reach).
     pub resto_last_theta: f64,
     pub resto_strictness: i32,
+    /// The last step was below rounding level (`step.rs::tiny_step`): the barrier
+    /// problem counts as solved, mu must decrease (Waechter & Biegler 2006, sec. 3.9).
+    pub tiny_step_flag: bool,
+    /// Iterations in a row without progress (see [`STALL_ITERATIONS`]).
+    pub stalled_iterations: usize,
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -270,6 +280,8 @@ impl<'p> Ipm<'p> {
             printed_rows: 0,
             resto_last_theta: f64::INFINITY,
             resto_strictness: 0,
+            tiny_step_flag: false,
+            stalled_iterations: 0,
             prob,
             opt,
         })
@@ -562,6 +574,29 @@ impl<'p> Ipm<'p> {
         }
     }
 
+    /// How a solve that can make no more progress ends: `Acceptable` if the current
+    /// point meets the acceptable tolerances, else `Stalled`.
+    pub fn stalled_status(&mut self) -> Status {
+        let e = self.errors(0.0);
+        if e.overall() <= self.opt.acceptable_tol
+            && self.unscaled_violation() <= self.opt.acceptable_constr_viol_tol
+        {
+            Status::Acceptable
+        } else {
+            Status::Stalled
+        }
+    }
+
+    /// The iterates diverge: some `|x_i|` beyond `diverging_iterates_tol`, or beyond
+    /// 1e-4 of it with the constraints met to the rounding level of such an iterate (there
+    /// the line search can no longer tell a step's effect from rounding, and a
+    /// feasibility restoration would call the problem infeasible).
+    pub fn diverging(&self) -> bool {
+        let big = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let tol = self.opt.diverging_iterates_tol;
+        big > tol || (big > 1e-4 * tol && self.unscaled_violation() <= 1e3 * f64::EPSILON * big)
+    }
+
     pub fn time_exceeded(&self) -> bool {
         self.start.elapsed().as_secs_f64() > self.opt.max_wall_time
     }
@@ -628,7 +663,11 @@ impl<'p> Ipm<'p> {
                     }
                 }
                 if !self.free_mode {
-                    self.monotone_update();
+                    let decreased = self.monotone_update(self.tiny_step_flag);
+                    if self.tiny_step_flag && !decreased {
+                        // A tiny step with mu at its floor: nothing left to do.
+                        return self.stalled_status();
+                    }
                 }
             }
 
@@ -653,15 +692,13 @@ impl<'p> Ipm<'p> {
             );
             match self.inertia.factor(&mut self.kkt, self.mu, false, 0.0) {
                 Ok(reg) => self.reg = reg,
-                Err(_) => match self.restoration(&mut callback) {
-                    Ok(()) => {
-                        in_restoration_row = true;
-                        last_kind = 'r';
-                        self.after_restoration();
-                        continue;
+                Err(_) => {
+                    if let Err(status) = self.restore(&mut callback, false) {
+                        return status;
                     }
-                    Err(status) => return status,
-                },
+                    (in_restoration_row, last_kind) = (true, 'r');
+                    continue;
+                }
             }
             if adaptive && self.free_mode {
                 if let Some(mu) = self.probing_mu() {
@@ -678,18 +715,16 @@ impl<'p> Ipm<'p> {
             }
             self.build_rhs(self.mu);
             if !self.solve_step(self.mu) {
-                match self.restoration(&mut callback) {
-                    Ok(()) => {
-                        in_restoration_row = true;
-                        last_kind = 'r';
-                        self.after_restoration();
-                        continue;
-                    }
-                    Err(status) => return status,
+                if let Err(status) = self.restore(&mut callback, false) {
+                    return status;
                 }
+                (in_restoration_row, last_kind) = (true, 'r');
+                continue;
             }
             let tau = self.opt.tau_min.max(1.0 - self.mu);
             let step_norm = self.step.primal_norm_inf();
+            let mu_before = self.mu;
+            self.tiny_step_flag = false;
             match self.line_search(self.mu, tau) {
                 LineSearch::Accepted {
                     alpha,
@@ -701,13 +736,20 @@ impl<'p> Ipm<'p> {
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
                     self.accept_trial(self.mu);
                     last_kind = kind;
-                    if self
-                        .it
-                        .x
-                        .iter()
-                        .any(|v| v.abs() > self.opt.diverging_iterates_tol)
-                    {
+                    if self.diverging() {
                         return Status::Unbounded;
+                    }
+                    self.tiny_step_flag = kind == 't';
+                    let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
+                    self.stalled_iterations = if moved || self.mu != mu_before || kind == 't' {
+                        0
+                    } else {
+                        self.stalled_iterations + 1
+                    };
+                    if self.stalled_iterations >= STALL_ITERATIONS {
+                        self.iter += 1;
+                        return self.stalled_status();
                     }
                     self.last_info = IterationInfo {
                         step_norm,
@@ -722,18 +764,11 @@ impl<'p> Ipm<'p> {
                     let theta_k = Self::theta(&self.c);
                     let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
                     self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
-                    match self.restoration(&mut callback) {
-                        Ok(()) => {
-                            in_restoration_row = true;
-                            last_kind = 'r';
-                            self.after_restoration();
-                            continue;
-                        }
-                        Err(Status::LocallyInfeasible) if eval_error => {
-                            return Status::EvaluationError;
-                        }
-                        Err(status) => return status,
+                    if let Err(status) = self.restore(&mut callback, eval_error) {
+                        return status;
                     }
+                    (in_restoration_row, last_kind) = (true, 'r');
+                    continue;
                 }
             }
             if adaptive && self.free_mode {
@@ -751,15 +786,6 @@ impl<'p> Ipm<'p> {
                 }
             }
             self.iter += 1;
-        }
-    }
-
-    /// Restoration iterations are counted by the restoration itself. In adaptive mode the
-    /// barrier iteration goes on in monotone (fixed) mode until the KKT error shows
-    /// sufficient progress again.
-    fn after_restoration(&mut self) {
-        if self.opt.mu_strategy == MuStrategy::Adaptive {
-            self.free_mode = false;
         }
     }
 

@@ -5,15 +5,18 @@
 use super::algorithm::Ipm;
 
 impl Ipm<'_> {
-    pub(super) fn monotone_update(&mut self) {
+    /// Decreases mu while the barrier problem counts as solved; `tiny_step` (the last step
+    /// was below rounding level) counts as solving it once. Returns whether mu changed.
+    pub(super) fn monotone_update(&mut self, tiny_step: bool) -> bool {
         let tol = self.opt.tol;
+        let mut decreased = false;
         loop {
             let e = self.errors(self.mu).overall();
-            if e > self.opt.barrier_tol_factor * self.mu
-                || self.mu <= (tol / 10.0).max(self.opt.mu_min)
-            {
+            let solved = e <= self.opt.barrier_tol_factor * self.mu || (tiny_step && !decreased);
+            if !solved || self.mu <= (tol / 10.0).max(self.opt.mu_min) {
                 break;
             }
+            decreased = true;
             let new_mu = (tol / 10.0).max(self.opt.mu_min).max(
                 (self.opt.mu_linear_decrease_factor * self.mu)
                     .min(self.mu.powf(self.opt.mu_superlinear_decrease_power)),
@@ -21,6 +24,7 @@ impl Ipm<'_> {
             self.mu = new_mu;
             self.filter.reset(self.theta_max);
         }
+        decreased
     }
 
     /// A scalar KKT error for the adaptive globalisation (barrier-free, squared).

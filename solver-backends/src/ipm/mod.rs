@@ -18,7 +18,10 @@
 //! (Levenberg-Marquardt shifted) method on `1/2 ||c||^2` with a primal-dual barrier for
 //! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's oracle is
 //! Mehrotra probing (Ipopt's default oracle is the quality function); there is no
-//! watchdog and no bound relaxation. Options and their defaults: [`IpmSettings`] (set
+//! watchdog and no bound relaxation. A step below rounding level ends the barrier
+//! subproblem (mu decreases; at its floor the solve ends `Acceptable` or `Stalled`), ten
+//! iterations in a row that move neither x nor mu end it likewise, and iterates that
+//! grow until the constraints are met only to their rounding level end `Unbounded`. Options and their defaults: [`IpmSettings`] (set
 //! from text with [`Solver::set_option`]).
 //!
 //! ```

@@ -11,6 +11,7 @@
 
 use super::algorithm::Ipm;
 use super::linear_solver::LinearSolverError;
+use super::settings::MuStrategy;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
@@ -56,12 +57,45 @@ impl Ipm<'_> {
         self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()))
     }
 
-    /// Runs restoration from the current point. `Ok` when the barrier iteration can go on;
-    /// otherwise the final status.
-    pub fn restoration(
+    /// The one entry to the restoration phase from the barrier iteration. `Ok` when the
+    /// barrier iteration can go on; otherwise the final status. A point that meets the
+    /// constraints is never called infeasible: a restoration that cannot improve on it
+    /// ends as a stall (or acceptable); `eval_error` (the line search ended on a point
+    /// that could not be evaluated) turns an infeasibility verdict into that error.
+    pub fn restore(
+        &mut self,
+        callback: &mut Option<&mut IterationCallback<'_>>,
+        eval_error: bool,
+    ) -> Result<(), Status> {
+        match self.restoration(callback) {
+            Ok(()) => {
+                if self.opt.mu_strategy == MuStrategy::Adaptive {
+                    // the barrier iteration goes on in monotone (fixed) mode until the KKT
+                    // error shows sufficient progress again
+                    self.free_mode = false;
+                }
+                self.tiny_step_flag = false;
+                self.stalled_iterations = 0;
+                Ok(())
+            }
+            Err(Status::LocallyInfeasible) if eval_error => Err(Status::EvaluationError),
+            Err(Status::LocallyInfeasible)
+                if self.unscaled_violation() <= self.opt.constr_viol_tol =>
+            {
+                Err(self.stalled_status())
+            }
+            Err(status) => Err(status),
+        }
+    }
+
+    /// Runs restoration from the current point.
+    fn restoration(
         &mut self,
         callback: &mut Option<&mut IterationCallback<'_>>,
     ) -> Result<(), Status> {
+        if self.diverging() {
+            return Err(Status::Unbounded);
+        }
         // the restoration uses `hess` for its own Hessian
         self.hess_current = false;
         let theta_start = Self::theta(&self.c);

@@ -168,17 +168,19 @@ impl Ipm<'_> {
         }
     }
 
-    /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)?
+    /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)
+    /// at a point that meets the constraints (unscaled violation at most 1e-4, as Ipopt)?
     pub fn tiny_step(&self) -> bool {
         let n = self.n;
-        (0..n + self.slack_rows.len()).all(|i| {
-            let (w, d) = if i < n {
-                (self.it.x[i], self.step.x[i])
-            } else {
-                (self.it.s[i - n], self.step.s[i - n])
-            };
-            d.abs() <= 10.0 * f64::EPSILON * (1.0 + w.abs())
-        })
+        self.unscaled_violation() <= 1e-4
+            && (0..n + self.slack_rows.len()).all(|i| {
+                let (w, d) = if i < n {
+                    (self.it.x[i], self.step.x[i])
+                } else {
+                    (self.it.s[i - n], self.step.s[i - n])
+                };
+                d.abs() <= 10.0 * f64::EPSILON * (1.0 + w.abs())
+            })
     }
 
     /// Backtracking filter line search with second-order corrections (section 2.3).

@@ -279,8 +279,10 @@ fn map_status(code: i32, data: &CallbackData) -> Result<Status, SolveError> {
         -1 => Status::MaxIterations,
         -4 => Status::TimeLimit,
         -13 => Status::EvaluationError,
-        // 3: search direction too small; -2: restoration failed; -3: step computation.
-        3 | -2 | -3 => Status::NumericalError,
+        // 3: search direction too small (a stall); -2: restoration failed; -3: step
+        // computation.
+        3 => Status::Stalled,
+        -2 | -3 => Status::NumericalError,
         -10 => {
             return Err(SolveError::InvalidProblem(
                 "not enough degrees of freedom (more equality constraints than free variables)"

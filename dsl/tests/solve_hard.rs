@@ -1,0 +1,162 @@
+//! The hard set of issue 13 (`tests/inputs/hard/`): infeasible, degenerate, unbounded and
+//! badly scaled problems. Each asserts ipm's status and an iteration bound; where Ipopt is
+//! installed it is solved too, and the table of both iteration counts is printed
+//! (`cargo test --release --workspace --test solve_hard -- --nocapture`).
+//! `BRACE_REQUIRE_BACKENDS=1` makes a missing Ipopt a failure.
+
+mod solve_common;
+
+use brace_solvers::ipm::IpmSolver;
+use brace_solvers::ipopt::Ipopt;
+use brace_solvers::{Solution, Solver, Status};
+use solve_common::transcribed;
+
+/// What ipm must report on one problem.
+struct Case {
+    file: &'static str,
+    status: &'static [Status],
+    max_iterations: usize,
+    /// The objective ipm must reach (relative 1e-4), for the solvable ones.
+    objective: Option<f64>,
+}
+
+const CASES: &[Case] = &[
+    Case {
+        file: "bryson_path_infeasible",
+        status: &[Status::LocallyInfeasible],
+        max_iterations: 120,
+        objective: None,
+    },
+    Case {
+        file: "bryson_bound_infeasible",
+        status: &[Status::LocallyInfeasible],
+        max_iterations: 120,
+        objective: None,
+    },
+    Case {
+        file: "path_vs_dynamics",
+        status: &[Status::LocallyInfeasible],
+        max_iterations: 60,
+        objective: None,
+    },
+    Case {
+        file: "contradicting_equalities",
+        status: &[Status::LocallyInfeasible],
+        max_iterations: 40,
+        objective: None,
+    },
+    Case {
+        file: "redundant_equalities",
+        status: &[Status::Optimal],
+        max_iterations: 10,
+        // the discrete optimum of the 40-interval double integrator (continuous: 12)
+        objective: Some(12.0075046904),
+    },
+    Case {
+        file: "complementarity_pair",
+        status: &[Status::Optimal, Status::Acceptable],
+        max_iterations: 300,
+        objective: Some(14.0296752),
+    },
+    Case {
+        file: "unbounded",
+        status: &[Status::Unbounded],
+        max_iterations: 60,
+        objective: None,
+    },
+];
+
+/// In the folder, printed against Ipopt, but not asserted: ipm still gets it wrong.
+const KNOWN_GAPS: &[&str] = &["badly_scaled"];
+
+fn source(file: &str) -> String {
+    let path = format!(
+        "{}/../tests/inputs/hard/{file}.brace",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn solve(file: &str, mut solver: Box<dyn Solver>) -> Solution {
+    let (_, mut t) = transcribed(&source(file));
+    solver.solve(&mut t.nlp, None).expect("solver starts")
+}
+
+fn ipm() -> Box<dyn Solver> {
+    let mut s = IpmSolver::default();
+    s.set_option("print_level", "0").unwrap();
+    Box::new(s)
+}
+
+fn ipopt() -> Option<Box<dyn Solver>> {
+    if let Some(reason) = Ipopt::unavailable_reason() {
+        if std::env::var("BRACE_REQUIRE_BACKENDS").as_deref() == Ok("1") {
+            panic!("BRACE_REQUIRE_BACKENDS=1 but Ipopt is unavailable: {reason}");
+        }
+        eprintln!("Ipopt unavailable ({reason}): ipm only");
+        return None;
+    }
+    let mut s = Ipopt::new();
+    s.set_option("print_level", "0").unwrap();
+    Some(Box::new(s))
+}
+
+#[test]
+fn ipm_reports_the_hard_set_truthfully_within_its_iteration_bounds() {
+    let mut failures = Vec::new();
+    eprintln!(
+        "{:<26} {:>20} {:>5} | {:>20} {:>5} | ratio",
+        "problem", "ipm", "iter", "ipopt", "iter"
+    );
+    let files = CASES
+        .iter()
+        .map(|c| c.file)
+        .chain(KNOWN_GAPS.iter().copied());
+    for file in files {
+        let ours = solve(file, ipm());
+        let theirs = ipopt().map(|s| solve(file, s));
+        match &theirs {
+            Some(t) => eprintln!(
+                "{file:<26} {:>20} {:>5} | {:>20} {:>5} | {:.2}",
+                ours.status.as_str(),
+                ours.iterations,
+                t.status.as_str(),
+                t.iterations,
+                ours.iterations as f64 / t.iterations.max(1) as f64
+            ),
+            None => eprintln!(
+                "{file:<26} {:>20} {:>5}",
+                ours.status.as_str(),
+                ours.iterations
+            ),
+        }
+        let Some(case) = CASES.iter().find(|c| c.file == file) else {
+            continue;
+        };
+        if !case.status.contains(&ours.status) {
+            failures.push(format!(
+                "{file}: {} (expected {:?})",
+                ours.status, case.status
+            ));
+        }
+        if ours.iterations > case.max_iterations {
+            failures.push(format!(
+                "{file}: {} iterations > {}",
+                ours.iterations, case.max_iterations
+            ));
+        }
+        if let Some(f) = case.objective
+            && (ours.objective - f).abs() > 1e-4 * f.abs().max(1.0)
+        {
+            failures.push(format!(
+                "{file}: objective {} (expected {f})",
+                ours.objective
+            ));
+        }
+        // A feasible end point is never called infeasible.
+        if ours.status == Status::LocallyInfeasible {
+            assert!(ours.constraint_violation > 1e-4, "{file}");
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
