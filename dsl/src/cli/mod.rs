@@ -13,6 +13,7 @@ mod check;
 pub mod derivatives;
 pub mod inspect;
 pub mod plot;
+pub mod reproduce;
 pub mod resample;
 mod robot;
 pub mod solve;
@@ -59,6 +60,9 @@ pub enum Command {
     /// Check a robust block independently: its radius against the best affine radius
     /// (an exact SOCP) and an upper estimate over any recourse (LPs), at every interval.
     Suf(suf::Args),
+    /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
+    /// each solution; report.md, results.json and figures.
+    Reproduce(reproduce::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -146,6 +150,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Robot(args) => robot::run(&args),
         Command::Inspect(args) => inspect::run(&args, color),
         Command::Suf(args) => suf::run(&args, color),
+        Command::Reproduce(args) => reproduce::run(&args),
     }
 }
 
