@@ -205,12 +205,7 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
         }
         assert_eq!(r["status"], "optimal", "{r}");
         assert_eq!(r["threads"], 1);
-        // Ipopt's G3 solution fails the nominal rows of the check by 1e-7 to 2e-6 N at
-        // some points while its reported violation is 1e-8: under investigation (the
-        // session notes), so only ipm's solutions are held to the check here.
-        if r["solver"] == "ipm" {
-            assert_eq!(r["suf_check_failures"].as_array().unwrap().len(), 0, "{r}");
-        }
+        assert_eq!(r["suf_check_failures"].as_array().unwrap().len(), 0, "{r}");
     }
     for solver in ["ipm", "ipopt"] {
         let mean = |objective: &str| {

@@ -188,7 +188,14 @@ impl Solver for Ipopt {
         let status = map_status(code, &data)?;
         let iterations = data.iterations;
         let eval_time = data.eval_time;
-        let constraint_violation = shape.violation(&x, &g);
+        drop(data);
+        // Ipopt moves the final x into the original bounds (honor_original_bounds) after
+        // computing g, so g is that of the point before: the constraints are evaluated
+        // again at the x returned, and the violation reported is that point's.
+        let constraint_violation = match nlp.constraints(&x, &mut g) {
+            Ok(()) => shape.violation(&x, &g),
+            Err(_) => f64::NAN,
+        };
         Ok(Solution {
             status,
             x,
