@@ -87,6 +87,26 @@ fn backends() -> Vec<Backend> {
             known_failures: &[],
         },
         Backend {
+            label: "ipm-adaptive-quality",
+            make: || {
+                let mut s = IpmSolver::default();
+                s.set_option("print_level", "0").unwrap();
+                s.set_option("mu_strategy", "adaptive").unwrap();
+                s.set_option("mu_oracle", "quality-function").unwrap();
+                Box::new(s)
+            },
+            available: always_available,
+            small_only: false,
+            multipliers: Some(1e-5),
+            accepts: any_problem,
+            known_failures: &[(
+                "hs013",
+                "degenerate cusp without KKT multipliers: the oracle takes mu to 1.6e-5 while \
+                 the dual infeasibility grows, the line search fails and restoration stalls \
+                 at f = 1.00666 (probing ends acceptable there)",
+            )],
+        },
+        Backend {
             label: "ipopt",
             make: || Box::new(Ipopt::new()),
             available: ipopt_available,

@@ -14,7 +14,7 @@ use super::kkt::{KktStructure, KktSystem, RefinementSettings};
 use super::log;
 use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
-use super::settings::{IpmSettings, MuStrategy};
+use super::settings::{IpmSettings, MuOracle, MuStrategy};
 use crate::nlp::EvalError;
 use crate::solution::{
     IterationCallback, IterationInfo, LinearAlgebraStats, Solution, SolveError, Status,
@@ -701,7 +701,14 @@ impl<'p> Ipm<'p> {
                 }
             }
             if adaptive && self.free_mode {
-                if let Some(mu) = self.probing_mu() {
+                let oracle = match self.opt.mu_oracle {
+                    MuOracle::Probing => self.probing_mu(),
+                    MuOracle::QualityFunction => {
+                        let tau = self.opt.tau_min.max(1.0 - self.mu);
+                        self.quality_function_mu(tau, mu_max)
+                    }
+                };
+                if let Some(mu) = oracle {
                     // Safeguard (Ipopt's adaptive_mu_safeguard_factor): no mu far below the
                     // current infeasibilities.
                     let e = self.errors(0.0);

@@ -1,6 +1,6 @@
 //! The barrier parameter: the monotone Fiacco-McCormick rule (Waechter & Biegler 2006,
 //! eq. 7) and the adaptive mode of Nocedal, Waechter & Waltz (2009): Mehrotra's probing
-//! oracle in free mode, a KKT-error test that falls back to monotone (fixed) mode.
+//! oracle or Ipopt's quality function in free mode, a KKT-error test that falls back to monotone (fixed) mode.
 
 use super::algorithm::Ipm;
 
@@ -85,6 +85,87 @@ impl Ipm<'_> {
         let nb = (self.sl.len() + self.su.len()) as f64;
         let mu_aff = (sum / nb).max(0.0);
         let sigma = (mu_aff / avg).powi(3).min(100.0);
+        Some(sigma * avg)
+    }
+
+    /// Ipopt's quality-function oracle. The step is affine in mu, `d(sigma avg) = d_aff +
+    /// sigma d_cen`; each trial sigma is scored by the linearised model
+    /// `(1 - alpha_d)^2 |dual|^2 / n_d + (1 - alpha_p)^2 |c|^2 / m + |S Z|^2 / n_b`
+    /// with the fraction-to-boundary step lengths (tau) of that step, and the best sigma
+    /// in [max(1e-6, mu_min / avg), min(100, mu_max / avg)] is found by golden section
+    /// (at most 8 steps, as Ipopt). Uses `soc_step` and `trial` as scratch.
+    pub(super) fn quality_function_mu(&mut self, tau: f64, mu_max: f64) -> Option<f64> {
+        const SIGMA_TOL: f64 = 1e-2;
+        const MAX_SECTION_STEPS: usize = 8;
+        let avg = self.average_complementarity();
+        if avg <= 0.0 {
+            return None;
+        }
+        self.build_rhs(0.0);
+        if !self.solve_step(self.mu) {
+            return None;
+        }
+        let n_d = self.residual_w.len().max(1) as f64;
+        let dual_sq = self.residual_w.iter().map(|v| v * v).sum::<f64>() / n_d;
+        let primal_sq = self.c.iter().map(|v| v * v).sum::<f64>() / self.m.max(1) as f64;
+        self.soc_step.copy_from(&self.step);
+        self.build_rhs(avg);
+        if !self.solve_step(self.mu) {
+            return None;
+        }
+        // step <- d_cen = d(avg) - d_aff
+        self.step.axpy(-1.0, &self.soc_step);
+        let nb = (self.sl.len() + self.su.len()).max(1) as f64;
+        let quality = |ipm: &mut Self, sigma: f64| -> f64 {
+            ipm.trial.copy_from(&ipm.soc_step);
+            ipm.trial.axpy(sigma, &ipm.step);
+            let (ap, ad) = ipm.fraction_to_boundary(&ipm.trial, tau);
+            let d = &ipm.trial;
+            let mut compl = 0.0;
+            for (k, &i) in ipm.lower.iter().enumerate() {
+                let v = (ipm.sl[k] + ap * d.w(i)) * (ipm.it.z_l[k] + ad * d.z_l[k]);
+                compl += v * v;
+            }
+            for (k, &i) in ipm.upper.iter().enumerate() {
+                let v = (ipm.su[k] - ap * d.w(i)) * (ipm.it.z_u[k] + ad * d.z_u[k]);
+                compl += v * v;
+            }
+            (1.0 - ad).powi(2) * dual_sq + (1.0 - ap).powi(2) * primal_sq + compl / nb
+        };
+        let sigma_lo = (1e-6f64).max(self.opt.mu_min / avg);
+        let sigma_hi = (100.0f64).min(mu_max / avg).max(sigma_lo);
+        let one_minus = (1.0 - SIGMA_TOL).max(sigma_lo);
+        let (mut lo, mut hi) = if sigma_hi <= 1.0 {
+            (sigma_lo, sigma_hi)
+        } else if quality(self, one_minus) > quality(self, 1.0) {
+            (1.0, sigma_hi)
+        } else {
+            (sigma_lo, one_minus)
+        };
+        let (q_lo, q_hi) = (quality(self, lo), quality(self, hi));
+        let (end, q_end) = if q_lo <= q_hi { (lo, q_lo) } else { (hi, q_hi) };
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let mut a = hi - g * (hi - lo);
+        let mut b = lo + g * (hi - lo);
+        let (mut qa, mut qb) = (quality(self, a), quality(self, b));
+        for _ in 0..MAX_SECTION_STEPS {
+            if hi - lo <= SIGMA_TOL * hi {
+                break;
+            }
+            if qa <= qb {
+                hi = b;
+                (b, qb) = (a, qa);
+                a = hi - g * (hi - lo);
+                qa = quality(self, a);
+            } else {
+                lo = a;
+                (a, qa) = (b, qb);
+                b = lo + g * (hi - lo);
+                qb = quality(self, b);
+            }
+        }
+        let (mid, q_mid) = if qa <= qb { (a, qa) } else { (b, qb) };
+        let sigma = if q_end < q_mid { end } else { mid };
         Some(sigma * avg)
     }
 }

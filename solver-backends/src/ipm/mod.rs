@@ -5,7 +5,7 @@
 //! - inequality rows get slacks, bounds get multipliers, the fraction-to-the-boundary
 //!   rule keeps the iterates interior;
 //! - the barrier parameter follows the monotone (Fiacco-McCormick) rule or an adaptive
-//!   probing oracle with a monotone fallback (Nocedal, Waechter & Waltz 2009);
+//!   oracle (Mehrotra probing or Ipopt's quality function) with a monotone fallback (Nocedal, Waechter & Waltz 2009);
 //! - a filter line search with second-order corrections, and a feasibility restoration
 //!   phase that also delivers the `LocallyInfeasible` verdict;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
@@ -16,8 +16,8 @@
 //! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
 //! bounds are removed before the iteration; the restoration phase is a Newton
 //! (Levenberg-Marquardt shifted) method on `1/2 ||c||^2` with a primal-dual barrier for
-//! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's oracle is
-//! Mehrotra probing (Ipopt's default oracle is the quality function); there is no
+//! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's default
+//! oracle is Mehrotra probing (Ipopt's is the quality function, `mu_oracle`); there is no
 //! watchdog and no bound relaxation. A step below rounding level ends the barrier
 //! subproblem (mu decreases; at its floor the solve ends `Acceptable` or `Stalled`), ten
 //! iterations in a row that move neither x nor mu end it likewise, and iterates that

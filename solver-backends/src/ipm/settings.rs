@@ -15,6 +15,18 @@ pub enum MuStrategy {
     Adaptive,
 }
 
+/// How adaptive mode's free mode picks mu each iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MuOracle {
+    /// Mehrotra's probing: sigma = (mu_aff / avg)^3 from the affine-scaling step.
+    Probing,
+    /// Ipopt's default: the sigma in [1e-6, 100] whose step (after fraction-to-boundary)
+    /// minimises a linearised KKT-error model, by golden-section search. Unlike probing it
+    /// sees how far the step can go, so it does not drive mu down while the steps are cut
+    /// short at the bounds (the robust G3 problem, BENCHMARKS.md).
+    QualityFunction,
+}
+
 /// Every option of the solver. `Default` gives the documented defaults.
 #[derive(Debug, Clone)]
 pub struct IpmSettings {
@@ -35,6 +47,8 @@ pub struct IpmSettings {
     /// Wall-time limit in seconds (infinite).
     pub max_wall_time: f64,
     pub mu_strategy: MuStrategy,
+    /// Free-mode oracle of adaptive mode (`probing`).
+    pub mu_oracle: MuOracle,
     /// Initial barrier parameter (0.1) and its floor (1e-11).
     pub mu_init: f64,
     pub mu_min: f64,
@@ -103,6 +117,7 @@ impl Default for IpmSettings {
             max_iter: 3000,
             max_wall_time: f64::INFINITY,
             mu_strategy: MuStrategy::Monotone,
+            mu_oracle: MuOracle::Probing,
             mu_init: 0.1,
             mu_min: 1e-11,
             barrier_tol_factor: 10.0,
@@ -144,6 +159,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "max_iter",
     "max_wall_time",
     "mu_strategy",
+    "mu_oracle",
     "mu_init",
     "mu_min",
     "barrier_tol_factor",
@@ -244,6 +260,13 @@ impl IpmSettings {
                     "monotone" => MuStrategy::Monotone,
                     "adaptive" => MuStrategy::Adaptive,
                     _ => return Err(bad(key, value, "`monotone` or `adaptive`")),
+                }
+            }
+            "mu_oracle" => {
+                self.mu_oracle = match value.trim() {
+                    "probing" => MuOracle::Probing,
+                    "quality-function" => MuOracle::QualityFunction,
+                    _ => return Err(bad(key, value, "`probing` or `quality-function`")),
                 }
             }
             "mu_init" => self.mu_init = positive(key, value, false)?,
