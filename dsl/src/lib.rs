@@ -22,7 +22,9 @@ pub mod cli;
 pub mod diagnostics;
 pub mod eval;
 pub mod graph;
+pub mod limits;
 pub mod robot;
+pub mod solution_file;
 pub mod std_lib;
 pub mod suf;
 pub mod syntax;
@@ -132,6 +134,21 @@ pub fn compile_with(source: &str, options: &Options) -> Result<Compiled, Error> 
         .name
         .clone()
         .unwrap_or_else(|| "<input>".to_string());
+    if source.len() as u64 > limits::Input::Source.max_bytes() {
+        let file = sources.add(name, None, String::new());
+        let d = Diagnostic::error(
+            Span::new(file, 0, 0),
+            format!(
+                "this source is {}, over the limit of {} for problem files",
+                limits::human_bytes(source.len() as u64),
+                limits::human_bytes(limits::Input::Source.max_bytes())
+            ),
+        );
+        return Err(Error::Invalid(Report {
+            sources,
+            diagnostics: vec![d],
+        }));
+    }
     let file = sources.add(name, None, source.to_string());
     finish(sources, file, options.base_dir.clone(), &options.overrides)
 }
@@ -144,9 +161,9 @@ pub fn load_file(path: &Path) -> Result<Compiled, Error> {
 /// Reads and compiles a problem file with options (`base_dir` is ignored: the file's own
 /// directory is used).
 pub fn load_file_with(path: &Path, options: &Options) -> Result<Compiled, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+    let bytes = limits::read(path, limits::Input::Source).map_err(|message| Error::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        message,
     })?;
     let name = options
         .name

@@ -268,14 +268,18 @@ fn init_from_a_solution_converges_in_fewer_iterations() {
 #[test]
 fn a_bad_init_file_is_a_usage_error() {
     let dir = scratch("badinit");
-    std::fs::write(dir.join("bad.json"), "{\"states\": {}}").unwrap();
+    std::fs::write(
+        dir.join("bad.json"),
+        "{\"time\": [0, 1], \"states\": {}, \"controls\": {}}",
+    )
+    .unwrap();
     let out = brace_in(
         &dir,
         &["solve", &example("cart_pole"), "--init", "bad.json"],
     );
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        text(&out.stderr).contains("no values for `x`"),
+        text(&out.stderr).contains("no values for state `x`"),
         "{}",
         text(&out.stderr)
     );

@@ -117,11 +117,21 @@ impl Checker<'_> {
 
     /// A constant non-negative integer (a size, an index, a mesh count).
     pub(super) fn const_int(&mut self, e: &ast::Expr, what: &str) -> Option<usize> {
-        let x = self.expr(e, Place::Constant)?;
-        self.int_of(&x, what)
+        self.const_int_at_most(e, what, MAX_CONST_INT)
     }
 
-    pub(super) fn int_of(&mut self, x: &Expr, what: &str) -> Option<usize> {
+    /// [`Self::const_int`] with its own largest value (the mesh's).
+    pub(super) fn const_int_at_most(
+        &mut self,
+        e: &ast::Expr,
+        what: &str,
+        max: usize,
+    ) -> Option<usize> {
+        let x = self.expr(e, Place::Constant)?;
+        self.int_of(&x, what, max)
+    }
+
+    fn int_of(&mut self, x: &Expr, what: &str, max: usize) -> Option<usize> {
         let Some(v) = x.as_const() else {
             self.error(
                 Diagnostic::error(x.span, format!("{what} must be a constant"))
@@ -136,13 +146,23 @@ impl Checker<'_> {
             ));
             return None;
         };
-        if s.fract() != 0.0 || !(0.0..=1e9).contains(&s) {
+        if s.fract() != 0.0 || s < 0.0 || s.is_nan() {
             self.error(
                 Diagnostic::error(
                     x.span,
                     format!("{what} must be a non-negative integer, found {}", v),
                 )
                 .with_label("not a non-negative integer"),
+            );
+            return None;
+        }
+        if s > max as f64 {
+            self.error(
+                Diagnostic::error(
+                    x.span,
+                    format!("{what} must be at most {}, found {}", thousands(max), v),
+                )
+                .with_label("too large"),
             );
             return None;
         }
@@ -625,4 +645,20 @@ pub fn children<'e>(e: &'e Expr, out: &mut Vec<&'e Expr>) {
         | ExprKind::Robot { args: xs, .. } => out.extend(xs.iter()),
         _ => {}
     }
+}
+
+/// The largest constant integer (size, index) a program may use.
+const MAX_CONST_INT: usize = 1_000_000_000;
+
+/// `1000000` as `1,000,000`.
+pub(super) fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }

@@ -50,6 +50,7 @@ impl<'a> Checker<'a> {
                     kind,
                     module: m,
                     name,
+                    item,
                     index,
                     resolution: Resolution::Pending,
                 });
@@ -165,25 +166,8 @@ impl<'a> Checker<'a> {
         sym
     }
 
-    pub(super) fn item_of(&self, g: usize) -> &'a ast::Item {
-        let global = &self.globals[g];
-        let module = &self.modules[global.module];
-        module
-            .ast
-            .items
-            .iter()
-            .find(|i| match i {
-                ast::Item::Const(c) => std::ptr::eq(&c.name, global.name),
-                ast::Item::Param(p) => std::ptr::eq(&p.name, global.name),
-                ast::Item::Fn(f) => std::ptr::eq(&f.name, global.name),
-                ast::Item::Robot(r) => std::ptr::eq(&r.name, global.name),
-                _ => false,
-            })
-            .unwrap_or(&module.ast.items[0])
-    }
-
     pub(super) fn resolve_item(&mut self, g: usize) -> Option<Sym> {
-        let item = self.item_of(g);
+        let item = self.globals[g].item;
         match item {
             ast::Item::Const(c) => {
                 let x = self.expr(&c.value, Place::Constant)?;

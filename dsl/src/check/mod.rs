@@ -153,6 +153,8 @@ struct Global<'a> {
     kind: GlobalKind,
     module: usize,
     name: &'a ast::Ident,
+    /// The definition itself (kept so that resolving does not search the module's items).
+    item: &'a ast::Item,
     index: usize,
     resolution: Resolution,
 }

@@ -209,19 +209,8 @@ impl<'a> Loader<'a> {
 
     /// The text of an imported file, or a diagnostic at the import.
     fn read(&mut self, path: &Path, imp: &ast::Import) -> Option<String> {
-        let error = match std::fs::read(path) {
-            Ok(bytes) => match String::from_utf8(bytes) {
-                Ok(text) => return Some(text),
-                Err(e) => Diagnostic::error(
-                    imp.target_span,
-                    format!(
-                        "`{}` is not UTF-8 text (invalid byte at offset {})",
-                        path.display(),
-                        e.utf8_error().valid_up_to()
-                    ),
-                )
-                .with_label("imported here"),
-            },
+        let error = match crate::limits::read_text(path, crate::limits::Input::Source) {
+            Ok(text) => return Some(text),
             Err(e) => Diagnostic::error(
                 imp.target_span,
                 format!("cannot read imported file `{}`: {e}", path.display()),

@@ -111,10 +111,12 @@ impl Checker<'_> {
                         continue;
                     }
                     mesh_span = Some(*span);
-                    if let Some(n) = self.const_int(e, "the number of mesh intervals") {
-                        if n == 0 || n > MAX_INTERVALS {
+                    if let Some(n) =
+                        self.const_int_at_most(e, "the number of mesh intervals", MAX_INTERVALS)
+                    {
+                        if n == 0 {
                             self.error(
-                                Diagnostic::error(e.span, format!("the mesh needs between 1 and {MAX_INTERVALS} intervals, found {n}"))
+                                Diagnostic::error(e.span, format!("the mesh needs between 1 and {MAX_INTERVALS} intervals, found 0"))
                                     .with_label("bad mesh size"),
                             );
                         } else {

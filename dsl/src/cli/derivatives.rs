@@ -163,7 +163,7 @@ fn point(
 ) -> Result<Vec<f64>, String> {
     let n = t.nlp.num_variables();
     if at != "guess" {
-        let v = read_json(Path::new(at))?;
+        let v = crate::limits::read_json(Path::new(at))?;
         if let Some(vars) = v.get("variables") {
             return named_point(vars, names);
         }
@@ -213,24 +213,24 @@ fn multipliers(choice: &str, m: usize) -> Result<Vec<f64>, String> {
     if choice == "ones" {
         return Ok(vec![1.0; m]);
     }
-    let v = read_json(Path::new(choice))?;
+    let v = crate::limits::read_json(Path::new(choice))?;
     let list = v["multipliers"]["constraints"]
         .as_array()
         .ok_or("no `multipliers.constraints` list")?;
     if list.len() != m {
-        return Err(format!("{} multipliers for {m} constraints", list.len()));
+        return Err(format!(
+            "`multipliers.constraints` has {} entries for {m} constraints",
+            list.len()
+        ));
     }
     list.iter()
-        .map(|l| {
-            l.as_f64()
-                .ok_or_else(|| "a multiplier is not a number".to_string())
+        .enumerate()
+        .map(|(i, l)| {
+            l.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+                format!("`multipliers.constraints` entry {i} is {l}, not a finite number")
+            })
         })
         .collect()
-}
-
-fn read_json(path: &Path) -> Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
-    serde_json::from_str(&text).map_err(|e| format!("not JSON: {e}"))
 }
 
 /// An infinite bound is `null` (JSON has no infinity).

@@ -10,7 +10,9 @@
 
 mod check;
 pub mod derivatives;
+mod eval_record;
 pub mod inspect;
+mod out_dir;
 pub mod plot;
 pub mod resample;
 mod robot;

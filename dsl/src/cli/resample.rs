@@ -28,85 +28,8 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// Columns of one section: names and per-point rows.
-type Columns = Vec<(String, Vec<Vec<f64>>)>;
-
 /// At most this many samples (rows of the CSV): 10 million, e.g. 400 Hz for 7 hours.
 pub const MAX_SAMPLES: f64 = 1e7;
-
-/// Every series of `section` has `points` rows of one width, all finite; `what` names the
-/// section and its points in messages.
-fn check_columns(columns: &Columns, points: usize, what: &str, per: &str) -> Result<(), String> {
-    if columns.is_empty() {
-        return Err(format!("the solution has no {what}"));
-    }
-    for (name, rows) in columns {
-        if rows.len() != points {
-            return Err(format!(
-                "{what} `{name}` has {} values, but the solution has {points} {per}",
-                rows.len()
-            ));
-        }
-        let width = rows[0].len();
-        if width == 0 {
-            return Err(format!("{what} `{name}` has empty entries"));
-        }
-        for (k, row) in rows.iter().enumerate() {
-            if row.len() != width {
-                return Err(format!(
-                    "{what} `{name}` has {} entries at point {k} but {width} at point 0",
-                    row.len()
-                ));
-            }
-            if let Some(i) = row.iter().position(|x| !x.is_finite()) {
-                return Err(format!(
-                    "{what} `{name}` entry {i} at point {k} is not finite"
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Mesh times: finite and strictly increasing.
-fn check_times(times: &[f64]) -> Result<(), String> {
-    if let Some(k) = times.iter().position(|t| !t.is_finite()) {
-        return Err(format!("`time` entry {k} is not finite"));
-    }
-    if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
-        return Err(format!(
-            "`time` must increase strictly, but entry {} ({}) follows {} ({})",
-            k + 1,
-            times[k + 1],
-            k,
-            times[k]
-        ));
-    }
-    Ok(())
-}
-
-fn columns(section: &Value) -> Result<Columns, String> {
-    let map = section.as_object().ok_or("missing states or controls")?;
-    let mut out = Vec::new();
-    for (name, series) in map {
-        let points = series
-            .as_array()
-            .ok_or_else(|| format!("`{name}` is not a list"))?;
-        let rows: Option<Vec<Vec<f64>>> = points
-            .iter()
-            .map(|p| match p {
-                Value::Number(n) => n.as_f64().map(|x| vec![x]),
-                Value::Array(xs) => xs.iter().map(Value::as_f64).collect(),
-                _ => None,
-            })
-            .collect();
-        out.push((
-            name.clone(),
-            rows.ok_or_else(|| format!("`{name}` holds non-numbers"))?,
-        ));
-    }
-    Ok(out)
-}
 
 /// The value at `t` of mesh data `ys` at `times`, linear or cubic Hermite.
 pub fn interpolate(times: &[f64], ys: &[f64], t: f64, hermite: bool) -> f64 {
@@ -136,18 +59,14 @@ pub fn interpolate(times: &[f64], ys: &[f64], t: f64, hermite: bool) -> f64 {
 }
 
 fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String> {
-    let times: Vec<f64> = solution["time"]
-        .as_array()
-        .and_then(|ts| ts.iter().map(Value::as_f64).collect())
-        .ok_or("the solution has no `time` list")?;
-    if times.len() < 2 {
-        return Err("the solution needs at least two mesh points".into());
+    let crate::solution_file::Series {
+        times,
+        states,
+        controls,
+    } = crate::solution_file::series(solution)?;
+    if states.is_empty() {
+        return Err("the solution has no states".into());
     }
-    check_times(&times)?;
-    let states = columns(&solution["states"])?;
-    let controls = columns(&solution["controls"])?;
-    check_columns(&states, times.len(), "state", "mesh points")?;
-    check_columns(&controls, times.len() - 1, "control", "intervals")?;
     let t_end = times[times.len() - 1];
     let count = (t_end * rate).floor() + 1.0;
     if count > MAX_SAMPLES {
@@ -196,9 +115,7 @@ pub fn run(args: &Args) -> u8 {
         eprintln!("error: --rate must be a positive number of samples per second");
         return USAGE_ERROR;
     }
-    let parsed = std::fs::read_to_string(&args.solution)
-        .map_err(|e| e.to_string())
-        .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+    let parsed = crate::limits::read_json(&args.solution);
     let csv = match parsed.and_then(|v| resample(&v, args.rate, args.states == "hermite")) {
         Ok(csv) => csv,
         Err(e) => {

@@ -58,17 +58,10 @@ pub fn run(args: &Args) -> u8 {
             if let Some(code) = missing(urdf).or_else(|| missing(state)) {
                 return code;
             }
-            let text = match std::fs::read_to_string(state) {
-                Ok(text) => text,
-                Err(e) => {
-                    eprintln!("error: cannot read `{}`: {e}", state.display());
-                    return USAGE_ERROR;
-                }
-            };
-            let value: serde_json::Value = match serde_json::from_str(&text) {
+            let value = match crate::limits::read_json(state) {
                 Ok(v) => v,
                 Err(e) => {
-                    eprintln!("error: `{}` is not valid JSON: {e}", state.display());
+                    eprintln!("error: cannot read `{}`: {e}", state.display());
                     return USER_ERROR;
                 }
             };

@@ -195,14 +195,20 @@ pub fn run(args: &Args, color: bool) -> u8 {
     };
     let model = &compiled.model;
     if let Some(path) = &args.init {
-        let previous = std::fs::read_to_string(path)
-            .map_err(|e| e.to_string())
-            .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+        let previous = crate::limits::read_json(path);
         let applied = previous.and_then(|v| transcription.warm_start(model, &v));
         if let Err(e) = applied {
             eprintln!("error: cannot start from `{}`: {e}", path.display());
             return USAGE_ERROR;
         }
+    }
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&model.name));
+    if let Err(e) = super::out_dir::check(&dir) {
+        eprintln!("error: cannot write the results there: {e}");
+        return USAGE_ERROR;
     }
     eprintln!(
         "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
@@ -216,25 +222,28 @@ pub fn run(args: &Args, color: bool) -> u8 {
     let started = Instant::now();
     let mut rows = 0usize;
     let mut print_row = |info: &IterationInfo| {
-        if rows.is_multiple_of(10) {
-            eprintln!("{}", table_header());
+        if print_table {
+            if rows.is_multiple_of(10) {
+                eprintln!("{}", table_header());
+            }
+            rows += 1;
+            eprintln!("{}", table_row(info));
         }
-        rows += 1;
-        eprintln!("{}", table_row(info));
         true
     };
-    let callback: Option<&mut brace_solvers::IterationCallback<'_>> = if print_table {
-        Some(&mut print_row)
-    } else {
-        None
-    };
-    let solution = match solver.solve(&mut transcription.nlp, callback) {
+    let mut recording = super::eval_record::Recording::new(&mut transcription.nlp);
+    let solved = solver.solve(&mut recording, Some(&mut print_row));
+    let last_eval_error = recording.last_error().cloned();
+    let solution = match solved {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {} could not start: {e}", solver.name());
             return start_failure_code(&e);
         }
     };
+    if let (Status::EvaluationError, Some(e)) = (solution.status, &last_eval_error) {
+        eprintln!("brace: the last evaluation that failed: {e}");
+    }
     let wall = started.elapsed().as_secs_f64();
     let objective = transcription.objective_sign * solution.objective;
     eprintln!(
@@ -246,10 +255,6 @@ pub fn run(args: &Args, color: bool) -> u8 {
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(&model.name));
     if let Err(e) = write_outputs(&dir, model, &transcription, &solution, solver.name()) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",

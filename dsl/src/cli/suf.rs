@@ -88,9 +88,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
     let nominal = match &args.solution {
         None => suf::nominal::from_guess(model, &transcription),
         Some(path) => {
-            let value = std::fs::read_to_string(path)
-                .map_err(|e| e.to_string())
-                .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+            let value = crate::limits::read_json(path);
             let value = match value {
                 Ok(v) => v,
                 Err(e) => {

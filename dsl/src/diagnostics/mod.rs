@@ -216,17 +216,76 @@ impl fmt::Display for Report {
 
 impl std::error::Error for Report {}
 
+/// At most this many diagnostics are rendered; the rest are counted in one closing line.
+/// A file of thousands of repeated mistakes then renders in time linear in its size, and
+/// the first errors (the ones worth reading) are not scrolled away.
+pub const MAX_RENDERED: usize = 100;
+
 /// Renders diagnostics with ariadne: `file:line:col`, the source line, a caret under the
-/// span, the labels, notes and help.
+/// span, the labels, notes and help. Errors come first in the budget of [`MAX_RENDERED`]:
+/// warnings are shown only while it lasts; both keep their order.
 pub fn render_all(sources: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> String {
+    let errors = diagnostics.iter().filter(|d| d.is_error()).count();
+    let mut warning_budget = MAX_RENDERED.saturating_sub(errors);
+    let mut error_budget = MAX_RENDERED;
+    let shown: Vec<&Diagnostic> = diagnostics
+        .iter()
+        .filter(|d| {
+            let budget = if d.is_error() {
+                &mut error_budget
+            } else {
+                &mut warning_budget
+            };
+            let keep = *budget > 0;
+            *budget = budget.saturating_sub(1);
+            keep
+        })
+        .collect();
+    // One cache for all: building it reads every line of every file it holds.
+    let mut used: Vec<FileId> = shown
+        .iter()
+        .flat_map(|d| std::iter::once(d.span.file).chain(d.labels.iter().map(|l| l.span.file)))
+        .collect();
+    used.sort();
+    used.dedup();
+    let mut cache = ariadne::sources(
+        used.iter()
+            .filter_map(|&id| sources.get(id).map(|f| (f.name.clone(), f.text.as_str()))),
+    );
     let mut out = String::new();
-    for d in diagnostics {
-        out.push_str(&render_one(sources, d, color));
+    for d in &shown {
+        out.push_str(&render_one(sources, d, color, &mut cache));
+    }
+    let shown_errors = shown.iter().filter(|d| d.is_error()).count();
+    let hidden_errors = errors - shown_errors;
+    let hidden_warnings = (diagnostics.len() - errors) - (shown.len() - shown_errors);
+    if hidden_errors + hidden_warnings > 0 {
+        let count = |n: usize, what: &str| match n {
+            0 => None,
+            1 => Some(format!("1 more {what}")),
+            n => Some(format!("{n} more {what}s")),
+        };
+        let parts: Vec<String> = [
+            count(hidden_errors, "error"),
+            count(hidden_warnings, "warning"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        out.push_str(&format!(
+            "... and {} (only the first {MAX_RENDERED} are shown)\n",
+            parts.join(" and ")
+        ));
     }
     out
 }
 
-fn render_one(sources: &SourceMap, d: &Diagnostic, color: bool) -> String {
+fn render_one(
+    sources: &SourceMap,
+    d: &Diagnostic,
+    color: bool,
+    cache: &mut impl ariadne::Cache<String>,
+) -> String {
     use ariadne::{Config, IndexType, Label as ALabel, Report as AReport, ReportKind};
     let kind = match d.severity {
         Severity::Error => ReportKind::Error,
@@ -271,11 +330,6 @@ fn render_one(sources: &SourceMap, d: &Diagnostic, color: bool) -> String {
     if let Some(h) = &d.help {
         builder = builder.with_help(h);
     }
-    let cache = ariadne::sources(
-        sources
-            .files()
-            .map(|(_, f)| (f.name.clone(), f.text.clone())),
-    );
     let mut buf = Vec::new();
     if builder.finish().write(cache, &mut buf).is_err() {
         // Rendering can only fail on a broken source map; fall back to one line.

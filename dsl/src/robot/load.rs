@@ -16,7 +16,7 @@ pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 impl Model {
     /// Reads and loads the URDF at `path`.
     pub fn from_urdf_file(path: &Path, base: BaseKind) -> Result<Model, RobotError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::limits::read_text(path, crate::limits::Input::Robot).map_err(|e| {
             RobotError::new(format!("cannot read robot file `{}`: {e}", path.display()))
         })?;
         Model::from_urdf_str(&text, base, &path.display().to_string())
@@ -24,6 +24,12 @@ impl Model {
 
     /// Loads a URDF given as text; `source` names it in error messages.
     pub fn from_urdf_str(text: &str, base: BaseKind, source: &str) -> Result<Model, RobotError> {
+        if let Err(line) = super::xml_depth::check_depth(text) {
+            return Err(RobotError::new(format!(
+                "`{source}` nests elements more than {} deep (line {line}); a URDF needs 5",
+                super::xml_depth::MAX_XML_DEPTH
+            )));
+        }
         let urdf = urdf_rs::read_from_string(text)
             .map_err(|e| RobotError::new(format!("`{source}` is not a valid URDF: {e}")))?;
         build(&urdf, base, source)
@@ -83,6 +89,9 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
         return Err(RobotError::new(format!(
             "`{source}` declares a link name twice"
         )));
+    }
+    for link in &urdf.links {
+        super::validate::link(link, source)?;
     }
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     let mut has_parent: HashSet<&str> = HashSet::new();
@@ -250,6 +259,7 @@ fn build(urdf: &urdf_rs::Robot, base: BaseKind, source: &str) -> Result<Model, R
         frames,
         gravity: GRAVITY,
     };
+    super::validate::bodies(&model, source)?;
     check_moving_mass(&model, source)?;
     Ok(model)
 }

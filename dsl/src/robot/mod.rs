@@ -59,6 +59,8 @@ pub mod spatial;
 mod srdf;
 mod summary;
 pub mod traced;
+mod validate;
+mod xml_depth;
 
 pub use defect::{ANYMAL_FEET, dynamics_defect, dynamics_defect_function};
 pub use derivatives::rnea_derivatives;

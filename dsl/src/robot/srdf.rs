@@ -141,7 +141,7 @@ impl Model {
         &self,
         path: &std::path::Path,
     ) -> Result<Vec<NamedPosture>, RobotError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::limits::read_text(path, crate::limits::Input::Robot).map_err(|e| {
             RobotError::new(format!("cannot read SRDF file `{}`: {e}", path.display()))
         })?;
         named_postures(self, &text, &path.display().to_string())

@@ -22,6 +22,10 @@ struct Instance {
     cols: Vec<usize>,
     /// Value of the normalised-time argument (the last one).
     tau: f64,
+    /// The mesh interval (or, for a point instance, mesh point) it is placed at: errors
+    /// name it.
+    k: usize,
+    interval: bool,
     /// First NLP constraint row (constraints only).
     row: usize,
     /// Target in the NLP Jacobian values (or gradient index for objectives) per pattern
@@ -58,10 +62,18 @@ impl Stage {
     fn check(&self, what: &str, values: &[f64], i: usize) -> Result<(), EvalError> {
         match first_non_finite(values) {
             None => Ok(()),
-            Some(j) => Err(EvalError::new(format!(
-                "{what} of {} (instance {i}, entry {j}) is {}",
-                self.label, values[j]
-            ))),
+            Some(j) => {
+                let inst = &self.instances[i];
+                let at = if inst.interval {
+                    "interval"
+                } else {
+                    "mesh point"
+                };
+                Err(EvalError::new(format!(
+                    "{what} of {} at {at} {} (entry {j}) is {}",
+                    self.label, inst.k, values[j]
+                )))
+            }
         }
     }
 }
@@ -188,6 +200,8 @@ impl TranscribedNlp {
                 instances.push(Instance {
                     cols,
                     tau,
+                    k,
+                    interval,
                     row,
                     jac_targets,
                     hess_targets,

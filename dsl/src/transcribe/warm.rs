@@ -47,6 +47,19 @@ impl Transcription {
         let nlp = &mut self.nlp;
         let same_nlp = solution["intervals"].as_u64() == Some(n as u64)
             && solution["nlp"]["x"].as_array().map(Vec::len) == Some(nlp.n);
+        crate::solution_file::check_for_model(solution, model, !same_nlp)?;
+        let same_mesh = solution["intervals"].as_u64() == Some(n as u64)
+            && solution["integrator"].as_str() == Some(model.integrator.name());
+        if let Some(given) = solution["nlp"]["x"].as_array().map(Vec::len)
+            && same_mesh
+            && given != nlp.n
+        {
+            return Err(format!(
+                "`nlp.x` has {given} entries, but on the same mesh and integrator this problem \
+                 has {} variables (remove `nlp` from the file to start from its states)",
+                nlp.n
+            ));
+        }
         if same_nlp {
             let x = number_list(&solution["nlp"]["x"], nlp.n)
                 .ok_or("`nlp.x` is not a list of numbers")?;
@@ -59,6 +72,13 @@ impl Transcription {
                 number_list(&mult["bounds_upper"], nlp.n),
             ) {
                 nlp.multipliers = Some((lambda, zl, zu));
+            } else if let Some(given) = mult["constraints"].as_array().map(Vec::len)
+                && given != m
+            {
+                // The same variables but other constraints: not this problem's duals.
+                return Err(format!(
+                    "`multipliers.constraints` has {given} entries, but the problem has {m} constraints"
+                ));
             }
             return Ok(());
         }
