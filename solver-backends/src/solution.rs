@@ -24,7 +24,7 @@ pub enum Status {
     EvaluationError,
     /// The linear algebra or line search broke down.
     NumericalError,
-    /// The iteration callback asked to stop.
+    /// The iteration callback asked to stop (in `brace solve`: Ctrl-C).
     UserStop,
 }
 
@@ -40,7 +40,7 @@ impl Status {
             Status::TimeLimit => "time_limit",
             Status::EvaluationError => "evaluation_error",
             Status::NumericalError => "numerical_error",
-            Status::UserStop => "user_stop",
+            Status::UserStop => "interrupted",
         }
     }
 

@@ -12,6 +12,7 @@ mod check;
 pub mod derivatives;
 mod eval_record;
 pub mod inspect;
+mod interrupt;
 mod out_dir;
 pub mod plot;
 pub mod resample;

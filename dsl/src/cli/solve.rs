@@ -229,11 +229,14 @@ pub fn run(args: &Args, color: bool) -> u8 {
             rows += 1;
             eprintln!("{}", table_row(info));
         }
-        true
+        // Ctrl-C: stop here, at the end of an iteration (cli/interrupt.rs).
+        !super::interrupt::requested()
     };
+    let interrupt = super::interrupt::install();
     let mut recording = super::eval_record::Recording::new(&mut transcription.nlp);
     let solved = solver.solve(&mut recording, Some(&mut print_row));
     let last_eval_error = recording.last_error().cloned();
+    drop(interrupt);
     let solution = match solved {
         Ok(s) => s,
         Err(e) => {
