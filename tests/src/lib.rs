@@ -1,5 +1,23 @@
 //! End-to-end tests of brace live in `tests/*.rs`; this library only hosts shared helpers.
 
+/// (info string, first line number, code) of every fenced block of a Markdown text.
+pub fn fenced_blocks(doc: &str) -> Vec<(String, usize, String)> {
+    let mut out = Vec::new();
+    let mut current: Option<(String, usize, String)> = None;
+    for (i, line) in doc.lines().enumerate() {
+        match (&mut current, line.strip_prefix("```")) {
+            (None, Some(info)) => current = Some((info.trim().to_string(), i + 2, String::new())),
+            (Some(_), Some(_)) => out.extend(current.take()),
+            (Some((_, _, code)), None) => {
+                code.push_str(line);
+                code.push('\n');
+            }
+            (None, None) => {}
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use std::path::Path;

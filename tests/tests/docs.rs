@@ -8,23 +8,7 @@ use brace_dsl::compile;
 
 const TINY_PROBLEM: &str = "\nproblem tiny {\n horizon 1\n mesh 1\n state x: real\n dynamics { der(x) == 0 }\n find feasible\n}\n";
 
-/// (info string, first line number, code) of every fenced block.
-fn blocks(doc: &str) -> Vec<(String, usize, String)> {
-    let mut out = Vec::new();
-    let mut current: Option<(String, usize, String)> = None;
-    for (i, line) in doc.lines().enumerate() {
-        match (&mut current, line.strip_prefix("```")) {
-            (None, Some(info)) => current = Some((info.trim().to_string(), i + 2, String::new())),
-            (Some(_), Some(_)) => out.extend(current.take()),
-            (Some((_, _, code)), None) => {
-                code.push_str(line);
-                code.push('\n');
-            }
-            (None, None) => {}
-        }
-    }
-    out
-}
+use brace_tests::fenced_blocks as blocks;
 
 #[test]
 fn every_brace_block_of_the_language_reference_checks() {

@@ -1,10 +1,44 @@
-//! Parsing and checking never panic: on random bytes, on mutated examples, and on deep
-//! nesting. Bounded in time (a few hundred cases each), so it runs in CI.
+//! Parsing and checking never panic: on random bytes, on mutated examples, the standard
+//! library's models and the docs' blocks, and on deep nesting. Every diagnostic points
+//! into its source (a file that exists, a span inside its text, a `file:line:col`), and no
+//! input takes longer than [`MAX_PER_INPUT`] (a hang, not a speed, check). Bounded in time
+//! (a few hundred cases each), so it runs in CI with the other tests
+//! (`BRACE_FUZZ_CASES=100000` fuzzes longer locally).
 
 use std::path::Path;
+use std::sync::LazyLock;
+use std::time::{Duration, Instant};
 
+use brace_dsl::diagnostics::{Diagnostic, SourceMap, one_line};
 use brace_dsl::{Options, compile_with};
 use proptest::prelude::*;
+
+/// Any input compiles (or fails) well within this; typical inputs take milliseconds.
+const MAX_PER_INPUT: Duration = Duration::from_secs(10);
+
+const TINY_PROBLEM: &str = "\nproblem tiny {\n horizon 1\n mesh 1\n state x: real\n dynamics { der(x) == 0 }\n find feasible\n}\n";
+
+/// What mutations start from: the examples, the standard library's models and every
+/// ```brace block of the docs (item blocks inside a tiny problem's file).
+static CORPUS: LazyLock<Vec<String>> = LazyLock::new(|| {
+    let mut corpus: Vec<String> = EXAMPLES.iter().map(|s| s.to_string()).collect();
+    corpus.push(include_str!("../../std-lib/models/anymal_kinova/base_shift.brace").to_string());
+    let docs = [
+        include_str!("../../docs/language.md"),
+        include_str!("../../docs/robust.md"),
+        include_str!("../../README.md"),
+    ];
+    for doc in docs {
+        for (info, _, code) in brace_tests::fenced_blocks(doc) {
+            match info.as_str() {
+                "brace" | "brace,bad" => corpus.push(code),
+                "brace,items" => corpus.push(format!("{code}{TINY_PROBLEM}")),
+                _ => {}
+            }
+        }
+    }
+    corpus
+});
 
 const EXAMPLES: &[&str] = &[
     include_str!("../../examples/cart_pole.brace"),
@@ -99,16 +133,49 @@ fn options() -> Options {
     }
 }
 
-/// Compiles and renders: rendering must not panic either.
+/// Compiles and renders: rendering must not panic either; every diagnostic has a span in
+/// its source; no input takes longer than [`MAX_PER_INPUT`].
 fn survive(src: &str) {
+    let started = Instant::now();
     match compile_with(src, &options()) {
         Ok(c) => {
             let _ = c.summary().map(|s| s.to_string());
             let _ = c.render_warnings(false);
+            spans_point_into_sources(&c.sources, &c.warnings);
         }
         Err(e) => {
             let _ = e.to_string();
+            if let Some(report) = e.report() {
+                spans_point_into_sources(&report.sources, &report.diagnostics);
+            }
         }
+    }
+    let took = started.elapsed();
+    assert!(took < MAX_PER_INPUT, "took {took:?} on:\n{src}");
+}
+
+fn spans_point_into_sources(sources: &SourceMap, diagnostics: &[Diagnostic]) {
+    for d in diagnostics {
+        let spans = std::iter::once(d.span).chain(d.labels.iter().map(|l| l.span));
+        for span in spans {
+            let file = sources
+                .get(span.file)
+                .unwrap_or_else(|| panic!("`{}` points into no file", d.message));
+            assert!(
+                span.start <= span.end && span.end as usize <= file.text.len(),
+                "`{}`: span {:?} outside {} bytes",
+                d.message,
+                span.range(),
+                file.text.len()
+            );
+        }
+        let line = one_line(sources, d);
+        assert!(
+            line.split(':')
+                .nth(1)
+                .is_some_and(|l| l.parse::<usize>().is_ok()),
+            "{line}"
+        );
     }
 }
 
@@ -268,12 +335,22 @@ proptest! {
     }
 
     #[test]
-    fn mutated_examples_never_panic(which in 0..EXAMPLES.len(), edits in proptest::collection::vec(edit(), 1..6)) {
-        let mut src = EXAMPLES[which].to_string();
+    fn mutated_examples_never_panic(which in 0..CORPUS.len(), edits in proptest::collection::vec(edit(), 1..6)) {
+        let mut src = CORPUS[which].clone();
         for e in &edits {
             apply(&mut src, e);
         }
         survive(&src);
+    }
+}
+
+/// The corpus itself: every unmutated file passes the same checks, and the docs' blocks
+/// were found.
+#[test]
+fn the_mutation_corpus_holds_the_docs_blocks() {
+    assert!(CORPUS.len() > EXAMPLES.len() + 15, "{} files", CORPUS.len());
+    for src in CORPUS.iter() {
+        survive(src);
     }
 }
 
