@@ -15,6 +15,7 @@ pub mod inspect;
 mod interrupt;
 mod out_dir;
 pub mod plot;
+mod provenance;
 pub mod resample;
 mod robot;
 pub mod solve;

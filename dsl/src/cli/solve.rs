@@ -196,6 +196,13 @@ pub fn run(args: &Args, color: bool) -> u8 {
     let model = &compiled.model;
     if let Some(path) = &args.init {
         let previous = crate::limits::read_json(path);
+        if let Some(w) = previous
+            .as_ref()
+            .ok()
+            .and_then(|v| super::provenance::other_model(v, &args.file, model))
+        {
+            eprintln!("warning: --init `{}`: {w}", path.display());
+        }
         let applied = previous.and_then(|v| transcription.warm_start(model, &v));
         if let Err(e) = applied {
             eprintln!("error: cannot start from `{}`: {e}", path.display());
@@ -258,7 +265,22 @@ pub fn run(args: &Args, color: bool) -> u8 {
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
-    if let Err(e) = write_outputs(&dir, model, &transcription, &solution, solver.name()) {
+    let provenance = super::provenance::describe(
+        &args.file,
+        &args.set,
+        model,
+        solver.name(),
+        &options,
+        args.init.is_some(),
+    );
+    if let Err(e) = write_outputs(
+        &dir,
+        model,
+        &transcription,
+        &solution,
+        solver.name(),
+        provenance,
+    ) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
             dir.display()
@@ -403,10 +425,14 @@ fn write_outputs(
     transcription: &Transcription,
     solution: &Solution,
     solver: &str,
+    provenance: Map<String, Value>,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let json = serde_json::to_string_pretty(&solution_json(model, transcription, solution, solver))
-        .map_err(std::io::Error::other)?;
+    let mut value = solution_json(model, transcription, solution, solver);
+    if let Value::Object(map) = &mut value {
+        map.extend(provenance);
+    }
+    let json = serde_json::to_string_pretty(&value).map_err(std::io::Error::other)?;
     write_whole(&dir.join("solution.json"), &json)?;
     write_whole(
         &dir.join("trajectory.csv"),

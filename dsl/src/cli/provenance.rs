@@ -1,0 +1,160 @@
+//! Where a solution came from and what its entries are (docs/solve.md, "Provenance and
+//! layout"): `schema_version`, `provenance` (the model file and its content hash, the
+//! `--set` values, the robot files and hashes, the solver and its options) and `layout`
+//! (per robot, the names of q, v and tau in brace's order, which is not the URDF's).
+//! Commands that read a solution with a model warn when it came from another model file.
+
+use std::path::Path;
+
+use serde_json::{Map, Value, json};
+
+use crate::check::Override;
+use crate::check::ir::Model;
+use crate::robot::{BaseKind, UrdfSource};
+
+/// The version of solution.json's layout; raised when an entry changes meaning.
+pub const SCHEMA_VERSION: u64 = 1;
+
+/// FNV-1a, 64 bits, as `fnv1a64:` and 16 hex digits: tells files apart (not a
+/// cryptographic hash).
+pub fn content_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
+}
+
+fn file_hash(path: &Path) -> Value {
+    crate::limits::read(path, crate::limits::Input::Source)
+        .or_else(|_| crate::limits::read(path, crate::limits::Input::Robot))
+        .map_or(Value::Null, |bytes| json!(content_hash(&bytes)))
+}
+
+/// The entries `brace solve` adds to solution.json beside the solution itself.
+pub fn describe(
+    model_file: &Path,
+    set: &[Override],
+    model: &Model,
+    solver: &str,
+    options: &[(String, String)],
+    warm_start: bool,
+) -> Map<String, Value> {
+    let sets: Map<String, Value> = set
+        .iter()
+        .map(|o| (o.name.clone(), json!(o.value)))
+        .collect();
+    let robots: Vec<Value> = model
+        .robots
+        .iter()
+        .map(|r| {
+            let (source, hash) = match &r.source {
+                UrdfSource::File(path) => (path.display().to_string(), file_hash(path)),
+                UrdfSource::Text { name, text } => {
+                    (name.clone(), json!(content_hash(text.as_bytes())))
+                }
+            };
+            json!({"name": r.name, "source": source, "hash": hash, "base": base_name(r.base)})
+        })
+        .collect();
+    let options: Vec<Value> = options.iter().map(|(k, v)| json!([k, v])).collect();
+    let mut layout = Map::new();
+    for r in &model.robots {
+        let s = &r.summary;
+        let floating = r.base == BaseKind::FloatingMrp;
+        let base = |names: &[&str]| -> Vec<String> {
+            if floating {
+                names.iter().map(|n| n.to_string()).collect()
+            } else {
+                Vec::new()
+            }
+        };
+        let joints = s.joint_names.iter().cloned();
+        let q: Vec<String> = base(&[
+            "base_x",
+            "base_y",
+            "base_z",
+            "base_mrp_x",
+            "base_mrp_y",
+            "base_mrp_z",
+        ])
+        .into_iter()
+        .chain(joints.clone())
+        .collect();
+        let v: Vec<String> = base(&[
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ])
+        .into_iter()
+        .chain(joints.clone())
+        .collect();
+        layout.insert(
+            r.name.clone(),
+            json!({
+                "q": q,
+                "v": v,
+                "tau": joints.collect::<Vec<_>>(),
+                "frames": {
+                    "base_position": "world",
+                    "base_mrp": "modified Rodrigues parameters of the base's rotation to the world",
+                    "base_linear_velocity": "world axes",
+                    "base_angular_velocity": "base axes",
+                },
+            }),
+        );
+    }
+    let mut out = Map::new();
+    out.insert("schema_version".into(), json!(SCHEMA_VERSION));
+    out.insert(
+        "provenance".into(),
+        json!({
+            "model": {"path": model_file.display().to_string(), "hash": file_hash(model_file)},
+            "set": sets,
+            "robots": robots,
+            "solver": {"name": solver, "options": options, "warm_start": warm_start},
+        }),
+    );
+    out.insert("layout".into(), json!({"robots": layout}));
+    out
+}
+
+fn base_name(base: BaseKind) -> &'static str {
+    match base {
+        BaseKind::Fixed => "fixed",
+        BaseKind::FloatingMrp => "floating_mrp",
+    }
+}
+
+/// A warning when `solution` records another model file or problem than `model_file`'s
+/// `model` (files of brace before provenance record none: no warning).
+pub fn other_model(solution: &Value, model_file: &Path, model: &Model) -> Option<String> {
+    if let Some(problem) = solution["problem"].as_str()
+        && problem != model.name
+    {
+        return Some(format!(
+            "the solution is of problem `{problem}`, not `{}`",
+            model.name
+        ));
+    }
+    let recorded = &solution["provenance"]["model"];
+    let hash = recorded["hash"].as_str()?;
+    let now = file_hash(model_file);
+    (now.as_str() != Some(hash)).then(|| {
+        format!(
+            "the solution came from another version of the model (`{}`, {hash}; this file is {})",
+            recorded["path"].as_str().unwrap_or("?"),
+            now.as_str().unwrap_or("unreadable")
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hash_tells_contents_apart() {
+        assert_eq!(content_hash(b""), "fnv1a64:cbf29ce484222325");
+        assert_ne!(content_hash(b"mesh 10"), content_hash(b"mesh 11"));
+    }
+}
