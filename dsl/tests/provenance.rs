@@ -144,6 +144,20 @@ fn init_from_another_model_warns_and_mismatched_variables_are_refused() {
     );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("warning: --init `a/solution.json`: the solution came from another version of the model (`a.brace`"));
+    // brace derivatives warns the same way for --multipliers and --at.
+    std::fs::write(
+        dir.join("a.brace"),
+        source.replace("u_max: real = 20.0", "u_max: real = 21.0"),
+    )
+    .unwrap();
+    let out = brace_in(
+        &dir,
+        &["derivatives", "a.brace", "--multipliers", "a/solution.json"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains(
+        "warning: --multipliers `a/solution.json`: the solution came from another version"
+    ));
     // Another problem whose state is not the solution's: refused naming the first mismatch.
     let pendulum = repo("examples/pendulum.brace");
     let out = brace_in(

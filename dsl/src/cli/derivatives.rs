@@ -53,6 +53,16 @@ pub fn run(args: &Args, color: bool) -> u8 {
             return USAGE_ERROR;
         }
     };
+    // A solution given to --at or --multipliers from another model: say so (provenance).
+    for (flag, choice) in [("--at", &args.at), ("--multipliers", &args.multipliers)] {
+        if choice != "guess"
+            && choice != "ones"
+            && let Ok(v) = crate::limits::read_json(Path::new(choice))
+            && let Some(w) = super::provenance::other_model(&v, &args.file, &compiled.model)
+        {
+            eprintln!("warning: {flag} `{choice}`: {w}");
+        }
+    }
     let lambda = match multipliers(&args.multipliers, transcription.nlp.num_constraints()) {
         Ok(l) => l,
         Err(e) => {
