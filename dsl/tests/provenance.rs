@@ -96,6 +96,25 @@ fn a_solution_records_its_model_set_values_solver_and_robot_layout() {
     assert_eq!(layout["q"][3], "base_mrp_x");
     assert_eq!(layout["v"][3], "base_wx");
     assert_eq!(layout["q"][6], tau[0]);
+    // The base orientation of the state q as unit quaternions, the MRP's rotation.
+    let quats = &s["base_quaternion_xyzw"]["q"];
+    assert_eq!(quats["robot"], "anymal");
+    let q_states = s["states"]["q"].as_array().unwrap();
+    for (k, quat) in quats["values"].as_array().unwrap().iter().enumerate() {
+        let c: Vec<f64> = quat
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let norm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-12, "{k}: {c:?}");
+        // psi = xyz / (1 + w) recovers the MRP.
+        for i in 0..3 {
+            let psi = q_states[k][3 + i].as_f64().unwrap();
+            assert!((c[i] / (1.0 + c[3]) - psi).abs() < 1e-12, "{k}: {c:?}");
+        }
+    }
 }
 
 #[test]

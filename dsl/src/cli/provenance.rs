@@ -1,7 +1,8 @@
 //! Where a solution came from and what its entries are (docs/solve.md, "Provenance and
 //! layout"): `schema_version`, `provenance` (the model file and its content hash, the
 //! `--set` values, the robot files and hashes, the solver and its options) and `layout`
-//! (per robot, the names of q, v and tau in brace's order, which is not the URDF's).
+//! (per robot, the names of q, v and tau in brace's order, which is not the URDF's), and
+//! the base orientation of each state that is a floating robot's q as a quaternion.
 //! Commands that read a solution with a model warn when it came from another model file.
 
 use std::path::Path;
@@ -10,7 +11,9 @@ use serde_json::{Map, Value, json};
 
 use crate::check::Override;
 use crate::check::ir::Model;
-use crate::robot::{BaseKind, UrdfSource};
+use crate::robot::spatial::Vec3;
+use crate::robot::{BaseKind, UrdfSource, quaternion_from_mrp};
+use crate::transcribe::readout::Series;
 
 /// The version of solution.json's layout; raised when an entry changes meaning.
 pub const SCHEMA_VERSION: u64 = 1;
@@ -40,6 +43,7 @@ pub fn describe(
     solver: &str,
     options: &[(String, String)],
     warm_start: bool,
+    states: &[Series],
 ) -> Map<String, Value> {
     let sets: Map<String, Value> = set
         .iter()
@@ -115,6 +119,32 @@ pub fn describe(
         }),
     );
     out.insert("layout".into(), json!({"robots": layout}));
+    out.insert(
+        "base_quaternion_xyzw".into(),
+        Value::Object(base_quaternions(model, states)),
+    );
+    out
+}
+
+/// Per state that is a floating robot's q (a vector of its nq entries), the base
+/// orientation at each mesh point as a unit quaternion (x, y, z, w) from entries 3..6, the
+/// MRP: what tools without MRPs read.
+fn base_quaternions(model: &Model, states: &[Series]) -> Map<String, Value> {
+    let mut out = Map::new();
+    for r in model
+        .robots
+        .iter()
+        .filter(|r| r.base == BaseKind::FloatingMrp)
+    {
+        for s in states.iter().filter(|s| s.len == r.summary.nq) {
+            let values: Vec<[f64; 4]> = s
+                .values
+                .iter()
+                .map(|q| quaternion_from_mrp(&Vec3([q[3], q[4], q[5]])))
+                .collect();
+            out.insert(s.name.clone(), json!({"robot": r.name, "values": values}));
+        }
+    }
     out
 }
 

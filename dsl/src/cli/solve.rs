@@ -272,6 +272,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         solver.name(),
         &options,
         args.init.is_some(),
+        &transcription.trajectory(model, &solution.x).states,
     );
     if let Err(e) = write_outputs(
         &dir,
