@@ -171,6 +171,7 @@ fn files_over_the_size_limit_are_refused_cleanly() {
     urdf.set_len((64 << 20) + 1).unwrap();
     let out = brace_in(&dir, &["robot", "info", "huge.urdf"]);
     expect(&out, 1, &["over the limit of 64 MiB for robot files"]);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// 100,000 nested elements (the URDF reader recursed once per element).
