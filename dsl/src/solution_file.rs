@@ -43,7 +43,15 @@ pub fn series(solution: &Value) -> Result<Series, String> {
     let states = columns(&solution["states"], "states")?;
     let controls = columns(&solution["controls"], "controls")?;
     check_columns(&states, times.len(), "state", "mesh points")?;
-    check_columns(&controls, times.len() - 1, "control", "intervals")?;
+    // A node control has a value at every mesh point, the others one per interval.
+    let (nodes, steps): (Columns, Columns) = controls
+        .iter()
+        .cloned()
+        .partition(|(_, rows)| rows.len() == times.len());
+    if !steps.is_empty() || nodes.is_empty() {
+        check_columns(&steps, times.len() - 1, "control", "intervals")?;
+    }
+    check_columns(&nodes, times.len(), "node control", "mesh points")?;
     Ok(Series {
         times,
         states,
@@ -51,22 +59,44 @@ pub fn series(solution: &Value) -> Result<Series, String> {
     })
 }
 
-/// [`series`], then the entries against `model`: the same states, controls and vars by
-/// name and width; `nlp.x` and the `multipliers`, where present, lists of finite numbers
-/// (the bound multipliers as long as `nlp.x`). A file of `nlp.x` alone (a point for
-/// `brace derivatives`) passes when `series_needed` is false.
-pub fn check_for_model(solution: &Value, model: &Model, series_needed: bool) -> Result<(), String> {
+/// How much of a solution must match the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Match {
+    /// `--init`, `--at`: the same states, controls and vars by name and width; the series
+    /// are needed (another mesh) or, when absent, `nlp.x` alone may do (a point for
+    /// `brace derivatives`).
+    SameModel { series_needed: bool },
+    /// A solution of another case of the model (the solve chain): the entries it has are
+    /// checked, the others keep their guesses.
+    OtherCase,
+}
+
+/// [`series`], then the entries against `model` as `how` says; `nlp.x` and the
+/// `multipliers`, where present, lists of finite numbers (the bound multipliers as long
+/// as `nlp.x`).
+pub fn check_for_model(solution: &Value, model: &Model, how: Match) -> Result<(), String> {
     if !solution.is_object() {
         return Err("the solution is not a JSON object".into());
     }
     let has_series = ["time", "states", "controls", "vars"]
         .iter()
         .any(|k| solution.get(k).is_some());
+    let series_needed = match how {
+        Match::SameModel { series_needed } => series_needed,
+        Match::OtherCase => false,
+    };
     if series_needed || has_series {
         let s = series(solution)?;
-        same_decls(&s.states, &model.states, "state")?;
-        same_decls(&s.controls, &model.controls, "control")?;
-        check_vars(solution, model)?;
+        let strict = how != Match::OtherCase;
+        let controls: Vec<Decl> = model
+            .controls
+            .iter()
+            .chain(&model.node_controls)
+            .cloned()
+            .collect();
+        same_decls(&s.states, &model.states, "state", strict)?;
+        same_decls(&s.controls, &controls, "control", strict)?;
+        check_vars(solution, model, strict)?;
     }
     let x_len = match solution.get("nlp").map(|nlp| &nlp["x"]) {
         None => None,
@@ -89,13 +119,17 @@ pub fn check_for_model(solution: &Value, model: &Model, series_needed: bool) -> 
     Ok(())
 }
 
-/// Each var of `model` in `vars` with its width, finite; none more.
-fn check_vars(solution: &Value, model: &Model) -> Result<(), String> {
+/// Each var of `model` in `vars` with its width, finite; none more (when `strict`; else
+/// those present).
+fn check_vars(solution: &Value, model: &Model, strict: bool) -> Result<(), String> {
     let vars = solution.get("vars").unwrap_or(&Value::Null);
     for d in &model.vars {
-        let v = vars
-            .get(&d.name)
-            .ok_or_else(|| format!("the solution has no value for var `{}`", d.name))?;
+        let Some(v) = vars.get(&d.name) else {
+            if !strict {
+                continue;
+            }
+            return Err(format!("the solution has no value for var `{}`", d.name));
+        };
         let xs = numbers(v).filter(|xs| xs.len() == d.shape.len());
         match xs {
             Some(xs) if xs.iter().all(|x| x.is_finite()) => {}
@@ -109,6 +143,7 @@ fn check_vars(solution: &Value, model: &Model) -> Result<(), String> {
         }
     }
     if let Some(map) = vars.as_object()
+        && strict
         && let Some(extra) = map
             .keys()
             .find(|k| !model.vars.iter().any(|d| &d.name == *k))
@@ -122,10 +157,13 @@ fn check_vars(solution: &Value, model: &Model) -> Result<(), String> {
 }
 
 /// The file's series are the model's declarations: each one present with its width, none
-/// more.
-fn same_decls(columns: &Columns, decls: &[Decl], what: &str) -> Result<(), String> {
+/// more (when `strict`; else those present have their width).
+fn same_decls(columns: &Columns, decls: &[Decl], what: &str, strict: bool) -> Result<(), String> {
     for d in decls {
         let Some((_, rows)) = columns.iter().find(|(name, _)| *name == d.name) else {
+            if !strict {
+                continue;
+            }
             return Err(format!(
                 "the solution has no values for {what} `{}`",
                 d.name
@@ -138,6 +176,9 @@ fn same_decls(columns: &Columns, decls: &[Decl], what: &str) -> Result<(), Strin
                 d.name, d.shape
             ));
         }
+    }
+    if !strict {
+        return Ok(());
     }
     if let Some((extra, _)) = columns
         .iter()

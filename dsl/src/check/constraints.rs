@@ -1,10 +1,10 @@
 //! Constraints: timings, relations and chains, `for` loops (unrolled), robust blocks with
 //! their sets and recourse (their degrees in the disturbance are checked in `robust.rs`).
 
-use super::Checker;
 use super::ir::*;
 use super::scope::{Place, Sym};
 use super::sets;
+use super::{Checker, cases};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -31,6 +31,27 @@ impl Checker<'_> {
         robust_out: &mut Vec<RobustBlock>,
     ) {
         match c {
+            ast::ConstraintStmt::If(b) => {
+                let chosen = match self.choices.decide(&b.condition) {
+                    Ok(true) => {
+                        let mut seen = self.choices.mentioned.borrow_mut();
+                        cases::mentioned_in_constraints(&b.otherwise, &mut seen);
+                        &b.then
+                    }
+                    Ok(false) => {
+                        let mut seen = self.choices.mentioned.borrow_mut();
+                        cases::mentioned_in_constraints(&b.then, &mut seen);
+                        &b.otherwise
+                    }
+                    Err(d) => {
+                        self.error(*d);
+                        return;
+                    }
+                };
+                for s in chosen {
+                    self.constraint_stmt(s, timing, robust_span, n, budget, out, robust_out);
+                }
+            }
             ast::ConstraintStmt::Relation(rel) => {
                 if timing.is_none() && robust_span.is_none() {
                     self.error(
@@ -294,7 +315,13 @@ impl Checker<'_> {
             }
         }
         let uses = sides.iter().fold(Uses::NONE, |u, e| u | e.uses);
-        let decisions = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::VAR.0 | Uses::DISTURBANCE.0);
+        let decisions = Uses(
+            Uses::STATE.0
+                | Uses::CONTROL.0
+                | Uses::NODE_CONTROL.0
+                | Uses::VAR.0
+                | Uses::DISTURBANCE.0,
+        );
         if !uses.has(decisions) {
             self.error(
                 Diagnostic::error(rel.span, "this constraint involves no decision variable")
@@ -512,6 +539,23 @@ impl Checker<'_> {
         let delta = self.expr(&rc.delta, Place::Stage);
         let target = match self.lookup(&rc.target, Place::Stage) {
             Some(Sym::Control(id)) => id,
+            Some(Sym::NodeControl(_)) => {
+                self.error(
+                    Diagnostic::error(
+                        rc.target.span,
+                        format!(
+                            "recourse acts on piecewise-constant controls; `{}` is a node control",
+                            rc.target.name
+                        ),
+                    )
+                    .with_label("declared `at nodes`")
+                    .with_note(
+                        "a robust block holds on each interval, with one recourse per interval",
+                    )
+                    .with_help(format!("declare `{}` without `at nodes`", rc.target.name)),
+                );
+                return None;
+            }
             Some(other) => {
                 self.error(
                     Diagnostic::error(

@@ -1,11 +1,11 @@
 //! Checking of expressions: names resolved, shapes inferred, constants folded. Each
 //! function returns `None` after reporting an error, so one mistake is reported once.
 
-use super::Checker;
 use super::ir::*;
 use super::ops;
 use super::robots;
 use super::scope::{Place, Sym};
+use super::{Checker, cases};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -112,6 +112,24 @@ impl Checker<'_> {
             ast::ExprKind::Matrix { rows, is_matrix } => {
                 self.matrix(rows, *is_matrix, e.span, place)
             }
+            ast::ExprKind::If {
+                condition,
+                then,
+                otherwise,
+            } => match self.choices.decide(condition) {
+                Ok(true) => {
+                    cases::mentioned_in_expr(otherwise, &mut self.choices.mentioned.borrow_mut());
+                    self.expr(then, place)
+                }
+                Ok(false) => {
+                    cases::mentioned_in_expr(then, &mut self.choices.mentioned.borrow_mut());
+                    self.expr(otherwise, place)
+                }
+                Err(d) => {
+                    self.error(*d);
+                    None
+                }
+            },
         }
     }
 
@@ -248,6 +266,18 @@ impl Checker<'_> {
                     kind: ExprKind::Control(id),
                     shape,
                     uses: Uses::CONTROL,
+                    span,
+                })
+            }
+            Sym::NodeControl(id) => {
+                if !trajectory(self) {
+                    return None;
+                }
+                let shape = self.node_controls[id.0].shape;
+                Some(Expr {
+                    kind: ExprKind::NodeControl(id),
+                    shape,
+                    uses: Uses::NODE_CONTROL,
                     span,
                 })
             }
@@ -390,7 +420,7 @@ impl Checker<'_> {
             self.error(
                 Diagnostic::error(span, format!("{what} has no members"))
                     .with_label("only robots have members")
-                    .with_note("robots have `nq`, `nv`, `nu`, `q_lower`, `q_upper`, `v_limit` and `tau_limit`"),
+                    .with_note("robots have `nq`, `nv`, `nu`, `q_lower`, `q_upper`, `v_limit`, `tau_limit`, `q_min`, `q_max` and `v_max`"),
             );
             return None;
         };

@@ -164,6 +164,9 @@ impl Uses {
     pub const LOCAL: Uses = Uses(128);
     /// A robot function: numerics come from the rigid-body module, never folded here.
     pub const ROBOT: Uses = Uses(256);
+    /// A node control (`control u: real at nodes`): it exists at every mesh point, unlike
+    /// [`Uses::CONTROL`] (piecewise constant, none at the last point).
+    pub const NODE_CONTROL: Uses = Uses(512);
 
     pub fn has(self, other: Uses) -> bool {
         self.0 & other.0 != 0
@@ -177,7 +180,7 @@ impl Uses {
     /// Varies along the trajectory (states, controls, time or derivatives).
     pub fn is_time_varying(self) -> bool {
         self.has(Uses(
-            Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0 | Uses::DER.0,
+            Uses::STATE.0 | Uses::CONTROL.0 | Uses::NODE_CONTROL.0 | Uses::TIME.0 | Uses::DER.0,
         ))
     }
 }
@@ -211,13 +214,17 @@ impl std::ops::Not for Uses {
 
 impl Uses {
     /// States, controls and time: what an objective aggregate consumes.
-    pub const TIME_VARYING: Uses = Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::TIME.0);
+    pub const TIME_VARYING: Uses =
+        Uses(Uses::STATE.0 | Uses::CONTROL.0 | Uses::NODE_CONTROL.0 | Uses::TIME.0);
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct StateId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ControlId(pub usize);
+/// A control at the mesh points ([`Model::node_controls`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NodeControlId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct VarId(pub usize);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -407,6 +414,8 @@ pub enum ExprKind {
     Const(Value),
     State(StateId),
     Control(ControlId),
+    /// A control at the mesh points.
+    NodeControl(NodeControlId),
     Var(VarId),
     /// A problem-level `let`, shared by every use.
     Let(LetId),
@@ -504,6 +513,12 @@ impl Integrator {
         Integrator::HermiteSimpson,
     ];
 
+    /// Whether each interval has a collocation point inside it (the midpoint), where
+    /// node controls get a value of their own as a decision (Betts' Hermite-Simpson).
+    pub fn has_midpoint(self) -> bool {
+        self == Integrator::HermiteSimpson
+    }
+
     /// Unknown state-sized vectors per interval under implicit dynamics: the slopes at the
     /// collocation points (start, midpoint, end) and, for Hermite-Simpson, the midpoint
     /// state. Each slope brings one residual of the dynamics; every interval also has its
@@ -543,7 +558,29 @@ pub struct Decl {
     pub lower: Value,
     pub upper: Value,
     pub init: Init,
+    /// Names of the entries when the type is sized by a robot (`vec[anymal.nq]`,
+    /// `vec[anymal.nv]`, `vec[anymal.nu]`): its coordinates, velocities or joints.
+    pub entry_names: Option<Vec<String>>,
     pub span: Span,
+}
+
+impl Decl {
+    /// The label of entry `i`: `q.LF_HAA` for a robot-sized vector, `lambda[3]`, `rho`.
+    pub fn entry_label(&self, i: usize) -> String {
+        match &self.entry_names {
+            Some(names) => format!("{}.{}", self.name, names[i]),
+            None if self.shape.len() == 1 => self.name.clone(),
+            None if self.shape.rows > 1 && self.shape.cols > 1 => {
+                format!(
+                    "{}[{}, {}]",
+                    self.name,
+                    i / self.shape.cols,
+                    i % self.shape.cols
+                )
+            }
+            None => format!("{}[{i}]", self.name),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -584,8 +621,8 @@ impl Equation {
 pub enum Timing {
     Start,
     End,
-    /// Every mesh point where the constraint's variables exist: 0..=N with only states
-    /// and vars, 0..N with controls.
+    /// Every mesh point where the constraint's variables exist: 0..=N with only states,
+    /// node controls and vars, 0..N with piecewise-constant controls.
     Always,
     /// The mesh point with this index (0..=N).
     At(usize),
@@ -611,6 +648,23 @@ pub struct Constraint {
     pub rows: usize,
     pub uses: Uses,
     pub span: Span,
+}
+
+impl Constraint {
+    /// The mesh points where the constraint holds on a mesh of `intervals`: the one
+    /// rule that `brace check` counts and the transcription places. `always` holds where
+    /// its decisions exist: 0..N-1 with a piecewise-constant control, 0..=N with states,
+    /// node controls or `t` only, once on vars alone.
+    pub fn points(&self, intervals: usize) -> Vec<usize> {
+        match self.timing {
+            Timing::Start => vec![0],
+            Timing::End => vec![intervals],
+            Timing::At(k) => vec![k],
+            Timing::Always if !self.uses.is_time_varying() => vec![0],
+            Timing::Always if self.uses.has(Uses::CONTROL) => (0..intervals).collect(),
+            Timing::Always => (0..=intervals).collect(),
+        }
+    }
 }
 
 /// The uncertainty set of a robust block: `f = radius * embedding * φ` with φ in the
@@ -708,7 +762,11 @@ pub struct Model {
     pub intervals: usize,
     pub integrator: Integrator,
     pub states: Vec<Decl>,
+    /// Piecewise-constant controls: one value per interval (mesh points 0..N-1).
     pub controls: Vec<Decl>,
+    /// Controls at the mesh points (`at nodes`): one value per point 0..N, linear in
+    /// between; Hermite-Simpson adds each interval's midpoint value as a decision.
+    pub node_controls: Vec<Decl>,
     pub vars: Vec<Decl>,
     pub lets: Vec<LetDef>,
     pub dynamics: Vec<Equation>,
@@ -719,7 +777,19 @@ pub struct Model {
     pub robots: Vec<Robot>,
     /// Final values of every `param` (after `--set` overrides), in declaration order.
     pub params: Vec<(String, Value)>,
+    /// The choice params and the variant of each in this case.
+    pub choices: Vec<Choice>,
     pub span: Span,
+}
+
+/// A choice param's value in one case of the model (check/cases.rs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub param: String,
+    pub value: String,
+    pub variants: Vec<String>,
+    /// The variant whose solution this case starts from (`G3 from G1`).
+    pub from: Option<String>,
 }
 
 impl Model {

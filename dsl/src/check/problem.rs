@@ -53,6 +53,7 @@ impl Checker<'_> {
             integrator: setup.integrator,
             states: std::mem::take(&mut self.states),
             controls: std::mem::take(&mut self.controls),
+            node_controls: std::mem::take(&mut self.node_controls),
             vars: std::mem::take(&mut self.vars),
             lets: std::mem::take(&mut self.lets),
             dynamics,
@@ -66,6 +67,20 @@ impl Checker<'_> {
                 .collect(),
             robots: self.robots.clone(),
             params: self.params_out.clone(),
+            choices: self
+                .choices
+                .params
+                .iter()
+                .map(|c| {
+                    let value = self.choices.values[&c.name].clone();
+                    Choice {
+                        from: c.from_of(&value).map(str::to_string),
+                        param: c.name.clone(),
+                        variants: c.names().map(str::to_string).collect(),
+                        value,
+                    }
+                })
+                .collect(),
             span: p.span,
         };
         let robust_errors = super::robust::check(&mut model);
@@ -208,6 +223,7 @@ impl Checker<'_> {
                         kind: ast::TypeKind::Real,
                         span: name.span,
                     },
+                    at_nodes: None,
                     bounds: Some(bounds.clone()),
                     init: init.clone(),
                     span: *span,
@@ -261,18 +277,37 @@ impl Checker<'_> {
             );
             return None;
         }
+        if let Some(at) = d.at_nodes.filter(|_| d.kind != ast::DeclKind::Control) {
+            let why = match d.kind {
+                ast::DeclKind::State => "a state has a value at every mesh point already",
+                _ => "a var is one value, constant in time",
+            };
+            self.error(
+                Diagnostic::error(
+                    at,
+                    format!("`at nodes` is for controls, not a {}", d.kind.word()),
+                )
+                .with_label("only a control can be placed at the nodes")
+                .with_note(why),
+            );
+        }
         let placeholder = Decl {
             name: d.name.name.clone(),
             shape: Shape::SCALAR,
             lower: Value::scalar(f64::NEG_INFINITY),
             upper: Value::scalar(f64::INFINITY),
             init: Init::Const(Value::scalar(0.0)),
+            entry_names: None,
             span: d.span,
         };
         let sym = match d.kind {
             ast::DeclKind::State => {
                 self.states.push(placeholder);
                 Sym::State(StateId(self.states.len() - 1))
+            }
+            ast::DeclKind::Control if d.at_nodes.is_some() => {
+                self.node_controls.push(placeholder);
+                Sym::NodeControl(NodeControlId(self.node_controls.len() - 1))
             }
             ast::DeclKind::Control => {
                 self.controls.push(placeholder);
@@ -311,6 +346,7 @@ impl Checker<'_> {
             match sym {
                 Sym::State(id) => self.states[id.0] = checked,
                 Sym::Control(id) => self.controls[id.0] = checked,
+                Sym::NodeControl(id) => self.node_controls[id.0] = checked,
                 Sym::Var(id) => self.vars[id.0] = checked,
                 _ => {}
             }
@@ -376,12 +412,14 @@ impl Checker<'_> {
                 Init::Const(Value { shape, data })
             }
         };
+        let entry_names = self.robot_entry_names(&d.ty, shape);
         Some(Decl {
             name: name.clone(),
             shape,
             lower,
             upper,
             init,
+            entry_names,
             span: d.span,
         })
     }
@@ -415,6 +453,22 @@ impl Checker<'_> {
                 None
             }
         }
+    }
+
+    /// The entry names of a vector sized by a robot's `nq`, `nv` or `nu`.
+    fn robot_entry_names(&self, ty: &ast::TypeExpr, shape: Shape) -> Option<Vec<String>> {
+        let ast::TypeKind::Vec(size) = &ty.kind else {
+            return None;
+        };
+        let ast::ExprKind::Path(path) = &size.kind else {
+            return None;
+        };
+        let [robot, member] = path.as_slice() else {
+            return None;
+        };
+        let r = self.robots.iter().find(|r| r.name == robot.name)?;
+        let names = super::robots::entry_names(&member.name, &r.summary)?;
+        (names.len() == shape.len()).then_some(names)
     }
 
     fn init(

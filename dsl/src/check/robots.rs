@@ -115,9 +115,14 @@ pub const MEMBERS: &[&str] = &[
     "q_upper",
     "v_limit",
     "tau_limit",
+    "q_min",
+    "q_max",
+    "v_max",
 ];
 
-/// A constant member: sizes, and the joint limits of the actuated joints (vec[nu]).
+/// A constant member: sizes, the joint limits of the actuated joints (vec[nu]), and the
+/// same limits as bounds of the whole of q and v (`q_min`, `q_max`: vec[nq]; `v_max`:
+/// vec[nv]), a floating base's entries unbounded.
 pub fn member(name: &str, s: &RobotSummary) -> Option<Value> {
     let vector = |xs: &[f64]| Value {
         shape: Shape::vec(xs.len()),
@@ -131,6 +136,40 @@ pub fn member(name: &str, s: &RobotSummary) -> Option<Value> {
         "q_upper" => vector(&s.position_upper),
         "v_limit" => vector(&s.velocity_limit),
         "tau_limit" => vector(&s.effort_limit),
+        "q_min" => vector(&with_base(s.nq - s.nu, -f64::INFINITY, &s.position_lower)),
+        "q_max" => vector(&with_base(s.nq - s.nu, f64::INFINITY, &s.position_upper)),
+        "v_max" => vector(&with_base(s.nv - s.nu, f64::INFINITY, &s.velocity_limit)),
         _ => return None,
     })
+}
+
+/// `base` entries of `fill`, then the joints' `limits`.
+fn with_base(base: usize, fill: f64, limits: &[f64]) -> Vec<f64> {
+    let mut out = vec![fill; base];
+    out.extend_from_slice(limits);
+    out
+}
+
+/// Names of the entries of q (`nq`), v (`nv`) or the torques (`nu`): a floating base's
+/// coordinates (position, MRP; world linear and base angular velocity), then the joints.
+pub fn entry_names(member: &str, s: &RobotSummary) -> Option<Vec<String>> {
+    let floating = s.nq > s.nu;
+    let base: &[&str] = match member {
+        "nq" if floating => &[
+            "base_x",
+            "base_y",
+            "base_z",
+            "base_mrp_x",
+            "base_mrp_y",
+            "base_mrp_z",
+        ],
+        "nv" if floating => &[
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ],
+        "nq" | "nv" | "nu" => &[],
+        _ => return None,
+    };
+    let mut out: Vec<String> = base.iter().map(|b| b.to_string()).collect();
+    out.extend(s.joint_names.iter().cloned());
+    Some(out)
 }

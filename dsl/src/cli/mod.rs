@@ -8,6 +8,7 @@
 //! done, e.g. a solver failed; for `brace suf`, also: the check failed); `brace solve`
 //! adds [`solve::ACCEPTABLE`] 4 and [`solve::NOT_SOLVED`] 5.
 
+mod chain;
 mod check;
 pub mod derivatives;
 mod eval_record;
@@ -16,6 +17,7 @@ mod interrupt;
 mod out_dir;
 pub mod plot;
 mod provenance;
+pub mod reproduce;
 pub mod resample;
 mod robot;
 pub mod solve;
@@ -62,6 +64,9 @@ pub enum Command {
     /// Check a robust block independently: its radius against the best affine radius
     /// (an exact SOCP) and an upper estimate over any recourse (LPs), at every interval.
     Suf(suf::Args),
+    /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
+    /// each solution; report.md, results.json and figures.
+    Reproduce(reproduce::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -149,6 +154,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Robot(args) => robot::run(&args),
         Command::Inspect(args) => inspect::run(&args, color),
         Command::Suf(args) => suf::run(&args, color),
+        Command::Reproduce(args) => reproduce::run(&args),
     }
 }
 

@@ -4,7 +4,8 @@
 //! States: linear between mesh points (`--states linear`, the paper's choice) or cubic
 //! Hermite (`--states hermite`) with slopes from the three-point differences of the mesh
 //! values (one-sided at the ends). Controls are held constant on each interval, which is
-//! exact for this transcription.
+//! exact for this transcription; node controls (a value at every mesh point) are linear
+//! between mesh points.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -101,6 +102,13 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
             .saturating_sub(1)
             .min(times.len() - 2);
         for (_, rows) in &controls {
+            if rows.len() == times.len() {
+                for i in 0..rows[0].len() {
+                    let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+                    let _ = write!(csv, ",{}", interpolate(&times, &ys, t, false));
+                }
+                continue;
+            }
             for v in &rows[k.min(rows.len() - 1)] {
                 let _ = write!(csv, ",{v}");
             }

@@ -159,9 +159,14 @@ pub struct Args {
     /// interpolated and controls resampled on another).
     #[arg(long, value_name = "SOLUTION.json")]
     pub init: Option<PathBuf>,
-    /// Output folder (default: a folder named after the problem).
+    /// Output folder (default: a folder named after the problem). The cases solved
+    /// before this one (the solve chain) write theirs to `OUT/stages/PARAM=VARIANT/`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Solve only the case asked for, from its own initial guess, not first the cases
+    /// its choice variants start from (`G3 from G1`).
+    #[arg(long)]
+    pub no_chain: bool,
     #[command(flatten)]
     pub transcription: super::TranscriptionArgs,
 }
@@ -176,15 +181,11 @@ pub fn run(args: &Args, color: bool) -> u8 {
         };
         options.push((key.trim().to_string(), value.trim().to_string()));
     }
-    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), &options)
-    {
-        Ok(built) => built,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return USAGE_ERROR;
-        }
-    };
-    let (compiled, mut transcription) = match super::load_and_transcribe(
+    if let Err(e) = build_solver(&args.solver, args.init.is_some(), &options) {
+        eprintln!("error: {e}");
+        return USAGE_ERROR;
+    }
+    let (compiled, transcription) = match super::load_and_transcribe(
         &args.file,
         &args.set,
         &args.transcription.options(),
@@ -193,6 +194,72 @@ pub fn run(args: &Args, color: bool) -> u8 {
         Ok(loaded) => loaded,
         Err(code) => return code,
     };
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&compiled.model.name));
+    if let Err(e) = super::out_dir::check(&dir) {
+        eprintln!("error: cannot write the results there: {e}");
+        return USAGE_ERROR;
+    }
+    // The cases this one starts from, unless told where to start.
+    let earlier = if args.init.is_some() || args.no_chain {
+        Vec::new()
+    } else {
+        let mut compile = |set: &[Override]| {
+            let options = crate::Options {
+                overrides: set.to_vec(),
+                ..Default::default()
+            };
+            crate::load_file_with(&args.file, &options)
+                .ok()
+                .map(|c| c.model)
+        };
+        super::chain::earlier_cases(&args.set, &mut compile, &compiled.model)
+    };
+    let mut previous: Option<Value> = None;
+    for set in &earlier {
+        let (c, t) =
+            match super::load_and_transcribe(&args.file, set, &args.transcription.options(), color)
+            {
+                Ok(loaded) => loaded,
+                Err(code) => return code,
+            };
+        let label = super::chain::label(&c.model);
+        let stage_dir = dir.join("stages").join(label.replace(", ", "_"));
+        eprintln!(
+            "brace: the case {label} first (`from` in its choice param; --no-chain skips it)"
+        );
+        let (code, json) = solve_case(args, &options, &c, t, previous.as_ref(), &stage_dir);
+        match code {
+            SUCCESS | ACCEPTABLE => previous = json,
+            _ => {
+                eprintln!("error: the case {label} was not solved; the chain stops there");
+                return code;
+            }
+        }
+    }
+    solve_case(
+        args,
+        &options,
+        &compiled,
+        transcription,
+        previous.as_ref(),
+        &dir,
+    )
+    .0
+}
+
+/// Solves one case and writes its results to `dir`: from `--init`, from the previous case
+/// of the chain, or from the model's guess. The exit code and the solution.json written.
+fn solve_case(
+    args: &Args,
+    options: &[(String, String)],
+    compiled: &crate::Compiled,
+    mut transcription: Transcription,
+    previous: Option<&Value>,
+    dir: &Path,
+) -> (u8, Option<Value>) {
     let model = &compiled.model;
     if let Some(path) = &args.init {
         let previous = crate::limits::read_json(path);
@@ -206,20 +273,43 @@ pub fn run(args: &Args, color: bool) -> u8 {
         let applied = previous.and_then(|v| transcription.warm_start(model, &v));
         if let Err(e) = applied {
             eprintln!("error: cannot start from `{}`: {e}", path.display());
-            return USAGE_ERROR;
+            return (USAGE_ERROR, None);
+        }
+    } else if let Some(previous) = previous {
+        let started =
+            super::chain::with_robust_start(model, &transcription, &compiled.sources, previous)
+                .and_then(|(start, notes)| {
+                    transcription.start_from_case(model, &start)?;
+                    Ok(notes)
+                });
+        match started {
+            Ok(notes) => {
+                for n in notes {
+                    eprintln!("brace: {n}");
+                }
+            }
+            Err(e) => {
+                eprintln!("error: cannot start from the previous case: {e}");
+                return (FAILURE, None);
+            }
         }
     }
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(&model.name));
-    if let Err(e) = super::out_dir::check(&dir) {
-        eprintln!("error: cannot write the results there: {e}");
-        return USAGE_ERROR;
-    }
+    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), options) {
+        Ok(built) => built,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return (USAGE_ERROR, None);
+        }
+    };
+    let case = super::chain::label(model);
     eprintln!(
-        "brace: {} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
+        "brace: {}{} with {} intervals ({}), {} variables, {} constraints, compiled in {:.3} s",
         model.name,
+        if case.is_empty() {
+            String::new()
+        } else {
+            format!(" [{case}]")
+        },
         model.intervals,
         model.integrator.name(),
         transcription.nlp.num_variables(),
@@ -248,7 +338,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {} could not start: {e}", solver.name());
-            return start_failure_code(&e);
+            return (start_failure_code(&e), None);
         }
     };
     if let (Status::EvaluationError, Some(e)) = (solution.status, &last_eval_error) {
@@ -265,38 +355,44 @@ pub fn run(args: &Args, color: bool) -> u8 {
         (solution.solve_time - solution.eval_time.min(solution.solve_time)).as_secs_f64(),
         solution.constraint_violation
     );
-    let provenance = super::provenance::describe(
-        &args.file,
-        &args.set,
-        model,
-        solver.name(),
-        &options,
-        args.init.is_some(),
-        &transcription.trajectory(model, &solution.x).states,
-    );
-    if let Err(e) = write_outputs(
-        &dir,
-        model,
-        &transcription,
-        &solution,
-        solver.name(),
-        provenance,
-    ) {
+    if let Some(la) = &solution.linear_algebra {
+        eprintln!(
+            "linear algebra: {} factorisations ({:.2} per iteration), {} solves, {} refinement steps",
+            la.factorizations,
+            la.per_iteration(solution.iterations),
+            la.solves,
+            la.refinement_steps
+        );
+    }
+    let mut json = solution_json(model, &transcription, &solution, solver.name());
+    if let Value::Object(map) = &mut json {
+        map.extend(super::provenance::describe(
+            &args.file,
+            &args.set,
+            model,
+            solver.name(),
+            options,
+            args.init.is_some(),
+            &transcription.trajectory(model, &solution.x).states,
+        ));
+    }
+    if let Err(e) = write_outputs(dir, model, &transcription, &solution, &json) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
             dir.display()
         );
-        return FAILURE;
+        return (FAILURE, None);
     }
     eprintln!(
         "wrote solution.json, trajectory.csv, states.svg and controls.svg to {}",
         dir.display()
     );
-    match solution.status {
+    let code = match solution.status {
         Status::Optimal => SUCCESS,
         Status::Acceptable => ACCEPTABLE,
         _ => NOT_SOLVED,
-    }
+    };
+    (code, Some(json))
 }
 
 fn value_json(v: &crate::check::ir::Value) -> Value {
@@ -333,6 +429,9 @@ pub fn solution_json(
     for (name, v) in &model.params {
         params.insert(name.clone(), value_json(v));
     }
+    for c in &model.choices {
+        params.insert(c.param.clone(), json!(c.value));
+    }
     let mut vars = Map::new();
     for s in &traj.vars {
         let v = &s.values[0];
@@ -354,13 +453,21 @@ pub fn solution_json(
         "eval_time_s": solution.eval_time.as_secs_f64(),
         "compile_time_s": transcription.compile_seconds,
         "constraint_violation": solution.constraint_violation,
+        "linear_algebra": solution.linear_algebra.map(|la| json!({
+            "factorizations": la.factorizations,
+            "factorizations_per_iteration": la.per_iteration(solution.iterations),
+            "solves": la.solves,
+            "refinement_steps": la.refinement_steps,
+            "factor_time_s": la.factor_time.as_secs_f64(),
+            "solve_time_s": la.solve_time.as_secs_f64(),
+        })),
         "problem": model.name,
         "integrator": model.integrator.name(),
         "intervals": model.intervals,
         "parameters": Value::Object(params),
         "time": traj.times,
         "states": series_json(&traj.states),
-        "controls": series_json(&traj.controls),
+        "controls": series_json(&traj.all_controls()),
         "vars": Value::Object(vars),
         "nlp": { "x": solution.x },
         "multipliers": {
@@ -373,23 +480,21 @@ pub fn solution_json(
 }
 
 /// One row per mesh point: time, every state entry, every control entry (empty at the
-/// last point, where there are no controls).
+/// last point for piecewise-constant controls; node controls have a value there).
 pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[f64]) -> String {
     let traj = transcription.trajectory(model, x);
+    let controls = traj.all_controls();
     let mut out = String::from("t");
     let header = |out: &mut String, series: &[Series]| {
         for s in series {
-            for i in 0..s.len {
-                if s.len == 1 {
-                    let _ = write!(out, ",{}", s.name);
-                } else {
-                    let _ = write!(out, ",{}[{i}]", s.name);
-                }
+            for label in &s.labels {
+                // A comma inside a matrix entry's label would split the column.
+                let _ = write!(out, ",{}", label.replace(", ", ";"));
             }
         }
     };
     header(&mut out, &traj.states);
-    header(&mut out, &traj.controls);
+    header(&mut out, &controls);
     out.push('\n');
     for (k, t) in traj.times.iter().enumerate() {
         let _ = write!(out, "{t}");
@@ -398,7 +503,7 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
                 let _ = write!(out, ",{v}");
             }
         }
-        for s in &traj.controls {
+        for s in &controls {
             for i in 0..s.len {
                 match s.values.get(k) {
                     Some(v) => {
@@ -425,23 +530,21 @@ fn write_outputs(
     model: &crate::Model,
     transcription: &Transcription,
     solution: &Solution,
-    solver: &str,
-    provenance: Map<String, Value>,
+    json: &Value,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let mut value = solution_json(model, transcription, solution, solver);
-    if let Value::Object(map) = &mut value {
-        map.extend(provenance);
-    }
-    let json = serde_json::to_string_pretty(&value).map_err(std::io::Error::other)?;
+    let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
     write_whole(&dir.join("solution.json"), &json)?;
     write_whole(
         &dir.join("trajectory.csv"),
         &trajectory_csv(model, transcription, &solution.x),
     )?;
     let traj = transcription.trajectory(model, &solution.x);
-    let states = super::plot::curves(&traj.states, &traj.times, false);
-    let controls = super::plot::curves(&traj.controls, &traj.times, true);
+    let states = super::plot::plot(&traj.states, &traj.times, false);
+    let mut controls = super::plot::plot(&traj.controls, &traj.times, true);
+    let nodes = super::plot::plot(&traj.node_controls, &traj.times, false);
+    controls.panels.extend(nodes.panels);
+    controls.not_drawn.extend(nodes.not_drawn);
     write_whole(
         &dir.join("states.svg"),
         &super::plot::svg("states", &states),

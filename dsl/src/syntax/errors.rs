@@ -17,6 +17,8 @@ const EXPRESSION_STARTS: &[Rule] = &[
     Rule::call,
     Rule::path,
     Rule::paren,
+    Rule::kw_if,
+    Rule::if_expr,
     Rule::range,
     Rule::args,
     Rule::row,
@@ -39,6 +41,8 @@ const PROBLEM_ITEM_STARTS: &[Rule] = &[
     Rule::kw_at,
     Rule::kw_always,
     Rule::kw_robust,
+    Rule::problem_if,
+    Rule::constraint_if,
     Rule::horizon,
     Rule::mesh,
     Rule::integrator,
@@ -97,6 +101,8 @@ fn rule_name(rule: Rule) -> String {
         Rule::decl_kind => "`state`, `control` or `var`",
         Rule::bounds => "bounds `in [lo, hi]`",
         Rule::init => "`init`",
+        Rule::at_nodes => "`at nodes`",
+        Rule::kw_nodes => "`nodes`",
         Rule::recourse => "`with`",
         Rule::recourse_item => "a recourse `name += expression`",
         Rule::constraint_block => "`{`",
@@ -136,6 +142,9 @@ fn rule_name(rule: Rule) -> String {
         Rule::kw_with => "`with`",
         Rule::kw_init => "`init`",
         Rule::kw_std => "`std`",
+        Rule::kw_if => "`if`",
+        Rule::kw_else => "`else`",
+        Rule::kw_from => "`from`",
         other => return format!("{other:?}"),
     };
     s.to_string()
@@ -162,7 +171,7 @@ pub(super) fn expected_words(positives: &[Rule]) -> Vec<String> {
             &mut words,
             "a problem item (`horizon`, `mesh`, `integrator`, `state`, `control`, `var`, \
              `let`, `dynamics`, `minimize`, `maximize`, `find feasible`, `at`, `always`, \
-             `for` or `robust`)"
+             `for`, `robust` or `if`)"
                 .into(),
         );
     }

@@ -8,13 +8,15 @@
 //! - [`nlp`]: the NLP assembled from the stage patterns at precomputed offsets.
 //!
 //! Mesh: N equal intervals of `h = T / N` (T a var for a free horizon), states at the
-//! N + 1 points, controls constant on each interval. Defects per integrator, with
-//! `f_k = f(x_k, u_k, t_k)` and `f_{k+1} = f(x_{k+1}, u_k, t_{k+1})`:
+//! N + 1 points, controls constant on each interval, node controls `c` at the N + 1
+//! points (and, for Hermite-Simpson, at each midpoint). Defects per integrator, with
+//! `f_k = f(x_k, c_k, u_k, t_k)` and `f_{k+1} = f(x_{k+1}, c_{k+1}, u_k, t_{k+1})`:
 //! - explicit Euler (the paper's eq. 14): `x_{k+1} - x_k - h f_k`;
 //! - backward Euler: `x_{k+1} - x_k - h f_{k+1}`;
 //! - trapezoidal: `x_{k+1} - x_k - h/2 (f_k + f_{k+1})`;
 //! - Hermite-Simpson (compressed): `x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1})`,
-//!   `x_{k+1} - x_k - h/6 (f_k + 4 f(x_m, u_k, t_k + h/2) + f_{k+1})`.
+//!   `x_{k+1} - x_k - h/6 (f_k + 4 f(x_m, c_m, u_k, t_k + h/2) + f_{k+1})`, `c_m` a
+//!   decision.
 //!
 //! Implicit dynamics (a residual `R(x, u, der(x)) = 0` such as `M(q) der(v) + h = tau`)
 //! make the slopes unknowns of the interval (`w_k`): one slope for the Euler variants,
@@ -68,9 +70,11 @@ pub struct Transcription {
     pub layout: Layout,
     /// Whether the interval unknowns `w_k` are slopes of implicit dynamics.
     pub implicit: bool,
-    /// How many entries of each `w_k` are slopes (and midpoints); robust auxiliaries
-    /// follow them.
+    /// How many entries of each `w_k` are slopes (and midpoints); the node controls'
+    /// midpoint values (Hermite-Simpson), then robust auxiliaries follow them.
     pub slopes: usize,
+    /// Where the node controls' Hermite-Simpson midpoint values start in each `w_k`.
+    pub node_midpoints: usize,
     /// -1 for a maximisation (the NLP minimises the negated objective), else 1.
     pub objective_sign: f64,
     /// Time spent tracing, differentiating and compiling, in seconds.
@@ -151,7 +155,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         }
     }
     let blocks = nlp::Blocks {
-        nx: layout.nx,
+        nx: layout.point(),
         nu: layout.nu,
         nw: layout.nw,
         nv: layout.nv,
@@ -167,6 +171,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         layout,
         implicit: builder.dynamics == Dynamics::Implicit,
         slopes: builder.slopes,
+        node_midpoints: builder.node_midpoints,
         objective_sign: if model.objective.sense == Sense::Maximize {
             -1.0
         } else {
@@ -183,7 +188,8 @@ pub fn initial_horizon(model: &Model) -> f64 {
         Horizon::Fixed(t) => t,
         Horizon::Free(id) => {
             let d = &model.vars[id.0];
-            initial_values(model, d, 0.0, 1.0)
+            initial_guess(model, d, &[])
+                .map(|g| g(0.0, 1.0))
                 .ok()
                 .and_then(|v| v.first().copied())
                 .map_or(1.0, |g| g.clamp(d.lower.data[0], d.upper.data[0]))
@@ -191,21 +197,28 @@ pub fn initial_horizon(model: &Model) -> f64 {
     }
 }
 
-/// A declaration's initial guess at time `t` (fraction `s = t / T` of the horizon).
-fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, Box<Diagnostic>> {
+/// A declaration's initial guess as a function of the time `t` and the fraction
+/// `s = t / T` of the horizon; an expression guess is traced once, with the robots
+/// loaded (a guess may call robot functions, e.g. a static balance).
+type Guess = Box<dyn Fn(f64, f64) -> Vec<f64>>;
+
+fn initial_guess(
+    model: &Model,
+    d: &Decl,
+    robots: &[crate::robot::Model],
+) -> Result<Guess, Box<Diagnostic>> {
     let n = d.shape.len();
-    let fill = |v: &[f64]| {
-        if v.len() == 1 {
-            vec![v[0]; n]
-        } else {
-            v.to_vec()
-        }
+    let fill = move |v: Vec<f64>| {
+        if v.len() == 1 { vec![v[0]; n] } else { v }
     };
     Ok(match &d.init {
-        Init::Const(v) => fill(&v.data),
+        Init::Const(v) => {
+            let v = fill(v.data.clone());
+            Box::new(move |_, _| v.clone())
+        }
         Init::Linspace(a, b) => {
-            let (a, b) = (fill(&a.data), fill(&b.data));
-            a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect()
+            let (a, b) = (fill(a.data.clone()), fill(b.data.clone()));
+            Box::new(move |_, s| a.iter().zip(&b).map(|(a, b)| a + (b - a) * s).collect())
         }
         Init::OfTime(e) => {
             let mut failure = None;
@@ -219,7 +232,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
                         t: args[0][0],
                         der: None,
                         disturbance: None,
-                        robots: &[],
+                        robots,
                     },
                 );
                 match lower.lower(e) {
@@ -236,7 +249,7 @@ fn initial_values(model: &Model, d: &Decl, t: f64, s: f64) -> Result<Vec<f64>, B
             let f = f.map_err(|err| {
                 Box::new(Diagnostic::error(d.span, format!("initial guess: {err}")))
             })?;
-            fill(&f.eval(&[t]))
+            Box::new(move |t, _| fill(f.eval(&[t])))
         }
     })
 }
@@ -258,32 +271,66 @@ fn variables(model: &Model, builder: &Builder) -> Result<nlp::Variables, Box<Dia
             format!("{}[{i}]", d.name)
         }
     };
-    let mut place =
-        |decls: &[Decl], start: usize, k: Option<usize>| -> Result<(), Box<Diagnostic>> {
-            let mut offset = start;
-            let s = k.map_or(0.0, |k| k as f64 / big_n as f64);
-            for d in decls {
-                let values = initial_values(model, d, s * horizon, s)?;
+    let mut place = |decls: &[Decl],
+                     guesses: &[Guess],
+                     start: usize,
+                     k: Option<usize>|
+     -> Result<(), Box<Diagnostic>> {
+        let mut offset = start;
+        let s = k.map_or(0.0, |k| k as f64 / big_n as f64);
+        for (d, guess) in decls.iter().zip(guesses) {
+            let values = guess(s * horizon, s);
+            for i in 0..d.shape.len() {
+                lower[offset + i] = d.lower.data[i];
+                upper[offset + i] = d.upper.data[i];
+                init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
+                names[offset + i] = match k {
+                    Some(k) => format!("{} at k = {k}", entry_name(d, i)),
+                    None => entry_name(d, i),
+                };
+            }
+            offset += d.shape.len();
+        }
+        Ok(())
+    };
+    let guesses = |decls: &[Decl]| -> Result<Vec<Guess>, Box<Diagnostic>> {
+        decls
+            .iter()
+            .map(|d| initial_guess(model, d, &builder.robots))
+            .collect()
+    };
+    let (states, controls, nodes, vars) = (
+        guesses(&model.states)?,
+        guesses(&model.controls)?,
+        guesses(&model.node_controls)?,
+        guesses(&model.vars)?,
+    );
+    for k in 0..=big_n {
+        place(&model.states, &states, layout.x(k), Some(k))?;
+        place(&model.node_controls, &nodes, layout.c(k), Some(k))?;
+        if k < big_n {
+            place(&model.controls, &controls, layout.u(k), Some(k))?;
+        }
+    }
+    place(&model.vars, &vars, layout.vars(), None)?;
+    // Hermite-Simpson midpoint values of the node controls: bounds and guess of the control
+    // at the interval's middle.
+    if model.integrator.has_midpoint() {
+        for k in 0..big_n {
+            let s = (k as f64 + 0.5) / big_n as f64;
+            let mut offset = layout.w(k) + builder.node_midpoints;
+            for (d, guess) in model.node_controls.iter().zip(&nodes) {
+                let values = guess(s * horizon, s);
                 for i in 0..d.shape.len() {
                     lower[offset + i] = d.lower.data[i];
                     upper[offset + i] = d.upper.data[i];
                     init[offset + i] = values[i].clamp(d.lower.data[i], d.upper.data[i]);
-                    names[offset + i] = match k {
-                        Some(k) => format!("{} at k = {k}", entry_name(d, i)),
-                        None => entry_name(d, i),
-                    };
+                    names[offset + i] = format!("midpoint of {} on interval {k}", entry_name(d, i));
                 }
                 offset += d.shape.len();
             }
-            Ok(())
-        };
-    for k in 0..=big_n {
-        place(&model.states, layout.x(k), Some(k))?;
-        if k < big_n {
-            place(&model.controls, layout.u(k), Some(k))?;
         }
     }
-    place(&model.vars, layout.vars(), None)?;
     // Interval unknowns of implicit dynamics: slopes from the initial states' differences,
     // the midpoint state (Hermite-Simpson) as their average, within the state bounds.
     let h = horizon / big_n as f64;

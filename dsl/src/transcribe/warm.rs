@@ -2,9 +2,10 @@
 //!
 //! The same mesh (and the same NLP size): the previous decision vector and multipliers
 //! are taken whole. Another number of intervals: states are interpolated linearly in
-//! normalised time `t / T`, controls are sampled (piecewise constant), vars copied; the
-//! interval unknowns of implicit dynamics are rebuilt from the states, and the solver
-//! starts its multipliers afresh.
+//! normalised time `t / T`, controls are sampled (piecewise constant), node controls
+//! interpolated like states, vars copied; the interval unknowns of implicit dynamics and
+//! the node controls' midpoints are rebuilt from the mesh points, and the solver starts
+//! its multipliers afresh.
 
 use serde_json::Value;
 
@@ -39,19 +40,62 @@ fn rows(section: &Value, d: &Decl) -> Result<Vec<Vec<f64>>, String> {
         .collect()
 }
 
+/// The linear interpolation of mesh-point rows `old` (at least two) at `k / n` of the horizon.
+fn interpolate(old: &[Vec<f64>], k: usize, n: usize) -> Vec<f64> {
+    let s = k as f64 / n as f64 * (old.len() - 1) as f64;
+    let i = (s.floor() as usize).min(old.len() - 2);
+    let w = s - i as f64;
+    old[i]
+        .iter()
+        .zip(&old[i + 1])
+        .map(|(a, b)| a + w * (b - a))
+        .collect()
+}
+
+/// The row of interval rows `old` (at least one) that holds at `k / n` of the horizon,
+/// sampled at the middle of interval `k` (`mid`) or at mesh point `k`.
+fn sample(old: &[Vec<f64>], k: usize, n: usize, mid: bool) -> &[f64] {
+    let at = (k as f64 + if mid { 0.5 } else { 0.0 }) / n as f64;
+    &old[((at * old.len() as f64) as usize).min(old.len() - 1)]
+}
+
 impl Transcription {
     /// Takes the initial point (and, on the same mesh, the multipliers) from `solution`.
     pub fn warm_start(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
+        self.start_from(model, solution, false)
+    }
+
+    /// Takes the decisions that `solution` (of another case of the model) names from it;
+    /// the others keep their initial guesses, and the solver starts its multipliers
+    /// afresh (the constraints may differ).
+    pub fn start_from_case(&mut self, model: &Model, solution: &Value) -> Result<(), String> {
+        self.start_from(model, solution, true)
+    }
+
+    fn start_from(
+        &mut self,
+        model: &Model,
+        solution: &Value,
+        other_case: bool,
+    ) -> Result<(), String> {
         let l = self.layout;
         let n = l.intervals;
         let nlp = &mut self.nlp;
         let same_nlp = solution["intervals"].as_u64() == Some(n as u64)
             && solution["nlp"]["x"].as_array().map(Vec::len) == Some(nlp.n);
-        crate::solution_file::check_for_model(solution, model, !same_nlp)?;
+        let how = if other_case {
+            crate::solution_file::Match::OtherCase
+        } else {
+            crate::solution_file::Match::SameModel {
+                series_needed: !same_nlp,
+            }
+        };
+        crate::solution_file::check_for_model(solution, model, how)?;
         let same_mesh = solution["intervals"].as_u64() == Some(n as u64)
             && solution["integrator"].as_str() == Some(model.integrator.name());
         if let Some(given) = solution["nlp"]["x"].as_array().map(Vec::len)
             && same_mesh
+            && !other_case
             && given != nlp.n
         {
             return Err(format!(
@@ -60,7 +104,10 @@ impl Transcription {
                 nlp.n
             ));
         }
-        if same_nlp {
+        // Decisions missing from another case's solution keep their guesses.
+        let known =
+            |section: &str, d: &Decl| !other_case || solution[section].get(&d.name).is_some();
+        if same_nlp && !other_case {
             let x = number_list(&solution["nlp"]["x"], nlp.n)
                 .ok_or("`nlp.x` is not a list of numbers")?;
             nlp.x_init = x;
@@ -82,26 +129,58 @@ impl Transcription {
             }
             return Ok(());
         }
+        // In the model's units (K, not radius * K), as the solution holds them.
         let mut x = nlp.x_init.clone();
+        self.gains.from_nlp(model, &l, &mut x);
         let mut offset = 0;
         for d in &model.states {
+            if !known("states", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let old = rows(&solution["states"], d)?;
             if old.len() < 2 {
                 return Err(format!("`{}` needs at least two mesh points", d.name));
             }
-            let old_n = (old.len() - 1) as f64;
             for k in 0..=n {
-                let s = k as f64 / n as f64 * old_n;
-                let i = (s.floor() as usize).min(old.len() - 2);
-                let w = s - i as f64;
-                for (e, (a, b)) in old[i].iter().zip(&old[i + 1]).enumerate() {
-                    x[l.x(k) + offset + e] = a + w * (b - a);
-                }
+                let row = interpolate(&old, k, n);
+                x[l.x(k) + offset..l.x(k) + offset + d.shape.len()].copy_from_slice(&row);
+            }
+            offset += d.shape.len();
+        }
+        // Node controls: mesh-point values interpolated; from a solution where the control
+        // was piecewise constant (one row per interval), sampled.
+        let old_intervals = solution["intervals"].as_u64().map(|m| m as usize);
+        let mut offset = 0;
+        for d in &model.node_controls {
+            if !known("controls", d) {
+                offset += d.shape.len();
+                continue;
+            }
+            let old = rows(&solution["controls"], d)?;
+            if old.is_empty() {
+                return Err(format!(
+                    "`{}` has no values in the initial solution",
+                    d.name
+                ));
+            }
+            let at_nodes = old.len() >= 2 && old_intervals != Some(old.len());
+            for k in 0..=n {
+                let row = if at_nodes {
+                    interpolate(&old, k, n)
+                } else {
+                    sample(&old, k, n, false).to_vec()
+                };
+                x[l.c(k) + offset..l.c(k) + offset + d.shape.len()].copy_from_slice(&row);
             }
             offset += d.shape.len();
         }
         let mut offset = 0;
         for d in &model.controls {
+            if !known("controls", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let old = rows(&solution["controls"], d)?;
             if old.is_empty() {
                 return Err(format!(
@@ -110,14 +189,17 @@ impl Transcription {
                 ));
             }
             for k in 0..n {
-                let i = ((k as f64 + 0.5) / n as f64 * old.len() as f64) as usize;
-                let row = &old[i.min(old.len() - 1)];
+                let row = sample(&old, k, n, true);
                 x[l.u(k) + offset..l.u(k) + offset + d.shape.len()].copy_from_slice(row);
             }
             offset += d.shape.len();
         }
         let mut offset = 0;
         for d in &model.vars {
+            if !known("vars", d) {
+                offset += d.shape.len();
+                continue;
+            }
             let v = number_list(&solution["vars"][&d.name], d.shape.len())
                 .ok_or_else(|| format!("the initial solution has no value for `{}`", d.name))?;
             x[l.vars() + offset..l.vars() + offset + d.shape.len()].copy_from_slice(&v);
@@ -132,6 +214,14 @@ impl Transcription {
                 for i in 0..nx {
                     let (a, b) = (x[l.x(k) + i], x[l.x(k + 1) + i]);
                     x[l.w(k) + j * nx + i] = if j == 3 { 0.5 * (a + b) } else { (b - a) / h };
+                }
+            }
+        }
+        if model.integrator.has_midpoint() {
+            for k in 0..n {
+                for i in 0..l.nc {
+                    let (a, b) = (x[l.c(k) + i], x[l.c(k + 1) + i]);
+                    x[l.w(k) + self.node_midpoints + i] = 0.5 * (a + b);
                 }
             }
         }

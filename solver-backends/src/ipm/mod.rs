@@ -18,7 +18,10 @@
 //! (Levenberg-Marquardt shifted) method on `1/2 ||c||^2` with a primal-dual barrier for
 //! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's oracle is
 //! Mehrotra probing (Ipopt's default oracle is the quality function); there is no
-//! watchdog and no bound relaxation. Options and their defaults: [`IpmSettings`] (set
+//! watchdog and no bound relaxation. A step below rounding level ends the barrier
+//! subproblem (mu decreases; at its floor the solve ends `Acceptable` or `Stalled`), ten
+//! iterations in a row that move neither x nor mu end it likewise, and iterates that
+//! grow until the constraints are met only to their rounding level end `Unbounded`. Options and their defaults: [`IpmSettings`] (set
 //! from text with [`Solver::set_option`]).
 //!
 //! ```
@@ -113,14 +116,17 @@ impl Solver for IpmSolver {
         }
         let status = ipm.run(callback);
         let solution = ipm.solution(status);
-        if print_level >= 5 {
-            let k = &ipm.kkt;
+        if print_level >= 5
+            && let Some(la) = &solution.linear_algebra
+        {
             eprintln!(
-                "ipm: {} factorisations in {:.3} s, {} refined solves in {:.3} s",
-                k.factorizations,
-                k.factor_time.as_secs_f64(),
-                k.solves,
-                k.solve_time.as_secs_f64()
+                "ipm: {} factorisations ({:.2} per iteration) in {:.3} s, {} solves with {} refinement steps in {:.3} s",
+                la.factorizations,
+                la.per_iteration(solution.iterations),
+                la.factor_time.as_secs_f64(),
+                la.solves,
+                la.refinement_steps,
+                la.solve_time.as_secs_f64()
             );
         }
         if print_level >= 1 {
