@@ -53,6 +53,16 @@ pub fn run(args: &Args, color: bool) -> u8 {
             return USAGE_ERROR;
         }
     };
+    // A solution given to --at or --multipliers from another model: say so (provenance).
+    for (flag, choice) in [("--at", &args.at), ("--multipliers", &args.multipliers)] {
+        if choice != "guess"
+            && choice != "ones"
+            && let Ok(v) = crate::limits::read_json(Path::new(choice))
+            && let Some(w) = super::provenance::other_model(&v, &args.file, &compiled.model)
+        {
+            eprintln!("warning: {flag} `{choice}`: {w}");
+        }
+    }
     let lambda = match multipliers(&args.multipliers, transcription.nlp.num_constraints()) {
         Ok(l) => l,
         Err(e) => {
@@ -164,7 +174,7 @@ fn point(
 ) -> Result<Vec<f64>, String> {
     let n = t.nlp.num_variables();
     if at != "guess" {
-        let v = read_json(Path::new(at))?;
+        let v = crate::limits::read_json(Path::new(at))?;
         if let Some(vars) = v.get("variables") {
             return named_point(vars, names);
         }
@@ -214,24 +224,24 @@ fn multipliers(choice: &str, m: usize) -> Result<Vec<f64>, String> {
     if choice == "ones" {
         return Ok(vec![1.0; m]);
     }
-    let v = read_json(Path::new(choice))?;
+    let v = crate::limits::read_json(Path::new(choice))?;
     let list = v["multipliers"]["constraints"]
         .as_array()
         .ok_or("no `multipliers.constraints` list")?;
     if list.len() != m {
-        return Err(format!("{} multipliers for {m} constraints", list.len()));
+        return Err(format!(
+            "`multipliers.constraints` has {} entries for {m} constraints",
+            list.len()
+        ));
     }
     list.iter()
-        .map(|l| {
-            l.as_f64()
-                .ok_or_else(|| "a multiplier is not a number".to_string())
+        .enumerate()
+        .map(|(i, l)| {
+            l.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+                format!("`multipliers.constraints` entry {i} is {l}, not a finite number")
+            })
         })
         .collect()
-}
-
-fn read_json(path: &Path) -> Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
-    serde_json::from_str(&text).map_err(|e| format!("not JSON: {e}"))
 }
 
 /// An infinite bound is `null` (JSON has no infinity).

@@ -11,8 +11,12 @@
 mod chain;
 mod check;
 pub mod derivatives;
+mod eval_record;
 pub mod inspect;
+mod interrupt;
+mod out_dir;
 pub mod plot;
+mod provenance;
 pub mod reproduce;
 pub mod resample;
 mod robot;

@@ -198,6 +198,10 @@ pub fn run(args: &Args, color: bool) -> u8 {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(&compiled.model.name));
+    if let Err(e) = super::out_dir::check(&dir) {
+        eprintln!("error: cannot write the results there: {e}");
+        return USAGE_ERROR;
+    }
     // The cases this one starts from, unless told where to start.
     let earlier = if args.init.is_some() || args.no_chain {
         Vec::new()
@@ -258,9 +262,14 @@ fn solve_case(
 ) -> (u8, Option<Value>) {
     let model = &compiled.model;
     if let Some(path) = &args.init {
-        let previous = std::fs::read_to_string(path)
-            .map_err(|e| e.to_string())
-            .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()));
+        let previous = crate::limits::read_json(path);
+        if let Some(w) = previous
+            .as_ref()
+            .ok()
+            .and_then(|v| super::provenance::other_model(v, &args.file, model))
+        {
+            eprintln!("warning: --init `{}`: {w}", path.display());
+        }
         let applied = previous.and_then(|v| transcription.warm_start(model, &v));
         if let Err(e) = applied {
             eprintln!("error: cannot start from `{}`: {e}", path.display());
@@ -310,25 +319,31 @@ fn solve_case(
     let started = Instant::now();
     let mut rows = 0usize;
     let mut print_row = |info: &IterationInfo| {
-        if rows.is_multiple_of(10) {
-            eprintln!("{}", table_header());
+        if print_table {
+            if rows.is_multiple_of(10) {
+                eprintln!("{}", table_header());
+            }
+            rows += 1;
+            eprintln!("{}", table_row(info));
         }
-        rows += 1;
-        eprintln!("{}", table_row(info));
-        true
+        // Ctrl-C: stop here, at the end of an iteration (cli/interrupt.rs).
+        !super::interrupt::requested()
     };
-    let callback: Option<&mut brace_solvers::IterationCallback<'_>> = if print_table {
-        Some(&mut print_row)
-    } else {
-        None
-    };
-    let solution = match solver.solve(&mut transcription.nlp, callback) {
+    let interrupt = super::interrupt::install();
+    let mut recording = super::eval_record::Recording::new(&mut transcription.nlp);
+    let solved = solver.solve(&mut recording, Some(&mut print_row));
+    let last_eval_error = recording.last_error().cloned();
+    drop(interrupt);
+    let solution = match solved {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {} could not start: {e}", solver.name());
             return (start_failure_code(&e), None);
         }
     };
+    if let (Status::EvaluationError, Some(e)) = (solution.status, &last_eval_error) {
+        eprintln!("brace: the last evaluation that failed: {e}");
+    }
     let wall = started.elapsed().as_secs_f64();
     let objective = transcription.objective_sign * solution.objective;
     eprintln!(
@@ -349,7 +364,18 @@ fn solve_case(
             la.refinement_steps
         );
     }
-    let json = solution_json(model, &transcription, &solution, solver.name());
+    let mut json = solution_json(model, &transcription, &solution, solver.name());
+    if let Value::Object(map) = &mut json {
+        map.extend(super::provenance::describe(
+            &args.file,
+            &args.set,
+            model,
+            solver.name(),
+            options,
+            args.init.is_some(),
+            &transcription.trajectory(model, &solution.x).states,
+        ));
+    }
     if let Err(e) = write_outputs(dir, model, &transcription, &solution, &json) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",

@@ -83,6 +83,27 @@ impl Transcription {
         let nlp = &mut self.nlp;
         let same_nlp = solution["intervals"].as_u64() == Some(n as u64)
             && solution["nlp"]["x"].as_array().map(Vec::len) == Some(nlp.n);
+        let how = if other_case {
+            crate::solution_file::Match::OtherCase
+        } else {
+            crate::solution_file::Match::SameModel {
+                series_needed: !same_nlp,
+            }
+        };
+        crate::solution_file::check_for_model(solution, model, how)?;
+        let same_mesh = solution["intervals"].as_u64() == Some(n as u64)
+            && solution["integrator"].as_str() == Some(model.integrator.name());
+        if let Some(given) = solution["nlp"]["x"].as_array().map(Vec::len)
+            && same_mesh
+            && !other_case
+            && given != nlp.n
+        {
+            return Err(format!(
+                "`nlp.x` has {given} entries, but on the same mesh and integrator this problem \
+                 has {} variables (remove `nlp` from the file to start from its states)",
+                nlp.n
+            ));
+        }
         // Decisions missing from another case's solution keep their guesses.
         let known =
             |section: &str, d: &Decl| !other_case || solution[section].get(&d.name).is_some();
@@ -98,6 +119,13 @@ impl Transcription {
                 number_list(&mult["bounds_upper"], nlp.n),
             ) {
                 nlp.multipliers = Some((lambda, zl, zu));
+            } else if let Some(given) = mult["constraints"].as_array().map(Vec::len)
+                && given != m
+            {
+                // The same variables but other constraints: not this problem's duals.
+                return Err(format!(
+                    "`multipliers.constraints` has {given} entries, but the problem has {m} constraints"
+                ));
             }
             return Ok(());
         }
