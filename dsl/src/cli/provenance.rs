@@ -65,39 +65,15 @@ pub fn describe(
     let options: Vec<Value> = options.iter().map(|(k, v)| json!([k, v])).collect();
     let mut layout = Map::new();
     for r in &model.robots {
-        let s = &r.summary;
-        let floating = r.base == BaseKind::FloatingMrp;
-        let base = |names: &[&str]| -> Vec<String> {
-            if floating {
-                names.iter().map(|n| n.to_string()).collect()
-            } else {
-                Vec::new()
-            }
-        };
-        let joints = s.joint_names.iter().cloned();
-        let q: Vec<String> = base(&[
-            "base_x",
-            "base_y",
-            "base_z",
-            "base_mrp_x",
-            "base_mrp_y",
-            "base_mrp_z",
-        ])
-        .into_iter()
-        .chain(joints.clone())
-        .collect();
-        let v: Vec<String> = base(&[
-            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
-        ])
-        .into_iter()
-        .chain(joints.clone())
-        .collect();
+        let names =
+            |member| crate::check::robots::entry_names(member, &r.summary).unwrap_or_default();
+        let (q, v, tau) = (names("nq"), names("nv"), names("nu"));
         layout.insert(
             r.name.clone(),
             json!({
                 "q": q,
                 "v": v,
-                "tau": joints.collect::<Vec<_>>(),
+                "tau": tau,
                 "frames": {
                     "base_position": "world",
                     "base_mrp": "modified Rodrigues parameters of the base's rotation to the world",
