@@ -128,6 +128,8 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
         assert!(*r <= ceiling + 1e-3, "k = {k}: rho {r} above {ceiling}");
         assert!(*r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
     }
+    satisfies_its_constraints_in_plain_rigid_body_code(&g1);
+    satisfies_its_constraints_in_plain_rigid_body_code(&g3);
     // Output a person can read: columns and plots named after the robot's joints, the
     // plots grouped per limb.
     let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
@@ -230,4 +232,124 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
     );
     assert!(dir.join("fig3_flat_0_M11.svg").exists());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn series(solution: &Value, section: &str, name: &str) -> Vec<Vec<f64>> {
+    solution[section][name]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|row| {
+            row.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// A flat-ground solution re-evaluated with brace's rigid-body algorithms in plain f64
+/// (not the traced graph and its tapes): stationary feet, friction pyramids, joint limits,
+/// the configuration defect, eq. 2's residual in inverse-dynamics form and the gripper's
+/// targets (the model's defaults), each to the solver's tolerance.
+fn satisfies_its_constraints_in_plain_rigid_body_code(solution: &Value) {
+    use brace_dsl::robot::{
+        BaseKind, Model, frame_jacobian_mrp, frame_position, frame_rotation, rnea_mrp,
+    };
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../std-lib/robots/anymal_kinova/anymal_kinova.urdf");
+    let robot = Model::from_urdf_file(&urdf, BaseKind::FloatingMrp).unwrap();
+    let limits = brace_dsl::robot::summarize_urdf(&urdf, BaseKind::FloatingMrp).unwrap();
+    let (q, v) = (
+        series(solution, "states", "q"),
+        series(solution, "states", "v"),
+    );
+    let (tau, lambda) = (
+        series(solution, "controls", "tau"),
+        series(solution, "controls", "lambda"),
+    );
+    let n = tau.len();
+    let h = 1.0 / n as f64;
+    let feet = ["LF_FOOT", "LH_FOOT", "RF_FOOT", "RH_FOOT"];
+    let (xf, yf) = (0.369915, 0.198573);
+    let points = [[xf, yf], [-xf, yf], [xf, -yf], [-xf, -yf]];
+    let c = 0.7 / 2f64.sqrt();
+    let tol = 1e-6;
+    let mut worst_dynamics: f64 = 0.0;
+    for k in 0..=n {
+        let config = robot.configuration(&q[k]);
+        for (i, foot) in feet.iter().enumerate() {
+            let p = frame_position(&robot, &config, robot.frame_index(foot).unwrap()).0;
+            let target = [points[i][0], points[i][1], 0.0];
+            for a in 0..3 {
+                assert!((p[a] - target[a]).abs() < tol, "k = {k}, {foot}: {p:?}");
+            }
+        }
+        for j in 0..18 {
+            let (lo, hi) = (limits.position_lower[j], limits.position_upper[j]);
+            assert!(
+                q[k][6 + j] >= lo - tol && q[k][6 + j] <= hi + tol,
+                "k = {k}, joint {j}"
+            );
+            assert!(
+                v[k][6 + j].abs() <= limits.velocity_limit[j] + tol,
+                "k = {k}, rate {j}"
+            );
+        }
+        if k == n {
+            break;
+        }
+        for j in 0..18 {
+            assert!(
+                tau[k][j].abs() <= limits.effort_limit[j] + tol,
+                "k = {k}, torque {j}"
+            );
+        }
+        for i in 0..4 {
+            let f = &lambda[k][3 * i..3 * i + 3];
+            assert!(
+                f[0].abs() <= c * f[2] + tol && f[1].abs() <= c * f[2] + tol,
+                "k = {k}, cone {i}: {f:?}"
+            );
+        }
+        // q_{k+1} = q_k + h qdot(q_k, v_k).
+        let qdot = robot.qdot(&q[k], &v[k]);
+        for e in 0..24 {
+            let defect = q[k + 1][e] - q[k][e] - h * qdot[e];
+            assert!(
+                defect.abs() < tol,
+                "k = {k}, configuration defect {e}: {defect}"
+            );
+        }
+        // ID(q_k, v_k, (v_{k+1} - v_k) / h) = [0; tau_k] + sum_i J_i(q_k)' lambda_i.
+        let a: Vec<f64> = (0..24).map(|e| (v[k + 1][e] - v[k][e]) / h).collect();
+        let mut residual = rnea_mrp(&robot, &q[k], &v[k], &a);
+        for j in 0..18 {
+            residual[6 + j] -= tau[k][j];
+        }
+        for (i, foot) in feet.iter().enumerate() {
+            let jac = frame_jacobian_mrp(&robot, &q[k], robot.frame_index(foot).unwrap());
+            for (col, r) in residual.iter_mut().enumerate() {
+                *r -= (0..3)
+                    .map(|row| jac[row][col] * lambda[k][3 * i + row])
+                    .sum::<f64>();
+            }
+        }
+        worst_dynamics = residual.iter().fold(worst_dynamics, |m, r| m.max(r.abs()));
+    }
+    assert!(worst_dynamics < 1e-5, "eq. 2 residual {worst_dynamics:e}");
+    let gripper = robot.frame_index("j2s6s200_end_effector").unwrap();
+    for (k, target) in [(0, [0.80, 0.15, 0.70]), (n, [0.80, -0.15, 0.70])] {
+        let config = robot.configuration(&q[k]);
+        let p = frame_position(&robot, &config, gripper).0;
+        let r = frame_rotation(&robot, &config, gripper).0;
+        for a in 0..3 {
+            assert!((p[a] - target[a]).abs() < tol, "gripper at k = {k}: {p:?}");
+        }
+        assert!(
+            r[0][2].abs() < tol && r[1][2].abs() < tol,
+            "gripper upright at k = {k}"
+        );
+    }
 }
