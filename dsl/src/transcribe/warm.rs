@@ -104,9 +104,15 @@ impl Transcription {
                 nlp.n
             ));
         }
-        // Decisions missing from another case's solution keep their guesses.
+        // Decisions missing from another case's solution keep their guesses (`None`).
         let known =
             |section: &str, d: &Decl| !other_case || solution[section].get(&d.name).is_some();
+        let previous = |section: &str, d: &Decl| -> Result<Option<Vec<Vec<f64>>>, String> {
+            match known(section, d) {
+                true => rows(&solution[section], d).map(Some),
+                false => Ok(None),
+            }
+        };
         if same_nlp && !other_case {
             let x = number_list(&solution["nlp"]["x"], nlp.n)
                 .ok_or("`nlp.x` is not a list of numbers")?;
@@ -134,11 +140,10 @@ impl Transcription {
         self.gains.from_nlp(model, &l, &mut x);
         let mut offset = 0;
         for d in &model.states {
-            if !known("states", d) {
+            let Some(old) = previous("states", d)? else {
                 offset += d.shape.len();
                 continue;
-            }
-            let old = rows(&solution["states"], d)?;
+            };
             if old.len() < 2 {
                 return Err(format!("`{}` needs at least two mesh points", d.name));
             }
@@ -153,11 +158,10 @@ impl Transcription {
         let old_intervals = solution["intervals"].as_u64().map(|m| m as usize);
         let mut offset = 0;
         for d in &model.node_controls {
-            if !known("controls", d) {
+            let Some(old) = previous("controls", d)? else {
                 offset += d.shape.len();
                 continue;
-            }
-            let old = rows(&solution["controls"], d)?;
+            };
             if old.is_empty() {
                 return Err(format!(
                     "`{}` has no values in the initial solution",
@@ -177,11 +181,10 @@ impl Transcription {
         }
         let mut offset = 0;
         for d in &model.controls {
-            if !known("controls", d) {
+            let Some(old) = previous("controls", d)? else {
                 offset += d.shape.len();
                 continue;
-            }
-            let old = rows(&solution["controls"], d)?;
+            };
             if old.is_empty() {
                 return Err(format!(
                     "`{}` has no intervals in the initial solution",
