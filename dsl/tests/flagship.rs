@@ -73,14 +73,12 @@ fn every_case_of_the_model_checks() {
         for objective in ["G1", "G2", "G3"] {
             let label = format!("[scenario={scenario}, objective={objective}]");
             let line = lines.iter().find(|l| l.starts_with(&label)).expect(&label);
+            // The specification's 78 M - 30, the 48 slopes per interval, and for G3 rho,
+            // K_tau (18 x 3) and K_lambda (12 x 3) per interval.
             let n = 10;
-            let expected = if objective == "G3" {
-                "NLP: 2218 variables"
-            } else {
-                "NLP: 1308 variables"
-            };
-            assert_eq!(78 * (n + 1) - 30 + 48 * n, 1308);
-            assert!(line.contains(expected), "{line}");
+            let robust = if objective == "G3" { 1 + 54 + 36 } else { 0 };
+            let expected = format!("NLP: {} variables", 78 * (n + 1) - 30 + (48 + robust) * n);
+            assert!(line.contains(&expected), "{line}");
             assert_eq!(line.contains("robust block"), objective == "G3", "{line}");
         }
     }
