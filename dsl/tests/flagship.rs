@@ -228,7 +228,57 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
         report.contains("| flat | 0.0 | 11 | ipm | G3 | optimal |"),
         "{report}"
     );
-    assert!(dir.join("fig3_flat_0_M11.svg").exists());
+    for figure in ["fig3", "conservatism", "fig7"] {
+        assert!(
+            dir.join(format!("{figure}_flat_0_M11.svg")).exists(),
+            "{figure}"
+        );
+    }
+    // Table III: every constraint family timed; the dynamics' and the SUF rows' Jacobians
+    // cost more than their values, as in the paper.
+    let families = results["evaluation_times"].as_array().unwrap();
+    let family = |name: &str| {
+        families
+            .iter()
+            .find(|f| f["family"] == name)
+            .unwrap_or_else(|| panic!("{name} in {families:?}"))
+    };
+    for name in [
+        "System Dynamics",
+        "SUF Constraints",
+        "Gripper Task",
+        "Stationary Feet",
+    ] {
+        let f = family(name);
+        assert_eq!(f["at"], "the G3 solution");
+        let (value, jac) = (
+            f["function_us_mean"].as_f64().unwrap(),
+            f["jacobian_us_mean"].as_f64().unwrap(),
+        );
+        assert!(value > 0.0 && jac > 0.0, "{f}");
+        if name == "System Dynamics" || name == "SUF Constraints" {
+            assert!(jac > value, "{f}");
+        }
+    }
+    assert!(report.contains("## Table III"), "{report}");
+    // Fig. 7: the G3 plan resampled; finer sampling tracks the 400 Hz SUF more closely,
+    // and every sampled SUF stays at most the ceiling.
+    let rates = results["sampling"]["rates"].as_array().unwrap();
+    let rmse = |hz: f64| {
+        rates
+            .iter()
+            .find(|r| r["rate_hz"].as_f64() == Some(hz))
+            .and_then(|r| r["rmse_n"].as_f64())
+            .unwrap()
+    };
+    assert!(rmse(200.0) < rmse(10.0), "{rates:?}");
+    assert!(rmse(100.0) < 2.0, "{rates:?}");
+    for r in rates {
+        assert!(
+            r["suf_mean"].as_f64().unwrap() <= 20.0 / 0.26375 + 1e-3,
+            "{r}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

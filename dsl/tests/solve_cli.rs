@@ -344,6 +344,102 @@ fn resample_writes_the_trajectory_at_the_requested_rate() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `--format json`: a solution file on the sample mesh, which `solve --init` reads; mesh
+/// values are kept at the samples that fall on mesh points, controls held per interval.
+#[test]
+fn resample_as_a_solution_file_keeps_the_mesh_values_and_warm_starts() {
+    let dir = scratch("resample-json");
+    let solve = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example("cart_pole"),
+            "--out",
+            "cp",
+            "--option",
+            "print_level=0",
+        ],
+    );
+    assert_eq!(solve.status.code(), Some(0), "{}", text(&solve.stderr));
+    let out = brace_in(
+        &dir,
+        &[
+            "resample",
+            "cp/solution.json",
+            "--rate",
+            "40",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
+    };
+    let original = read("cp/solution.json");
+    let sampled = read("cp/trajectory_40hz.json");
+    assert_eq!(sampled["intervals"], 80, "2 s at 40 Hz");
+    assert_eq!(sampled["resampled"]["from_intervals"], 40);
+    assert!(sampled.get("nlp").is_none() && sampled.get("multipliers").is_none());
+    let x = |v: &serde_json::Value, k: usize| -> Vec<f64> {
+        v["states"]["x"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_f64().unwrap())
+            .collect()
+    };
+    let u = |v: &serde_json::Value, k: usize| {
+        v["controls"]["u"][k]
+            .as_f64()
+            .or_else(|| v["controls"]["u"][k][0].as_f64())
+            .unwrap()
+    };
+    for k in [0, 13, 40] {
+        let (a, b) = (x(&original, k), x(&sampled, 2 * k));
+        assert!(
+            a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 1e-12),
+            "mesh point {k}"
+        );
+    }
+    for k in [0, 21, 39] {
+        assert_eq!(u(&sampled, 2 * k), u(&original, k));
+        assert_eq!(u(&sampled, 2 * k + 1), u(&original, k));
+    }
+    // The file is a solution that `--init` takes (on the original mesh again).
+    let warm = brace_in(
+        &dir,
+        &[
+            "solve",
+            &example("cart_pole"),
+            "--init",
+            "cp/trajectory_40hz.json",
+            "--out",
+            "warm",
+        ],
+    );
+    assert_eq!(warm.status.code(), Some(0), "{}", text(&warm.stderr));
+    assert_eq!(read("warm/solution.json")["status"], "optimal");
+    // A rate that does not divide the horizon into whole intervals is refused.
+    let out = brace_in(
+        &dir,
+        &[
+            "resample",
+            "cp/solution.json",
+            "--rate",
+            "7.3",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("whole intervals"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
 /// Malformed solutions (tests/inputs/hostile/resample: an empty control, a short state, a
 /// state under a wrong key) and a rate that would write 1e8 rows: exit 2 with the entry
 /// named, no panic, nothing written.

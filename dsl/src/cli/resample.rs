@@ -1,5 +1,6 @@
 //! `brace resample SOLUTION.json --rate HZ`: the trajectory of a solution on a uniform
-//! grid of `rate` samples per second (e.g. 400 Hz playback, as in the paper), as CSV.
+//! grid of `rate` samples per second (e.g. 400 Hz playback, as in the paper), as CSV or as
+//! a solution file on the sample mesh (`--format json`).
 //!
 //! States: linear between mesh points (`--states linear`, the paper's choice) or cubic
 //! Hermite (`--states hermite`) with slopes from the three-point differences of the mesh
@@ -11,6 +12,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use serde_json::Value;
+
+use crate::solution_file::Columns;
 
 use super::{FAILURE, SUCCESS, USAGE_ERROR};
 
@@ -24,7 +27,11 @@ pub struct Args {
     /// How states are interpolated between mesh points.
     #[arg(long, default_value = "linear", value_parser = ["linear", "hermite"])]
     pub states: String,
-    /// Output CSV (default: trajectory_<rate>hz.csv next to the solution).
+    /// `csv`: one row per sample; `json`: a solution file of the same model on the
+    /// sample mesh, which `brace suf --solution` and the other commands read.
+    #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
+    pub format: String,
+    /// Output file (default: trajectory_<rate>hz.csv or .json next to the solution).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -59,7 +66,20 @@ pub fn interpolate(times: &[f64], ys: &[f64], t: f64, hermite: bool) -> f64 {
         + (s3 - s2) * h * m1
 }
 
-fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String> {
+/// A solution's series on the uniform grid: sample times, each state's rows at the
+/// samples, each control's rows on the intervals between samples (held from the interval
+/// of the original mesh the sample starts in), or at the samples for node controls.
+pub struct Resampled {
+    /// The solution's horizon (the last sample is earlier when the rate does not divide
+    /// it).
+    pub horizon: f64,
+    pub times: Vec<f64>,
+    pub states: Columns,
+    pub controls: Columns,
+}
+
+/// Samples `solution` at `rate` per second from 0 to its horizon.
+pub fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<Resampled, String> {
     let crate::solution_file::Series {
         times,
         states,
@@ -75,9 +95,61 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
             "--rate {rate} over {t_end} s gives {count:.3e} samples, more than the limit of {MAX_SAMPLES:.0e}"
         ));
     }
-    let samples = count as usize;
+    let samples: Vec<f64> = (0..count as usize)
+        .map(|j| (j as f64 / rate).min(t_end))
+        .collect();
+    let column = |rows: &[Vec<f64>], at: &[f64], hermite: bool| -> Vec<Vec<f64>> {
+        let width = rows.first().map_or(0, Vec::len);
+        let entries: Vec<Vec<f64>> = (0..width)
+            .map(|i| rows.iter().map(|r| r[i]).collect())
+            .collect();
+        at.iter()
+            .map(|&t| {
+                entries
+                    .iter()
+                    .map(|ys| interpolate(&times, ys, t, hermite))
+                    .collect()
+            })
+            .collect()
+    };
+    let held = |rows: &[Vec<f64>], at: &[f64]| -> Vec<Vec<f64>> {
+        at.iter()
+            .map(|&t| {
+                let k = times
+                    .partition_point(|&tk| tk <= t)
+                    .saturating_sub(1)
+                    .min(rows.len() - 1);
+                rows[k].clone()
+            })
+            .collect()
+    };
+    let interval_starts = &samples[..samples.len().saturating_sub(1).max(1)];
+    Ok(Resampled {
+        states: states
+            .iter()
+            .map(|(name, rows)| (name.clone(), column(rows, &samples, hermite)))
+            .collect(),
+        controls: controls
+            .iter()
+            .map(|(name, rows)| {
+                let values = if rows.len() == times.len() {
+                    column(rows, &samples, false)
+                } else {
+                    held(rows, interval_starts)
+                };
+                (name.clone(), values)
+            })
+            .collect(),
+        times: samples,
+        horizon: t_end,
+    })
+}
+
+/// One row per sample: the time, the states, then the controls (a step control's value
+/// on the interval the sample starts; the last sample repeats the last interval's).
+fn csv(r: &Resampled) -> String {
     let mut csv = String::from("t");
-    for (name, rows) in states.iter().chain(&controls) {
+    for (name, rows) in r.states.iter().chain(&r.controls) {
         let width = rows.first().map_or(0, Vec::len);
         for i in 0..width {
             if width == 1 {
@@ -88,34 +160,57 @@ fn resample(solution: &Value, rate: f64, hermite: bool) -> Result<String, String
         }
     }
     csv.push('\n');
-    for j in 0..samples {
-        let t = (j as f64 / rate).min(t_end);
+    for (j, t) in r.times.iter().enumerate() {
         let _ = write!(csv, "{t}");
-        for (_, rows) in &states {
-            for i in 0..rows.first().map_or(0, Vec::len) {
-                let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
-                let _ = write!(csv, ",{}", interpolate(&times, &ys, t, hermite));
-            }
-        }
-        let k = times
-            .partition_point(|&tk| tk <= t)
-            .saturating_sub(1)
-            .min(times.len() - 2);
-        for (_, rows) in &controls {
-            if rows.len() == times.len() {
-                for i in 0..rows[0].len() {
-                    let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
-                    let _ = write!(csv, ",{}", interpolate(&times, &ys, t, false));
-                }
-                continue;
-            }
-            for v in &rows[k.min(rows.len() - 1)] {
+        for (_, rows) in r.states.iter().chain(&r.controls) {
+            for v in &rows[j.min(rows.len() - 1)] {
                 let _ = write!(csv, ",{v}");
             }
         }
         csv.push('\n');
     }
-    Ok(csv)
+    csv
+}
+
+/// The resampled trajectory as a solution file that the commands reading solutions take
+/// (`suf --solution`, `solve --init`, `view`): `intervals` is the number of sample
+/// intervals, so it is the solution of the same model on that mesh (`--set` its mesh
+/// param to it). The NLP vector and multipliers of the original mesh are left out; the
+/// rest is kept, with `resampled` saying where it came from.
+pub fn solution(original: &Value, r: &Resampled, rate: f64, states: &str) -> Result<Value, String> {
+    let intervals = r.times.len() - 1;
+    let t_end = r.horizon;
+    if intervals == 0 || ((intervals as f64) - t_end * rate).abs() > 1e-9 * (t_end * rate).max(1.0)
+    {
+        return Err(format!(
+            "--rate {rate} does not divide the horizon {t_end} s into whole intervals, which a \
+             solution file needs (the CSV output has no such limit)"
+        ));
+    }
+    let section = |columns: &Columns| -> Value {
+        Value::Object(
+            columns
+                .iter()
+                .map(|(name, rows)| (name.clone(), serde_json::json!(rows)))
+                .collect(),
+        )
+    };
+    let mut out = original.clone();
+    if let Some(map) = out.as_object_mut() {
+        for key in ["nlp", "multipliers", "base_quaternion_xyzw"] {
+            map.remove(key);
+        }
+    }
+    out["intervals"] = serde_json::json!(intervals);
+    out["time"] = serde_json::json!(r.times);
+    out["states"] = section(&r.states);
+    out["controls"] = section(&r.controls);
+    out["resampled"] = serde_json::json!({
+        "rate_hz": rate,
+        "states": states,
+        "from_intervals": original["intervals"],
+    });
+    Ok(out)
 }
 
 pub fn run(args: &Args) -> u8 {
@@ -123,20 +218,29 @@ pub fn run(args: &Args) -> u8 {
         eprintln!("error: --rate must be a positive number of samples per second");
         return USAGE_ERROR;
     }
-    let parsed = crate::limits::read_json(&args.solution);
-    let csv = match parsed.and_then(|v| resample(&v, args.rate, args.states == "hermite")) {
-        Ok(csv) => csv,
+    let json = args.format == "json";
+    let text = crate::limits::read_json(&args.solution).and_then(|v| {
+        let r = resample(&v, args.rate, args.states == "hermite")?;
+        if json {
+            let s = solution(&v, &r, args.rate, &args.states)?;
+            serde_json::to_string(&s).map_err(|e| e.to_string())
+        } else {
+            Ok(csv(&r))
+        }
+    });
+    let text = match text {
+        Ok(text) => text,
         Err(e) => {
             eprintln!("error: cannot resample `{}`: {e}", args.solution.display());
             return USAGE_ERROR;
         }
     };
     let out = args.out.clone().unwrap_or_else(|| {
+        let ext = if json { "json" } else { "csv" };
         args.solution
-            .with_file_name(format!("trajectory_{}hz.csv", args.rate))
+            .with_file_name(format!("trajectory_{}hz.{ext}", args.rate))
     });
-    let tmp = out.with_extension("tmp");
-    match std::fs::write(&tmp, csv).and_then(|_| std::fs::rename(&tmp, &out)) {
+    match super::solve::write_whole(&out, &text) {
         Ok(()) => {
             eprintln!("wrote {}", out.display());
             SUCCESS

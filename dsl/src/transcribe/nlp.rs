@@ -37,6 +37,7 @@ struct Instance {
 /// A compiled stage function with its instances and buffers.
 pub(super) struct Stage {
     pub(super) label: String,
+    span: Option<crate::diagnostics::Span>,
     pub(super) function: CompiledFunction,
     is_objective: bool,
     instances: Vec<Instance>,
@@ -76,6 +77,16 @@ impl Stage {
             }
         }
     }
+}
+
+/// The measured evaluation times of one constraint stage function.
+pub struct StageTimes {
+    pub label: String,
+    pub span: Option<crate::diagnostics::Span>,
+    /// The mesh point (or interval) of each sample.
+    pub points: Vec<usize>,
+    pub value_s: Vec<f64>,
+    pub jacobian_s: Vec<f64>,
 }
 
 /// The transcribed problem as an [`Nlp`].
@@ -210,6 +221,7 @@ impl TranscribedNlp {
             let n_in = compiled.n_inputs();
             stages.push(Stage {
                 label: stage.label,
+                span: stage.span,
                 is_objective,
                 instances,
                 input: vec![0.0; n_in],
@@ -235,6 +247,43 @@ impl TranscribedNlp {
             jac_structure,
             hess_structure,
         }
+    }
+
+    /// Times every evaluation of the constraint functions and their Jacobians at `x`,
+    /// `reps` times each, one instance at a time on this thread (the paper's Table III):
+    /// per stage, the seconds of each (rep, instance) with the instance's mesh point.
+    pub fn time_constraint_evaluations(&mut self, x: &[f64], reps: usize) -> Vec<StageTimes> {
+        let mut out = Vec::new();
+        for s in self.stages.iter_mut().filter(|s| !s.is_objective) {
+            let mut times = StageTimes {
+                label: s.label.clone(),
+                span: s.span,
+                points: Vec::new(),
+                value_s: Vec::new(),
+                jacobian_s: Vec::new(),
+            };
+            // One evaluation of each instance first, so that caches are warm.
+            for i in 0..s.instances.len() {
+                s.gather(i, x);
+                s.function.value(&s.input, &mut s.out, &mut s.work);
+                s.function.jacobian(&s.input, &mut s.jac, &mut s.work);
+            }
+            for _ in 0..reps {
+                for i in 0..s.instances.len() {
+                    s.gather(i, x);
+                    let started = std::time::Instant::now();
+                    s.function.value(&s.input, &mut s.out, &mut s.work);
+                    let value = started.elapsed().as_secs_f64();
+                    let started = std::time::Instant::now();
+                    s.function.jacobian(&s.input, &mut s.jac, &mut s.work);
+                    times.jacobian_s.push(started.elapsed().as_secs_f64());
+                    times.value_s.push(value);
+                    times.points.push(s.instances[i].k);
+                }
+            }
+            out.push(times);
+        }
+        out
     }
 
     /// The compiled stage functions (name, inputs, outputs, instances).

@@ -52,6 +52,9 @@ pub struct StageFunction {
     pub bounds: Option<(Vec<f64>, Vec<f64>)>,
     /// A label for constraint names.
     pub label: String,
+    /// The source it was traced from (the first dynamics equation for the defect), for
+    /// reports that name it; `None` for objective terms.
+    pub span: Option<crate::diagnostics::Span>,
 }
 
 pub(super) fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
@@ -400,6 +403,7 @@ impl<'m> Builder<'m> {
             placement: Placement::Intervals,
             bounds: Some((vec![0.0; m], vec![0.0; m])),
             label: "defect".into(),
+            span: self.model.dynamics.first().map(|eq| eq.span),
         })
     }
 
@@ -491,6 +495,7 @@ impl<'m> Builder<'m> {
                     Timing::Always => "always".to_string(),
                 }
             ),
+            span: Some(c.span),
         })
     }
 
@@ -548,6 +553,7 @@ impl<'m> Builder<'m> {
                 placement: Placement::Intervals,
                 bounds: None,
                 label: "objective".into(),
+                span: None,
             });
         }
         if !point.is_empty() {
@@ -569,6 +575,7 @@ impl<'m> Builder<'m> {
                 placement: Placement::Points(vec![n]),
                 bounds: None,
                 label: "objective".into(),
+                span: None,
             });
         }
         Ok(stages)

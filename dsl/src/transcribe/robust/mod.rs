@@ -275,6 +275,7 @@ impl Builder<'_> {
                 placement: Placement::Intervals,
                 bounds: Some((lo, hi)),
                 label: format!("robust block {index}"),
+                span: Some(self.model.robust[index].span),
             },
             eliminated,
         ))

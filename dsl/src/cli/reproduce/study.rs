@@ -1,0 +1,258 @@
+//! One solve of the study and its SUF: the flagship compiled for a case, solved (from the
+//! G1 solution for G2 and G3, as the solve chain does), and checked by `brace suf`.
+
+use std::time::Instant;
+
+use serde_json::{Value, json};
+
+use crate::suf;
+
+/// The flagship model, as shipped in `std-lib/models/anymal_kinova/`.
+pub const MODEL: &str =
+    include_str!("../../../../std-lib/models/anymal_kinova/pick_and_place.brace");
+
+/// The study's solver settings beyond the defaults: the reference solutions used Ipopt
+/// with the adaptive barrier update (with the monotone one several G3 instances reach the
+/// iteration limit, as they do here).
+fn study_settings(solver: &str) -> &'static [(&'static str, &'static str)] {
+    match solver {
+        "ipopt" => &[("mu_strategy", "adaptive")],
+        _ => &[],
+    }
+}
+
+/// One scenario of the study: its `--set` values, how often Table IV repeats it, and its
+/// name in the report.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub scenario: &'static str,
+    pub incline_deg: f64,
+    pub intervals: usize,
+    /// Solves of each objective (Table IV's mean and deviation); the first is the one the
+    /// figures show.
+    pub reps: usize,
+}
+
+impl Scenario {
+    pub fn label(&self) -> String {
+        match self.scenario {
+            "ramp" => format!("ramp {} deg, M = {}", self.incline_deg, self.intervals + 1),
+            _ => format!("{}, M = {}", self.scenario, self.intervals + 1),
+        }
+    }
+
+    /// A file name part: `flat_0_M11`.
+    pub fn file_stem(&self) -> String {
+        format!(
+            "{}_{}_M{}",
+            self.scenario,
+            self.incline_deg,
+            self.intervals + 1
+        )
+    }
+
+    /// The same scenario on another mesh.
+    pub fn with_intervals(&self, intervals: usize) -> Scenario {
+        Scenario {
+            intervals,
+            ..self.clone()
+        }
+    }
+}
+
+/// One solve with the SUF per interval.
+pub struct Run {
+    pub record: Value,
+    /// The SUF the report shows: the affine SUF of `brace suf` for G1 and G2, the radius
+    /// for G3.
+    pub suf: Vec<f64>,
+    /// `brace suf`'s affine and LP SUF per interval (the conservatism of the affine
+    /// policy is their ratio).
+    pub suf_affine: Vec<f64>,
+    pub suf_lp: Vec<f64>,
+    pub solution: Option<Value>,
+}
+
+pub fn compile(s: &Scenario, objective: &str) -> Result<crate::Compiled, String> {
+    let options = crate::Options {
+        name: Some("pick_and_place.brace".into()),
+        ..Default::default()
+    }
+    .set("scenario", s.scenario)
+    .set("objective", objective)
+    .set("incline_deg", &s.incline_deg.to_string())
+    .set("intervals", &s.intervals.to_string());
+    crate::compile_with(MODEL, &options).map_err(|e| e.to_string())
+}
+
+/// Solves one objective of scenario `s`, from `previous` (the G1 solution) when given.
+fn solve(
+    s: &Scenario,
+    objective: &str,
+    solver_name: &str,
+    previous: Option<&Value>,
+    threads: usize,
+) -> Result<Value, String> {
+    let started = Instant::now();
+    let compiled = compile(s, objective)?;
+    let model = &compiled.model;
+    let mut t = crate::transcribe::transcribe(model).map_err(|d| d.message.clone())?;
+    if let Some(previous) = previous {
+        let (start, _) =
+            super::super::chain::with_robust_start(model, &t, &compiled.sources, previous)?;
+        t.start_from_case(model, &start)?;
+    }
+    let compile_time = started.elapsed().as_secs_f64();
+    let mut options = vec![("print_level".to_string(), "0".to_string())];
+    options.extend(
+        study_settings(solver_name)
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string())),
+    );
+    let (mut solver, _) = super::super::solve::build_solver(solver_name, false, &options)
+        .map_err(|e| e.to_string())?;
+    let solution = solver.solve(&mut t.nlp, None).map_err(|e| e.to_string())?;
+    let mut json = super::super::solve::solution_json(model, &t, &solution, solver_name);
+    let solve_time = solution.solve_time.as_secs_f64();
+    json["reproduce"] = json!({
+        "compile_time_s": compile_time,
+        "total_time_s": compile_time + solve_time,
+        "threads": threads,
+    });
+    Ok(json)
+}
+
+/// The SUF check of `brace suf` on `solution` under the G3 case's robust block.
+pub struct SufCheck {
+    pub affine: Vec<f64>,
+    pub lp: Vec<f64>,
+    pub failures: Vec<String>,
+}
+
+/// How [`suf_of`] reads a solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Read {
+    /// Everything it has: a radius and gains of the robust block are checked too.
+    Whole,
+    /// Only the trajectory the block's rows see (a resampled plan, whose radius was
+    /// optimised for the original mesh points).
+    Trajectory,
+}
+
+/// [`SufCheck`] of `solution` on scenario `s`'s mesh; `lp: false` skips the LP bound.
+pub fn suf_of(
+    s: &Scenario,
+    solution: &Value,
+    read: Read,
+    directions: usize,
+    lp: bool,
+) -> Result<SufCheck, String> {
+    let compiled = compile(s, "G3")?;
+    let model = &compiled.model;
+    let t = crate::transcribe::transcribe(model).map_err(|d| d.message.clone())?;
+    let required = suf::required_names(model, 0);
+    let mut solution = solution.clone();
+    if read == Read::Trajectory {
+        for section in ["states", "controls", "vars"] {
+            if let Some(map) = solution[section].as_object_mut() {
+                map.retain(|name, _| required.contains(name));
+            }
+        }
+    }
+    let nominal = suf::nominal::from_solution(model, &t, &solution, &required)?;
+    let options = suf::Options {
+        directions,
+        lp,
+        ..Default::default()
+    };
+    let report =
+        suf::check(model, &nominal, &compiled.sources, &options).map_err(|e| e.to_string())?;
+    Ok(SufCheck {
+        affine: report.points.iter().map(|p| p.suf_affine).collect(),
+        lp: report.points.iter().map(|p| p.suf_lp).collect(),
+        failures: report.failures(),
+    })
+}
+
+/// Mean, population standard deviation, min and max (NaN for none).
+pub fn stats(xs: &[f64]) -> (f64, f64, f64, f64) {
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    }
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let std = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let min = xs.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (mean, std, min, max)
+}
+
+/// Solves `objective` of `s` (repetition `rep`) and checks its SUF.
+pub fn one_run(
+    s: &Scenario,
+    objective: &str,
+    solver: &str,
+    previous: Option<&Value>,
+    rep: usize,
+    directions: usize,
+) -> Run {
+    let threads = rayon::current_num_threads();
+    let base = json!({
+        "scenario": s.scenario,
+        "incline_deg": s.incline_deg,
+        "objective": objective,
+        "mesh_points": s.intervals + 1,
+        "solver": solver,
+        "threads": threads,
+        "rep": rep,
+    });
+    let failed = |status: String| Run {
+        record: {
+            let mut r = base.clone();
+            r["status"] = json!(status);
+            r
+        },
+        suf: Vec::new(),
+        suf_affine: Vec::new(),
+        suf_lp: Vec::new(),
+        solution: None,
+    };
+    let solution = match solve(s, objective, solver, previous, threads) {
+        Ok(v) => v,
+        Err(e) => return failed(format!("error: {e}")),
+    };
+    // Repetitions check the affine SUF only: the LP bound is the first one's concern.
+    let check =
+        suf_of(s, &solution, Read::Whole, directions, rep == 0).unwrap_or_else(|e| SufCheck {
+            affine: Vec::new(),
+            lp: Vec::new(),
+            failures: vec![format!("the SUF check failed: {e}")],
+        });
+    // G3's SUF is its radius (checked against the SUF of its trajectory above).
+    let reported: Vec<f64> = match objective {
+        "G3" => solution["controls"]["rho"]
+            .as_array()
+            .map(|a| a.iter().filter_map(Value::as_f64).collect())
+            .unwrap_or_default(),
+        _ => check.affine.clone(),
+    };
+    let (mean, _, min, max) = stats(&reported);
+    let mut record = base;
+    record["status"] = solution["status"].clone();
+    record["total_time_s"] = solution["reproduce"]["total_time_s"].clone();
+    record["compile_time_s"] = solution["reproduce"]["compile_time_s"].clone();
+    record["solve_time_s"] = solution["solve_time_s"].clone();
+    record["iterations"] = solution["iterations"].clone();
+    record["objective_value"] = solution["objective"].clone();
+    record["suf_mean"] = json!(mean);
+    record["suf_min"] = json!(min);
+    record["suf_max"] = json!(max);
+    record["suf_check_failures"] = json!(check.failures);
+    Run {
+        record,
+        suf: reported,
+        suf_affine: check.affine,
+        suf_lp: check.lp,
+        solution: Some(solution),
+    }
+}
