@@ -59,32 +59,38 @@ fn the_guess_has_the_reference_suf_for_three_frictions() {
     }
 }
 
-/// Four scenarios times three objectives, each checked; G1 and G2 without the robust
+/// Four scenarios times four objectives, each checked; G1 and G2 without the robust
 /// block and its decisions (78 M - 30 variables of the specification plus the slopes of
-/// the residual dynamics, 48 per interval), G3 with rho and the gains.
+/// the residual dynamics, 48 per interval), G3 and G3calm with rho and the gains, G3calm
+/// with its second stage.
 #[test]
 fn every_case_of_the_model_checks() {
     let out = brace(&["check", model().to_str().unwrap()]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", text(&out.stderr));
     let lines: Vec<&str> = stdout.lines().collect();
-    assert_eq!(lines.len(), 12, "{stdout}");
+    assert_eq!(lines.len(), 16, "{stdout}");
     for scenario in ["flat", "slabs", "ramp", "handstand"] {
-        for objective in ["G1", "G2", "G3"] {
+        for objective in ["G1", "G2", "G3", "G3calm"] {
             let label = format!("[scenario={scenario}, objective={objective}]");
             let line = lines.iter().find(|l| l.starts_with(&label)).expect(&label);
             // The specification's 78 M - 30, the 48 slopes per interval, and for G3 rho,
             // K_tau (18 x 3) and K_lambda (12 x 3) per interval.
             let n = 10;
-            let robust = if objective == "G3" { 1 + 54 + 36 } else { 0 };
+            let robust_case = objective.starts_with("G3");
+            let robust = if robust_case { 1 + 54 + 36 } else { 0 };
             let expected = format!("NLP: {} variables", 78 * (n + 1) - 30 + (48 + robust) * n);
             assert!(line.contains(&expected), "{line}");
-            assert_eq!(line.contains("robust block"), objective == "G3", "{line}");
+            assert_eq!(line.contains("robust block"), robust_case, "{line}");
+            assert_eq!(
+                line.contains("then a second objective"),
+                objective == "G3calm"
+            );
         }
     }
-    // --set picks one scenario: three cases remain.
+    // --set picks one scenario: four cases remain.
     let out = brace(&["check", model().to_str().unwrap(), "--set", "scenario=ramp"]);
-    assert_eq!(text(&out.stdout).lines().count(), 3);
+    assert_eq!(text(&out.stdout).lines().count(), 4);
 }
 
 /// The paper's pipeline by default: G1 from the guess, then G3 from G1's solution with
@@ -182,7 +188,8 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let results = read_json(&dir.join("results.json"));
     let runs = results["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 6);
+    // G1, G2, G3 with each solver, and the calm G3 with ipm.
+    assert_eq!(runs.len(), 7);
     let fields = [
         "scenario",
         "incline_deg",
@@ -223,12 +230,25 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
         let floor = if solver == "ipm" { 75.8 } else { 75.0 };
         assert!(mean("G3") > floor, "{solver}: G3 near the ceiling");
     }
+    // The calm G3 keeps sum(rho) within 1% of G3's optimum and moves less than G3.
+    let ipm = |objective: &str| {
+        runs.iter()
+            .find(|r| r["solver"] == "ipm" && r["objective"] == objective)
+            .unwrap()
+    };
+    let (g3, calm) = (ipm("G3"), ipm("G3calm"));
+    let sum_rho = |r: &Value| r["suf_mean"].as_f64().unwrap() * 10.0;
+    assert!(sum_rho(calm) >= 0.99 * sum_rho(g3) - 1e-6, "{calm}");
+    assert!(
+        calm["motion_vv"].as_f64().unwrap() < g3["motion_vv"].as_f64().unwrap(),
+        "{calm} {g3}"
+    );
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
         report.contains("| flat | 0.0 | 11 | ipm | G3 | optimal |"),
         "{report}"
     );
-    for figure in ["fig3", "conservatism", "fig7"] {
+    for figure in ["fig3", "conservatism", "motion", "fig7"] {
         assert!(
             dir.join(format!("{figure}_flat_0_M11.svg")).exists(),
             "{figure}"

@@ -462,12 +462,18 @@ pub fn mentioned_in_items(items: &[ast::ProblemItem], out: &mut std::collections
             }
             P::Let(l) => mentioned_in_expr(&l.value, out),
             P::Dynamics(rels, _) => rels.iter().for_each(|r| mentioned_in_relation(r, out)),
-            P::Objective(o) => match &o.kind {
-                ast::ObjectiveKind::Minimize(e) | ast::ObjectiveKind::Maximize(e) => {
-                    mentioned_in_expr(e, out)
+            P::Objective(o) => {
+                let second = o.then.iter().map(|t| &t.kind);
+                for kind in std::iter::once(&o.kind).chain(second) {
+                    if let ast::ObjectiveKind::Minimize(e) | ast::ObjectiveKind::Maximize(e) = kind
+                    {
+                        mentioned_in_expr(e, out);
+                    }
                 }
-                ast::ObjectiveKind::Feasible => {}
-            },
+                o.then
+                    .iter()
+                    .for_each(|t| mentioned_in_expr(&t.within, out));
+            }
             P::Constraint(c) => mentioned_in_constraints(std::slice::from_ref(c), out),
             P::If(b) => {
                 mentioned_in_items(&b.then, out);

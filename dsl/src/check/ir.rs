@@ -730,6 +730,19 @@ pub struct Objective {
     pub sense: Sense,
     /// `None` for `find feasible`.
     pub expr: Option<Expr>,
+    /// `then minimize e within tol`: solved after this objective, which then may get
+    /// worse by at most `tol x max(|optimum|, 1)`.
+    pub second: Option<Box<SecondStage>>,
+    pub span: Span,
+}
+
+/// The second objective of a lexicographic pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondStage {
+    pub sense: Sense,
+    pub expr: Expr,
+    /// The relative tolerance on the first objective, in [0, 1).
+    pub within: f64,
     pub span: Span,
 }
 

@@ -729,6 +729,73 @@ impl Checker<'_> {
             .with_help("both sides need the same shape, or one side is a scalar")
     }
 
+    /// The sense and checked expression of `minimize e`, `maximize e` or `find feasible`;
+    /// `None` after an error.
+    fn objective_expr(&mut self, kind: &ast::ObjectiveKind) -> Option<(Sense, Option<Expr>)> {
+        let (sense, e) = match kind {
+            ast::ObjectiveKind::Minimize(e) => (Sense::Minimize, e),
+            ast::ObjectiveKind::Maximize(e) => (Sense::Maximize, e),
+            ast::ObjectiveKind::Feasible => return Some((Sense::Feasible, None)),
+        };
+        let x = self.expr(e, Place::Objective)?;
+        if !x.shape.is_scalar() {
+            self.error(
+                Diagnostic::error(
+                    x.span,
+                    format!("the objective must be a scalar, found {}", x.shape),
+                )
+                .with_label("not a scalar")
+                .with_help("sum the entries, e.g. `sum(dot(u, u))`"),
+            );
+            return None;
+        }
+        if x.uses.is_constant() {
+            self.diags.push(
+                Diagnostic::warning(x.span, "the objective is a constant")
+                    .with_label("does not depend on any decision")
+                    .with_help("write `find feasible` if any feasible point will do"),
+            );
+        }
+        Some((sense, Some(x)))
+    }
+
+    /// `then minimize e within tol` after a first objective of sense `first`.
+    fn second_stage(&mut self, t: &ast::ThenStage, first: Sense) -> Option<SecondStage> {
+        if first == Sense::Feasible {
+            self.error(
+                Diagnostic::error(t.span, "`find feasible` has no optimum to keep")
+                    .with_label("a second stage needs a first objective")
+                    .with_help("write `minimize e` (or `maximize e`) for the second stage alone"),
+            );
+            return None;
+        }
+        let (sense, expr) = self.objective_expr(&t.kind)?;
+        let x = self.expr(&t.within, Place::Constant)?;
+        let v = self.constant_of(&x, "the tolerance of `within`")?;
+        let within = match v.as_scalar() {
+            Some(w) if (0.0..1.0).contains(&w) => w,
+            _ => {
+                self.error(
+                    Diagnostic::error(
+                        t.within.span,
+                        format!("the tolerance of `within` must be a number in [0, 1), found {v}"),
+                    )
+                    .with_label("not a relative tolerance")
+                    .with_help(
+                        "e.g. `within 1e-3`: the first objective may lose 0.1% of its optimum",
+                    ),
+                );
+                return None;
+            }
+        };
+        Some(SecondStage {
+            sense,
+            expr: expr?,
+            within,
+            span: t.span,
+        })
+    }
+
     fn objective(&mut self, p: &ast::Problem) -> Option<Objective> {
         let mut found: Option<(Objective, Span)> = None;
         let mut failed = false;
@@ -745,41 +812,17 @@ impl Checker<'_> {
                 );
                 continue;
             }
-            let (sense, e) = match &o.kind {
-                ast::ObjectiveKind::Minimize(e) => (Sense::Minimize, Some(e)),
-                ast::ObjectiveKind::Maximize(e) => (Sense::Maximize, Some(e)),
-                ast::ObjectiveKind::Feasible => (Sense::Feasible, None),
+            let Some((sense, expr)) = self.objective_expr(&o.kind) else {
+                failed = true;
+                continue;
             };
-            let expr = match e {
+            let second = match &o.then {
                 None => None,
-                Some(e) => match self.expr(e, Place::Objective) {
-                    Some(x) if !x.shape.is_scalar() => {
-                        self.error(
-                            Diagnostic::error(
-                                x.span,
-                                format!("the objective must be a scalar, found {}", x.shape),
-                            )
-                            .with_label("not a scalar")
-                            .with_help("sum the entries, e.g. `sum(dot(u, u))`"),
-                        );
-                        failed = true;
-                        None
-                    }
-                    Some(x) => {
-                        if x.uses.is_constant() {
-                            self.diags.push(
-                                Diagnostic::warning(x.span, "the objective is a constant")
-                                    .with_label("does not depend on any decision")
-                                    .with_help(
-                                        "write `find feasible` if any feasible point will do",
-                                    ),
-                            );
-                        }
-                        Some(x)
-                    }
+                Some(t) => match self.second_stage(t, sense) {
+                    Some(second) => Some(Box::new(second)),
                     None => {
                         failed = true;
-                        None
+                        continue;
                     }
                 },
             };
@@ -787,6 +830,7 @@ impl Checker<'_> {
                 Objective {
                     sense,
                     expr,
+                    second,
                     span: o.span,
                 },
                 o.span,

@@ -37,6 +37,8 @@ pub struct Summary {
     pub robust_exact: bool,
     /// The robust blocks' nominal rows over the mesh (replaced by `set_robust`).
     nominal_robust: usize,
+    /// A lexicographic second objective, solved after the first with one more row.
+    pub second_stage: bool,
 }
 
 impl Summary {
@@ -100,6 +102,7 @@ pub fn summarize(m: &Model) -> Summary {
         fixed_variables: 0,
         robust_exact: false,
         nominal_robust: robust,
+        second_stage: m.objective.second.is_some(),
     }
 }
 
@@ -155,6 +158,12 @@ impl fmt::Display for Summary {
             } else {
                 write!(f, " ({blocks} counted before the robust counterpart)")?;
             }
+        }
+        if self.second_stage {
+            write!(
+                f,
+                "; then a second objective (1 more constraint: the first objective's bound)"
+            )?;
         }
         Ok(())
     }

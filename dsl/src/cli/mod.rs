@@ -94,6 +94,7 @@ impl TranscriptionArgs {
         crate::transcribe::Options {
             eliminate_gains: !self.no_eliminate,
             robust_eps: self.robust_eps,
+            first_objective_bound: None,
         }
     }
 }

@@ -230,7 +230,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         eprintln!(
             "brace: the case {label} first (`from` in its choice param; --no-chain skips it)"
         );
-        let (code, json) = solve_case(args, &options, &c, t, previous.as_ref(), &stage_dir);
+        let (code, json) = solve_case(args, &options, &c, t, previous.as_ref(), &stage_dir, None);
         match code {
             SUCCESS | ACCEPTABLE => previous = json,
             _ => {
@@ -239,15 +239,99 @@ pub fn run(args: &Args, color: bool) -> u8 {
             }
         }
     }
-    solve_case(
+    if compiled.model.objective.second.is_none() {
+        return solve_case(
+            args,
+            &options,
+            &compiled,
+            transcription,
+            previous.as_ref(),
+            &dir,
+            None,
+        )
+        .0;
+    }
+    // A lexicographic objective: the first stage, then the second from its solution.
+    let first_dir = dir.join("stages").join("first_objective");
+    eprintln!("brace: the first objective first (`then ...` solves the second from it)");
+    let sign = transcription.objective_sign;
+    let (code, first) = solve_case(
         args,
         &options,
         &compiled,
         transcription,
         previous.as_ref(),
+        &first_dir,
+        None,
+    );
+    let first = match (code, first) {
+        (SUCCESS | ACCEPTABLE, Some(first)) => first,
+        (code, _) => {
+            eprintln!("error: the first objective was not solved; the second stage is not tried");
+            return code;
+        }
+    };
+    let optimum = first["objective"].as_f64().unwrap_or(f64::NAN);
+    let (second, stage) =
+        match second_stage(&compiled, &args.transcription.options(), sign * optimum) {
+            Ok(found) => found,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return FAILURE;
+            }
+        };
+    eprintln!(
+        "brace: the second objective, the first objective kept within {} of its optimum {optimum:.10e} (bound {:.10e})",
+        stage["within"],
+        stage["first_objective_bound"].as_f64().unwrap_or(f64::NAN)
+    );
+    solve_case(
+        args,
+        &options,
+        &compiled,
+        second,
+        Some(&first),
         &dir,
+        Some(stage),
     )
     .0
+}
+
+/// The second stage of `compiled`'s lexicographic objective after a first stage whose
+/// optimum is `optimum` (in the NLP's minimising sign): its transcription and what
+/// solution.json says of it (`lexicographic`).
+pub(super) fn second_stage(
+    compiled: &crate::Compiled,
+    options: &crate::transcribe::Options,
+    optimum: f64,
+) -> Result<(Transcription, Value), String> {
+    let model = &compiled.model;
+    let bound = crate::transcribe::first_objective_bound(model, optimum)
+        .ok_or("the model has no second objective")?;
+    if !bound.is_finite() {
+        return Err(format!(
+            "the first objective's optimum {optimum} is not finite"
+        ));
+    }
+    let options = crate::transcribe::Options {
+        first_objective_bound: Some(bound),
+        ..options.clone()
+    };
+    let t = crate::transcribe::transcribe_with(model, &options).map_err(|d| d.message.clone())?;
+    let sign = if model.objective.sense == crate::check::ir::Sense::Maximize {
+        -1.0
+    } else {
+        1.0
+    };
+    let within = model.objective.second.as_ref().map_or(0.0, |s| s.within);
+    Ok((
+        t,
+        json!({
+            "first_objective_optimum": sign * optimum,
+            "first_objective_bound": sign * bound,
+            "within": within,
+        }),
+    ))
 }
 
 /// Solves one case and writes its results to `dir`: from `--init`, from the previous case
@@ -259,6 +343,7 @@ fn solve_case(
     mut transcription: Transcription,
     previous: Option<&Value>,
     dir: &Path,
+    lexicographic: Option<Value>,
 ) -> (u8, Option<Value>) {
     let model = &compiled.model;
     if let Some(path) = &args.init {
@@ -375,6 +460,21 @@ fn solve_case(
             args.init.is_some(),
             &transcription.trajectory(model, &solution.x).states,
         ));
+    }
+    if let Some(mut stage) = lexicographic {
+        // The first objective at the second stage's solution, from its shared row.
+        let mut g = vec![0.0; transcription.nlp.num_constraints()];
+        if let Some(row) = transcription.nlp.shared_row()
+            && transcription.nlp.constraints(&solution.x, &mut g).is_ok()
+        {
+            let sign = if model.objective.sense == crate::check::ir::Sense::Maximize {
+                -1.0
+            } else {
+                1.0
+            };
+            stage["first_objective"] = json!(sign * g[row]);
+        }
+        json["lexicographic"] = stage;
     }
     if let Err(e) = write_outputs(dir, model, &transcription, &solution, &json) {
         eprintln!(

@@ -221,6 +221,17 @@ pub enum ObjectiveKind {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Objective {
     pub kind: ObjectiveKind,
+    /// `then minimize e within tol`: the lexicographic second stage.
+    pub then: Option<ThenStage>,
+    pub span: Span,
+}
+
+/// The second objective of a lexicographic pair and the tolerance on the first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThenStage {
+    /// `Minimize` or `Maximize`.
+    pub kind: ObjectiveKind,
+    pub within: Expr,
     pub span: Span,
 }
 

@@ -51,6 +51,8 @@ const RESERVED: &[&str] = &[
     "if",
     "else",
     "from",
+    "then",
+    "within",
 ];
 
 /// Whether `word` is reserved by the grammar.
@@ -92,6 +94,8 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_if
             | Rule::kw_else
             | Rule::kw_from
+            | Rule::kw_then
+            | Rule::kw_within
     )
 }
 
@@ -497,7 +501,26 @@ fn objective(cx: &Ctx, p: P<'_>) -> R<Objective> {
     let span = cx.span(&p);
     let mut it = cx.children(p);
     let inner = cx.next(&mut it, span, "objective")?;
-    let kind = match inner.as_rule() {
+    let kind = objective_kind(cx, inner)?;
+    let then = match it.next() {
+        None => None,
+        Some(t) => {
+            let tspan = cx.span(&t);
+            let mut parts = cx.children(t);
+            let kind = objective_kind(cx, cx.next(&mut parts, tspan, "second objective")?)?;
+            let within = expr(cx, cx.next(&mut parts, tspan, "tolerance")?)?.0;
+            Some(ThenStage {
+                kind,
+                within,
+                span: tspan,
+            })
+        }
+    };
+    Ok(Objective { kind, then, span })
+}
+
+fn objective_kind(cx: &Ctx, inner: P<'_>) -> R<ObjectiveKind> {
+    Ok(match inner.as_rule() {
         Rule::feasible => ObjectiveKind::Feasible,
         rule => {
             let ispan = cx.span(&inner);
@@ -509,8 +532,7 @@ fn objective(cx: &Ctx, p: P<'_>) -> R<Objective> {
                 ObjectiveKind::Minimize(value)
             }
         }
-    };
-    Ok(Objective { kind, span })
+    })
 }
 
 fn constraint_block(cx: &Ctx, p: P<'_>) -> R<Vec<ConstraintStmt>> {

@@ -92,6 +92,10 @@ pub struct Options {
     pub eliminate_gains: bool,
     /// Overrides every robust block's norm smoothing eps.
     pub robust_eps: Option<f64>,
+    /// The second stage of a lexicographic objective (`then minimize ... within tol`): its
+    /// objective is minimised and the first one, in the NLP's minimising sign, is held at
+    /// most this bound by one constraint row. `None` transcribes the first stage.
+    pub first_objective_bound: Option<f64>,
 }
 
 impl Default for Options {
@@ -99,8 +103,18 @@ impl Default for Options {
         Options {
             eliminate_gains: true,
             robust_eps: None,
+            first_objective_bound: None,
         }
     }
+}
+
+/// The bound on the first objective in the second stage of a lexicographic objective,
+/// from the first stage's optimum in the NLP's minimising sign: it may get worse by
+/// `within x max(|optimum|, 1)` (relative, or absolute near 0). `None` when the model has
+/// no second stage.
+pub fn first_objective_bound(model: &Model, optimum: f64) -> Option<f64> {
+    let second = model.objective.second.as_ref()?;
+    Some(optimum + second.within * optimum.abs().max(1.0))
 }
 
 /// Transcribes `model`; unsupported constructs are errors pointing at their source.
@@ -130,7 +144,29 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         stage_functions.push(stage);
         eliminated.push(gains);
     }
-    stage_functions.extend(builder.objective()?);
+    let objective_sign = match options.first_objective_bound {
+        None => {
+            stage_functions.extend(builder.objective()?);
+            model.objective.sense
+        }
+        Some(bound) => {
+            let Some(second) = &model.objective.second else {
+                return Err(Box::new(Diagnostic::error(
+                    model.objective.span,
+                    "a bound on the first objective needs a second stage (`then minimize ...`)",
+                )));
+            };
+            stage_functions.extend(builder.objective_terms(second.sense, &second.expr)?);
+            for mut first in builder.objective()? {
+                first.bounds = Some((vec![f64::NEG_INFINITY], vec![bound]));
+                first.label = "the first objective".into();
+                first.span = Some(model.objective.span);
+                first.shared_row = true;
+                stage_functions.push(first);
+            }
+            second.sense
+        }
+    };
     let mut compiled = Vec::with_capacity(stage_functions.len());
     for s in stage_functions {
         let c = CompiledFunction::new(s.function.clone()).map_err(|e| {
@@ -172,7 +208,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         implicit: builder.dynamics == Dynamics::Implicit,
         slopes: builder.slopes,
         node_midpoints: builder.node_midpoints,
-        objective_sign: if model.objective.sense == Sense::Maximize {
+        objective_sign: if objective_sign == Sense::Maximize {
             -1.0
         } else {
             1.0

@@ -38,6 +38,8 @@ struct Instance {
 pub(super) struct Stage {
     pub(super) label: String,
     span: Option<crate::diagnostics::Span>,
+    /// Adds into a shared row ([`StageFunction::shared_row`]) instead of owning rows.
+    accumulates: bool,
     pub(super) function: CompiledFunction,
     is_objective: bool,
     instances: Vec<Instance>,
@@ -102,6 +104,8 @@ pub struct TranscribedNlp {
     /// Warm-start multipliers `(lambda, z_l, z_u)`, see [`super::warm`].
     pub(super) multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
     stages: Vec<Stage>,
+    /// The row that stages marked `shared_row` add into.
+    shared_row: Option<usize>,
     jac_structure: Vec<(usize, usize)>,
     hess_structure: Vec<(usize, usize)>,
 }
@@ -163,6 +167,7 @@ impl TranscribedNlp {
         let mut hess_index: HashMap<(usize, usize), usize> = HashMap::new();
         let mut hess_structure = Vec::new();
         let mut stages = Vec::new();
+        let mut shared_row = None;
         for (stage, compiled) in functions {
             let is_objective = stage.bounds.is_none();
             let placements: Vec<(usize, bool, bool)> = match &stage.placement {
@@ -176,13 +181,25 @@ impl TranscribedNlp {
             let mut instances = Vec::new();
             for (k, interval, control) in placements {
                 let cols = blocks.columns(k, interval, control);
-                let row = g_lower.len();
-                if let Some((lo, hi)) = &stage.bounds {
-                    g_lower.extend_from_slice(lo);
-                    g_upper.extend_from_slice(hi);
-                    constraint_names
-                        .extend((0..m).map(|i| format!("{} row {i} at k = {k}", stage.label)));
-                }
+                let row = match (&stage.bounds, shared_row) {
+                    (Some(_), Some(row)) if stage.shared_row => row,
+                    (Some((lo, hi)), _) => {
+                        let row = g_lower.len();
+                        g_lower.extend_from_slice(lo);
+                        g_upper.extend_from_slice(hi);
+                        if stage.shared_row {
+                            shared_row = Some(row);
+                            constraint_names
+                                .push(format!("{} (summed over the mesh)", stage.label));
+                        } else {
+                            constraint_names.extend(
+                                (0..m).map(|i| format!("{} row {i} at k = {k}", stage.label)),
+                            );
+                        }
+                        row
+                    }
+                    (None, _) => g_lower.len(),
+                };
                 let jac_targets = jp
                     .entries()
                     .map(|(r, c)| match cols[c] {
@@ -222,6 +239,7 @@ impl TranscribedNlp {
             stages.push(Stage {
                 label: stage.label,
                 span: stage.span,
+                accumulates: stage.shared_row,
                 is_objective,
                 instances,
                 input: vec![0.0; n_in],
@@ -244,6 +262,7 @@ impl TranscribedNlp {
             constraint_names,
             multipliers: None,
             stages,
+            shared_row,
             jac_structure,
             hess_structure,
         }
@@ -284,6 +303,11 @@ impl TranscribedNlp {
             out.push(times);
         }
         out
+    }
+
+    /// The row of a first objective held in a lexicographic second stage.
+    pub fn shared_row(&self) -> Option<usize> {
+        self.shared_row
     }
 
     /// The compiled stage functions (name, inputs, outputs, instances).
@@ -368,13 +392,20 @@ impl Nlp for TranscribedNlp {
     }
 
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        if let Some(row) = self.shared_row {
+            g[row] = 0.0;
+        }
         for s in self.stages.iter_mut().filter(|s| !s.is_objective) {
             for i in 0..s.instances.len() {
                 s.gather(i, x);
                 s.function.value(&s.input, &mut s.out, &mut s.work);
                 s.check("a constraint", &s.out, i)?;
                 let row = s.instances[i].row;
-                g[row..row + s.out.len()].copy_from_slice(&s.out);
+                if s.accumulates {
+                    g[row] += s.out[0];
+                } else {
+                    g[row..row + s.out.len()].copy_from_slice(&s.out);
+                }
             }
         }
         Ok(())

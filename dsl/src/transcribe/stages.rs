@@ -55,6 +55,9 @@ pub struct StageFunction {
     /// The source it was traced from (the first dynamics equation for the defect), for
     /// reports that name it; `None` for objective terms.
     pub span: Option<crate::diagnostics::Span>,
+    /// Every instance of every stage function marked so adds into one shared constraint
+    /// row (a first objective held within its tolerance: a sum over the mesh).
+    pub shared_row: bool,
 }
 
 pub(super) fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
@@ -404,6 +407,7 @@ impl<'m> Builder<'m> {
             bounds: Some((vec![0.0; m], vec![0.0; m])),
             label: "defect".into(),
             span: self.model.dynamics.first().map(|eq| eq.span),
+            shared_row: false,
         })
     }
 
@@ -496,16 +500,27 @@ impl<'m> Builder<'m> {
                 }
             ),
             span: Some(c.span),
+            shared_row: false,
         })
     }
 
     /// The objective as stage functions: interval terms (`sum`, `integral`) and point
     /// terms (`final`, vars), signs already those of a minimisation.
     pub fn objective(&self) -> LowerResult<Vec<StageFunction>> {
-        let Some(expr) = &self.model.objective.expr else {
-            return Ok(Vec::new());
-        };
-        let sign = match self.model.objective.sense {
+        match &self.model.objective.expr {
+            Some(expr) => self.objective_terms(self.model.objective.sense, expr),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// The stage functions of objective `expr` of `sense`, in the signs of a
+    /// minimisation.
+    pub fn objective_terms(
+        &self,
+        sense: crate::check::ir::Sense,
+        expr: &Expr,
+    ) -> LowerResult<Vec<StageFunction>> {
+        let sign = match sense {
             crate::check::ir::Sense::Maximize => -1.0,
             _ => 1.0,
         };
@@ -554,6 +569,7 @@ impl<'m> Builder<'m> {
                 bounds: None,
                 label: "objective".into(),
                 span: None,
+                shared_row: false,
             });
         }
         if !point.is_empty() {
@@ -576,6 +592,7 @@ impl<'m> Builder<'m> {
                 bounds: None,
                 label: "objective".into(),
                 span: None,
+                shared_row: false,
             });
         }
         Ok(stages)

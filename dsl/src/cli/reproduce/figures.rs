@@ -162,3 +162,37 @@ pub fn fig7(s: &Scenario, reference: &Sampled, rates: &[Sampled]) -> (String, St
         panel,
     )
 }
+
+/// The motion of each solution over time: the norm of v (base and joint rates) per mesh
+/// point, and the SUF's objective beside it, for plain and calm G3 (and G1, G2).
+pub fn motion(s: &Scenario, runs: &[(&str, Run)]) -> (String, String) {
+    let mut curves = Vec::new();
+    for (objective, r) in runs {
+        let Some(sol) = &r.solution else { continue };
+        let ts = times(sol);
+        let norms = sol["states"]["v"].as_array().map(|points| {
+            points
+                .iter()
+                .filter_map(Value::as_array)
+                .map(|v| {
+                    v.iter()
+                        .filter_map(Value::as_f64)
+                        .map(|x| x * x)
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .collect::<Vec<f64>>()
+        });
+        let points = ts.iter().copied().zip(norms.unwrap_or_default()).collect();
+        curves.push(curve(*objective, points, None));
+    }
+    let panel = Panel {
+        title: format!("norm of v (base and joint rates), {}", s.label()),
+        curves,
+    };
+    one_panel(
+        format!("motion_{}.svg", s.file_stem()),
+        "The motion of each objective's solution",
+        panel,
+    )
+}

@@ -8,9 +8,12 @@
 //! - Fig. 4, the ramp at 0, 10, ..., 60 degrees;
 //! - Table IV, flat ground at M = 11, 21, 41, each solve repeated `--reps` times;
 //! - Table III, the constraint families' evaluation times on the finest flat mesh;
-//! - Fig. 7, the finest G3 plan's SUF when resampled at 10 to 200 Hz against 400 Hz.
+//! - Fig. 7, the finest G3 plan's SUF when resampled at 10 to 200 Hz against 400 Hz;
+//! - beyond the paper, the calm G3 (`G3calm`: G3, then the least motion that keeps
+//!   sum(rho) within 1% of its optimum), its SUF and motion beside plain G3's.
 //!
-//! `--quick` is flat ground at M = 11, once, with Table III and Fig. 7 on that mesh.
+//! `--quick` is flat ground at M = 11, once, with Table III and Fig. 7 on that mesh, and
+//! the calm G3 with the first solver only.
 
 mod evaluation_times;
 mod figures;
@@ -76,8 +79,14 @@ fn in_fig3(s: &Scenario) -> bool {
     s.intervals == 10 && (s.scenario != "ramp" || s.incline_deg == 20.0)
 }
 
-/// G1, then G2 and G3 from it, of `s` with `solver`, repetition `rep`.
-fn objectives(s: &Scenario, solver: &str, rep: usize, args: &Args) -> Vec<(&'static str, Run)> {
+/// G1, then G2 and G3 from it, then the calm G3, of `s` with `solver`, repetition `rep`.
+fn objectives(
+    s: &Scenario,
+    solver: &str,
+    rep: usize,
+    calm: bool,
+    args: &Args,
+) -> Vec<(&'static str, Run)> {
     let g1 = one_run(s, "G1", solver, None, rep, args.directions);
     let mut runs = vec![("G1", g1)];
     if let Some(start) = runs[0].1.solution.clone() {
@@ -85,6 +94,13 @@ fn objectives(s: &Scenario, solver: &str, rep: usize, args: &Args) -> Vec<(&'sta
             let r = one_run(s, objective, solver, Some(&start), rep, args.directions);
             runs.push((objective, r));
         }
+    }
+    // The calm stage: its first stage (G3) starts from the G3 solution, so that only
+    // the second stage is new work.
+    if let Some(g3) = runs.iter().find(|(o, r)| calm && *o == "G3" && solved(r)) {
+        let start = g3.1.solution.clone();
+        let r = one_run(s, "G3calm", solver, start.as_ref(), rep, args.directions);
+        runs.push(("G3calm", r));
     }
     runs
 }
@@ -127,7 +143,10 @@ pub fn run(args: &Args) -> u8 {
                         String::new()
                     }
                 );
-                let runs = objectives(&s, solver, rep, args);
+                // --quick leaves the calm stage to the first solver: Ipopt needs about
+                // 1,800 iterations (3 minutes) for it at M = 11.
+                let calm = first_solver || !args.quick;
+                let runs = objectives(&s, solver, rep, calm, args);
                 for (objective, r) in &runs {
                     eprintln!(
                         "  {objective}: {} after {} iterations, {:.2} s; SUF mean {:.2} N",
@@ -156,6 +175,7 @@ pub fn run(args: &Args) -> u8 {
                 if in_fig3(&s) {
                     figures.push(figures::fig3(&s, &runs));
                     figures.push(figures::conservatism(&s, &runs));
+                    figures.push(figures::motion(&s, &runs));
                 }
                 if s.scenario == "ramp" {
                     for (objective, r) in &runs {

@@ -62,14 +62,14 @@ fn reference_suf(r: &Value) -> String {
 
 fn runs_table(out: &mut String, runs: &[&Value]) {
     out.push_str(
-        "| scenario | incline | M | solver | objective | status | iterations | total s | solve s | SUF mean | min | max | reference mean | check |\n\
-         | --- | ---: | ---: | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n",
+        "| scenario | incline | M | solver | objective | status | iterations | total s | solve s | SUF mean | min | max | reference mean | check | motion sum v'v |\n\
+         | --- | ---: | ---: | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |\n",
     );
     for r in runs {
         let failures = r["suf_check_failures"].as_array().map_or(0, Vec::len);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r["scenario"].as_str().unwrap_or("?"),
             r["incline_deg"],
             r["mesh_points"],
@@ -87,7 +87,8 @@ fn runs_table(out: &mut String, runs: &[&Value]) {
                 "ok".to_string()
             } else {
                 format!("{failures} failures")
-            }
+            },
+            num(&r["motion_vv"], 1)
         );
     }
 }
@@ -288,8 +289,10 @@ pub fn text(results: &Value, solvers: &[String]) -> String {
          `brace reproduce` on std-lib/models/anymal_kinova/pick_and_place.brace: G1, then G2 and \
          G3 from the G1 solution. SUF in N per interval: the independent check of `brace suf` \
          (affine SUF) for G1 and G2, the radius rho for G3 (checked: rho <= suf_affine <= suf_lp). \
-         Times in s: compile (check and transcription) + solve. The reference mean is the \
-         specification's (an independent implementation with Ipopt; G1 is a feasibility \
+         Times in s: compile (check and transcription) + solve. G3calm is G3 then the least \
+         motion (sum of v'v over the intervals) that keeps sum(rho) within 1% of its optimum \
+         (its first stage starts from the G3 solution; iterations of both stages). The \
+         reference mean is the specification's (an independent implementation with Ipopt; G1 is a feasibility \
          problem, so its solution and everything started from it depend on the solver's \
          path).\n\n",
     );

@@ -113,13 +113,52 @@ fn solve(
         .map_err(|e| e.to_string())?;
     let solution = solver.solve(&mut t.nlp, None).map_err(|e| e.to_string())?;
     let mut json = super::super::solve::solution_json(model, &t, &solution, solver_name);
-    let solve_time = solution.solve_time.as_secs_f64();
+    let mut solve_time = solution.solve_time.as_secs_f64();
+    let mut compile_time = compile_time;
+    if model.objective.second.is_some() && solution.status.is_success() {
+        // A lexicographic objective: the second stage from the first's solution.
+        let started = Instant::now();
+        let options = crate::transcribe::Options::default();
+        let (mut second, stage) =
+            super::super::solve::second_stage(&compiled, &options, solution.objective)?;
+        second.start_from_case(model, &json)?;
+        compile_time += started.elapsed().as_secs_f64();
+        let first_iterations = solution.iterations;
+        let solution = solver
+            .solve(&mut second.nlp, None)
+            .map_err(|e| e.to_string())?;
+        solve_time += solution.solve_time.as_secs_f64();
+        json = super::super::solve::solution_json(model, &second, &solution, solver_name);
+        json["lexicographic"] = stage;
+        json["lexicographic"]["first_stage_iterations"] = json!(first_iterations);
+        json["iterations"] = json!(first_iterations + solution.iterations);
+    }
     json["reproduce"] = json!({
         "compile_time_s": compile_time,
         "total_time_s": compile_time + solve_time,
         "threads": threads,
     });
     Ok(json)
+}
+
+/// The motion of a solution: the sum over the intervals of v'v (rates of the base and the
+/// joints at the interval's start), the calm stage's objective.
+pub fn motion(solution: &Value) -> f64 {
+    solution["states"]["v"]
+        .as_array()
+        .map(|points| {
+            points[..points.len().saturating_sub(1)]
+                .iter()
+                .filter_map(Value::as_array)
+                .map(|v| {
+                    v.iter()
+                        .filter_map(Value::as_f64)
+                        .map(|x| x * x)
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .unwrap_or(f64::NAN)
 }
 
 /// The SUF check of `brace suf` on `solution` under the G3 case's robust block.
@@ -230,7 +269,7 @@ pub fn one_run(
         });
     // G3's SUF is its radius (checked against the SUF of its trajectory above).
     let reported: Vec<f64> = match objective {
-        "G3" => solution["controls"]["rho"]
+        "G3" | "G3calm" => solution["controls"]["rho"]
             .as_array()
             .map(|a| a.iter().filter_map(Value::as_f64).collect())
             .unwrap_or_default(),
@@ -248,6 +287,7 @@ pub fn one_run(
     record["suf_min"] = json!(min);
     record["suf_max"] = json!(max);
     record["suf_check_failures"] = json!(check.failures);
+    record["motion_vv"] = json!(motion(&solution));
     Run {
         record,
         suf: reported,

@@ -276,6 +276,7 @@ impl Builder<'_> {
                 bounds: Some((lo, hi)),
                 label: format!("robust block {index}"),
                 span: Some(self.model.robust[index].span),
+                shared_row: false,
             },
             eliminated,
         ))
