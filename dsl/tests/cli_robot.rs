@@ -46,6 +46,38 @@ fn robot_info_lists_sizes_and_joints_in_order() {
     assert!(lf < rh, "joints in the order of v");
 }
 
+/// `std.NAME` names a robot of the standard library, as `urdf(std.NAME)` does in a problem
+/// file: the same report as for its file (but the source line), with its SRDF's postures.
+#[test]
+fn robot_info_takes_a_standard_library_robot() {
+    let by_file = brace(&["robot", "info", &flagship_urdf()]);
+    let by_name = brace(&["robot", "info", "std.anymal_kinova"]);
+    assert_eq!(
+        by_name.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&by_name.stderr)
+    );
+    let body = |o: &Output| {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| !l.starts_with("robot `") && !l.starts_with("named postures"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(body(&by_file), body(&by_name));
+    let text = String::from_utf8_lossy(&by_name.stdout);
+    assert!(text.contains("nq = 24, nv = 24, nu = 18"), "{text}");
+    assert!(text.contains("standing_with_arm_up"), "{text}");
+    let out = brace(&["robot", "info", "std.no_such_robot"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no robot `std.no_such_robot`") && err.contains("std.anymal_kinova"),
+        "{err}"
+    );
+}
+
 #[test]
 fn robot_eval_reproduces_the_golden_tau_and_mass_matrix() {
     let golden: serde_json::Value =

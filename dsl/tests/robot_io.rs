@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use brace_dsl::robot::{
-    BaseKind, Model, RobotError, robot_eval_json, robot_info_text, summarize_urdf,
+    BaseKind, Model, RobotError, UrdfSource, robot_eval_json, robot_info_text, summarize_urdf,
 };
 use serde_json::{Value, json};
 
@@ -175,7 +175,7 @@ fn summary_uses_the_model_order_and_limits() {
 
 #[test]
 fn info_text_lists_joints_frames_and_mass() {
-    let text = robot_info_text(Path::new(FLAGSHIP), BaseKind::FloatingMrp).unwrap();
+    let text = robot_info_text(&UrdfSource::File(FLAGSHIP.into()), BaseKind::FloatingMrp).unwrap();
     assert!(text.contains("nq = 24, nv = 24, nu = 18"), "{text}");
     assert!(text.contains("total mass: 35.693337462"), "{text}");
     // Joints appear in v order with their v index and limits.
@@ -205,7 +205,7 @@ fn eval_json_matches_the_golden_outputs() {
     let state = golden_state(3);
     let mut input = json!({"q": state["q"], "v": state["v"], "a": state["a"]});
     input["frames"] = json!(["LF_FOOT", "j2s6s200_end_effector"]);
-    let out = robot_eval_json(Path::new(FLAGSHIP), &input).unwrap();
+    let out = robot_eval_json(&UrdfSource::File(FLAGSHIP.into()), &input).unwrap();
     assert_eq!(out["v_names"].as_array().unwrap().len(), 24);
     assert_eq!(out["v_names"][6], "LF_HAA");
     let expect = &state["outputs"];
@@ -248,7 +248,7 @@ fn eval_json_rejects_bad_states() {
         .unwrap()
         .remove("RH_KFE");
     assert!(
-        robot_eval_json(&path, &missing)
+        robot_eval_json(&UrdfSource::File(path.clone()), &missing)
             .unwrap_err()
             .message
             .contains("`q.joints` lacks joint `RH_KFE`")
@@ -257,7 +257,7 @@ fn eval_json_rejects_bad_states() {
     let mut unknown = base.clone();
     unknown["v"]["joints"]["elbow"] = json!(1.0);
     assert!(
-        robot_eval_json(&path, &unknown)
+        robot_eval_json(&UrdfSource::File(path.clone()), &unknown)
             .unwrap_err()
             .message
             .contains("names `elbow`")
@@ -266,7 +266,7 @@ fn eval_json_rejects_bad_states() {
     let mut not_unit = base.clone();
     not_unit["q"]["base_quaternion_xyzw"] = json!([0.0, 0.0, 0.0, 2.0]);
     assert!(
-        robot_eval_json(&path, &not_unit)
+        robot_eval_json(&UrdfSource::File(path.clone()), &not_unit)
             .unwrap_err()
             .message
             .contains("unit quaternion")
@@ -275,7 +275,7 @@ fn eval_json_rejects_bad_states() {
     let mut short = base.clone();
     short["a"]["base_linear_local"] = json!([1.0, 2.0]);
     assert!(
-        robot_eval_json(&path, &short)
+        robot_eval_json(&UrdfSource::File(path.clone()), &short)
             .unwrap_err()
             .message
             .contains("`a.base_linear_local` must be a list of 3 numbers")
@@ -284,14 +284,14 @@ fn eval_json_rejects_bad_states() {
     let mut frames = base.clone();
     frames["frames"] = json!(["no_such_frame"]);
     assert!(
-        robot_eval_json(&path, &frames)
+        robot_eval_json(&UrdfSource::File(path.clone()), &frames)
             .unwrap_err()
             .message
             .contains("unknown frame `no_such_frame`")
     );
 
     assert!(
-        robot_eval_json(&path, &json!({"v": {}}))
+        robot_eval_json(&UrdfSource::File(path.clone()), &json!({"v": {}}))
             .unwrap_err()
             .message
             .contains("missing `q`")
@@ -302,13 +302,13 @@ fn eval_json_rejects_bad_states() {
 fn eval_json_fixed_base_without_v_and_a_is_gravity() {
     let state = golden_state(5);
     let input = json!({"q": {"joints": state["q"]["joints"]}});
-    let out = robot_eval_json(Path::new(FLAGSHIP), &input).unwrap();
+    let out = robot_eval_json(&UrdfSource::File(FLAGSHIP.into()), &input).unwrap();
     assert_eq!(out["v_names"].as_array().unwrap().len(), 18);
     assert_eq!(out["tau"], out["g"]);
     assert_eq!(out["h"], out["g"]);
     // A base position without orientation is an incomplete floating-base state.
     let half = json!({"q": {"joints": state["q"]["joints"], "base_position": [0, 0, 0]}});
-    let m = robot_eval_json(Path::new(FLAGSHIP), &half)
+    let m = robot_eval_json(&UrdfSource::File(FLAGSHIP.into()), &half)
         .unwrap_err()
         .message;
     assert!(

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{SUCCESS, USAGE_ERROR, USER_ERROR};
-use crate::robot::{BaseKind, robot_eval_json, robot_info_text};
+use crate::robot::{BaseKind, UrdfSource, robot_eval_json, robot_info_text};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -16,7 +16,7 @@ pub struct Args {
 pub enum RobotCommand {
     /// Joints in the order of v with their limits, frames, total mass, nq and nv.
     Info {
-        /// The robot file (URDF).
+        /// The robot file (URDF), or a robot of the standard library (`std.anymal_kinova`).
         urdf: PathBuf,
         /// How the root is attached: `floating_mrp` (6-dof base) or `fixed`.
         #[arg(long, default_value = "floating_mrp", value_parser = ["floating_mrp", "fixed"])]
@@ -27,7 +27,7 @@ pub enum RobotCommand {
     /// name), and optionally `v` and `a` (base velocities in the base frame, joints by name),
     /// as the records of `golden_rbd.json`; the base is floating when `q` has base fields.
     Eval {
-        /// The robot file (URDF).
+        /// The robot file (URDF), or a robot of the standard library (`std.anymal_kinova`).
         urdf: PathBuf,
         /// The state as JSON.
         #[arg(long)]
@@ -38,15 +38,16 @@ pub enum RobotCommand {
 pub fn run(args: &Args) -> u8 {
     match &args.command {
         RobotCommand::Info { urdf, base } => {
-            if let Some(code) = missing(urdf) {
-                return code;
-            }
+            let source = match source(urdf) {
+                Ok(source) => source,
+                Err(code) => return code,
+            };
             let base = if base == "fixed" {
                 BaseKind::Fixed
             } else {
                 BaseKind::FloatingMrp
             };
-            match robot_info_text(urdf, base) {
+            match robot_info_text(&source, base) {
                 Ok(text) => {
                     print!("{text}");
                     SUCCESS
@@ -55,7 +56,11 @@ pub fn run(args: &Args) -> u8 {
             }
         }
         RobotCommand::Eval { urdf, state } => {
-            if let Some(code) = missing(urdf).or_else(|| missing(state)) {
+            let source = match source(urdf) {
+                Ok(source) => source,
+                Err(code) => return code,
+            };
+            if let Some(code) = missing(state) {
                 return code;
             }
             let value = match crate::limits::read_json(state) {
@@ -65,7 +70,7 @@ pub fn run(args: &Args) -> u8 {
                     return USER_ERROR;
                 }
             };
-            match robot_eval_json(urdf, &value) {
+            match robot_eval_json(&source, &value) {
                 Ok(out) => match serde_json::to_string_pretty(&out) {
                     Ok(s) => {
                         println!("{s}");
@@ -75,6 +80,32 @@ pub fn run(args: &Args) -> u8 {
                 },
                 Err(e) => report(&e),
             }
+        }
+    }
+}
+
+/// The robot named on the command line: a file, else `std.NAME` of the standard library
+/// (as in `urdf(std.NAME)` of a problem file). Neither is a usage error (exit 2).
+fn source(arg: &Path) -> Result<UrdfSource, u8> {
+    if arg.is_file() {
+        return Ok(UrdfSource::File(arg.to_path_buf()));
+    }
+    let text = arg.to_string_lossy();
+    let Some(name) = text.strip_prefix("std.") else {
+        return Err(missing(arg).unwrap_or(USAGE_ERROR));
+    };
+    match crate::std_lib::locate(&crate::std_lib::robot_file(name)) {
+        Some(crate::std_lib::Located::Embedded(urdf)) => Ok(UrdfSource::Text {
+            name: text.into_owned(),
+            text: urdf,
+        }),
+        Some(crate::std_lib::Located::Disk(path)) => Ok(UrdfSource::File(path)),
+        None => {
+            eprintln!(
+                "error: the standard library has no robot `{text}`; it has {}",
+                crate::std_lib::robot_names().join(", ")
+            );
+            Err(USAGE_ERROR)
         }
     }
 }

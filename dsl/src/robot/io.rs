@@ -9,7 +9,6 @@
 //! chooses the frames reported (default: every frame).
 
 use std::fmt::Write;
-use std::path::Path;
 
 use serde_json::{Value, json};
 
@@ -21,6 +20,7 @@ use super::floating::rotation_from_quaternion;
 use super::kinematics::{
     Configuration, Workspace, forward_kinematics, frame_jacobian_lwa, frame_placement,
 };
+use super::load::UrdfSource;
 use super::model::{JointKind, Model};
 use super::spatial::{Transform, Vec3};
 
@@ -221,9 +221,9 @@ pub fn robot_eval(
     }))
 }
 
-/// `brace robot eval`: loads the URDF at `path` (floating base when the state gives base
-/// fields, else fixed) and evaluates it at `state`.
-pub fn robot_eval_json(path: &Path, state: &Value) -> Result<Value, RobotError> {
+/// `brace robot eval`: loads the URDF of `source` (floating base when the state gives
+/// base fields, else fixed) and evaluates it at `state`.
+pub fn robot_eval_json(source: &UrdfSource, state: &Value) -> Result<Value, RobotError> {
     let q = state
         .get("q")
         .ok_or_else(|| RobotError::new("state: missing `q`"))?;
@@ -232,7 +232,7 @@ pub fn robot_eval_json(path: &Path, state: &Value) -> Result<Value, RobotError> 
     } else {
         BaseKind::Fixed
     };
-    let model = Model::from_urdf_file(path, base)?;
+    let model = source.load(base)?;
     let parsed = State::from_json(&model, state)?;
     let frames: Option<Vec<String>> = match state.get("frames") {
         None => None,
@@ -245,10 +245,36 @@ pub fn robot_eval_json(path: &Path, state: &Value) -> Result<Value, RobotError> 
     robot_eval(&model, &parsed, frames.as_deref())
 }
 
+/// The SRDF beside a robot (the same name, `.srdf`), where it is and its postures.
+fn srdf_postures(
+    model: &Model,
+    source: &UrdfSource,
+) -> Option<(String, Result<Vec<super::srdf::NamedPosture>, RobotError>)> {
+    match source {
+        UrdfSource::File(path) => {
+            let srdf = path.with_extension("srdf");
+            srdf.is_file().then(|| {
+                (
+                    srdf.display().to_string(),
+                    model.postures_from_srdf_file(&srdf),
+                )
+            })
+        }
+        UrdfSource::Text { name, .. } => {
+            let bare = name.strip_prefix("std.")?;
+            let rel = crate::std_lib::robot_file(bare).replace(".urdf", ".srdf");
+            let text = crate::std_lib::text(&rel)?;
+            let where_ = format!("{name}'s SRDF");
+            let postures = super::srdf::named_postures(model, &text, &where_);
+            Some((where_, postures))
+        }
+    }
+}
+
 /// `brace robot info`: sizes, joints in v order with limits, frames and total mass, and
 /// the named postures of an SRDF file next to the URDF (same name, `.srdf`) if there is one.
-pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError> {
-    let model = Model::from_urdf_file(path, base)?;
+pub fn robot_info_text(source: &UrdfSource, base: BaseKind) -> Result<String, RobotError> {
+    let model = source.load(base)?;
     let mut out = String::new();
     let base_name = match base {
         BaseKind::Fixed => "fixed",
@@ -256,7 +282,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
             "floating_mrp (q: position, MRP, joints; v: world linear, base angular, joint rates)"
         }
     };
-    let _ = writeln!(out, "robot `{}` from {}", model.name, path.display());
+    let _ = writeln!(out, "robot `{}` from {source}", model.name);
     let _ = writeln!(out, "base: {base_name}");
     let _ = writeln!(
         out,
@@ -296,9 +322,8 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
             l.effort
         );
     }
-    let srdf = path.with_extension("srdf");
-    if srdf.is_file() {
-        let names = match model.postures_from_srdf_file(&srdf) {
+    if let Some((where_, postures)) = srdf_postures(&model, source) {
+        let names = match postures {
             Ok(postures) => postures
                 .iter()
                 .map(|p| p.name.clone())
@@ -306,7 +331,7 @@ pub fn robot_info_text(path: &Path, base: BaseKind) -> Result<String, RobotError
                 .join(", "),
             Err(e) => format!("(unreadable: {e})"),
         };
-        let _ = writeln!(out, "\nnamed postures ({}): {names}", srdf.display());
+        let _ = writeln!(out, "\nnamed postures ({where_}): {names}");
     }
     let _ = writeln!(
         out,
