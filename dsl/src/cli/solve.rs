@@ -230,7 +230,13 @@ pub fn run(args: &Args, color: bool) -> u8 {
         eprintln!(
             "brace: the case {label} first (`from` in its choice param; --no-chain skips it)"
         );
-        let (code, json) = solve_case(args, &options, &c, t, previous.as_ref(), &stage_dir, None);
+        let case = Case {
+            set,
+            previous: previous.as_ref(),
+            dir: &stage_dir,
+            lexicographic: None,
+        };
+        let (code, json) = solve_case(args, &options, &c, t, case);
         match code {
             SUCCESS | ACCEPTABLE => previous = json,
             _ => {
@@ -240,30 +246,25 @@ pub fn run(args: &Args, color: bool) -> u8 {
         }
     }
     if compiled.model.objective.second.is_none() {
-        return solve_case(
-            args,
-            &options,
-            &compiled,
-            transcription,
-            previous.as_ref(),
-            &dir,
-            None,
-        )
-        .0;
+        let case = Case {
+            set: &args.set,
+            previous: previous.as_ref(),
+            dir: &dir,
+            lexicographic: None,
+        };
+        return solve_case(args, &options, &compiled, transcription, case).0;
     }
     // A lexicographic objective: the first stage, then the second from its solution.
     let first_dir = dir.join("stages").join("first_objective");
     eprintln!("brace: the first objective first (`then ...` solves the second from it)");
     let sign = transcription.objective_sign;
-    let (code, first) = solve_case(
-        args,
-        &options,
-        &compiled,
-        transcription,
-        previous.as_ref(),
-        &first_dir,
-        None,
-    );
+    let case = Case {
+        set: &args.set,
+        previous: previous.as_ref(),
+        dir: &first_dir,
+        lexicographic: None,
+    };
+    let (code, first) = solve_case(args, &options, &compiled, transcription, case);
     let first = match (code, first) {
         (SUCCESS | ACCEPTABLE, Some(first)) => first,
         (code, _) => {
@@ -285,16 +286,13 @@ pub fn run(args: &Args, color: bool) -> u8 {
         stage["within"],
         stage["first_objective_bound"].as_f64().unwrap_or(f64::NAN)
     );
-    solve_case(
-        args,
-        &options,
-        &compiled,
-        second,
-        Some(&first),
-        &dir,
-        Some(stage),
-    )
-    .0
+    let case = Case {
+        set: &args.set,
+        previous: Some(&first),
+        dir: &dir,
+        lexicographic: Some(stage),
+    };
+    solve_case(args, &options, &compiled, second, case).0
 }
 
 /// The second stage of `compiled`'s lexicographic objective after a first stage whose
@@ -334,17 +332,32 @@ pub(super) fn second_stage(
     ))
 }
 
-/// Solves one case and writes its results to `dir`: from `--init`, from the previous case
-/// of the chain, or from the model's guess. The exit code and the solution.json written.
+/// Where one case of a solve stands: its `--set` values (those of a stage of the chain
+/// differ from the command line's), the solution it starts from, where its results go,
+/// and, for a lexicographic second stage, what solution.json says of it.
+struct Case<'a> {
+    set: &'a [Override],
+    previous: Option<&'a Value>,
+    dir: &'a Path,
+    lexicographic: Option<Value>,
+}
+
+/// Solves one case and writes its results to `case.dir`: from `--init`, from the previous
+/// case of the chain, or from the model's guess. The exit code and the solution.json
+/// written.
 fn solve_case(
     args: &Args,
     options: &[(String, String)],
     compiled: &crate::Compiled,
     mut transcription: Transcription,
-    previous: Option<&Value>,
-    dir: &Path,
-    lexicographic: Option<Value>,
+    case: Case<'_>,
 ) -> (u8, Option<Value>) {
+    let Case {
+        set,
+        previous,
+        dir,
+        lexicographic,
+    } = case;
     let model = &compiled.model;
     if let Some(path) = &args.init {
         let previous = crate::limits::read_json(path);
@@ -453,7 +466,7 @@ fn solve_case(
     if let Value::Object(map) = &mut json {
         map.extend(super::provenance::describe(
             &args.file,
-            &args.set,
+            set,
             model,
             solver.name(),
             options,

@@ -96,6 +96,9 @@ pub fn run(args: &Args, color: bool) -> u8 {
                     return USAGE_ERROR;
                 }
             };
+            if let Some(w) = super::provenance::other_model(&value, &args.file, model) {
+                eprintln!("warning: --solution `{}`: {w}", path.display());
+            }
             let required = suf::required_names(model, args.block);
             match suf::nominal::from_solution(model, &transcription, &value, &required) {
                 Ok(n) => {
