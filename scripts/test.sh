@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The test command: installs the system libraries that the optional solver backends load
-# at run time (Ipopt and NLopt; brace builds without them), then builds once in release
+# at run time (Ipopt and NLopt; brace builds without them) and the browser that the replay
+# test opens pages in (Chromium), then builds once in release
 # mode and runs every test of the workspace with those backends required: with
-# BRACE_REQUIRE_BACKENDS=1 a missing Ipopt or NLopt is a test failure, not a skip.
+# BRACE_REQUIRE_BACKENDS=1 a missing Ipopt, NLopt or Chromium is a test failure, not a skip.
 # Arguments go to `cargo test` (e.g. `-p brace-dsl --test robot_golden`).
 #
 # Then it shows that the tests need nothing outside the repository (a clone has nothing
@@ -31,6 +32,8 @@ fi
 need=()
 dpkg -s coinor-libipopt-dev >/dev/null 2>&1 || need+=(coinor-libipopt-dev)
 dpkg -s libnlopt-dev >/dev/null 2>&1 || need+=(libnlopt-dev)
+# Headless Chromium opens the pages of `brace view` (dsl/tests/view.rs).
+dpkg -s chromium >/dev/null 2>&1 || need+=(chromium)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -eq 0 ]; then
     echo "installing system packages: ${need[*]}"

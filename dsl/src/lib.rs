@@ -23,6 +23,7 @@ pub mod diagnostics;
 pub mod eval;
 pub mod graph;
 pub mod limits;
+pub mod replay;
 pub mod robot;
 pub mod solution_file;
 pub mod std_lib;

@@ -37,7 +37,7 @@ use modules::Module;
 use scope::{Local, Place, Sym};
 pub(crate) use suggest::{closest, did_you_mean};
 
-pub use expr::{builtin_names, is_builtin_name};
+pub use expr::{builtin_names, children, is_builtin_name};
 pub use ir::function_names;
 
 /// `--set NAME=VALUE`: a new value for a `param`, as source text.

@@ -22,6 +22,7 @@ pub mod resample;
 mod robot;
 pub mod solve;
 pub mod suf;
+mod view;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -67,6 +68,8 @@ pub enum Command {
     /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
     /// each solution; report.md, results.json and figures.
     Reproduce(reproduce::Args),
+    /// Replay a solution's motion in 3D: one self-contained HTML page (docs/view.md).
+    View(view::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -155,6 +158,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Inspect(args) => inspect::run(&args, color),
         Command::Suf(args) => suf::run(&args, color),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::View(args) => view::run(&args, color),
     }
 }
 

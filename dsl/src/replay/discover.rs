@@ -1,0 +1,329 @@
+//! Which decisions of a checked model are a robot's motion, its contact forces and its
+//! SUF: the one rule that `brace view` (and any other replay of a solution) follows,
+//! read from the model's structure, never from the decisions' names (docs/view.md,
+//! "What is drawn").
+//!
+//! 1. The robot: the model's first `robot`; a model without one has nothing to replay.
+//! 2. Its configuration: the state sized `ROBOT.nq` (its entries have the names of
+//!    `layout.robots.ROBOT.q`); with several such states, the one named `q`.
+//! 3. Contact forces: every product `J' * c` in the dynamics where `J` stacks the
+//!    robot's frame Jacobians (`ROBOT.jacobian(q, "FRAME")`, directly, through `let`s or
+//!    user functions) and `c` is a control: rows `3i..3i+3` of `c` are the world force
+//!    on frame `i` of the stack.
+//! 4. Friction cones: a constraint `friction_pyramid_on(c[a..a+3], n, mu) <= 0` (or
+//!    `friction_pyramid_oriented(c[a..a+3], n, t1, t2, mu)`, std.contact) with constant
+//!    `n` and `mu`, on the rows of a contact force.
+//! 5. The disturbance: in a robust block, `ROBOT.jacobian(q, "FRAME")' * f` with `f` its
+//!    disturbance names the frame it acts on; the set's radius, a control (the SUF per
+//!    interval) or a constant, is its size.
+//! 6. Targets: `ROBOT.position(q, "FRAME") == CONSTANT` at `start`, `end` or a mesh point.
+
+use crate::check::ir::{
+    ConstraintKind, Expr, ExprKind, Model, RelOp, RobotFn, RobotId, StateId, Timing,
+};
+use crate::syntax::ast::BinOp;
+
+/// What a replay draws, by index into the model's declarations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Roles {
+    pub robot: RobotId,
+    /// The state that is the robot's q.
+    pub q: StateId,
+    pub contacts: Vec<Contact>,
+    pub disturbance: Option<Disturbance>,
+    pub targets: Vec<Target>,
+}
+
+/// A frame that a contact force acts on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    pub frame: String,
+    /// The control (by name) and its first row of the three of this force.
+    pub control: String,
+    pub row: usize,
+    /// The friction cone's unit normal and coefficient, when a constant cone is stated.
+    pub cone: Option<([f64; 3], f64)>,
+}
+
+/// Where the robust blocks' disturbance acts and how large it may be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disturbance {
+    pub frame: String,
+    pub radius: Radius,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Radius {
+    /// A control (by name): one radius per interval, the SUF.
+    Control(String),
+    Constant(f64),
+    /// An expression of several decisions: not drawn.
+    Other,
+}
+
+/// A frame's required position at one mesh point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub frame: String,
+    pub position: [f64; 3],
+    /// `start`, `end` or the mesh point's index.
+    pub when: Timing,
+}
+
+/// The roles of `model`'s decisions, or why it cannot be replayed.
+pub fn roles(model: &Model) -> Result<Roles, String> {
+    let Some(robot) = model.robots.first() else {
+        return Err(format!(
+            "problem `{}` declares no robot (`robot NAME = urdf(...)`), so there is no motion to replay",
+            model.name
+        ));
+    };
+    let rid = RobotId(0);
+    let nq_names = crate::check::robots::entry_names("nq", &robot.summary);
+    let sized: Vec<usize> = (0..model.states.len())
+        .filter(|&i| {
+            model.states[i].entry_names.is_some() && model.states[i].entry_names == nq_names
+        })
+        .collect();
+    let q = match sized.as_slice() {
+        [] => {
+            return Err(format!(
+                "no state of problem `{}` is robot `{}`'s configuration (a state declared `vec[{}.nq]`)",
+                model.name, robot.name, robot.name
+            ));
+        }
+        [one] => *one,
+        several => *several
+            .iter()
+            .find(|&&i| model.states[i].name == "q")
+            .ok_or_else(|| {
+                let names: Vec<&str> = several.iter().map(|&i| model.states[i].name.as_str()).collect();
+                format!(
+                    "states {} are all sized `{}.nq`; brace view replays the one named `q`, and there is none",
+                    names.join(", "),
+                    robot.name
+                )
+            })?,
+    };
+    let mut contacts = Vec::new();
+    for eq in &model.dynamics {
+        for side in [&eq.lhs, &eq.rhs] {
+            each(side, &mut |e| {
+                if let Some(found) = contact_product(model, rid, e) {
+                    for c in found {
+                        if !contacts
+                            .iter()
+                            .any(|k: &Contact| k.control == c.control && k.row == c.row)
+                        {
+                            contacts.push(c);
+                        }
+                    }
+                }
+            });
+        }
+    }
+    for c in &model.constraints {
+        if let Some((control, row, cone)) = friction_cone(model, c) {
+            if let Some(k) = contacts
+                .iter_mut()
+                .find(|k| k.control == control && k.row == row)
+            {
+                k.cone.get_or_insert(cone);
+            }
+        }
+    }
+    let disturbance = model.robust.iter().find_map(|b| {
+        let frame = b.constraints.iter().find_map(|c| {
+            let mut found = None;
+            let sides: Vec<&Expr> = match &c.kind {
+                ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
+                ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
+            };
+            for side in sides {
+                each(side, &mut |e| {
+                    if found.is_none() {
+                        found = disturbance_frame(model, rid, e);
+                    }
+                });
+            }
+            found
+        })?;
+        let radius = match &b.set.radius.kind {
+            ExprKind::Control(id) => Radius::Control(model.controls[id.0].name.clone()),
+            ExprKind::NodeControl(id) => Radius::Control(model.node_controls[id.0].name.clone()),
+            ExprKind::Const(v) if v.data.len() == 1 => Radius::Constant(v.data[0]),
+            _ => Radius::Other,
+        };
+        Some(Disturbance { frame, radius })
+    });
+    let targets = model
+        .constraints
+        .iter()
+        .filter_map(|c| {
+            if c.timing == Timing::Always {
+                return None;
+            }
+            let ConstraintKind::Compare {
+                lhs,
+                op: RelOp::Eq,
+                rhs,
+            } = &c.kind
+            else {
+                return None;
+            };
+            let (call, value) = match (&lhs.kind, &rhs.kind) {
+                (ExprKind::Const(v), _) => (rhs, v),
+                (_, ExprKind::Const(v)) => (lhs, v),
+                _ => return None,
+            };
+            let ExprKind::Robot {
+                robot,
+                func: RobotFn::Position,
+                frame: Some(frame),
+                ..
+            } = &call.kind
+            else {
+                return None;
+            };
+            (*robot == rid && value.data.len() == 3).then(|| Target {
+                frame: frame.clone(),
+                position: [value.data[0], value.data[1], value.data[2]],
+                when: c.timing,
+            })
+        })
+        .collect();
+    Ok(Roles {
+        robot: rid,
+        q: StateId(q),
+        contacts,
+        disturbance,
+        targets,
+    })
+}
+
+/// Calls `f` on `e` and every sub-expression (not into function bodies).
+fn each<'e>(e: &'e Expr, f: &mut impl FnMut(&'e Expr)) {
+    let mut stack = vec![e];
+    while let Some(x) = stack.pop() {
+        f(x);
+        crate::check::children(x, &mut stack);
+    }
+}
+
+/// `J' * c` with `J` a stack of the robot's frame Jacobians and `c` a control of three
+/// rows per frame: the contacts it applies.
+fn contact_product(model: &Model, robot: RobotId, e: &Expr) -> Option<Vec<Contact>> {
+    let ExprKind::Binary(BinOp::Mul, a, b) = &e.kind else {
+        return None;
+    };
+    let ExprKind::Transpose(j) = &a.kind else {
+        return None;
+    };
+    let frames = stacked_jacobians(model, robot, j, 0)?;
+    let (control, first) = control_rows(model, b)?;
+    if b.shape.len() != 3 * frames.len() || b.shape.cols != 1 {
+        return None;
+    }
+    Some(
+        frames
+            .into_iter()
+            .enumerate()
+            .map(|(i, frame)| Contact {
+                frame,
+                control: control.clone(),
+                row: first + 3 * i,
+                cone: None,
+            })
+            .collect(),
+    )
+}
+
+/// The frames of a vertical stack of `robot`'s linear Jacobians, looked through `let`s and
+/// user functions (to a small depth: bodies are not recursive, but a bound keeps it so).
+fn stacked_jacobians(model: &Model, robot: RobotId, e: &Expr, depth: usize) -> Option<Vec<String>> {
+    if depth > 16 {
+        return None;
+    }
+    match &e.kind {
+        ExprKind::Robot {
+            robot: r,
+            func: RobotFn::Jacobian,
+            frame: Some(frame),
+            ..
+        } if *r == robot => Some(vec![frame.clone()]),
+        ExprKind::Concat(parts) => {
+            let mut out = Vec::new();
+            for p in parts {
+                out.extend(stacked_jacobians(model, robot, p, depth + 1)?);
+            }
+            Some(out)
+        }
+        ExprKind::Let(id) => stacked_jacobians(model, robot, &model.lets[id.0].value, depth + 1),
+        ExprKind::Call(id, _) => {
+            stacked_jacobians(model, robot, &model.functions[id.0].body, depth + 1)
+        }
+        _ => None,
+    }
+}
+
+/// A control, or a slice of its rows: its name and first row.
+fn control_rows(model: &Model, e: &Expr) -> Option<(String, usize)> {
+    match &e.kind {
+        ExprKind::Control(id) => Some((model.controls[id.0].name.clone(), 0)),
+        ExprKind::NodeControl(id) => Some((model.node_controls[id.0].name.clone(), 0)),
+        ExprKind::Slice { base, rows, cols } if cols.1 - cols.0 == 1 => {
+            let (name, first) = control_rows(model, base)?;
+            Some((name, first + rows.0))
+        }
+        _ => None,
+    }
+}
+
+/// `friction_pyramid_on(c[a..a+3], n, mu) <= 0` (or `_oriented`) with constant n, mu.
+fn friction_cone(
+    model: &Model,
+    c: &crate::check::ir::Constraint,
+) -> Option<(String, usize, ([f64; 3], f64))> {
+    let ConstraintKind::Compare {
+        lhs, op: RelOp::Le, ..
+    } = &c.kind
+    else {
+        return None;
+    };
+    let ExprKind::Call(id, args) = &lhs.kind else {
+        return None;
+    };
+    let name = model.functions[id.0].name.rsplit('.').next()?;
+    let (n, mu) = match (name, args.as_slice()) {
+        ("friction_pyramid_on", [_, n, mu]) => (n, mu),
+        ("friction_pyramid_oriented", [_, n, _, _, mu]) => (n, mu),
+        _ => return None,
+    };
+    let (ExprKind::Const(n), ExprKind::Const(mu)) = (&n.kind, &mu.kind) else {
+        return None;
+    };
+    if n.data.len() != 3 || mu.data.len() != 1 || args[0].shape.len() != 3 {
+        return None;
+    }
+    let (control, row) = control_rows(model, &args[0])?;
+    let norm = n.data.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm > 0.0 && norm.is_finite() && mu.data[0].is_finite()) {
+        return None;
+    }
+    let unit = [n.data[0] / norm, n.data[1] / norm, n.data[2] / norm];
+    Some((control, row, (unit, mu.data[0])))
+}
+
+/// `ROBOT.jacobian(q, "FRAME")' * f` with `f` the robust block's disturbance: the frame.
+fn disturbance_frame(model: &Model, robot: RobotId, e: &Expr) -> Option<String> {
+    let ExprKind::Binary(BinOp::Mul, a, b) = &e.kind else {
+        return None;
+    };
+    let (ExprKind::Transpose(j), ExprKind::Disturbance) = (&a.kind, &b.kind) else {
+        return None;
+    };
+    match stacked_jacobians(model, robot, j, 0)?.as_slice() {
+        [one] => Some(one.clone()),
+        _ => None,
+    }
+}

@@ -1,0 +1,174 @@
+//! One motion of a replay: the robot's frames at uniformly spaced times, computed with
+//! brace's own forward kinematics, and the contact forces and SUF at those times.
+
+use serde_json::{Value, json};
+
+use super::discover::{Radius, Roles};
+use super::shapes::quaternion_from_rotation;
+use crate::robot::{Model, Workspace, forward_kinematics, frame_placement};
+use crate::solution_file::Series;
+
+/// At most this many samples per motion (the page holds them all): 10 minutes at 100 Hz.
+pub const MAX_SAMPLES: usize = 60_000;
+
+/// A named motion, ready for the page (docs/view.md, "The page's data").
+#[derive(Debug, Clone)]
+pub struct Motion {
+    pub name: String,
+    pub times: Vec<f64>,
+    /// Per sample, per frame of the robot model (in its order): x, y, z, qx, qy, qz, qw.
+    pub poses: Vec<Vec<f64>>,
+    /// Per sample, per contact of the roles: the world force (N); `None` when the
+    /// motion has no forces (a simulated motion may have others).
+    pub forces: Option<Vec<Vec<[f64; 3]>>>,
+    /// Per sample, the disturbance radius (N): the SUF.
+    pub suf: Option<Vec<f64>>,
+}
+
+/// The times from 0 to the end at `rate` per second, the end included.
+pub fn sample_times(t_end: f64, rate: f64) -> Result<Vec<f64>, String> {
+    let count = (t_end * rate).floor() + 1.0;
+    if !(count.is_finite() && count <= MAX_SAMPLES as f64) {
+        return Err(format!(
+            "--rate {rate} over {t_end} s gives {count:.3e} samples, more than the limit of {MAX_SAMPLES}"
+        ));
+    }
+    let mut times: Vec<f64> = (0..count as usize).map(|j| j as f64 / rate).collect();
+    if t_end - times[times.len() - 1] > 1e-9 * t_end.max(1.0) {
+        times.push(t_end);
+    }
+    Ok(times)
+}
+
+/// The planned motion of a solution: q linear between mesh points (as `brace resample`
+/// does), forces and SUF held on each interval (they are piecewise constant; node
+/// controls are linear).
+pub fn planned(
+    name: &str,
+    series: &Series,
+    roles: &Roles,
+    q_name: &str,
+    robot: &Model,
+    rate: f64,
+) -> Result<Motion, String> {
+    let mesh = &series.times;
+    let times = sample_times(mesh[mesh.len() - 1], rate)?;
+    let column = |name: &str| {
+        series
+            .states
+            .iter()
+            .chain(&series.controls)
+            .find(|(n, _)| n == name)
+            .map(|(_, rows)| rows)
+    };
+    let q_rows =
+        column(q_name).ok_or_else(|| format!("the solution has no values for state `{q_name}`"))?;
+    if q_rows[0].len() != robot.nq() {
+        return Err(format!(
+            "state `{q_name}` has {} entries, but robot `{}` has nq = {}",
+            q_rows[0].len(),
+            robot.name,
+            robot.nq()
+        ));
+    }
+    // The value of a control row set at time t: interval k's value, or linear for a node
+    // control (one value per mesh point).
+    let at = |rows: &Vec<Vec<f64>>, i: usize, t: f64| -> f64 {
+        if rows.len() == mesh.len() {
+            let ys: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+            return crate::cli::resample::interpolate(mesh, &ys, t, false);
+        }
+        let k = mesh
+            .partition_point(|&tk| tk <= t)
+            .saturating_sub(1)
+            .min(rows.len() - 1);
+        rows[k][i]
+    };
+    let mut ws = Workspace::<f64>::new(robot);
+    let mut poses = Vec::with_capacity(times.len());
+    let columns: Vec<Vec<f64>> = (0..robot.nq())
+        .map(|i| q_rows.iter().map(|r| r[i]).collect())
+        .collect();
+    for &t in &times {
+        let q: Vec<f64> = columns
+            .iter()
+            .map(|ys| crate::cli::resample::interpolate(mesh, ys, t, false))
+            .collect();
+        poses.push(frame_poses(robot, &mut ws, &q));
+    }
+    let mut forces = None;
+    if !roles.contacts.is_empty() {
+        let mut per_sample = Vec::with_capacity(times.len());
+        for &t in &times {
+            let mut row = Vec::with_capacity(roles.contacts.len());
+            for c in &roles.contacts {
+                let rows = column(&c.control).ok_or_else(|| {
+                    format!("the solution has no values for control `{}`", c.control)
+                })?;
+                if rows[0].len() < c.row + 3 {
+                    return Err(format!(
+                        "control `{}` has {} entries, but the model's contact at `{}` reads entries {}..{}",
+                        c.control,
+                        rows[0].len(),
+                        c.frame,
+                        c.row,
+                        c.row + 3
+                    ));
+                }
+                row.push([
+                    at(rows, c.row, t),
+                    at(rows, c.row + 1, t),
+                    at(rows, c.row + 2, t),
+                ]);
+            }
+            per_sample.push(row);
+        }
+        forces = Some(per_sample);
+    }
+    let suf = match roles.disturbance.as_ref().map(|d| &d.radius) {
+        Some(Radius::Control(name)) => {
+            let rows = column(name)
+                .ok_or_else(|| format!("the solution has no values for control `{name}`"))?;
+            Some(times.iter().map(|&t| at(rows, 0, t)).collect())
+        }
+        Some(Radius::Constant(r)) => Some(vec![*r; times.len()]),
+        _ => None,
+    };
+    Ok(Motion {
+        name: name.to_string(),
+        times,
+        poses,
+        forces,
+        suf,
+    })
+}
+
+/// Every frame's world pose at q: position and unit quaternion, 7 numbers per frame.
+pub fn frame_poses(robot: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<f64> {
+    forward_kinematics(robot, ws, &robot.configuration(q));
+    let mut out = Vec::with_capacity(7 * robot.frames.len());
+    for f in 0..robot.frames.len() {
+        let x = frame_placement(robot, ws, f);
+        out.extend(x.translation.0);
+        out.extend(quaternion_from_rotation(&x.rotation.0));
+    }
+    out
+}
+
+/// Rounds to 1e-6 (a micrometre, a micronewton): the page draws, it does not compute.
+fn round(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
+impl Motion {
+    pub fn to_json(&self) -> Value {
+        let r3 = |v: &[f64; 3]| v.map(round);
+        json!({
+            "name": self.name,
+            "times": self.times.iter().map(|&t| round(t)).collect::<Vec<_>>(),
+            "poses": self.poses.iter().map(|p| p.iter().map(|&x| round(x)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "forces": self.forces.as_ref().map(|fs| fs.iter().map(|row| row.iter().map(r3).collect::<Vec<_>>()).collect::<Vec<_>>()),
+            "suf": self.suf.as_ref().map(|s| s.iter().map(|&x| round(x)).collect::<Vec<_>>()),
+        })
+    }
+}
