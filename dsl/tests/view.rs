@@ -377,6 +377,53 @@ fn the_page_opens_from_a_file_url_and_the_robot_moves() {
         "{:.3} % changed",
         100.0 * share
     );
+
+    // Two motions on one page (G3 and G1 of the scenario): both drawn, no error; a
+    // motion the page does not have is one.
+    let g1 = flagship(&dir, "G1");
+    let both = dir.join("both.html");
+    let run = brace(&[
+        "view",
+        solution.to_str().unwrap(),
+        "--compare",
+        g1.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let data = page_data(&std::fs::read_to_string(&both).unwrap());
+    let names: Vec<&str> = data["motions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["scenario=flat, objective=G3", "scenario=flat, objective=G1"]
+    );
+    assert!(data["motions"][1]["suf"].is_null() && data["motions"][1]["forces"].is_array());
+    let both_url = format!("file://{}", both.canonicalize().unwrap().display());
+    let dom = headless(
+        &browser,
+        &profile,
+        &format!("{both_url}#t=0.5"),
+        "--dump-dom",
+    );
+    assert_eq!(status(&dom), ("ready".to_string(), String::new()));
+    let one = format!("{both_url}#motion=scenario%3Dflat%2C%20objective%3DG1");
+    assert_eq!(
+        status(&headless(&browser, &profile, &one, "--dump-dom")).0,
+        "ready"
+    );
+    let (state, errors) = status(&headless(
+        &browser,
+        &profile,
+        &format!("{both_url}#motion=G2"),
+        "--dump-dom",
+    ));
+    assert_eq!(state, "error");
+    assert!(errors.contains("no motion of that name"), "{errors}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -474,5 +521,132 @@ fn the_model_comes_from_the_provenance_or_from_model_and_a_changed_one_is_refuse
     assert!(text(&run.stderr).contains("is a folder"));
     let run = brace(&["view", solution_path.to_str().unwrap(), "--rate", "0"]);
     assert_eq!(run.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A hinge about y with a rod (a box and a cylinder), a ball at its tip (a sphere) and a
+/// mesh that the page leaves out; the tip 1 m below the hinge at q = 0.
+const PENDULUM: &str = r#"<robot name="pend">
+  <link name="base"/>
+  <joint name="hinge" type="revolute">
+    <parent link="base"/><child link="rod"/>
+    <origin xyz="0 0 1.5"/><axis xyz="0 1 0"/>
+    <limit lower="-10" upper="10" effort="100" velocity="100"/>
+  </joint>
+  <link name="rod">
+    <inertial><origin xyz="0 0 -1"/><mass value="1"/>
+      <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.5"/><geometry><box size="0.04 0.04 1"/></geometry></visual>
+    <visual><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></visual>
+    <visual><geometry><mesh filename="package://pend/rod.stl"/></geometry></visual>
+  </link>
+  <joint name="tip_joint" type="fixed">
+    <parent link="rod"/><child link="tip"/><origin xyz="0 0 -1"/>
+  </joint>
+  <link name="tip">
+    <collision><geometry><sphere radius="0.08"/></geometry></collision>
+  </link>
+</robot>
+"#;
+
+const SWING: &str = r#"robot pend = urdf("pend.urdf")
+
+problem swing {
+    horizon 4.0
+    mesh 40
+    integrator trapezoidal
+    state q: vec[pend.nq] init linspace([0], [pi])
+    state v: vec[pend.nv] in [-10, 10]
+    control u: vec[pend.nu] in [-5, 5]
+    dynamics {
+        der(q) == v
+        pend.mass_matrix(q) * der(v) + pend.bias(q, v) == pend.selection()' * u
+    }
+    at start: [q, v] == [0, 0]
+    at end: [q, v] == [pi, 0]
+    minimize integral(dot(u, u))
+}
+"#;
+
+#[test]
+fn a_fixed_base_robot_from_a_file_is_drawn_from_its_shapes_at_its_kinematics() {
+    let dir = scratch("pendulum");
+    std::fs::write(dir.join("pend.urdf"), PENDULUM).unwrap();
+    let model = dir.join("swing.brace");
+    std::fs::write(&model, SWING).unwrap();
+    let out = dir.join("out");
+    let run = brace(&[
+        "solve",
+        model.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let solution_path = out.join("solution.json");
+    let run = brace(&["view", solution_path.to_str().unwrap(), "--rate", "20"]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let err = text(&run.stderr);
+    assert!(
+        err.contains("1 mesh shape(s) of the URDF left out"),
+        "{err}"
+    );
+    assert!(
+        err.contains("0 contacts") && err.contains("no robust disturbance"),
+        "{err}"
+    );
+    let page = std::fs::read_to_string(out.join("replay.html")).unwrap();
+    let data = page_data(&page);
+    let frames: Vec<&str> = data["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(frames, ["base", "rod", "tip"]);
+    let types = |f: usize| -> Vec<String> {
+        data["shapes"][f]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["type"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(types(1), ["box", "cylinder"]);
+    assert_eq!(types(2), ["sphere"]);
+    assert_eq!(data["bones"], serde_json::json!([[0, 1]]));
+    // The cylinder's origin rotates its axis (URDF z) onto y: a quarter turn about x.
+    let q = &data["shapes"][1][1]["origin"]["q"];
+    let half = std::f64::consts::FRAC_1_SQRT_2;
+    assert!(
+        (q[0].as_f64().unwrap() - half).abs() < 1e-6
+            && (q[3].as_f64().unwrap() - half).abs() < 1e-6
+    );
+
+    // At 20 Hz every second sample is a mesh point (h = 0.1 s): the tip is where the
+    // hinge angle puts it, (-sin q, 0, 1.5 - cos q), and the rod turns by q about y.
+    let solution = read_json(&solution_path);
+    let angles = solution["states"]["q"].as_array().unwrap();
+    assert_eq!(data["motions"][0]["times"].as_array().unwrap().len(), 81);
+    for (k, angle) in angles.iter().enumerate() {
+        // A one-entry vector is written as a number.
+        let theta = angle.as_f64().or(angle[0].as_f64()).unwrap();
+        let tip = position(&data, 0, 2 * k, "tip");
+        let expected = [-theta.sin(), 0.0, 1.5 - theta.cos()];
+        assert!(
+            close(tip, expected, 2e-6),
+            "mesh point {k}: {tip:?} against {expected:?}"
+        );
+        let pose = &data["motions"][0]["poses"][2 * k];
+        let (qy, qw) = (pose[7 + 4].as_f64().unwrap(), pose[7 + 6].as_f64().unwrap());
+        let turned = 2.0 * qy.atan2(qw);
+        let wrapped = (turned - theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        assert!(
+            wrapped.abs() < 1e-5,
+            "mesh point {k}: {turned} against {theta}"
+        );
+    }
+    assert!(data["contacts"].as_array().unwrap().is_empty());
+    assert!(data["disturbance"].is_null() && data["motions"][0]["suf"].is_null());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -30,9 +30,14 @@ pub struct Args {
     /// Samples per second of the replay (the page interpolates between them).
     #[arg(long, default_value_t = 50.0)]
     pub rate: f64,
-    /// The motion's name on the page.
-    #[arg(long, default_value = "planned")]
-    pub name: String,
+    /// The motion's name on the page (default: `planned`, or with --compare its model's
+    /// choices, as the others are named).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Another solution of the same robot to replay beside it (e.g. G1 beside G3), from
+    /// its own provenance; named by its model's choices. May be given several times.
+    #[arg(long, value_name = "SOLUTION")]
+    pub compare: Vec<PathBuf>,
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
@@ -49,6 +54,15 @@ pub fn run(args: &Args, color: bool) -> u8 {
 
 type Failure = (u8, String);
 
+/// A solution with its model case, the roles of its decisions and its robot.
+struct Loaded {
+    solution: Value,
+    compiled: crate::Compiled,
+    roles: crate::replay::Roles,
+    robot: crate::robot::Model,
+    urdf: String,
+}
+
 fn view(args: &Args, color: bool) -> Result<(), Failure> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         return Err((
@@ -56,30 +70,140 @@ fn view(args: &Args, color: bool) -> Result<(), Failure> {
             "--rate must be a positive number of samples per second".into(),
         ));
     }
-    let shown = args.solution.display();
-    let solution = crate::limits::read_json(&args.solution)
-        .map_err(|e| (USAGE_ERROR, format!("cannot read `{shown}`: {e}")))?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| args.solution.with_file_name("replay.html"));
     check_out(&out, &args.solution).map_err(|e| (USAGE_ERROR, e))?;
-    let (model_file, overrides) = model_and_sets(&solution, args)?;
+    for other in &args.compare {
+        check_out(&out, other).map_err(|e| (USAGE_ERROR, e))?;
+    }
+    let first = load(&args.solution, args.model.as_deref(), &args.set, color)?;
+    let name = match (&args.name, args.compare.is_empty()) {
+        (Some(name), _) => name.clone(),
+        (None, true) => "planned".to_string(),
+        (None, false) => {
+            choices(&first.compiled.model).unwrap_or_else(|| args.solution.display().to_string())
+        }
+    };
+    let mut motions = vec![motion_of(&first, &args.solution, &name, args.rate)?];
+    for path in &args.compare {
+        let other = load(path, None, &[], color)?;
+        let frames =
+            |r: &crate::robot::Model| r.frames.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
+        if frames(&other.robot) != frames(&first.robot) {
+            return Err((
+                USAGE_ERROR,
+                format!(
+                    "`{}` moves robot `{}`, whose frames are not those of `{}` in `{}`; one page replays one robot",
+                    path.display(),
+                    other.robot.name,
+                    first.robot.name,
+                    args.solution.display()
+                ),
+            ));
+        }
+        let mut name = choices(&other.compiled.model).unwrap_or_else(|| path.display().to_string());
+        while motions.iter().any(|m| m.name == name) {
+            name.push('\'');
+        }
+        let mut m = motion_of(&other, path, &name, args.rate)?;
+        let contacts = |l: &Loaded| {
+            l.roles
+                .contacts
+                .iter()
+                .map(|c| c.frame.clone())
+                .collect::<Vec<_>>()
+        };
+        if contacts(&other) != contacts(&first) {
+            eprintln!(
+                "warning: `{}` has other contacts than `{}`; its forces are not drawn",
+                path.display(),
+                args.solution.display()
+            );
+            m.forces = None;
+        }
+        motions.push(m);
+    }
+    let samples = motions[0].times.len();
+    let (roles, robot, model) = (&first.roles, &first.robot, &first.compiled.model);
+    let replay = Replay {
+        title: title(&first.solution, model, &args.solution),
+        checked: model,
+        roles,
+        robot,
+        urdf: &first.urdf,
+        motions,
+    };
+    let (html, meshes) = replay.html().map_err(|e| (USER_ERROR, e))?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| (FAILURE, format!("cannot create `{}`: {e}", dir.display())))?;
+    }
+    super::solve::write_whole(&out, &html)
+        .map_err(|e| (FAILURE, format!("cannot write `{}`: {e}", out.display())))?;
+    let cones = roles.contacts.iter().filter(|c| c.cone.is_some()).count();
+    let names: Vec<String> = replay
+        .motions
+        .iter()
+        .map(|m| format!("`{}`", m.name))
+        .collect();
+    eprintln!(
+        "wrote {} ({} bytes): motion {} of robot `{}` ({} frames), {samples} samples at {} Hz; {} contacts ({cones} with friction cones), {}, {} targets{}",
+        out.display(),
+        html.len(),
+        names.join(", "),
+        robot.name,
+        robot.frames.len(),
+        args.rate,
+        roles.contacts.len(),
+        roles
+            .disturbance
+            .as_ref()
+            .map_or("no robust disturbance".to_string(), |d| format!(
+                "disturbance at `{}`",
+                d.frame
+            )),
+        roles.targets.len(),
+        if meshes > 0 {
+            format!("; {meshes} mesh shape(s) of the URDF left out")
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}
+
+/// Reads `path`, loads its model (from the provenance, or `model`) with the recorded and
+/// the given `set` values, and checks that the one fits the other.
+fn load(
+    path: &Path,
+    model_arg: Option<&Path>,
+    set: &[Override],
+    color: bool,
+) -> Result<Loaded, Failure> {
+    let shown = path.display();
+    let solution = crate::limits::read_json(path)
+        .map_err(|e| (USAGE_ERROR, format!("cannot read `{shown}`: {e}")))?;
+    let (model_file, overrides) = model_and_sets(&solution, path, model_arg, set)?;
     let options = crate::Options {
         overrides,
         ..Default::default()
     };
     let compiled = match crate::load_file_with(&model_file, &options) {
         Ok(c) => c,
-        Err(crate::Error::Io { path, message }) => {
-            let hint = if args.model.is_none() {
-                " (the model file the solution's provenance names; give another with --model FILE)"
+        Err(crate::Error::Io {
+            path: file,
+            message,
+        }) => {
+            let hint = if model_arg.is_none() {
+                format!(" (the model file that `{shown}` records; give another with --model FILE)")
             } else {
-                ""
+                String::new()
             };
             return Err((
                 USAGE_ERROR,
-                format!("cannot read `{}`: {message}{hint}", path.display()),
+                format!("cannot read `{}`: {message}{hint}", file.display()),
             ));
         }
         Err(crate::Error::Invalid(report)) => {
@@ -89,11 +213,11 @@ fn view(args: &Args, color: bool) -> Result<(), Failure> {
     };
     let model = &compiled.model;
     if let Some(other) = super::provenance::other_model(&solution, &model_file, model) {
-        if args.model.is_none() {
+        if model_arg.is_none() {
             return Err((
                 USAGE_ERROR,
                 format!(
-                    "{other}; give the model with --model FILE to replay the solution with it anyway"
+                    "`{shown}`: {other}; give the model with --model FILE to replay the solution with it anyway"
                 ),
             ));
         }
@@ -120,75 +244,61 @@ fn view(args: &Args, color: bool) -> Result<(), Failure> {
         .load(checked_robot.base)
         .map_err(|e| (USER_ERROR, e.to_string()))?;
     let urdf = match &checked_robot.source {
-        UrdfSource::File(path) => crate::limits::read_text(path, crate::limits::Input::Robot)
+        UrdfSource::File(file) => crate::limits::read_text(file, crate::limits::Input::Robot)
             .map_err(|e| {
                 (
                     USAGE_ERROR,
-                    format!("cannot read robot file `{}`: {e}", path.display()),
+                    format!("cannot read robot file `{}`: {e}", file.display()),
                 )
             })?,
         UrdfSource::Text { text, .. } => text.to_string(),
     };
-    let series = series(&solution).map_err(|e| (USAGE_ERROR, format!("`{shown}`: {e}")))?;
-    let q_name = &model.states[roles.q.0].name;
-    let planned = motion::planned(&args.name, &series, &roles, q_name, &robot, args.rate)
-        .map_err(|e| (USAGE_ERROR, format!("`{shown}`: {e}")))?;
-    let samples = planned.times.len();
-    let replay = Replay {
-        title: title(&solution, model, &args.solution),
-        checked: model,
-        roles: &roles,
-        robot: &robot,
-        urdf: &urdf,
-        motions: vec![planned],
-    };
-    let (html, meshes) = replay.html().map_err(|e| (USER_ERROR, e))?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| (FAILURE, format!("cannot create `{}`: {e}", dir.display())))?;
-    }
-    super::solve::write_whole(&out, &html)
-        .map_err(|e| (FAILURE, format!("cannot write `{}`: {e}", out.display())))?;
-    let cones = roles.contacts.iter().filter(|c| c.cone.is_some()).count();
-    eprintln!(
-        "wrote {} ({} bytes): motion `{}` of robot `{}` ({} frames), {samples} samples at {} Hz; {} contacts ({cones} with friction cones), {}, {} targets{}",
-        out.display(),
-        html.len(),
-        args.name,
-        robot.name,
-        robot.frames.len(),
-        args.rate,
-        roles.contacts.len(),
-        roles
-            .disturbance
-            .as_ref()
-            .map_or("no robust disturbance".to_string(), |d| format!(
-                "disturbance at `{}`",
-                d.frame
-            )),
-        roles.targets.len(),
-        if meshes > 0 {
-            format!("; {meshes} mesh shape(s) of the URDF left out")
-        } else {
-            String::new()
-        }
-    );
-    Ok(())
+    Ok(Loaded {
+        solution,
+        compiled,
+        roles,
+        robot,
+        urdf,
+    })
+}
+
+/// The planned motion of a loaded solution.
+fn motion_of(l: &Loaded, path: &Path, name: &str, rate: f64) -> Result<motion::Motion, Failure> {
+    let shown = path.display();
+    let series = series(&l.solution).map_err(|e| (USAGE_ERROR, format!("`{shown}`: {e}")))?;
+    let q_name = &l.compiled.model.states[l.roles.q.0].name;
+    motion::planned(name, &series, &l.roles, q_name, &l.robot, rate)
+        .map_err(|e| (USAGE_ERROR, format!("`{shown}`: {e}")))
+}
+
+/// `scenario=flat, objective=G1`, or `None` for a model without choices.
+fn choices(model: &crate::Model) -> Option<String> {
+    let sets: Vec<String> = model
+        .choices
+        .iter()
+        .map(|c| format!("{}={}", c.param, c.value))
+        .collect();
+    (!sets.is_empty()).then(|| sets.join(", "))
 }
 
 /// The model file and the overrides: the solution's provenance, or `--model`, then
 /// `--set` over the recorded values.
-fn model_and_sets(solution: &Value, args: &Args) -> Result<(PathBuf, Vec<Override>), Failure> {
+fn model_and_sets(
+    solution: &Value,
+    file: &Path,
+    model: Option<&Path>,
+    set: &[Override],
+) -> Result<(PathBuf, Vec<Override>), Failure> {
     let provenance = &solution["provenance"];
-    let model_file = match (&args.model, provenance["model"]["path"].as_str()) {
-        (Some(path), _) => path.clone(),
+    let model_file = match (model, provenance["model"]["path"].as_str()) {
+        (Some(path), _) => path.to_path_buf(),
         (None, Some(path)) => PathBuf::from(path),
         (None, None) => {
             return Err((
                 USAGE_ERROR,
                 format!(
                     "`{}` records no model file (no `provenance.model.path`: written by a brace before provenance?); give it with --model FILE",
-                    args.solution.display()
+                    file.display()
                 ),
             ));
         }
@@ -208,7 +318,7 @@ fn model_and_sets(solution: &Value, args: &Args) -> Result<(PathBuf, Vec<Overrid
             });
         }
     }
-    for o in &args.set {
+    for o in set {
         overrides.retain(|r| r.name != o.name);
         overrides.push(o.clone());
     }
@@ -235,16 +345,10 @@ fn check_out(out: &Path, solution: &Path) -> Result<(), String> {
 
 /// `pick_and_place (objective=G3, scenario=flat): solution.json`.
 fn title(solution: &Value, model: &crate::Model, file: &Path) -> String {
-    let sets: Vec<String> = model
-        .choices
-        .iter()
-        .map(|c| format!("{}={}", c.param, c.value))
-        .collect();
     let status = solution["status"].as_str().unwrap_or("?");
     let name = file.display();
-    if sets.is_empty() {
-        format!("{} ({status}): {name}", model.name)
-    } else {
-        format!("{} ({}; {status}): {name}", model.name, sets.join(", "))
+    match choices(model) {
+        None => format!("{} ({status}): {name}", model.name),
+        Some(sets) => format!("{} ({sets}; {status}): {name}", model.name),
     }
 }

@@ -71,6 +71,17 @@ for (const t of data.targets) {
   label(t.label, 'target', () => new THREE.Vector3().fromArray(t.position));
 }
 const first = motions[0];
+// The contact surfaces: a patch through each contact point, normal to its cone's axis
+// (the ground, slabs, a ramp, a ceiling), where the first motion has it at the start.
+for (const [k, c] of data.contacts.entries()) {
+  if (!c.normal) continue;
+  const patch = new THREE.Mesh(new THREE.CircleGeometry(0.14, 40), new THREE.MeshBasicMaterial({
+    color: 0x7d8796, transparent: true, opacity: 0.35, side: THREE.DoubleSide, depthWrite: false,
+  }));
+  patch.quaternion.setFromUnitVectors(new THREE.Vector3(0, 0, 1), new THREE.Vector3().fromArray(c.normal).normalize());
+  patch.position.copy(first.contactPoint(k));
+  scene.add(patch);
+}
 for (const [k, c] of data.contacts.entries()) {
   label(c.name, 'contact', () => first.contactPoint(k));
 }
@@ -247,17 +258,14 @@ const sufMax = Math.max(0, ...data.motions.flatMap((m) => m.suf || []));
 function describe() {
   $('time').textContent = `t = ${time.toFixed(3)} s of ${tEnd.toFixed(3)} s`;
   const lines = motions.map((m) => {
+    const swatch = `<span class="swatch" style="background:#${m.color.toString(16).padStart(6, '0')}"></span>`;
     const forces = m.force.map((f, k) => `${data.contacts[k].name} ${Math.hypot(...f).toFixed(0)} N`);
-    return `<span class="swatch" style="background:#${m.color.toString(16).padStart(6, '0')}"></span>${m.name}` +
-      (forces.length ? `<br><small>${forces.join(' · ')}</small>` : '');
+    const suf = m.suf === null ? '' :
+      `<br>SUF ${m.suf.toFixed(1)} N <span class="suf-track"><span class="suf-bar" style="width:${
+        sufMax > 0 ? (100 * Math.max(m.suf, 0)) / sufMax : 0}%"></span></span>`;
+    return `<div>${swatch}${m.name}${suf}` + (forces.length ? `<br><small>${forces.join(' · ')}</small>` : '') + '</div>';
   });
-  $('motions').innerHTML = lines.join('<br>');
-  const suf = motions[0].suf;
-  $('suf-box').hidden = suf === null;
-  if (suf !== null) {
-    $('suf-text').textContent = `SUF ${suf.toFixed(1)} N` + (sufMax > 0 ? ` (largest ${sufMax.toFixed(1)} N)` : '');
-    $('suf-bar').style.width = `${sufMax > 0 ? (100 * Math.max(suf, 0)) / sufMax : 0}%`;
-  }
+  $('motions').innerHTML = lines.join('');
 }
 $('scale').textContent = `arrows and SUF sphere: 1 m = ${data.force_scale} N`;
 $('title').textContent = data.title;
