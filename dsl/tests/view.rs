@@ -508,6 +508,40 @@ fn the_model_comes_from_the_provenance_or_from_model_and_a_changed_one_is_refuse
     let run = view(&["--model", model.to_str().unwrap(), "--set", "objective=G1"]);
     assert!(run.status.success(), "{}", text(&run.stderr));
 
+    std::fs::remove_file(&page).unwrap();
+
+    // Malformed solutions: an error naming what is wrong, exit 2, no page, no panic.
+    let good = read_json(&solution_path);
+    let shifted = |scale: f64, shift: f64| -> Value {
+        let mut v = good.clone();
+        for t in v["time"].as_array_mut().unwrap() {
+            *t = (t.as_f64().unwrap() * scale + shift).into();
+        }
+        v
+    };
+    let mut numeric_set = good.clone();
+    numeric_set["provenance"]["set"]["objective"] = 3.into();
+    let mut no_lambda = good.clone();
+    no_lambda["controls"]
+        .as_object_mut()
+        .unwrap()
+        .remove("lambda");
+    let cases: [(Value, &str); 5] = [
+        (shifted(1.0, -1.0), "starts at -1"),
+        (shifted(1e6, 0.0), "lower --rate"),
+        (numeric_set, "`provenance.set.objective` is 3"),
+        (no_lambda, "no values for control `lambda`"),
+        (serde_json::json!([1, 2]), "not a JSON object"),
+    ];
+    for (bad, named) in &cases {
+        std::fs::write(&edited, bad.to_string()).unwrap();
+        let run = view(&[]);
+        let err = text(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{named}: {err}");
+        assert!(err.contains(named), "expected `{named}` in: {err}");
+        assert!(!page.exists(), "{named}: nothing written");
+    }
+
     // Not JSON; a folder as --out; a bad rate.
     std::fs::write(&edited, "{ not json").unwrap();
     assert_eq!(view(&[]).status.code(), Some(2));

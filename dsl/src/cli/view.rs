@@ -185,6 +185,12 @@ fn load(
     let shown = path.display();
     let solution = crate::limits::read_json(path)
         .map_err(|e| (USAGE_ERROR, format!("cannot read `{shown}`: {e}")))?;
+    if !solution.is_object() {
+        return Err((
+            USAGE_ERROR,
+            format!("`{shown}` is not a JSON object, so not a solution.json"),
+        ));
+    }
     let (model_file, overrides) = model_and_sets(&solution, path, model_arg, set)?;
     let options = crate::Options {
         overrides,

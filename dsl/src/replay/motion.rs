@@ -8,8 +8,9 @@ use super::shapes::quaternion_from_rotation;
 use crate::robot::{Model, Workspace, forward_kinematics, frame_placement};
 use crate::solution_file::Series;
 
-/// At most this many samples per motion (the page holds them all): 10 minutes at 100 Hz.
-pub const MAX_SAMPLES: usize = 60_000;
+/// At most this many frame poses per motion (samples times frames): about 25 MB of page;
+/// 200 s of the flagship's 37 frames at 50 Hz.
+pub const MAX_POSES: usize = 400_000;
 
 /// A named motion, ready for the page (docs/view.md, "The page's data").
 #[derive(Debug, Clone)]
@@ -25,12 +26,19 @@ pub struct Motion {
     pub suf: Option<Vec<f64>>,
 }
 
-/// The times from 0 to the end at `rate` per second, the end included.
-pub fn sample_times(t_end: f64, rate: f64) -> Result<Vec<f64>, String> {
-    let count = (t_end * rate).floor() + 1.0;
-    if !(count.is_finite() && count <= MAX_SAMPLES as f64) {
+/// The times from 0 to `t_end` at `rate` per second, the end included, for a robot of
+/// `frames` frames (within [`MAX_POSES`]).
+pub fn sample_times(t_end: f64, rate: f64, frames: usize) -> Result<Vec<f64>, String> {
+    if !(t_end > 0.0 && t_end.is_finite()) {
         return Err(format!(
-            "--rate {rate} over {t_end} s gives {count:.3e} samples, more than the limit of {MAX_SAMPLES}"
+            "the motion must end after t = 0, but it ends at {t_end}"
+        ));
+    }
+    let count = (t_end * rate).floor() + 1.0;
+    let limit = (MAX_POSES / frames.max(1)).max(2);
+    if !(count.is_finite() && count <= limit as f64) {
+        return Err(format!(
+            "--rate {rate} over {t_end} s gives {count:.3e} samples of {frames} frames, more than the {limit} a page holds; lower --rate"
         ));
     }
     let mut times: Vec<f64> = (0..count as usize).map(|j| j as f64 / rate).collect();
@@ -52,7 +60,13 @@ pub fn planned(
     rate: f64,
 ) -> Result<Motion, String> {
     let mesh = &series.times;
-    let times = sample_times(mesh[mesh.len() - 1], rate)?;
+    if mesh[0] != 0.0 {
+        return Err(format!(
+            "the solution's `time` starts at {}, not 0",
+            mesh[0]
+        ));
+    }
+    let times = sample_times(mesh[mesh.len() - 1], rate, robot.frames.len())?;
     let column = |name: &str| {
         series
             .states
