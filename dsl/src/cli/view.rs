@@ -41,7 +41,15 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
-    match view(args, color) {
+    run_with(args, color, Vec::new())
+}
+
+/// [`run`] with more motions after the solution's (and `--compare`'s): the hook of
+/// `brace simulate --view`, whose simulated run is drawn beside the plan. Each motion
+/// has the robot's frames ([`motion::from_configurations`]) and, if any, forces per
+/// contact of the first solution's model.
+pub fn run_with(args: &Args, color: bool, extra: Vec<motion::Motion>) -> u8 {
+    match view(args, color, extra) {
         Ok(()) => SUCCESS,
         Err((code, message)) => {
             if !message.is_empty() {
@@ -63,7 +71,7 @@ struct Loaded {
     urdf: String,
 }
 
-fn view(args: &Args, color: bool) -> Result<(), Failure> {
+fn view(args: &Args, color: bool, extra: Vec<motion::Motion>) -> Result<(), Failure> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         return Err((
             USAGE_ERROR,
@@ -122,6 +130,22 @@ fn view(args: &Args, color: bool) -> Result<(), Failure> {
                 args.solution.display()
             );
             m.forces = None;
+        }
+        motions.push(m);
+    }
+    for m in extra {
+        let width = 7 * first.robot.frames.len();
+        if m.poses.iter().any(|p| p.len() != width) {
+            return Err((
+                FAILURE,
+                format!(
+                    "motion `{}` does not have robot `{}`'s frames",
+                    m.name, first.robot.name
+                ),
+            ));
+        }
+        if motions.iter().any(|other| other.name == m.name) {
+            return Err((FAILURE, format!("two motions are named `{}`", m.name)));
         }
         motions.push(m);
     }

@@ -98,18 +98,19 @@ pub fn planned(
             .min(rows.len() - 1);
         rows[k][i]
     };
-    let mut ws = Workspace::<f64>::new(robot);
-    let mut poses = Vec::with_capacity(times.len());
     let columns: Vec<Vec<f64>> = (0..robot.nq())
         .map(|i| q_rows.iter().map(|r| r[i]).collect())
         .collect();
-    for &t in &times {
-        let q: Vec<f64> = columns
-            .iter()
-            .map(|ys| crate::cli::resample::interpolate(mesh, ys, t, false))
-            .collect();
-        poses.push(frame_poses(robot, &mut ws, &q));
-    }
+    let qs: Vec<Vec<f64>> = times
+        .iter()
+        .map(|&t| {
+            columns
+                .iter()
+                .map(|ys| crate::cli::resample::interpolate(mesh, ys, t, false))
+                .collect()
+        })
+        .collect();
+    let poses = poses(robot, &qs)?;
     let mut forces = None;
     if !roles.contacts.is_empty() {
         let mut per_sample = Vec::with_capacity(times.len());
@@ -157,6 +158,65 @@ pub fn planned(
     })
 }
 
+/// A motion from configurations at given times (e.g. a simulated run: `brace simulate
+/// --view` puts it beside the plan), with its forces per contact of the page's roles and
+/// its SUF if it has them.
+pub fn from_configurations(
+    name: &str,
+    times: Vec<f64>,
+    qs: &[Vec<f64>],
+    robot: &Model,
+    forces: Option<Vec<Vec<[f64; 3]>>>,
+    suf: Option<Vec<f64>>,
+) -> Result<Motion, String> {
+    if times.len() != qs.len() || times.is_empty() {
+        return Err(format!(
+            "{} times for {} configurations",
+            times.len(),
+            qs.len()
+        ));
+    }
+    if let Some(k) = times.windows(2).position(|w| !(w[1] > w[0])) {
+        return Err(format!(
+            "the times must increase, but entry {} does not",
+            k + 1
+        ));
+    }
+    let samples = times.len();
+    if forces.as_ref().is_some_and(|f| f.len() != samples)
+        || suf.as_ref().is_some_and(|s| s.len() != samples)
+    {
+        return Err(format!(
+            "forces and SUF need one entry per time ({samples})"
+        ));
+    }
+    Ok(Motion {
+        name: name.to_string(),
+        poses: poses(robot, qs)?,
+        times,
+        forces,
+        suf,
+    })
+}
+
+/// Every frame's pose at each configuration (each of nq finite entries).
+fn poses(robot: &Model, qs: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
+    let mut ws = Workspace::<f64>::new(robot);
+    qs.iter()
+        .enumerate()
+        .map(|(k, q)| {
+            if q.len() != robot.nq() || !q.iter().all(|x| x.is_finite()) {
+                return Err(format!(
+                    "configuration {k} is not {} finite numbers (robot `{}`'s nq)",
+                    robot.nq(),
+                    robot.name
+                ));
+            }
+            Ok(frame_poses(robot, &mut ws, q))
+        })
+        .collect()
+}
+
 /// Every frame's world pose at q: position and unit quaternion, 7 numbers per frame.
 pub fn frame_poses(robot: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<f64> {
     forward_kinematics(robot, ws, &robot.configuration(q));
@@ -184,5 +244,67 @@ impl Motion {
             "forces": self.forces.as_ref().map(|fs| fs.iter().map(|row| row.iter().map(r3).collect::<Vec<_>>()).collect::<Vec<_>>()),
             "suf": self.suf.as_ref().map(|s| s.iter().map(|&x| round(x)).collect::<Vec<_>>()),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::BaseKind;
+
+    const PENDULUM: &str = r#"<robot name="pend">
+      <link name="base"/>
+      <joint name="hinge" type="revolute">
+        <parent link="base"/><child link="rod"/><axis xyz="0 1 0"/>
+        <limit lower="-10" upper="10" effort="100" velocity="100"/>
+      </joint>
+      <link name="rod"><inertial><mass value="1"/>
+        <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="tip_joint" type="fixed">
+        <parent link="rod"/><child link="tip"/><origin xyz="0 0 -1"/>
+      </joint>
+      <link name="tip"/>
+    </robot>"#;
+
+    #[test]
+    fn configurations_give_the_frames_where_the_hinge_puts_them() {
+        let robot = Model::from_urdf_str(PENDULUM, BaseKind::Fixed, "pend").unwrap();
+        let tip = robot.frame_index("tip").unwrap();
+        let qs: Vec<Vec<f64>> = [0.0, 0.5, std::f64::consts::FRAC_PI_2]
+            .iter()
+            .map(|&a| vec![a])
+            .collect();
+        let m = from_configurations("sim", vec![0.0, 0.1, 0.2], &qs, &robot, None, None).unwrap();
+        for (k, q) in qs.iter().enumerate() {
+            let p = &m.poses[k][7 * tip..7 * tip + 3];
+            let expected = [-q[0].sin(), 0.0, -q[0].cos()];
+            for i in 0..3 {
+                assert!((p[i] - expected[i]).abs() < 1e-12, "{k}: {p:?}");
+            }
+        }
+        let err = from_configurations("sim", vec![0.0, 0.1], &qs, &robot, None, None).unwrap_err();
+        assert!(err.contains("2 times for 3 configurations"), "{err}");
+        let bad = vec![vec![0.0], vec![f64::NAN], vec![1.0]];
+        let err =
+            from_configurations("sim", vec![0.0, 0.1, 0.2], &bad, &robot, None, None).unwrap_err();
+        assert!(err.contains("configuration 1"), "{err}");
+        let err =
+            from_configurations("sim", vec![0.0, 0.2, 0.1], &qs, &robot, None, None).unwrap_err();
+        assert!(err.contains("increase"), "{err}");
+    }
+
+    #[test]
+    fn sample_times_end_at_the_end_and_stay_within_the_page() {
+        assert_eq!(
+            sample_times(1.0, 4.0, 3).unwrap(),
+            [0.0, 0.25, 0.5, 0.75, 1.0]
+        );
+        assert_eq!(sample_times(0.9, 2.0, 3).unwrap(), [0.0, 0.5, 0.9]);
+        assert!(
+            sample_times(1e6, 50.0, 37)
+                .unwrap_err()
+                .contains("lower --rate")
+        );
+        assert!(sample_times(0.0, 50.0, 37).is_err());
     }
 }

@@ -254,6 +254,8 @@ controls.update();
 const slider = $('slider');
 slider.max = String(tEnd);
 slider.step = String(tEnd / 1000);
+// Names come from the data (a model's choices, --name): text, never markup.
+const escape = (text) => text.replace(/&/g, '&amp;').replace(/</g, '&lt;').replace(/>/g, '&gt;');
 const sufMax = Math.max(0, ...data.motions.flatMap((m) => m.suf || []));
 function describe() {
   $('time').textContent = `t = ${time.toFixed(3)} s of ${tEnd.toFixed(3)} s`;
@@ -263,7 +265,8 @@ function describe() {
     const suf = m.suf === null ? '' :
       `<br>SUF ${m.suf.toFixed(1)} N <span class="suf-track"><span class="suf-bar" style="width:${
         sufMax > 0 ? (100 * Math.max(m.suf, 0)) / sufMax : 0}%"></span></span>`;
-    return `<div>${swatch}${m.name}${suf}` + (forces.length ? `<br><small>${forces.join(' · ')}</small>` : '') + '</div>';
+    return `<div>${swatch}${escape(m.name)}${suf}` +
+      (forces.length ? `<br><small>${escape(forces.join(' · '))}</small>` : '') + '</div>';
   });
   $('motions').innerHTML = lines.join('');
 }
