@@ -242,7 +242,7 @@ function frameCamera() {
   box.expandByPoint(new THREE.Vector3(box.min.x, box.min.y, 0));
   const center = box.getCenter(new THREE.Vector3());
   const size = Math.max(box.getSize(new THREE.Vector3()).length(), 0.5);
-  camera.position.copy(center).add(new THREE.Vector3(1.1, -1.5, 0.8).normalize().multiplyScalar(1.6 * size));
+  camera.position.copy(center).add(new THREE.Vector3(1.1, -1.5, 0.8).normalize().multiplyScalar(1.3 * size));
   camera.lookAt(center);
   return center;
 }
