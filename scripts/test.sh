@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The test command: installs the system libraries that the optional solver backends load
-# at run time (Ipopt and NLopt; brace builds without them), then builds once in release
-# mode and runs every test of the workspace with those backends required: with
-# BRACE_REQUIRE_BACKENDS=1 a missing Ipopt or NLopt is a test failure, not a skip.
+# The test command: installs the system libraries that the optional backends load at run
+# time (Ipopt and NLopt for solving, MuJoCo for simulating; brace builds without them),
+# then builds once in release mode and runs every test of the workspace with those
+# backends required: with BRACE_REQUIRE_BACKENDS=1 a missing Ipopt, NLopt or MuJoCo is a
+# test failure, not a skip.
 # Arguments go to `cargo test` (e.g. `-p brace-dsl --test robot_golden`).
 #
 # Then it shows that the tests need nothing outside the repository (a clone has nothing
@@ -31,6 +32,7 @@ fi
 need=()
 dpkg -s coinor-libipopt-dev >/dev/null 2>&1 || need+=(coinor-libipopt-dev)
 dpkg -s libnlopt-dev >/dev/null 2>&1 || need+=(libnlopt-dev)
+dpkg -s libmujoco-dev >/dev/null 2>&1 || need+=(libmujoco-dev)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -eq 0 ]; then
     echo "installing system packages: ${need[*]}"
