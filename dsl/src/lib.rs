@@ -24,6 +24,7 @@ pub mod eval;
 pub mod graph;
 pub mod limits;
 pub mod robot;
+pub mod sim;
 pub mod solution_file;
 pub mod std_lib;
 pub mod suf;

@@ -1,0 +1,24 @@
+//! Plans in physics (`brace simulate`): brace's robot written as MJCF, the terrain read from
+//! the model's contacts, and MuJoCo (crate brace-physics) stepping it.
+//!
+//! | file | holds |
+//! | --- | --- |
+//! | `settings.rs` | the contact model and step, with documented defaults |
+//! | `terrain.rs` | the stationary contacts (point, normal, friction) of a checked model |
+//! | `mjcf.rs` | the MJCF writer: bodies, inertias, free base, foot spheres, motors, terrain |
+//! | `state.rs` | a MuJoCo robot in brace's q, v and joint order |
+//! | `pd.rs` | the tracking controller: joint PD plus feed-forward torque |
+
+mod balance;
+mod mjcf;
+mod pd;
+mod settings;
+mod state;
+mod terrain;
+
+pub use balance::static_balance_torques;
+pub use mjcf::{quaternion, write_mjcf};
+pub use pd::{ARM_GAINS, LEG_GAINS, PdGains, gains_for};
+pub use settings::ContactSettings;
+pub use state::RobotSim;
+pub use terrain::{StationaryContact, stationary_contacts};
