@@ -20,6 +20,7 @@ mod provenance;
 pub mod reproduce;
 pub mod resample;
 mod robot;
+pub mod simulate;
 pub mod solve;
 pub mod suf;
 
@@ -67,6 +68,9 @@ pub enum Command {
     /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
     /// each solution; report.md, results.json and figures.
     Reproduce(reproduce::Args),
+    /// Run a solution in MuJoCo under the paper's tracking controller, with an optional
+    /// push, payload or lower friction; sim.json and plots of plan against simulation.
+    Simulate(simulate::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -155,6 +159,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Inspect(args) => inspect::run(&args, color),
         Command::Suf(args) => suf::run(&args, color),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
     }
 }
 

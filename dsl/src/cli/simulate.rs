@@ -1,0 +1,398 @@
+//! `brace simulate SOLUTION.json`: the plan run in MuJoCo (dsl/src/sim) under the paper's
+//! tracking controller, with an optional push, payload or lower friction; writes sim.json
+//! (settings, figures, verdict) and plots of planned against simulated q, v and tau per
+//! limb (docs/simulate.md).
+//!
+//! The model is the one the solution's provenance names, compiled with its `--set`
+//! values (or `--model FILE`); a solution of another version of the file is an error.
+//! Exit codes: 0 the run completed (whatever its verdict, which sim.json and the output
+//! state); 1 the model cannot be simulated; 2 bad arguments or solution; 3 MuJoCo missing.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+
+use super::plot::{Curve, Panel, Plot, svg};
+use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
+use crate::sim::{
+    ContactSettings, Limits, Plan, Push, RunOptions, Trace, gains_for, report, simulate,
+    stationary_contacts,
+};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A solution.json written by `brace solve`.
+    pub solution: PathBuf,
+    /// Control ticks per second (the paper's 400 Hz).
+    #[arg(long, default_value_t = 400.0)]
+    pub rate: f64,
+    /// A push at the plan's disturbance point: `N@T0-T1[:DIR]`, N newtons from T0 to T1 s,
+    /// DIR `x`, `-y`, ... or `a,b,c` (normalised; default `x`).
+    #[arg(long)]
+    pub push: Option<String>,
+    /// A mass (kg) at the disturbance point, its weight from the start.
+    #[arg(long, default_value_t = 0.0)]
+    pub payload: f64,
+    /// The friction coefficient of every terrain surface (default: the model's).
+    #[arg(long)]
+    pub friction: Option<f64>,
+    /// Add the plan's recourse tau += K f with the true disturbance f (robust plans).
+    #[arg(long)]
+    pub oracle: bool,
+    /// Seconds simulated after the plan's end, holding its final point.
+    #[arg(long, default_value_t = 0.5)]
+    pub hold: f64,
+    /// The model file (default: the one in the solution's provenance).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Output folder (default: `sim` beside the solution).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `N@T0-T1[:DIR]`.
+pub fn parse_push(text: &str) -> Result<Push, String> {
+    let bad = || format!("--push `{text}`: expected N@T0-T1[:DIR], e.g. 50@0.2-0.4:-y");
+    let (force, rest) = text.split_once('@').ok_or_else(bad)?;
+    let (window, dir) = rest.split_once(':').unwrap_or((rest, "x"));
+    let (t0, t1) = window.split_once('-').ok_or_else(bad)?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(bad)
+    };
+    let (force, start, end) = (number(force)?, number(t0)?, number(t1)?);
+    if force < 0.0 || start < 0.0 || end <= start {
+        return Err(format!(
+            "--push `{text}`: the force must be >= 0 and T0 < T1"
+        ));
+    }
+    let axes = [
+        ("x", [1.0, 0.0, 0.0]),
+        ("y", [0.0, 1.0, 0.0]),
+        ("z", [0.0, 0.0, 1.0]),
+    ];
+    let (sign, axis) = match dir.strip_prefix('-') {
+        Some(a) => (-1.0, a),
+        None => (1.0, dir.strip_prefix('+').unwrap_or(dir)),
+    };
+    let direction: [f64; 3] = if let Some((_, a)) = axes.iter().find(|(n, _)| *n == axis) {
+        a.map(|x| sign * x)
+    } else {
+        let parts: Vec<f64> = dir.split(',').map(number).collect::<Result<_, _>>()?;
+        let [a, b, c] = parts[..] else {
+            return Err(bad());
+        };
+        let n = (a * a + b * b + c * c).sqrt();
+        if n == 0.0 {
+            return Err(format!("--push `{text}`: the direction is zero"));
+        }
+        [a / n, b / n, c / n]
+    };
+    Ok(Push {
+        force,
+        start,
+        end,
+        direction,
+    })
+}
+
+/// The model file and `--set` values a solution records.
+fn provenance(
+    solution: &Value,
+    model: Option<&Path>,
+) -> Result<(PathBuf, Vec<(String, String)>), String> {
+    let recorded = solution["provenance"]["model"]["path"].as_str();
+    let path = match (model, recorded) {
+        (Some(p), _) => p.to_path_buf(),
+        (None, Some(p)) => PathBuf::from(p),
+        (None, None) => return Err("the solution records no model file (give --model FILE)".into()),
+    };
+    let sets = solution["provenance"]["set"]
+        .as_object()
+        .map(|m| {
+            m.iter()
+                .map(|(k, v)| {
+                    (
+                        k.clone(),
+                        v.as_str().map_or_else(|| v.to_string(), str::to_string),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok((path, sets))
+}
+
+/// Planned against simulated curves of entries `offset..` of `reference`/`sim`, one panel
+/// per limb (the joint name's prefix up to its first `_`).
+fn limb_plot(
+    names: &[&str],
+    times: &[f64],
+    reference: &[Vec<f64>],
+    sim: &[Vec<f64>],
+    offset: usize,
+) -> Plot {
+    let mut panels: Vec<Panel> = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let (limb, joint) = name.split_once('_').unwrap_or((name, name));
+        let curve = |label: String, rows: &[Vec<f64>]| Curve {
+            label,
+            points: times
+                .iter()
+                .zip(rows)
+                .map(|(&t, r)| (t, r[offset + j]))
+                .collect(),
+            steps: None,
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+        };
+        let pair = [
+            curve(format!("{joint} plan"), reference),
+            curve(format!("{joint} sim"), sim),
+        ];
+        match panels.last_mut() {
+            Some(p) if p.title == limb => p.curves.extend(pair),
+            _ => panels.push(Panel {
+                title: limb.to_string(),
+                curves: pair.into(),
+            }),
+        }
+    }
+    Plot {
+        panels,
+        not_drawn: Vec::new(),
+    }
+}
+
+fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}
+
+pub fn run(args: &Args) -> u8 {
+    match execute(args) {
+        Ok(()) => SUCCESS,
+        Err((code, message)) => {
+            eprintln!("error: {message}");
+            code
+        }
+    }
+}
+
+fn execute(args: &Args) -> Result<(), (u8, String)> {
+    let usage = |m: String| (USAGE_ERROR, m);
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(usage(
+            "--rate must be a positive number of ticks per second".into(),
+        ));
+    }
+    if !(args.hold.is_finite() && args.hold >= 0.0)
+        || !(args.payload.is_finite() && args.payload >= 0.0)
+    {
+        return Err(usage(
+            "--hold and --payload must be non-negative numbers".into(),
+        ));
+    }
+    if let Some(mu) = args.friction
+        && !(mu.is_finite() && mu >= 0.0)
+    {
+        return Err(usage("--friction must be a non-negative number".into()));
+    }
+    let push = args
+        .push
+        .as_deref()
+        .map(parse_push)
+        .transpose()
+        .map_err(usage)?;
+    if let Some(reason) = brace_physics::unavailable_reason() {
+        return Err((FAILURE, reason));
+    }
+    let solution = crate::limits::read_json(&args.solution)
+        .map_err(|e| usage(format!("cannot read `{}`: {e}", args.solution.display())))?;
+    let (model_file, sets) = provenance(&solution, args.model.as_deref()).map_err(usage)?;
+    let mut options = crate::Options::default();
+    for (name, value) in &sets {
+        options = options.set(name, value);
+    }
+    let compiled = crate::load_file_with(&model_file, &options).map_err(|e| {
+        (
+            USER_ERROR,
+            format!("cannot compile `{}`: {e}", model_file.display()),
+        )
+    })?;
+    let model = &compiled.model;
+    if let Some(mismatch) = super::provenance::other_model(&solution, &model_file, model) {
+        return Err(usage(format!(
+            "{mismatch}; simulate it with the model it was solved from"
+        )));
+    }
+    let how = crate::solution_file::Match::SameModel {
+        series_needed: true,
+    };
+    crate::solution_file::check_for_model(&solution, model, how).map_err(|e| {
+        usage(format!(
+            "`{}` does not fit `{}`: {e}",
+            args.solution.display(),
+            model_file.display()
+        ))
+    })?;
+    let robot_decl = model
+        .robots
+        .first()
+        .ok_or((USER_ERROR, "the model has no robot".to_string()))?;
+    let robot = robot_decl
+        .source
+        .load(robot_decl.base)
+        .map_err(|e| (USER_ERROR, e.to_string()))?;
+    let mut contacts = stationary_contacts(model).map_err(|e| (USER_ERROR, e))?;
+    if let Some(mu) = args.friction {
+        contacts.iter_mut().for_each(|c| c.mu = mu);
+    }
+    let plan = Plan::from_solution(model, &solution).map_err(usage)?;
+    if args.oracle && plan.gain.is_none() {
+        return Err(usage(
+            "--oracle needs a robust plan (a recourse gain on the torques)".into(),
+        ));
+    }
+    let settings = ContactSettings::default();
+    let run_options = RunOptions {
+        rate: args.rate,
+        hold: args.hold,
+        oracle: args.oracle,
+        push: push.clone(),
+        payload: args.payload,
+    };
+    let started = std::time::Instant::now();
+    let trace =
+        simulate(&robot, &contacts, &plan, &settings, &run_options).map_err(|e| (USER_ERROR, e))?;
+    let wall = started.elapsed().as_secs_f64();
+    let names = robot.joint_names();
+    let frames: Vec<String> = contacts.iter().map(|c| c.frame.clone()).collect();
+    let limits = Limits::default();
+    let figures = report(&trace, &names, &frames, args.rate, &limits);
+
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.solution.with_file_name("sim"));
+    super::out_dir::check(&out).map_err(usage)?;
+    std::fs::create_dir_all(&out)
+        .map_err(|e| (FAILURE, format!("cannot create `{}`: {e}", out.display())))?;
+    let doc = sim_json(
+        args,
+        &model_file,
+        &sets,
+        &plan,
+        &contacts,
+        &settings,
+        &run_options,
+        &trace,
+        &figures,
+        wall,
+    );
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| (FAILURE, e.to_string()))?;
+    write_atomic(&out.join("sim.json"), &text).map_err(|e| (FAILURE, e))?;
+    let plots = [
+        (
+            "q.svg",
+            "joint positions (rad): plan and simulation",
+            &trace.q_ref,
+            &trace.q,
+            6,
+        ),
+        (
+            "v.svg",
+            "joint velocities (rad/s): plan and simulation",
+            &trace.v_ref,
+            &trace.v,
+            6,
+        ),
+        (
+            "tau.svg",
+            "joint torques (N m): planned and applied",
+            &trace.tau_ref,
+            &trace.tau,
+            0,
+        ),
+    ];
+    for (file, title, reference, sim, offset) in plots {
+        let plot = limb_plot(&names, &trace.times, reference, sim, offset);
+        write_atomic(&out.join(file), &svg(title, &plot)).map_err(|e| (FAILURE, e))?;
+    }
+    println!(
+        "simulated {:.3} s ({} mesh points, {} Hz control, {} s physics step) in {wall:.2} s",
+        trace.times.last().copied().unwrap_or(0.0),
+        plan.times.len(),
+        args.rate,
+        settings.timestep
+    );
+    println!(
+        "joint tracking: RMS {:.4} rad, max {:.4} rad; feet moved at most {:.4} m; disturbance point off its path by {:.4} m",
+        figures.position_rms_all,
+        figures.position_max_all,
+        figures.feet.iter().fold(0.0f64, |a, f| a.max(f.slip)),
+        figures.point_deviation
+    );
+    if figures.passed {
+        println!("verdict: the plan holds in simulation");
+    } else {
+        println!(
+            "verdict: the plan fails in simulation: {}",
+            figures.reasons.join("; ")
+        );
+    }
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sim_json(
+    args: &Args,
+    model_file: &Path,
+    sets: &[(String, String)],
+    plan: &Plan,
+    contacts: &[crate::sim::StationaryContact],
+    settings: &ContactSettings,
+    options: &RunOptions,
+    trace: &Trace,
+    figures: &crate::sim::Report,
+    wall: f64,
+) -> Value {
+    let names: Vec<String> = figures
+        .position_errors
+        .iter()
+        .map(|e| e.joint.clone())
+        .collect();
+    let gains = gains_for(&names.iter().map(String::as_str).collect::<Vec<_>>());
+    json!({
+        "solution": args.solution.display().to_string(),
+        "model": model_file.display().to_string(),
+        "set": sets.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "mesh_points": plan.times.len(),
+        "plan_duration_s": plan.duration(),
+        "control_rate_hz": options.rate,
+        "hold_s": options.hold,
+        "substeps": trace.substeps,
+        "contact_settings": settings,
+        "terrain": contacts.iter().map(|c| json!({"frame": c.frame, "point": c.point, "normal": c.normal, "mu": c.mu})).collect::<Vec<_>>(),
+        "controller": {
+            "law": "tau = tau_plan + kp (q_plan - q) + kd (v_plan - v), q_plan and v_plan linear between mesh points, tau_plan held per interval",
+            "gains": names.iter().zip(&gains).map(|(n, g)| json!({"joint": n, "kp": g.kp, "kd": g.kd})).collect::<Vec<_>>(),
+            "oracle": options.oracle,
+        },
+        "disturbance": {
+            "point": plan.point,
+            "push": options.push.as_ref().map(|p| json!({"force_n": p.force, "start_s": p.start, "end_s": p.end, "direction": p.direction})),
+            "payload_kg": options.payload,
+            "friction_override": args.friction,
+        },
+        "plan_suf_min": plan.radius.as_ref().map(|r| r.iter().copied().fold(f64::INFINITY, f64::min)),
+        "figures": figures,
+        "wall_time_s": wall,
+    })
+}

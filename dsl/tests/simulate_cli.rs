@@ -1,0 +1,264 @@
+//! `brace simulate` on flagship solutions solved here (G1, M = 11): on flat ground and on
+//! the ramp the plan tracks with small errors and no slip; a push well above the failure
+//! force the plain controller measures (between 10 and 15 N along x at M = 11) fails and
+//! one well below it holds, the verdict computed from the run; the payload and
+//! low-friction cases run and report; bad arguments and a solution of another model
+//! version are errors. Skipped without MuJoCo unless `BRACE_REQUIRE_BACKENDS=1`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use serde_json::Value;
+
+fn mujoco() -> bool {
+    if let Some(reason) = brace_physics::unavailable_reason() {
+        if std::env::var("BRACE_REQUIRE_BACKENDS").as_deref() == Ok("1") {
+            panic!("BRACE_REQUIRE_BACKENDS=1 but MuJoCo is unavailable: {reason}");
+        }
+        eprintln!("skipped: {reason}");
+        return false;
+    }
+    true
+}
+
+fn brace(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_brace"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brace-sim-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn model_file() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../std-lib/models/anymal_kinova/pick_and_place.brace")
+}
+
+/// The G1 solution of a scenario at M = 11, solved once per test process.
+fn solution(scenario: &'static str) -> PathBuf {
+    static FLAT: OnceLock<PathBuf> = OnceLock::new();
+    static RAMP: OnceLock<PathBuf> = OnceLock::new();
+    let cell = if scenario == "flat" { &FLAT } else { &RAMP };
+    cell.get_or_init(|| {
+        let dir = scratch(&format!("solve-{scenario}"));
+        let model = model_file();
+        let set = format!("scenario={scenario}");
+        let out = brace(&[
+            "solve",
+            model.to_str().unwrap(),
+            "--set",
+            "objective=G1",
+            "--set",
+            &set,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        dir.join("solution.json")
+    })
+    .clone()
+}
+
+/// Runs `brace simulate` on `solution` with `args`; sim.json's content.
+fn simulate(solution: &Path, name: &str, args: &[&str]) -> Value {
+    let out_dir = scratch(name);
+    let mut all = vec![
+        "simulate",
+        solution.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    let out = brace(&all);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    eprintln!("{name}: {stdout}");
+    for plot in ["q.svg", "v.svg", "tau.svg"] {
+        let svg = std::fs::read_to_string(out_dir.join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("LF") && svg.contains("j2s6s200"),
+            "{plot}"
+        );
+    }
+    serde_json::from_str(&std::fs::read_to_string(out_dir.join("sim.json")).unwrap()).unwrap()
+}
+
+fn f64_at(v: &Value, pointer: &str) -> f64 {
+    v.pointer(pointer)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("no {pointer}"))
+}
+
+fn largest_slip(sim: &Value) -> f64 {
+    sim["figures"]["feet"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["slip"].as_f64().unwrap())
+        .fold(0.0, f64::max)
+}
+
+/// Small errors and no slip: the limits the figures of M = 11 meet with a margin.
+fn assert_tracks(sim: &Value) {
+    let figures = &sim["figures"];
+    assert_eq!(figures["passed"], true, "{}", figures["reasons"]);
+    let rms = f64_at(figures, "/position_rms_all");
+    let max = f64_at(figures, "/position_max_all");
+    assert!(
+        rms < 0.015 && max < 0.08,
+        "joint errors RMS {rms}, max {max} rad"
+    );
+    assert!(
+        largest_slip(sim) < 0.002,
+        "a foot moved {} m",
+        largest_slip(sim)
+    );
+    assert!(f64_at(figures, "/point_deviation") < 0.08);
+    assert_eq!(f64_at(sim, "/mesh_points"), 11.0);
+    assert_eq!(sim["contact_settings"]["cone"], "elliptic");
+    assert_eq!(f64_at(sim, "/contact_settings/impratio"), 100.0);
+    assert_eq!(f64_at(sim, "/substeps"), 5.0);
+}
+
+#[test]
+fn a_flat_g1_plan_tracks_with_small_errors_and_no_slip() {
+    if !mujoco() {
+        return;
+    }
+    let sim = simulate(&solution("flat"), "flat", &[]);
+    assert_tracks(&sim);
+    assert_eq!(sim["disturbance"]["point"], "j2s6s200_end_effector");
+    assert_eq!(sim["terrain"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn a_ramp_g1_plan_tracks_with_small_errors_and_no_slip() {
+    if !mujoco() {
+        return;
+    }
+    let sim = simulate(&solution("ramp"), "ramp", &[]);
+    assert_tracks(&sim);
+    let normal_x = f64_at(&sim, "/terrain/0/normal/0");
+    assert!((normal_x + 20f64.to_radians().sin()).abs() < 1e-12);
+}
+
+#[test]
+fn a_push_well_above_the_failure_force_fails_and_one_well_below_holds() {
+    if !mujoco() {
+        return;
+    }
+    let plan = solution("flat");
+    let weak = simulate(&plan, "push-2", &["--push", "2@0.3-0.6:x"]);
+    assert_eq!(
+        weak["figures"]["passed"], true,
+        "{}",
+        weak["figures"]["reasons"]
+    );
+    let strong = simulate(&plan, "push-50", &["--push", "50@0.3-0.6:x"]);
+    assert_eq!(strong["figures"]["passed"], false);
+    assert!(!strong["figures"]["reasons"].as_array().unwrap().is_empty());
+    assert!(
+        largest_slip(&strong) > 0.01,
+        "50 N moved no foot: {}",
+        largest_slip(&strong)
+    );
+    assert!(
+        f64_at(&strong, "/figures/point_deviation")
+            > 2.0 * f64_at(&weak, "/figures/point_deviation")
+    );
+    assert_eq!(f64_at(&strong, "/disturbance/push/force_n"), 50.0);
+}
+
+#[test]
+fn payload_and_low_friction_runs_report_their_figures() {
+    if !mujoco() {
+        return;
+    }
+    let plan = solution("flat");
+    let calm = simulate(&plan, "calm", &[]);
+    let loaded = simulate(&plan, "payload", &["--payload", "0.5"]);
+    assert_eq!(f64_at(&loaded, "/disturbance/payload_kg"), 0.5);
+    // 4.9 N down at the gripper: the soft arm gains let it sag.
+    assert!(
+        f64_at(&loaded, "/figures/point_deviation")
+            > f64_at(&calm, "/figures/point_deviation") + 0.02
+    );
+    // Friction: the G1 stance's forces are nearly normal, so 0.2 still holds and no
+    // friction at all lets the feet slide.
+    let low = simulate(&plan, "mu-0.2", &["--friction", "0.2"]);
+    assert!(
+        low["terrain"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| t["mu"] == 0.2)
+    );
+    assert!(largest_slip(&low) < 0.002);
+    let none = simulate(&plan, "mu-0", &["--friction", "0"]);
+    assert!(
+        largest_slip(&none) > 0.01,
+        "frictionless feet held: {}",
+        largest_slip(&none)
+    );
+    assert_eq!(none["figures"]["passed"], false);
+}
+
+#[test]
+fn bad_arguments_and_another_models_solution_are_errors() {
+    if !mujoco() {
+        return;
+    }
+    let plan = solution("flat");
+    let plan = plan.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--push", "50"], "expected N@T0-T1"),
+        (vec!["--push", "50@0.5-0.2"], "T0 < T1"),
+        (vec!["--push", "5@0-1:0,0,0"], "direction is zero"),
+        (vec!["--rate", "300"], "whole number of physics steps"),
+        (vec!["--oracle"], "robust plan"),
+        (vec!["--friction=-1"], "non-negative"),
+    ] {
+        let dir = scratch("bad");
+        let mut all = vec!["simulate", plan, "--out", dir.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let out = brace(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(needle),
+            "{args:?}: {stderr}"
+        );
+        assert!(!dir.join("sim.json").exists());
+    }
+    // The same model with one more line is another version: refused.
+    let dir = scratch("other-model");
+    let edited = dir.join("pick_and_place.brace");
+    let text = std::fs::read_to_string(model_file()).unwrap();
+    std::fs::write(&edited, format!("{text}\n# edited\n")).unwrap();
+    // Its imports resolve from the std-lib built into the binary.
+    let out = brace(&[
+        "simulate",
+        plan,
+        "--model",
+        edited.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("another version of the model"), "{stderr}");
+}
