@@ -1,7 +1,7 @@
 //! `brace simulate` on flagship solutions solved here (G1, M = 11): on flat ground and on
 //! the ramp the plan tracks with small errors and no slip; a push well above the failure
-//! force the plain controller measures (between 10 and 15 N along x at M = 11) fails and
-//! one well below it holds, the verdict computed from the run; the payload and
+//! force the plain controller measures (14.0 N holds, 14.5 N fails along x at M = 11) fails
+//! and one well below it holds, the verdict computed from the run; the payload and
 //! low-friction cases run and report; bad arguments and a solution of another model
 //! version are errors. Skipped without MuJoCo unless `BRACE_REQUIRE_BACKENDS=1`.
 
@@ -244,6 +244,16 @@ fn bad_arguments_and_another_models_solution_are_errors() {
         );
         assert!(!dir.join("sim.json").exists());
     }
+    // A recorded model path that does not exist from here asks for --model.
+    let dir = scratch("no-model");
+    let mut moved: Value = serde_json::from_str(&std::fs::read_to_string(plan).unwrap()).unwrap();
+    moved["provenance"]["model"]["path"] = "no/such/model.brace".into();
+    let moved_file = dir.join("solution.json");
+    std::fs::write(&moved_file, moved.to_string()).unwrap();
+    let out = brace(&["simulate", moved_file.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("give it with --model FILE"), "{stderr}");
     // The same model with one more line is another version: refused.
     let dir = scratch("other-model");
     let edited = dir.join("pick_and_place.brace");

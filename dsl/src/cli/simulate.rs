@@ -219,6 +219,13 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
     for (name, value) in &sets {
         options = options.set(name, value);
     }
+    if args.model.is_none() && !model_file.exists() {
+        return Err(usage(format!(
+            "the model file the solution records, `{}`, does not exist from here (a relative \
+             path is as `brace solve` was given it); give it with --model FILE",
+            model_file.display()
+        )));
+    }
     let compiled = crate::load_file_with(&model_file, &options).map_err(|e| {
         (
             USER_ERROR,
