@@ -272,3 +272,54 @@ fn bad_arguments_and_another_models_solution_are_errors() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("another version of the model"), "{stderr}");
 }
+
+#[test]
+fn a_sweep_brackets_the_failure_force_of_each_direction() {
+    if !mujoco() {
+        return;
+    }
+    let plan = solution("flat");
+    let dir = scratch("sweep");
+    let out = brace(&[
+        "simulate",
+        plan.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--sweep",
+        "0.3-0.6",
+        "--sweep-max",
+        "64",
+        "--sweep-resolution",
+        "1",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    eprintln!("{stdout}");
+    let sweep: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    let directions = sweep["directions"].as_array().unwrap();
+    assert_eq!(directions.len(), 6);
+    for d in directions {
+        let (holds, fails) = (
+            d["holds_n"].as_f64().unwrap(),
+            d["fails_n"].as_f64().unwrap(),
+        );
+        assert!(holds < fails && fails - holds <= 1.0, "{d}");
+    }
+    // The bracket is what single runs give: the same pushes, the same verdicts.
+    let x = &directions[0];
+    assert_eq!(x["direction"], "x");
+    for (key, passed) in [("holds_n", true), ("fails_n", false)] {
+        let push = format!("{}@0.3-0.6:x", x[key].as_f64().unwrap());
+        let run = simulate(&plan, &format!("sweep-{key}"), &["--push", &push]);
+        assert_eq!(
+            run["figures"]["passed"], passed,
+            "{push}: {}",
+            run["figures"]["reasons"]
+        );
+    }
+}

@@ -45,6 +45,16 @@ pub struct Args {
     /// The model file (default: the one in the solution's provenance).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Bisect the failure force along +-x, +-y, +-z for a push over the window `T0-T1`
+    /// (s); writes sweep.json. Not with --push.
+    #[arg(long, value_name = "T0-T1")]
+    pub sweep: Option<String>,
+    /// The largest push a sweep tries (N).
+    #[arg(long, default_value_t = 256.0)]
+    pub sweep_max: f64,
+    /// The sweep's resolution (N).
+    #[arg(long, default_value_t = 0.5)]
+    pub sweep_resolution: f64,
     /// Output folder (default: `sim` beside the solution).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -203,6 +213,26 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
     {
         return Err(usage("--friction must be a non-negative number".into()));
     }
+    let sweep_window = match &args.sweep {
+        None => None,
+        Some(_) if args.push.is_some() => {
+            return Err(usage(
+                "--sweep chooses its own pushes: not with --push".into(),
+            ));
+        }
+        Some(w) => {
+            let p = parse_push(&format!("0@{w}"))
+                .map_err(|_| usage(format!("--sweep `{w}`: expected a window T0-T1 in seconds")))?;
+            if !(args.sweep_max.is_finite() && args.sweep_max > 0.0)
+                || !(args.sweep_resolution.is_finite() && args.sweep_resolution > 0.0)
+            {
+                return Err(usage(
+                    "--sweep-max and --sweep-resolution must be positive".into(),
+                ));
+            }
+            Some((p.start, p.end))
+        }
+    };
     let push = args
         .push
         .as_deref()
@@ -352,6 +382,61 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
             "verdict: the plan fails in simulation: {}",
             figures.reasons.join("; ")
         );
+    }
+    if let Some((start, end)) = sweep_window {
+        let request = crate::sim::Sweep {
+            start,
+            end,
+            max: args.sweep_max,
+            resolution: args.sweep_resolution,
+        };
+        let started = std::time::Instant::now();
+        let results = crate::sim::sweep(
+            &robot,
+            &contacts,
+            &plan,
+            &settings,
+            &run_options,
+            &request,
+            &limits,
+        )
+        .map_err(|e| (USER_ERROR, e))?;
+        let suf = plan
+            .radius
+            .as_ref()
+            .map(|r| r.iter().copied().fold(f64::INFINITY, f64::min));
+        println!(
+            "failure force per direction (push {start}-{end} s{}), to {} N:",
+            if args.oracle { ", oracle recourse" } else { "" },
+            args.sweep_resolution
+        );
+        for r in &results {
+            match r.fails_n {
+                Some(f) => println!(
+                    "  {:>3}: holds {:.1} N, fails {:.1} N",
+                    r.direction, r.holds_n, f
+                ),
+                None => println!(
+                    "  {:>3}: holds up to {:.1} N (the largest tried)",
+                    r.direction, r.holds_n
+                ),
+            }
+        }
+        if let Some(suf) = suf {
+            println!("  the plan's smallest SUF: {suf:.1} N");
+        }
+        let doc = json!({
+            "window_s": [start, end],
+            "max_n": args.sweep_max,
+            "resolution_n": args.sweep_resolution,
+            "oracle": args.oracle,
+            "plan_suf_min": suf,
+            "directions": results,
+            "limits": limits,
+            "wall_time_s": started.elapsed().as_secs_f64(),
+        });
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| (FAILURE, e.to_string()))?;
+        write_atomic(&out.join("sweep.json"), &text).map_err(|e| (FAILURE, e))?;
     }
     eprintln!("wrote {}", out.display());
     Ok(())

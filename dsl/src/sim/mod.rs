@@ -11,6 +11,7 @@
 //! | `plan.rs` | the plan of a solution: q, v, tau, the recourse gain, the disturbance point |
 //! | `run.rs` | the loop: control ticks, physics steps, disturbances, the trace |
 //! | `report.rs` | tracking errors, slip, contact loss, deviation, saturation, verdict |
+//! | `sweep.rs` | the failure force per push direction, by bisection on the verdict |
 
 mod balance;
 mod mjcf;
@@ -20,6 +21,7 @@ mod report;
 mod run;
 mod settings;
 mod state;
+mod sweep;
 mod terrain;
 
 pub use balance::static_balance_torques;
@@ -30,4 +32,5 @@ pub use report::{FootReport, JointError, Limits, Report, report};
 pub use run::{Push, RunOptions, Trace, simulate};
 pub use settings::ContactSettings;
 pub use state::RobotSim;
+pub use sweep::{DIRECTIONS, DirectionResult, Sweep, sweep};
 pub use terrain::{StationaryContact, stationary_contacts};
