@@ -20,6 +20,7 @@ mod provenance;
 pub mod reproduce;
 pub mod resample;
 mod robot;
+pub mod simulate;
 pub mod solve;
 pub mod suf;
 mod view;
@@ -70,6 +71,9 @@ pub enum Command {
     Reproduce(reproduce::Args),
     /// Replay a solution's motion in 3D: one self-contained HTML page (docs/view.md).
     View(view::Args),
+    /// Run a solution in MuJoCo under the paper's tracking controller, with an optional
+    /// push, payload or lower friction; sim.json and plots of plan against simulation.
+    Simulate(simulate::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -160,6 +164,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Suf(args) => suf::run(&args, color),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::View(args) => view::run(&args, color),
+        Command::Simulate(args) => simulate::run(&args),
     }
 }
 
