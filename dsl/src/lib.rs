@@ -25,6 +25,7 @@ pub mod graph;
 pub mod limits;
 pub mod replay;
 pub mod robot;
+pub mod roles;
 pub mod sim;
 pub mod solution_file;
 pub mod std_lib;

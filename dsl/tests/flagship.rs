@@ -116,7 +116,11 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
     assert_eq!(g1["parameters"]["objective"], "G1");
     // The stage records the `--set` values it was solved with, so that it can be
     // re-read (view, simulate) as the case it is.
-    assert_eq!(g1["provenance"]["set"]["objective"], "G1", "{}", g1["provenance"]);
+    assert_eq!(
+        g1["provenance"]["set"]["objective"], "G1",
+        "{}",
+        g1["provenance"]
+    );
     assert!(stderr.contains("`rho` starts at 0.9 x the SUF"), "{stderr}");
     let g3 = read_json(&dir.join("solution.json"));
     assert_eq!(g3["status"], "optimal");

@@ -96,6 +96,17 @@ fn a_solution_records_its_model_set_values_solver_and_robot_layout() {
     assert_eq!(layout["q"][3], "base_mrp_x");
     assert_eq!(layout["v"][3], "base_wx");
     assert_eq!(layout["q"][6], tau[0]);
+    // The contact forces in the order the model stacks its foot Jacobians (LF, RF, LH,
+    // RH here), three rows of `lambda` each.
+    let forces = s["layout"]["contact_forces"].as_array().unwrap();
+    let frames: Vec<&str> = forces
+        .iter()
+        .map(|f| f["frame"].as_str().unwrap())
+        .collect();
+    assert_eq!(frames, ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"]);
+    assert_eq!(forces[2]["control"], "lambda");
+    assert_eq!(forces[2]["rows"], serde_json::json!([6, 7, 8]));
+    assert_eq!(forces[2]["names"][2], "LH_FOOT.z");
     // The base orientation of the state q as unit quaternions, the MRP's rotation.
     let quats = &s["base_quaternion_xyzw"]["q"];
     assert_eq!(quats["robot"], "anymal");

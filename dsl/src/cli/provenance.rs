@@ -94,7 +94,26 @@ pub fn describe(
             "solver": {"name": solver, "options": options, "warm_start": warm_start},
         }),
     );
-    out.insert("layout".into(), json!({"robots": layout}));
+    // The contact forces (crate::roles): which rows of which control push on which frame.
+    let robots = 0..model.robots.len();
+    let contacts: Vec<Value> = robots
+        .flat_map(|r| crate::roles::contacts(model, crate::check::ir::RobotId(r)))
+        .collect::<Vec<_>>()
+        .iter()
+        .map(|c| {
+            json!({
+                "frame": c.frame,
+                "control": c.control,
+                "rows": [c.row, c.row + 1, c.row + 2],
+                "names": c.entry_names(),
+                "axes": "world",
+            })
+        })
+        .collect();
+    out.insert(
+        "layout".into(),
+        json!({"robots": layout, "contact_forces": contacts}),
+    );
     out.insert(
         "base_quaternion_xyzw".into(),
         Value::Object(base_quaternions(model, states)),

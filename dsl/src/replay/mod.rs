@@ -1,17 +1,16 @@
 //! Replays of robot motions in the browser (`brace view`, docs/view.md): what a model's
-//! decisions mean ([`discover`]), the robot's shapes ([`shapes`]), its frames along a
+//! decisions mean ([`crate::roles`]), the robot's shapes ([`shapes`]), its frames along a
 //! motion from brace's own forward kinematics ([`motion`]), and the self-contained page
 //! that draws them ([`page`]). The page computes nothing; a second motion (a simulated
 //! run beside the plan) is one more entry of [`Replay::motions`].
 
-pub mod discover;
 pub mod motion;
 pub mod page;
 pub mod shapes;
 
 use serde_json::{Value, json};
 
-pub use discover::{Roles, roles};
+pub use crate::roles::{Roles, roles};
 pub use motion::Motion;
 
 use crate::check::ir::{Model as Checked, Timing};
@@ -80,9 +79,9 @@ impl Replay<'_> {
                 "name": d.frame,
                 "frame": frame(&d.frame)?,
                 "radius": match &d.radius {
-                    discover::Radius::Control(name) => json!(name),
-                    discover::Radius::Constant(r) => json!(r),
-                    discover::Radius::Other => Value::Null,
+                    crate::roles::Radius::Control(name) => json!(name),
+                    crate::roles::Radius::Constant(r) => json!(r),
+                    crate::roles::Radius::Other => Value::Null,
                 },
             }),
             None => Value::Null,

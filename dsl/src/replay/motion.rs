@@ -3,9 +3,9 @@
 
 use serde_json::{Value, json};
 
-use super::discover::{Radius, Roles};
 use super::shapes::quaternion_from_rotation;
 use crate::robot::{Model, Workspace, forward_kinematics, frame_placement};
+use crate::roles::{Radius, Roles};
 use crate::solution_file::Series;
 
 /// At most this many frame poses per motion (samples times frames): about 25 MB of page;

@@ -1,11 +1,10 @@
-//! The terrain a model stands on, read from its constraints: each stationary contact is
-//! an `always: robot.position(q, FRAME) == POINT` constraint, and its surface's normal and
-//! friction are the constant arguments of the `friction_pyramid_on(lambda[3k..3k+3],
-//! NORMAL, MU)` constraint (std.contact) on the contact's force. That reproduces the
-//! ground, the slabs, the ramp and the handstand's ceiling of the flagship without naming
-//! them.
+//! The terrain a model stands on: its stationary contacts (crate::roles, rule 7), each a
+//! robot frame held at a constant point by an `always` position constraint, whose contact
+//! force has a friction cone of constant normal and coefficient (`friction_pyramid_on`,
+//! std.contact). That reproduces the ground, the slabs, the ramp and the handstand's
+//! ceiling of the flagship without naming them.
 
-use crate::check::ir::{ConstraintKind, Expr, ExprKind, Model, RelOp, RobotFn, Timing};
+use crate::check::ir::Model;
 
 /// One stationary point contact of the plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,88 +19,41 @@ pub struct StationaryContact {
     pub mu: f64,
 }
 
-/// The std.contact function whose arguments give a contact's surface.
-const FRICTION_FN: &str = "friction_pyramid_on";
-
-/// The stationary contacts of `model`, in the order of its position constraints; the k-th
-/// is paired with the friction constraint on the k-th force (rows 3k..3k+3 of the force
-/// vector), the order the flagship stacks its contact Jacobians in.
+/// The stationary contacts of `model`, in the order of its contact forces.
 pub fn stationary_contacts(model: &Model) -> Result<Vec<StationaryContact>, String> {
-    let mut points: Vec<(String, [f64; 3])> = Vec::new();
-    let mut surfaces: Vec<(usize, [f64; 3], f64)> = Vec::new();
-    for constraint in &model.constraints {
-        let ConstraintKind::Compare { lhs, op, rhs } = &constraint.kind else {
-            continue;
-        };
-        if constraint.timing == Timing::Always && *op == RelOp::Eq {
-            if let (Some(frame), Some(point)) = (position_frame(lhs), vec3(rhs)) {
-                points.push((frame, point));
+    let roles = crate::roles::roles(model)?;
+    let mut out = Vec::new();
+    for c in &roles.contacts {
+        match (c.point, c.cone) {
+            (Some(point), Some((normal, mu))) => out.push(StationaryContact {
+                frame: c.frame.clone(),
+                point,
+                normal,
+                mu,
+            }),
+            (None, _) => {
+                return Err(format!(
+                    "the contact force on `{}` has no `always: robot.position(q, \"{}\") == POINT` \
+                     constraint, so the terrain under it is unknown",
+                    c.frame, c.frame
+                ));
             }
-        }
-        if *op == RelOp::Le {
-            if let Some(surface) = friction_surface(model, lhs) {
-                surfaces.push(surface);
+            (Some(_), None) => {
+                return Err(format!(
+                    "the contact force on `{}` has no `friction_pyramid_on` constraint with a \
+                     constant normal and friction, so its surface is unknown",
+                    c.frame
+                ));
             }
         }
     }
-    if points.is_empty() {
+    if out.is_empty() {
         return Err(
-            "the model has no stationary contact (an `always: robot.position(q, FRAME) == \
-             POINT` constraint), so there is no terrain to simulate on"
+            "the model has no stationary contact (a contact force `J' * lambda` in the dynamics \
+             on a frame held by `always: robot.position(q, FRAME) == POINT`), so there is no \
+             terrain to simulate on"
                 .into(),
         );
     }
-    surfaces.sort_by_key(|s| s.0);
-    if surfaces.len() != points.len() {
-        return Err(format!(
-            "the model has {} stationary contacts but {} `{FRICTION_FN}` constraints with a \
-             constant normal and friction: each contact's surface is read from one",
-            points.len(),
-            surfaces.len()
-        ));
-    }
-    Ok(points
-        .into_iter()
-        .zip(surfaces)
-        .map(|((frame, point), (_, normal, mu))| StationaryContact {
-            frame,
-            point,
-            normal,
-            mu,
-        })
-        .collect())
-}
-
-/// `robot.position(q, FRAME)` of a state: the frame's name.
-fn position_frame(e: &Expr) -> Option<String> {
-    match &e.kind {
-        ExprKind::Robot {
-            func: RobotFn::Position,
-            frame: Some(frame),
-            ..
-        } => Some(frame.clone()),
-        _ => None,
-    }
-}
-
-fn vec3(e: &Expr) -> Option<[f64; 3]> {
-    let value = e.as_const()?;
-    (value.data.len() == 3).then(|| [value.data[0], value.data[1], value.data[2]])
-}
-
-/// `friction_pyramid_on(x[a..a+3], NORMAL, MU)`: `(a, unit normal, mu)`.
-fn friction_surface(model: &Model, e: &Expr) -> Option<(usize, [f64; 3], f64)> {
-    let ExprKind::Call(id, args) = &e.kind else {
-        return None;
-    };
-    if model.functions.get(id.0)?.name != FRICTION_FN || args.len() != 3 {
-        return None;
-    }
-    let ExprKind::Slice { rows, .. } = &args[0].kind else {
-        return None;
-    };
-    let n = vec3(&args[1])?;
-    let mu = *args[2].as_const()?.data.first()?;
-    let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    (norm > 0.0).then(|| (rows.0, n.map(|x| x / norm), mu))
+    Ok(out)
 }

@@ -1,7 +1,7 @@
 //! Which decisions of a checked model are a robot's motion, its contact forces and its
-//! SUF: the one rule that `brace view` (and any other replay of a solution) follows,
-//! read from the model's structure, never from the decisions' names (docs/view.md,
-//! "What is drawn").
+//! SUF, and where its feet stand: the one rule that `brace view`, `brace simulate` (its
+//! terrain) and the layout of solution.json follow, read from the model's structure,
+//! never from the decisions' names (docs/view.md, "What is drawn").
 //!
 //! 1. The robot: the model's first `robot`; a model without one has nothing to replay.
 //! 2. Its configuration: the state sized `ROBOT.nq` (its entries have the names of
@@ -17,6 +17,8 @@
 //!    disturbance names the frame it acts on; the set's radius, a control (the SUF per
 //!    interval) or a constant, is its size.
 //! 6. Targets: `ROBOT.position(q, "FRAME") == CONSTANT` at `start`, `end` or a mesh point.
+//! 7. Stationary contacts: a contact whose frame has `always: ROBOT.position(q, "FRAME")
+//!    == CONSTANT` stands at that point (with its cone, the terrain under it).
 
 use crate::check::ir::{
     ConstraintKind, Expr, ExprKind, Model, RelOp, RobotFn, RobotId, StateId, Timing,
@@ -43,6 +45,15 @@ pub struct Contact {
     pub row: usize,
     /// The friction cone's unit normal and coefficient, when a constant cone is stated.
     pub cone: Option<([f64; 3], f64)>,
+    /// Where the frame stays throughout, when an `always` position constraint says so.
+    pub point: Option<[f64; 3]>,
+}
+
+impl Contact {
+    /// The names of the force's three entries: `LF_FOOT.x`, `.y`, `.z` (world axes).
+    pub fn entry_names(&self) -> [String; 3] {
+        ["x", "y", "z"].map(|axis| format!("{}.{axis}", self.frame))
+    }
 }
 
 /// Where the robust blocks' disturbance acts and how large it may be.
@@ -105,33 +116,7 @@ pub fn roles(model: &Model) -> Result<Roles, String> {
                 )
             })?,
     };
-    let mut contacts = Vec::new();
-    for eq in &model.dynamics {
-        for side in [&eq.lhs, &eq.rhs] {
-            each(side, &mut |e| {
-                if let Some(found) = contact_product(model, rid, e) {
-                    for c in found {
-                        if !contacts
-                            .iter()
-                            .any(|k: &Contact| k.control == c.control && k.row == c.row)
-                        {
-                            contacts.push(c);
-                        }
-                    }
-                }
-            });
-        }
-    }
-    for c in &model.constraints {
-        if let Some((control, row, cone)) = friction_cone(model, c) {
-            if let Some(k) = contacts
-                .iter_mut()
-                .find(|k| k.control == control && k.row == row)
-            {
-                k.cone.get_or_insert(cone);
-            }
-        }
-    }
+    let contacts = contacts(model, rid);
     let disturbance = model.robust.iter().find_map(|b| {
         let frame = b.constraints.iter().find_map(|c| {
             let mut found = None;
@@ -159,35 +144,12 @@ pub fn roles(model: &Model) -> Result<Roles, String> {
     let targets = model
         .constraints
         .iter()
+        .filter(|c| c.timing != Timing::Always)
         .filter_map(|c| {
-            if c.timing == Timing::Always {
-                return None;
-            }
-            let ConstraintKind::Compare {
-                lhs,
-                op: RelOp::Eq,
-                rhs,
-            } = &c.kind
-            else {
-                return None;
-            };
-            let (call, value) = match (&lhs.kind, &rhs.kind) {
-                (ExprKind::Const(v), _) => (rhs, v),
-                (_, ExprKind::Const(v)) => (lhs, v),
-                _ => return None,
-            };
-            let ExprKind::Robot {
-                robot,
-                func: RobotFn::Position,
-                frame: Some(frame),
-                ..
-            } = &call.kind
-            else {
-                return None;
-            };
-            (*robot == rid && value.data.len() == 3).then(|| Target {
-                frame: frame.clone(),
-                position: [value.data[0], value.data[1], value.data[2]],
+            let (frame, position) = frame_position(rid, c)?;
+            Some(Target {
+                frame,
+                position,
                 when: c.timing,
             })
         })
@@ -199,6 +161,72 @@ pub fn roles(model: &Model) -> Result<Roles, String> {
         disturbance,
         targets,
     })
+}
+
+/// The contact forces of robot `rid` in `model` with their cones and points (rules 3, 4
+/// and 7).
+pub fn contacts(model: &Model, rid: RobotId) -> Vec<Contact> {
+    let mut contacts = Vec::new();
+    for eq in &model.dynamics {
+        for side in [&eq.lhs, &eq.rhs] {
+            each(side, &mut |e| {
+                if let Some(found) = contact_product(model, rid, e) {
+                    for c in found {
+                        if !contacts
+                            .iter()
+                            .any(|k: &Contact| k.control == c.control && k.row == c.row)
+                        {
+                            contacts.push(c);
+                        }
+                    }
+                }
+            });
+        }
+    }
+    for c in &model.constraints {
+        if let Some((control, row, cone)) = friction_cone(model, c)
+            && let Some(k) = contacts
+                .iter_mut()
+                .find(|k| k.control == control && k.row == row)
+        {
+            k.cone.get_or_insert(cone);
+        }
+        if c.timing == Timing::Always
+            && let Some((frame, point)) = frame_position(rid, c)
+            && let Some(k) = contacts.iter_mut().find(|k| k.frame == frame)
+        {
+            k.point.get_or_insert(point);
+        }
+    }
+    contacts
+}
+
+/// `ROBOT.position(q, "FRAME") == CONSTANT` (either side): the frame and the point.
+fn frame_position(robot: RobotId, c: &crate::check::ir::Constraint) -> Option<(String, [f64; 3])> {
+    let ConstraintKind::Compare {
+        lhs,
+        op: RelOp::Eq,
+        rhs,
+    } = &c.kind
+    else {
+        return None;
+    };
+    let (call, value) = match (&lhs.kind, &rhs.kind) {
+        (ExprKind::Const(v), _) => (rhs, v),
+        (_, ExprKind::Const(v)) => (lhs, v),
+        _ => return None,
+    };
+    let ExprKind::Robot {
+        robot: r,
+        func: RobotFn::Position,
+        frame: Some(frame),
+        ..
+    } = &call.kind
+    else {
+        return None;
+    };
+    (*r == robot && value.data.len() == 3)
+        .then(|| (frame.clone(), [value.data[0], value.data[1], value.data[2]]))
 }
 
 /// Calls `f` on `e` and every sub-expression (not into function bodies).
@@ -233,6 +261,7 @@ fn contact_product(model: &Model, robot: RobotId, e: &Expr) -> Option<Vec<Contac
                 control: control.clone(),
                 row: first + 3 * i,
                 cone: None,
+                point: None,
             })
             .collect(),
     )
