@@ -59,6 +59,14 @@ const CASES: &[Case] = &[
         objective: Some(14.0296752),
     },
     Case {
+        file: "badly_scaled",
+        status: &[Status::Optimal],
+        max_iterations: 40,
+        // the same discrete optimum as redundant_equalities (ipm's optimal point is 9e-5
+        // above it relatively: its scaled dual tolerance, under the 1e-4 asked here)
+        objective: Some(12.0075046904),
+    },
+    Case {
         file: "unbounded",
         status: &[Status::Unbounded],
         max_iterations: 60,
@@ -67,7 +75,8 @@ const CASES: &[Case] = &[
 ];
 
 /// In the folder, printed against Ipopt, but not asserted: ipm still gets it wrong.
-const KNOWN_GAPS: &[&str] = &["badly_scaled"];
+/// (`badly_scaled` was one until the l1 restoration.)
+const KNOWN_GAPS: &[&str] = &[];
 
 fn source(file: &str) -> String {
     let path = format!(

@@ -78,6 +78,8 @@ pub struct IterationInfo {
     pub alpha_primal: f64,
     pub alpha_dual: f64,
     pub line_search_trials: usize,
+    /// The iteration belongs to a feasibility restoration phase.
+    pub restoration: bool,
 }
 
 /// Called after every iteration; return `false` to stop the solve ([`Status::UserStop`]).

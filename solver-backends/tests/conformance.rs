@@ -99,12 +99,9 @@ fn backends() -> Vec<Backend> {
             small_only: false,
             multipliers: Some(1e-5),
             accepts: any_problem,
-            known_failures: &[(
-                "hs013",
-                "degenerate cusp without KKT multipliers: the oracle takes mu to 1.6e-5 while \
-                 the dual infeasibility grows, the line search fails and restoration stalls \
-                 at f = 1.00666 (probing ends acceptable there)",
-            )],
+            // hs013 (a degenerate cusp without KKT multipliers) was a known failure here
+            // until the l1 restoration: it ends acceptable as with probing
+            known_failures: &[],
         },
         Backend {
             label: "ipopt",

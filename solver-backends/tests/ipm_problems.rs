@@ -451,8 +451,12 @@ fn inconsistent_equalities() -> Dense {
 fn inconsistent_equalities_are_locally_infeasible() {
     both_strategies(inconsistent_equalities, |sol, _| {
         assert_eq!(sol.status, Status::LocallyInfeasible);
-        // The least-squares compromise puts x0 + x1 halfway, at 1.5.
-        assert!((sol.x[0] + sol.x[1] - 1.5).abs() < 1e-4, "x = {:?}", sol.x);
+        // The restoration minimises the l1 violation |s - 1| + |s - 2| of s = x0 + x1:
+        // every s in [1, 2] does (violation 1), nothing outside.
+        let s = sol.x[0] + sol.x[1];
+        assert!((1.0 - 1e-4..=2.0 + 1e-4).contains(&s), "x = {:?}", sol.x);
+        let l1 = (s - 1.0).abs() + (s - 2.0).abs();
+        assert!((l1 - 1.0).abs() < 1e-4, "l1 violation {l1}");
     });
 }
 

@@ -14,6 +14,7 @@ use super::kkt::{KktStructure, KktSystem, RefinementSettings};
 use super::log;
 use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
+use super::restoration::Restoration;
 use super::settings::{IpmSettings, MuOracle, MuStrategy};
 use crate::nlp::EvalError;
 use crate::solution::{
@@ -36,6 +37,13 @@ const S_MAX: f64 = 100.0;
 /// iteration limit.
 const STALL_ITERATIONS: usize = 10;
 const STALL_STEP: f64 = 1e-12;
+/// Iterations in a row at an infeasible point whose shortened steps reduce neither the
+/// violation (relative `CRAWL_DECREASE`) nor the barrier function (relative
+/// `CRAWL_DECREASE^2`) before the restoration phase takes over: the filter accepts such
+/// steps, and without this the barrier iteration crawls to the iteration limit (the
+/// restoration then decides whether the point is a stationary point of the violation).
+const CRAWL_ITERATIONS: usize = 10;
+const CRAWL_DECREASE: f64 = 1e-4;
 
 /// f, grad f, g and J at one point (scaled problem).
 #[derive(Debug, Clone)]
@@ -112,9 +120,8 @@ pub(super) struct Ipm<'p> {
     pub su_t: Vec<f64>,
     pub zeros_l: Vec<f64>,
     pub zeros_u: Vec<f64>,
-    /// Bound multipliers of the restoration phase.
-    pub resto_z_l: Vec<f64>,
-    pub resto_z_u: Vec<f64>,
+    /// The restoration phase's vectors and memory.
+    pub resto: Restoration,
     pub kkt: KktSystem<FaerLdl>,
     pub inertia: InertiaCorrector,
     pub filter: Filter,
@@ -129,15 +136,13 @@ pub(super) struct Ipm<'p> {
     pub kkt_refs: Vec<f64>,
     pub last_info: IterationInfo,
     pub printed_rows: usize,
-    /// Violation at the last restoration entry, and how many entries in a row found it
-    /// not reduced (each halves the violation the restoration must reach).
-    pub resto_last_theta: f64,
-    pub resto_strictness: i32,
     /// The last step was below rounding level (`step.rs::tiny_step`): the barrier
     /// problem counts as solved, mu must decrease (Waechter & Biegler 2006, sec. 3.9).
     pub tiny_step_flag: bool,
     /// Iterations in a row without progress (see [`STALL_ITERATIONS`]).
     pub stalled_iterations: usize,
+    /// Iterations in a row that crawl at an infeasible point (see [`CRAWL_ITERATIONS`]).
+    pub crawl_iterations: usize,
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -256,8 +261,13 @@ impl<'p> Ipm<'p> {
             su_t: vec![0.0; nu],
             zeros_l: vec![0.0; nl],
             zeros_u: vec![0.0; nu],
-            resto_z_l: vec![0.0; nl],
-            resto_z_u: vec![0.0; nu],
+            resto: Restoration::new(
+                n,
+                m,
+                nl,
+                nu,
+                InertiaCorrector::new(InertiaSettings::default()),
+            ),
             kkt,
             inertia: InertiaCorrector::new(InertiaSettings {
                 keep_shift_after: if opt.keep_inertia_shift {
@@ -278,10 +288,9 @@ impl<'p> Ipm<'p> {
             kkt_refs: Vec::with_capacity(opt.adaptive_mu_kkterror_red_iters.max(1)),
             last_info: IterationInfo::default(),
             printed_rows: 0,
-            resto_last_theta: f64::INFINITY,
-            resto_strictness: 0,
             tiny_step_flag: false,
             stalled_iterations: 0,
+            crawl_iterations: 0,
             prob,
             opt,
         })
@@ -731,6 +740,8 @@ impl<'p> Ipm<'p> {
             let tau = self.opt.tau_min.max(1.0 - self.mu);
             let step_norm = self.step.primal_norm_inf();
             let mu_before = self.mu;
+            let theta_before = Self::theta(&self.c);
+            let phi_before = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
             self.tiny_step_flag = false;
             match self.line_search(self.mu, tau) {
                 LineSearch::Accepted {
@@ -757,6 +768,31 @@ impl<'p> Ipm<'p> {
                     if self.stalled_iterations >= STALL_ITERATIONS {
                         self.iter += 1;
                         return self.stalled_status();
+                    }
+                    let theta = Self::theta(&self.c);
+                    let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+                    let crawled = alpha < 1.0
+                        && self.mu == mu_before
+                        && theta >= (1.0 - CRAWL_DECREASE) * theta_before
+                        && phi_before - phi
+                            <= CRAWL_DECREASE * CRAWL_DECREASE * phi_before.abs().max(1.0)
+                        && self.unscaled_violation() > self.opt.constr_viol_tol;
+                    self.crawl_iterations = if crawled {
+                        self.crawl_iterations + 1
+                    } else {
+                        0
+                    };
+                    if self.crawl_iterations >= CRAWL_ITERATIONS {
+                        self.crawl_iterations = 0;
+                        self.iter += 1;
+                        let theta_k = Self::theta(&self.c);
+                        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+                        self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+                        if let Err(status) = self.restore(&mut callback, false) {
+                            return status;
+                        }
+                        (in_restoration_row, last_kind) = (true, 'r');
+                        continue;
                     }
                     self.last_info = IterationInfo {
                         step_norm,

@@ -19,7 +19,10 @@
 //!     [ J                    D   ]      D_ineq = -1/(Sigma_s + dw) - dc
 //! ```
 //!
-//! with `Sigma = S_l^-1 Z_l + S_u^-1 Z_u` (Waechter & Biegler 2006, eq. 13). Iterative
+//! with `Sigma = S_l^-1 Z_l + S_u^-1 Z_u` (Waechter & Biegler 2006, eq. 13). A problem
+//! with more unknowns that reduce onto these diagonals (the restoration phase's slack pairs
+//! p, n, and its proximity term) adds them with [`KktSystem::set_extra_diagonal`]: the
+//! same pattern, so the same symbolic analysis and the same refinement. Iterative
 //! refinement measures the residual of the full system, so the step is accurate for the
 //! unreduced equations even when K is badly conditioned.
 
@@ -106,6 +109,10 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     sigma: Vec<f64>,
     delta_w: f64,
     delta_c: f64,
+    /// Extra diagonals: `extra_x` added to the Hessian block, `extra_c` subtracted from
+    /// the constraint block (both part of the refined system); empty when unused.
+    extra_x: Vec<f64>,
+    extra_c: Vec<f64>,
     pub refinement: RefinementSettings,
     /// A floor on the constraint-block shift of the *factorisation* (added to the
     /// `delta_c` asked for): keeps static-pivoting LDL^T away from zero pivots on rows
@@ -167,6 +174,9 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             sigma: vec![0.0; nw],
             delta_w: 0.0,
             delta_c: 0.0,
+            // reserved: setting them in the iteration does not allocate
+            extra_x: Vec::with_capacity(n),
+            extra_c: Vec::with_capacity(m),
             refinement: RefinementSettings::default(),
             static_delta_c: 1e-12,
             factor_time: std::time::Duration::ZERO,
@@ -221,6 +231,21 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
     }
 
+    /// Adds `d_x` (length n) to the Hessian block's diagonal and `-d_c` (length m) to the
+    /// constraint block's, in the factorisation and in the system refined against, until
+    /// [`Self::clear_extra_diagonal`].
+    pub fn set_extra_diagonal(&mut self, d_x: &[f64], d_c: &[f64]) {
+        self.extra_x.clear();
+        self.extra_x.extend_from_slice(d_x);
+        self.extra_c.clear();
+        self.extra_c.extend_from_slice(d_c);
+    }
+
+    pub fn clear_extra_diagonal(&mut self) {
+        self.extra_x.clear();
+        self.extra_c.clear();
+    }
+
     /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual); the factor
     /// also carries `static_delta_c`, which the refined solves then remove.
     pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
@@ -240,6 +265,12 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
         for r in 0..self.structure.m {
             self.values[self.slot_diag[n + r]] -= factor_delta_c;
+        }
+        for (i, &d) in self.extra_x.iter().enumerate() {
+            self.values[self.slot_diag[i]] += d;
+        }
+        for (r, &d) in self.extra_c.iter().enumerate() {
+            self.values[self.slot_diag[n + r]] -= d;
         }
         for (k, &r) in self.structure.slack_rows.iter().enumerate() {
             self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
@@ -334,6 +365,12 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
         for r in 0..st.m {
             out.lambda[r] = -dc * v.lambda[r];
+        }
+        for (i, &d) in self.extra_x.iter().enumerate() {
+            out.x[i] += d * v.x[i];
+        }
+        for (r, &d) in self.extra_c.iter().enumerate() {
+            out.lambda[r] -= d * v.lambda[r];
         }
         for (k, &(r, c)) in st.jacobian.iter().enumerate() {
             out.x[c] += self.j[k] * v.lambda[r];

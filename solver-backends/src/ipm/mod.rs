@@ -7,21 +7,24 @@
 //! - the barrier parameter follows the monotone (Fiacco-McCormick) rule or an adaptive
 //!   oracle (Mehrotra probing or Ipopt's quality function) with a monotone fallback (Nocedal, Waechter & Waltz 2009);
 //! - a filter line search with second-order corrections, and a feasibility restoration
-//!   phase that also delivers the `LocallyInfeasible` verdict;
+//!   phase on the l1 violation (section 3.3) that also delivers the `LocallyInfeasible`
+//!   verdict, its Newton system reduced onto the KKT matrix's pattern;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
 //!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]) with inertia
 //!   correction, and each step is refined on the full primal-dual system ([`kkt`]);
 //! - gradient-based scaling of objective and rows; results are unscaled.
 //!
 //! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
-//! bounds are removed before the iteration; the restoration phase is a Newton
-//! (Levenberg-Marquardt shifted) method on `1/2 ||c||^2` with a primal-dual barrier for
-//! the bounds, not Ipopt's l1-penalty restoration NLP; the adaptive mode's default
-//! oracle is Mehrotra probing (Ipopt's is the quality function, `mu_oracle`); there is no
-//! watchdog and no bound relaxation. A step below rounding level ends the barrier
-//! subproblem (mu decreases; at its floor the solve ends `Acceptable` or `Stalled`), ten
-//! iterations in a row that move neither x nor mu end it likewise, and iterates that
-//! grow until the constraints are met only to their rounding level end `Unbounded`. Options and their defaults: [`IpmSettings`] (set
+//! bounds are removed before the iteration; the restoration phase (`restoration.rs`) keeps
+//! the l1 problem's slack pairs at their closed-form minimisers for the current point (so
+//! its filter becomes an Armijo search on the l1 merit), its multipliers primal-dual; the
+//! adaptive mode's default oracle is Mehrotra probing (Ipopt's is the quality function,
+//! `mu_oracle`); there is no watchdog and no bound relaxation. A step below rounding level
+//! ends the barrier subproblem (mu decreases; at its floor the solve ends `Acceptable` or
+//! `Stalled`), ten iterations in a row that move neither x nor mu end it likewise, ten
+//! whose shortened steps reduce neither the violation nor the barrier function at an
+//! infeasible point hand over to the restoration phase, and iterates that grow until the
+//! constraints are met only to their rounding level end `Unbounded`. Options and their defaults: [`IpmSettings`] (set
 //! from text with [`Solver::set_option`]).
 //!
 //! ```

@@ -1,60 +1,246 @@
-//! Feasibility restoration, and the infeasibility verdict.
+//! Feasibility restoration (Waechter & Biegler 2006, section 3.3), and the infeasibility
+//! verdict.
 //!
-//! When the filter line search cannot find an acceptable step, the iteration reduces the
-//! constraint violation alone: a Newton step (Levenberg-Marquardt shifted) on
-//! `psi(w) = 1/2 ||c(w)||^2 - mu_R sum ln(slacks)`, obtained from the same KKT structure
-//! (`W := sum c_i Hess c_i`, `delta_w := zeta`, the constraint block `-I`), with an Armijo
-//! backtracking on psi. It returns to the barrier iteration once the violation has dropped by
-//! `KAPPA_RESTO` and the filter accepts the point (Waechter & Biegler 2006, section 3.3).
-//! A restoration that converges to a stationary point of psi with a violation left is
-//! reported as `LocallyInfeasible`.
+//! When the filter line search cannot find an acceptable step, the iteration minimises
+//! the l1 violation instead, with every constraint row split by a slack pair:
+//!
+//! ```text
+//! min  rho sum (p + n) + zeta/2 ||D_R (x - x_R)||^2 - mu_R sum ln(p n) - mu_R sum ln(w - w_l) ...
+//! s.t. c(w) - p + n = 0,   p, n > 0
+//! ```
+//!
+//! (`x_R` the point of entry, `D_R = diag(min(1, 1/|x_R|))`, `zeta = sqrt(mu_R)`, Ipopt's
+//! `rho = 1000`). The row multipliers `lambda` and the pairs' multipliers `z_p`, `z_n`
+//! are primal-dual iterates; eliminating `dp`, `dn` (and their multipliers) from the
+//! Newton system leaves the main KKT matrix with `p / z_p + n / z_n` added to the
+//! constraint block's diagonal and `zeta D_R^2` to the Hessian block's
+//! ([`super::kkt::KktSystem::set_extra_diagonal`]): the same pattern, so the symbolic
+//! factorisation of the barrier iteration is reused. The pairs themselves are set after
+//! every step to the minimisers of their barrier problem for the new `c`, in closed form
+//! (the paper's eq. 33, used there to start them). Then the restoration's own constraints
+//! hold at every iterate, each row contributes a smooth, convex `h(c)` (a smoothed
+//! `rho |c|`), the primal step is a descent direction of the merit `psi(w)` above for
+//! any positive multipliers, and the restoration's filter reduces to an Armijo search on
+//! `psi` (Ipopt iterates on `p, n` with a filter instead). The bounds of `w` keep
+//! primal-dual multipliers; `mu_R` follows the monotone rule from `max(mu, ||c||_inf)`.
+//! (Evaluating `lambda` as `h'(c)` instead of iterating on it fails at small `mu_R`:
+//! `h''` grows like `rho^2 / mu_R` on the rows that are met, so rounding in `c` swamps
+//! the dual error, and the verdict's test never passes.)
+//!
+//! The restoration returns to the barrier iteration once a point reduces the violation
+//! by `KAPPA_RESTO` and the main filter accepts it. The barrier problem of the
+//! restoration solved at `mu_R`'s floor with a violation left is a stationary point of
+//! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
+//! count toward a stall limit.
 
 use super::algorithm::Ipm;
-use super::linear_solver::LinearSolverError;
+use super::inertia::InertiaCorrector;
 use super::settings::MuStrategy;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
 const ARMIJO: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
-/// Consecutive restoration iterations without relative progress before giving up.
-const STALL_ITERATIONS: usize = 30;
-/// Stationarity of psi (relative to max(1, ||c||_inf)) that confirms infeasibility.
-const INFEASIBILITY_STATIONARITY: f64 = 1e-6;
+/// Iterations in a row that move neither `w` (relative `STALL_STEP`) nor `mu_R`.
+const STALL_ITERATIONS: usize = 10;
+const STALL_STEP: f64 = 1e-13;
+/// Optimality-error scaling s_max (eq. 5), as in the barrier iteration.
+const S_MAX: f64 = 100.0;
+
+/// The restoration phase's own vectors, allocated once with the iteration.
+pub(super) struct Restoration {
+    /// The point of entry and the squared proximity weights `D_R^2`.
+    x_r: Vec<f64>,
+    d_r2: Vec<f64>,
+    /// The slack pairs at their minimisers for the current `c`; the row multipliers and
+    /// the pairs' bound multipliers (primal-dual iterates).
+    p: Vec<f64>,
+    n: Vec<f64>,
+    lambda: Vec<f64>,
+    z_p: Vec<f64>,
+    z_n: Vec<f64>,
+    dz_p: Vec<f64>,
+    dz_n: Vec<f64>,
+    /// The diagonals the eliminated pairs and the proximity term add to the KKT matrix.
+    diag_x: Vec<f64>,
+    diag_c: Vec<f64>,
+    /// Bound multipliers of `w`.
+    z_l: Vec<f64>,
+    z_u: Vec<f64>,
+    /// Inertia correction of the restoration's matrices, apart from the barrier
+    /// iteration's memory of its shifts.
+    inertia: InertiaCorrector,
+    /// Violation at the last entry, and how many entries in a row found it not reduced
+    /// (each halves the violation the restoration must reach).
+    last_theta: f64,
+    strictness: i32,
+}
+
+impl Restoration {
+    pub fn new(
+        n: usize,
+        m: usize,
+        n_lower: usize,
+        n_upper: usize,
+        inertia: InertiaCorrector,
+    ) -> Self {
+        Self {
+            x_r: vec![0.0; n],
+            d_r2: vec![0.0; n],
+            p: vec![0.0; m],
+            n: vec![0.0; m],
+            lambda: vec![0.0; m],
+            z_p: vec![0.0; m],
+            z_n: vec![0.0; m],
+            dz_p: vec![0.0; m],
+            dz_n: vec![0.0; m],
+            diag_x: vec![0.0; n],
+            diag_c: vec![0.0; m],
+            z_l: vec![0.0; n_lower],
+            z_u: vec![0.0; n_upper],
+            inertia,
+            last_theta: f64::INFINITY,
+            strictness: 0,
+        }
+    }
+}
+
+/// The minimiser `n` of `rho (p + n) - mu ln p - mu ln n` subject to `p - n = c` (the
+/// pair is `(slack_pair(-c), slack_pair(c))`), written without cancellation.
+fn slack_pair(c: f64, rho: f64, mu: f64) -> f64 {
+    let a = (mu - rho * c) / (2.0 * rho);
+    let b = mu * c / (2.0 * rho);
+    let root = (a * a + b).max(0.0).sqrt();
+    let v = if a < 0.0 { b / (root - a) } else { a + root };
+    v.max(f64::MIN_POSITIVE)
+}
+
+/// `rho (p + n) - mu ln(p n)` of one row at its pair.
+fn row_penalty(c: f64, rho: f64, mu: f64) -> f64 {
+    let (p, n) = (slack_pair(-c, rho, mu), slack_pair(c, rho, mu));
+    rho * (p + n) - mu * (p.ln() + n.ln())
+}
 
 impl Ipm<'_> {
-    /// psi at slacks `sl`, `su` and residual `c`.
-    fn psi(c: &[f64], sl: &[f64], su: &[f64], mu_r: f64) -> f64 {
-        0.5 * c.iter().map(|v| v * v).sum::<f64>()
-            - mu_r * sl.iter().chain(su).map(|v| v.ln()).sum::<f64>()
+    /// The restoration merit `psi` at `x` with residual `c` and bound slacks `sl`, `su`.
+    fn restoration_merit(&self, x: &[f64], c: &[f64], sl: &[f64], su: &[f64], mu_r: f64) -> f64 {
+        let rho = self.opt.resto_penalty_parameter;
+        let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
+        let pairs: f64 = c.iter().map(|&v| row_penalty(v, rho, mu_r)).sum();
+        let proximity: f64 = x
+            .iter()
+            .zip(&self.resto.x_r)
+            .zip(&self.resto.d_r2)
+            .map(|((x, xr), d2)| d2 * (x - xr) * (x - xr))
+            .sum();
+        pairs + 0.5 * zeta * proximity - mu_r * sl.iter().chain(su).map(|v| v.ln()).sum::<f64>()
     }
 
-    /// `grad psi = A'c - mu_R S_l^-1 e + mu_R S_u^-1 e` into `residual_w`; returns its
-    /// max-norm. With `primal_dual`, the restoration multipliers replace `mu_R / s`.
-    fn psi_gradient(&mut self, mu_r: f64, primal_dual: bool) -> f64 {
-        let n = self.n;
-        self.residual_w.fill(0.0);
-        for (k, &(r, col)) in self.prob.jac_structure.iter().enumerate() {
-            self.residual_w[col] += self.cur.jac[k] * self.c[r];
+    /// The pairs at their minimisers for the current `c` and `mu_R`.
+    fn restoration_pairs(&mut self, mu_r: f64) {
+        let rho = self.opt.resto_penalty_parameter;
+        let r = &mut self.resto;
+        for (i, &c) in self.c.iter().enumerate() {
+            r.p[i] = slack_pair(-c, rho, mu_r);
+            r.n[i] = slack_pair(c, rho, mu_r);
         }
-        for (k, &r) in self.slack_rows.iter().enumerate() {
-            self.residual_w[n + k] = -self.c[r];
+    }
+
+    /// The diagonals that the eliminated pairs (`p / z_p + n / z_n` on the constraint
+    /// block) and the proximity term (`zeta D_R^2`) add to the KKT matrix.
+    fn restoration_diagonals(&mut self, mu_r: f64) {
+        let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
+        let r = &mut self.resto;
+        for i in 0..self.m {
+            r.diag_c[i] = r.p[i] / r.z_p[i] + r.n[i] / r.z_n[i];
+        }
+        for (d, &d2) in r.diag_x.iter_mut().zip(&r.d_r2) {
+            *d = zeta * d2;
+        }
+    }
+
+    /// `residual_w = A' lambda [+ zeta D_R^2 (x - x_R)] - z_l + z_u`; returns its max-norm.
+    /// `primal_dual`: the iterates lambda_R, z_l, z_u; otherwise the gradient of the merit
+    /// psi: the multipliers that make the pairs minimisers (`h'(c)`) and `mu_R / s`.
+    fn restoration_gradient(&mut self, mu_r: f64, proximity: bool, primal_dual: bool) -> f64 {
+        let n = self.n;
+        let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
+        let r = &self.resto;
+        let lambda = |row: usize| {
+            if primal_dual {
+                r.lambda[row]
+            } else {
+                0.5 * (mu_r / r.n[row] - mu_r / r.p[row])
+            }
+        };
+        self.residual_w.fill(0.0);
+        for (k, &(row, col)) in self.prob.jac_structure.iter().enumerate() {
+            self.residual_w[col] += self.cur.jac[k] * lambda(row);
+        }
+        for (k, &row) in self.slack_rows.iter().enumerate() {
+            self.residual_w[n + k] = -lambda(row);
+        }
+        if proximity {
+            for i in 0..n {
+                self.residual_w[i] += zeta * r.d_r2[i] * (self.it.x[i] - r.x_r[i]);
+            }
         }
         for (k, &i) in self.lower.iter().enumerate() {
             self.residual_w[i] -= if primal_dual {
-                self.resto_z_l[k]
+                r.z_l[k]
             } else {
                 mu_r / self.sl[k]
             };
         }
         for (k, &i) in self.upper.iter().enumerate() {
             self.residual_w[i] += if primal_dual {
-                self.resto_z_u[k]
+                r.z_u[k]
             } else {
                 mu_r / self.su[k]
             };
         }
         self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// The restoration problem's optimality error at `mu_R` (eq. 5's scaling), and the
+    /// same without the proximity term (the stationarity of the l1 violation).
+    fn restoration_errors(&mut self, mu_r: f64) -> (f64, f64) {
+        let rho = self.opt.resto_penalty_parameter;
+        let r = &self.resto;
+        let mut compl = 0.0f64;
+        for k in 0..self.sl.len() {
+            compl = compl.max((self.sl[k] * r.z_l[k] - mu_r).abs());
+        }
+        for k in 0..self.su.len() {
+            compl = compl.max((self.su[k] * r.z_u[k] - mu_r).abs());
+        }
+        let mut dual_pairs = 0.0f64;
+        for i in 0..self.m {
+            compl = compl
+                .max((r.p[i] * r.z_p[i] - mu_r).abs())
+                .max((r.n[i] * r.z_n[i] - mu_r).abs());
+            dual_pairs = dual_pairs
+                .max((rho - r.lambda[i] - r.z_p[i]).abs())
+                .max((rho + r.lambda[i] - r.z_n[i]).abs());
+        }
+        let z1: f64 = r
+            .z_l
+            .iter()
+            .chain(&r.z_u)
+            .chain(&r.z_p)
+            .chain(&r.z_n)
+            .map(|v| v.abs())
+            .sum();
+        let l1: f64 = r.lambda.iter().map(|v| v.abs()).sum();
+        let nz = (r.z_l.len() + r.z_u.len() + 2 * self.m) as f64;
+        let s_d = S_MAX.max((l1 + z1) / (self.m as f64 + nz).max(1.0)) / S_MAX;
+        let s_c = S_MAX.max(z1 / nz.max(1.0)) / S_MAX;
+        let dual = self.restoration_gradient(mu_r, true, true).max(dual_pairs);
+        let dual_l1 = self.restoration_gradient(mu_r, false, true).max(dual_pairs);
+        (
+            (dual / s_d).max(compl / s_c),
+            (dual_l1 / s_d).max(compl / s_c),
+        )
     }
 
     /// The one entry to the restoration phase from the barrier iteration. `Ok` when the
@@ -67,8 +253,11 @@ impl Ipm<'_> {
         callback: &mut Option<&mut IterationCallback<'_>>,
         eval_error: bool,
     ) -> Result<(), Status> {
-        match self.restoration(callback) {
+        let outcome = self.restoration(callback);
+        self.kkt.clear_extra_diagonal();
+        match outcome {
             Ok(()) => {
+                self.leave_restoration();
                 if self.opt.mu_strategy == MuStrategy::Adaptive {
                     // the barrier iteration goes on in monotone (fixed) mode until the KKT
                     // error shows sufficient progress again
@@ -101,27 +290,46 @@ impl Ipm<'_> {
         let theta_start = Self::theta(&self.c);
         // Entering again without the violation having dropped since the last entry: the
         // barrier iteration undid the restoration's work, so ask it for more this time.
-        if theta_start > KAPPA_RESTO * self.resto_last_theta {
-            self.resto_strictness = (self.resto_strictness + 1).min(8);
+        if theta_start > KAPPA_RESTO * self.resto.last_theta {
+            self.resto.strictness = (self.resto.strictness + 1).min(8);
         } else {
-            self.resto_strictness = 0;
+            self.resto.strictness = 0;
         }
-        self.resto_last_theta = theta_start;
-        let required = KAPPA_RESTO * 0.5f64.powi(self.resto_strictness);
+        self.resto.last_theta = theta_start;
+        let required = KAPPA_RESTO * 0.5f64.powi(self.resto.strictness);
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
-        let mu_floor = (0.1 * self.opt.tol).max(1e-11);
-        let mut mu_r = self.initial_restoration_mu();
-        let mut stall = 0;
-        let mut zeta = mu_r.sqrt().max(1e-4);
+        let mu_floor = (0.1 * self.opt.tol).max(self.opt.mu_min);
+        let c_inf0 = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        // Ipopt's start (capped: a violation of 1e6 would otherwise make the barrier
+        // terms dwarf the penalty's)
+        let mut mu_r = self.mu.max(c_inf0).min(1e3);
+        let rho = self.opt.resto_penalty_parameter;
         let ks = self.opt.kappa_sigma;
+        self.resto.x_r.copy_from_slice(&self.it.x);
+        for (d, x) in self.resto.d_r2.iter_mut().zip(&self.it.x) {
+            *d = (1.0 / x.abs().max(1.0)).powi(2);
+        }
         for k in 0..self.sl.len() {
             let s = self.sl[k];
-            self.resto_z_l[k] = self.it.z_l[k].min(ks * mu_r / s).max(mu_r / (ks * s));
+            self.resto.z_l[k] = self.it.z_l[k]
+                .min(rho)
+                .clamp(mu_r / (ks * s), ks * mu_r / s);
         }
         for k in 0..self.su.len() {
             let s = self.su[k];
-            self.resto_z_u[k] = self.it.z_u[k].min(ks * mu_r / s).max(mu_r / (ks * s));
+            self.resto.z_u[k] = self.it.z_u[k]
+                .min(rho)
+                .clamp(mu_r / (ks * s), ks * mu_r / s);
         }
+        // the pairs at their minimisers, with the multipliers that make them so
+        self.restoration_pairs(mu_r);
+        for i in 0..self.m {
+            let r = &mut self.resto;
+            r.z_p[i] = mu_r / r.p[i];
+            r.z_n[i] = mu_r / r.n[i];
+            r.lambda[i] = 0.5 * (r.z_n[i] - r.z_p[i]);
+        }
+        let mut stall = 0;
         loop {
             if self.iter >= self.opt.max_iter {
                 return Err(Status::MaxIterations);
@@ -129,13 +337,13 @@ impl Ipm<'_> {
             if self.time_exceeded() {
                 return Err(Status::TimeLimit);
             }
-            // -- Newton step on psi: the exact Hessian of 1/2 ||c||^2 is A'A (through the
-            //    augmented system) plus sum c_i Hess c_i (the Lagrangian Hessian at
-            //    lambda = c), and the primal barrier Hessian mu_R / s^2; zeta (a
-            //    Levenberg-Marquardt shift) keeps it positive definite.
+            // -- the Newton system: the Hessian of the Lagrangian of the restoration
+            //    problem is that of the constraints at lambda_R (the objective's is zero),
+            //    the eliminated pairs and the proximity term add diagonals
+            self.restoration_diagonals(mu_r);
             let exact = self
                 .prob
-                .hessian(&self.it.x, 0.0, &self.c, &mut self.hess)
+                .hessian(&self.it.x, 0.0, &self.resto.lambda, &mut self.hess)
                 .is_ok();
             let hessian = if exact { &self.hess } else { &self.zero_hess };
             self.kkt.set_point(
@@ -143,56 +351,78 @@ impl Ipm<'_> {
                 &self.cur.jac,
                 &self.sl,
                 &self.su,
-                &self.resto_z_l,
-                &self.resto_z_u,
+                &self.resto.z_l,
+                &self.resto.z_u,
             );
-            loop {
-                match self.kkt.factor(zeta, 1.0) {
-                    Ok(i) if i.positive == self.n && i.negative == self.m => break,
-                    Ok(_) | Err(LinearSolverError::Singular) => zeta = (10.0 * zeta).max(1e-4),
-                    Err(_) => return Err(Status::NumericalError),
-                }
-                if zeta > 1e20 {
+            self.kkt
+                .set_extra_diagonal(&self.resto.diag_x, &self.resto.diag_c);
+            let mut force_delta_c = false;
+            let mut min_dw = 0.0;
+            let mut solved = false;
+            for _ in 0..4 {
+                let Ok(reg) = self
+                    .resto
+                    .inertia
+                    .factor(&mut self.kkt, mu_r, force_delta_c, min_dw)
+                else {
                     return Err(Status::NumericalError);
+                };
+                self.restoration_rhs(mu_r);
+                let Ok(report) = self.kkt.solve(&self.rhs, &mut self.step) else {
+                    return Err(Status::NumericalError);
+                };
+                if report.residual_ratio <= self.opt.residual_ratio_singular
+                    && self.step.is_finite()
+                {
+                    solved = true;
+                    break;
                 }
+                force_delta_c = true;
+                min_dw = reg.delta_w.max(1e-8) * 10.0;
             }
-            self.rhs.fill(0.0);
-            for r in 0..self.m {
-                self.rhs.lambda[r] = -self.c[r];
-            }
-            // primal-dual: r_w = z_l - z_u, r_z = mu_R - S z (multipliers of the bounds)
-            for (k, &i) in self.lower.iter().enumerate() {
-                *self.rhs.w_mut(i) += self.resto_z_l[k];
-                self.rhs.z_l[k] = mu_r - self.sl[k] * self.resto_z_l[k];
-            }
-            for (k, &i) in self.upper.iter().enumerate() {
-                *self.rhs.w_mut(i) -= self.resto_z_u[k];
-                self.rhs.z_u[k] = mu_r - self.su[k] * self.resto_z_u[k];
-            }
-            if self.kkt.solve(&self.rhs, &mut self.step).is_err() || !self.step.is_finite() {
+            if !solved && !self.step.is_finite() {
                 return Err(Status::NumericalError);
             }
-            self.step.lambda.fill(0.0);
-            let grad_norm = self.psi_gradient(mu_r, false);
+            let delta_w = self.resto.inertia.last_delta_w();
+            // -- Armijo backtracking on psi
+            self.restoration_gradient(mu_r, true, false);
             let slope: f64 = self
                 .residual_w
                 .iter()
                 .zip(self.step.x.iter().chain(&self.step.s))
                 .map(|(g, d)| g * d)
                 .sum();
-            let psi_k = Self::psi(&self.c, &self.sl, &self.su, mu_r);
+            let psi_k = self.restoration_merit(&self.it.x, &self.c, &self.sl, &self.su, mu_r);
             let tau = self.opt.tau_min.max(1.0 - mu_r);
             let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
             let mut alpha_z = 1.0f64;
             for k in 0..self.sl.len() {
                 if self.step.z_l[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto_z_l[k] / self.step.z_l[k]);
+                    alpha_z = alpha_z.min(-tau * self.resto.z_l[k] / self.step.z_l[k]);
                 }
             }
             for k in 0..self.su.len() {
                 if self.step.z_u[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto_z_u[k] / self.step.z_u[k]);
+                    alpha_z = alpha_z.min(-tau * self.resto.z_u[k] / self.step.z_u[k]);
                 }
+            }
+            // the pairs' multiplier steps (dp, dn recovered from dlambda)
+            for i in 0..self.m {
+                let r = &mut self.resto;
+                let (p, n, zp, zn, l) = (r.p[i], r.n[i], r.z_p[i], r.z_n[i], r.lambda[i]);
+                let dl = self.step.lambda[i];
+                let dp = (dl + l - rho + mu_r / p) * p / zp;
+                let dn = (-dl - l - rho + mu_r / n) * n / zn;
+                let dzp = mu_r / p - zp - zp / p * dp;
+                let dzn = mu_r / n - zn - zn / n * dn;
+                if dzp < 0.0 {
+                    alpha_z = alpha_z.min(-tau * zp / dzp);
+                }
+                if dzn < 0.0 {
+                    alpha_z = alpha_z.min(-tau * zn / dzn);
+                }
+                r.dz_p[i] = dzp;
+                r.dz_n[i] = dzn;
             }
             let mut alpha = alpha_max;
             let mut accepted = None;
@@ -201,8 +431,15 @@ impl Ipm<'_> {
                 self.set_trial(false, alpha, 0.0);
                 match self.evaluate_trial(self.mu) {
                     Ok(Some(_)) => {
-                        let psi_t = Self::psi(&self.c_trial, &self.sl_t, &self.su_t, mu_r);
-                        if psi_t <= psi_k + ARMIJO * alpha * slope.min(0.0)
+                        let psi_t = self.restoration_merit(
+                            &self.trial.x,
+                            &self.c_trial,
+                            &self.sl_t,
+                            &self.su_t,
+                            mu_r,
+                        );
+                        let bound = psi_k + ARMIJO * alpha * slope.min(0.0);
+                        if psi_t - bound <= 10.0 * f64::EPSILON * psi_k.abs()
                             && self.finish_trial(false)
                         {
                             accepted = Some(trial);
@@ -214,25 +451,20 @@ impl Ipm<'_> {
                 }
                 alpha *= 0.5;
             }
-            let theta_old = Self::theta(&self.c);
-            if let Some(trials) = accepted {
-                zeta = if trials == 1 {
-                    (0.25 * zeta).max(1e-10)
-                } else {
-                    4.0 * zeta
-                };
-            }
             let Some(trials) = accepted else {
                 if eval_failures > 0 && eval_failures * 2 >= MAX_BACKTRACKS {
                     return Err(Status::EvaluationError);
                 }
-                return Err(if theta_old <= feasible_enough {
+                let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                return Err(if c_inf <= feasible_enough {
                     Status::NumericalError
                 } else {
                     Status::LocallyInfeasible
                 });
             };
-            // -- take the step (multipliers untouched)
+            // -- take the step (the barrier iteration's multipliers untouched)
+            let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let moved = alpha * self.step.primal_norm_inf() > STALL_STEP * (1.0 + x_max);
             std::mem::swap(&mut self.it.x, &mut self.trial.x);
             std::mem::swap(&mut self.it.s, &mut self.trial.s);
             std::mem::swap(&mut self.cur, &mut self.tr);
@@ -240,29 +472,42 @@ impl Ipm<'_> {
             std::mem::swap(&mut self.sl, &mut self.sl_t);
             std::mem::swap(&mut self.su, &mut self.su_t);
             for k in 0..self.sl.len() {
-                let z = self.resto_z_l[k] + alpha_z * self.step.z_l[k];
+                let z = self.resto.z_l[k] + alpha_z * self.step.z_l[k];
                 let s = self.sl[k];
-                self.resto_z_l[k] = z.min(ks * mu_r / s).max(mu_r / (ks * s));
+                self.resto.z_l[k] = z.clamp(mu_r / (ks * s), ks * mu_r / s);
             }
             for k in 0..self.su.len() {
-                let z = self.resto_z_u[k] + alpha_z * self.step.z_u[k];
+                let z = self.resto.z_u[k] + alpha_z * self.step.z_u[k];
                 let s = self.su[k];
-                self.resto_z_u[k] = z.min(ks * mu_r / s).max(mu_r / (ks * s));
+                self.resto.z_u[k] = z.clamp(mu_r / (ks * s), ks * mu_r / s);
+            }
+            // lambda with the primal step, the pairs' multipliers with the dual one; the
+            // pairs themselves go to their minimisers at the new c
+            self.restoration_pairs(mu_r);
+            for i in 0..self.m {
+                let r = &mut self.resto;
+                r.lambda[i] += alpha * self.step.lambda[i];
+                let zp = r.z_p[i] + alpha_z * r.dz_p[i];
+                let zn = r.z_n[i] + alpha_z * r.dz_n[i];
+                r.z_p[i] = zp.clamp(mu_r / (ks * r.p[i]), ks * mu_r / r.p[i]);
+                r.z_n[i] = zn.clamp(mu_r / (ks * r.n[i]), ks * mu_r / r.n[i]);
             }
             self.iter += 1;
             let theta = Self::theta(&self.c);
             let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let (error, error_l1) = self.restoration_errors(mu_r);
             let info = IterationInfo {
                 iteration: self.iter,
                 objective: self.cur.f / self.prob.obj_scale,
                 inf_pr: c_inf,
-                inf_du: grad_norm,
+                inf_du: error_l1,
                 mu: mu_r,
                 step_norm: self.step.primal_norm_inf(),
-                regularization: zeta,
+                regularization: delta_w,
                 alpha_primal: alpha,
                 alpha_dual: alpha_z,
                 line_search_trials: trials,
+                restoration: true,
             };
             self.print_row(&info, true, 'r');
             if let Some(cb) = callback.as_deref_mut()
@@ -277,49 +522,58 @@ impl Ipm<'_> {
                 if !filter_ok {
                     self.filter.reset(self.theta_max);
                 }
-                self.leave_restoration();
                 return Ok(());
             }
-            // -- barrier subproblem of psi solved: decrease mu_R; stationary with a
-            //    violation left: infeasible
-            let g = self.psi_gradient(mu_r, true);
-            let mut compl = 0.0f64;
-            for k in 0..self.sl.len() {
-                compl = compl.max((self.sl[k] * self.resto_z_l[k] - mu_r).abs());
-            }
-            for k in 0..self.su.len() {
-                compl = compl.max((self.su[k] * self.resto_z_u[k] - mu_r).abs());
-            }
-            let scale = c_inf.max(1.0);
-            // Stationary for the violation with the barrier nearly gone: infeasible.
-            if mu_r <= mu_floor && g.max(compl) <= INFEASIBILITY_STATIONARITY * scale {
+            // -- the restoration's barrier problem solved at the floor of mu_R with a
+            //    violation left: a stationary point of the l1 violation
+            let solved_at = self.opt.barrier_tol_factor * mu_r;
+            if mu_r <= mu_floor && error <= solved_at.max(self.opt.tol) {
                 return Err(Status::LocallyInfeasible);
             }
-            if g.max(compl) <= 10.0 * mu_r * scale && mu_r > mu_floor {
-                mu_r = (0.2 * mu_r).min(mu_r.powf(1.5)).max(mu_floor);
+            let mut mu_changed = false;
+            if error <= solved_at && mu_r > mu_floor {
+                mu_r = (self.opt.mu_linear_decrease_factor * mu_r)
+                    .min(mu_r.powf(self.opt.mu_superlinear_decrease_power))
+                    .max(mu_floor);
+                mu_changed = true;
+                self.restoration_pairs(mu_r);
             }
-            stall = if theta > (1.0 - 1e-6) * theta_old {
-                stall + 1
-            } else {
-                0
-            };
+            stall = if moved || mu_changed { 0 } else { stall + 1 };
             if stall >= STALL_ITERATIONS {
-                return Err(Status::LocallyInfeasible);
+                return Err(if error_l1 <= 1e-4 {
+                    Status::LocallyInfeasible
+                } else {
+                    Status::Stalled
+                });
             }
         }
     }
 
-    /// `mu_R` commensurate with `1/2 ||c||^2` at entry: `mu * 1/2 ||c||^2 / n_bounds`, so
-    /// that the barrier term `mu_R sum ln s` is at most a fraction `mu` of the violation
-    /// term. An absolute `mu_R` (such as the barrier iteration's `mu`) dwarfs
-    /// `1/2 ||c||^2` when the violation is small (entering at `||c||_inf ~ 1e-5` on
-    /// Goddard: `||c||^2 ~ 1e-9` vs `mu_R sum ln s ~ 1e-1`), and the Newton step then
-    /// centres the bounds at the cost of feasibility (the violation grew to 7e-2 there,
-    /// and the restoration ended `LocallyInfeasible`).
-    fn initial_restoration_mu(&self) -> f64 {
-        let half_c2 = 0.5 * self.c.iter().map(|v| v * v).sum::<f64>();
-        let bounds = (self.sl.len() + self.su.len()).max(1) as f64;
-        (self.mu.min(1.0) * half_c2 / bounds).max(f64::MIN_POSITIVE)
+    /// The right-hand side of the restoration's Newton system (the pairs eliminated: the
+    /// constraint rows' residual `c - p + n` is zero).
+    fn restoration_rhs(&mut self, mu_r: f64) {
+        self.restoration_gradient(mu_r, true, true);
+        let n = self.n;
+        self.rhs.fill(0.0);
+        for i in 0..n {
+            self.rhs.x[i] = -self.residual_w[i];
+        }
+        for k in 0..self.slack_rows.len() {
+            self.rhs.s[k] = -self.residual_w[n + k];
+        }
+        let rho = self.opt.resto_penalty_parameter;
+        let r = &self.resto;
+        for i in 0..self.m {
+            let (p, n, l) = (r.p[i], r.n[i], r.lambda[i]);
+            self.rhs.lambda[i] =
+                (l - rho + mu_r / p) * p / r.z_p[i] + (l + rho - mu_r / n) * n / r.z_n[i];
+        }
+        for k in 0..self.sl.len() {
+            self.rhs.z_l[k] = mu_r - self.sl[k] * self.resto.z_l[k];
+        }
+        for k in 0..self.su.len() {
+            self.rhs.z_u[k] = mu_r - self.su[k] * self.resto.z_u[k];
+        }
     }
 
     /// Bound multipliers centred on the new point, constraint multipliers re-estimated.
@@ -333,5 +587,33 @@ impl Ipm<'_> {
         }
         self.least_squares_multipliers();
         self.last_info = IterationInfo::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair minimises the row's barrier problem: `p - n = c`, and the multiplier
+    /// `rho - mu / p = mu / n - rho` (both stationarity conditions hold), for violations
+    /// from far below to far above `mu / rho`.
+    #[test]
+    fn slack_pairs_solve_the_row_problem() {
+        let (rho, mu) = (1e3, 1e-2);
+        for c in [-1e4, -3.0, -1e-5, 0.0, 1e-9, 2e-5, 0.7, 1e6] {
+            let (p, n) = (slack_pair(-c, rho, mu), slack_pair(c, rho, mu));
+            assert!(p > 0.0 && n > 0.0);
+            assert!(
+                ((p - n) - c).abs() <= 1e-12 * c.abs().max(mu / rho),
+                "c {c}: p {p} n {n}"
+            );
+            let (l_p, l_n) = (rho - mu / p, mu / n - rho);
+            assert!((l_p - l_n).abs() <= 1e-8 * rho, "c {c}: {l_p} vs {l_n}");
+            assert!(l_p.abs() < rho);
+            // h'(c) = lambda, by central differences of the row penalty
+            let e = 1e-6 * c.abs().max(1e-3);
+            let fd = (row_penalty(c + e, rho, mu) - row_penalty(c - e, rho, mu)) / (2.0 * e);
+            assert!((fd - l_p).abs() <= 1e-5 * rho, "c {c}: fd {fd} vs {l_p}");
+        }
     }
 }

@@ -76,6 +76,10 @@ pub struct IpmSettings {
     pub max_soc: usize,
     /// Bound-multiplier safeguard kappa_sigma (1e10), Waechter & Biegler eq. 16.
     pub kappa_sigma: f64,
+    /// The restoration phase's l1 penalty rho (1000) and the weight of its proximity
+    /// term, `zeta = weight * sqrt(mu_R)` (1), Ipopt's names.
+    pub resto_penalty_parameter: f64,
+    pub resto_proximity_weight: f64,
     /// Iterative refinement: at most `max_refinement_steps` (10) refinements, stopping at
     /// a residual ratio of `residual_ratio_max` (1e-10); a ratio above
     /// `residual_ratio_singular` (1e-5) counts as a singular matrix.
@@ -133,6 +137,8 @@ impl Default for IpmSettings {
             nlp_scaling_max_gradient: 100.0,
             max_soc: 4,
             kappa_sigma: 1e10,
+            resto_penalty_parameter: 1e3,
+            resto_proximity_weight: 1.0,
             max_refinement_steps: 10,
             residual_ratio_max: 1e-10,
             residual_ratio_singular: 1e-5,
@@ -175,6 +181,8 @@ pub const OPTION_NAMES: &[&str] = &[
     "nlp_scaling_max_gradient",
     "max_soc",
     "kappa_sigma",
+    "resto_penalty_parameter",
+    "resto_proximity_weight",
     "max_refinement_steps",
     "residual_ratio_max",
     "residual_ratio_singular",
@@ -305,6 +313,10 @@ impl IpmSettings {
             }
             "max_soc" => self.max_soc = count(key, value)?,
             "kappa_sigma" => self.kappa_sigma = positive(key, value, false)?,
+            "resto_penalty_parameter" => {
+                self.resto_penalty_parameter = positive(key, value, false)?
+            }
+            "resto_proximity_weight" => self.resto_proximity_weight = positive(key, value, false)?,
             "max_refinement_steps" => self.max_refinement_steps = count(key, value)?,
             "residual_ratio_max" => self.residual_ratio_max = positive(key, value, false)?,
             "residual_ratio_singular" => {

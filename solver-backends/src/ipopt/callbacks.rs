@@ -211,7 +211,7 @@ pub unsafe extern "C" fn eval_h(
 
 /// Records the iteration count and forwards Ipopt's progress to the user's callback.
 pub unsafe extern "C" fn intermediate(
-    _alg_mod: Index,
+    alg_mod: Index,
     iter_count: Index,
     obj_value: Number,
     inf_pr: Number,
@@ -241,6 +241,8 @@ pub unsafe extern "C" fn intermediate(
         alpha_primal: alpha_pr,
         alpha_dual: alpha_du,
         line_search_trials: ls_trials.max(0) as usize,
+        // Ipopt's mode: 0 regular, 1 restoration
+        restoration: alg_mod == 1,
     };
     match catch_unwind(AssertUnwindSafe(|| user(&info))) {
         Ok(go_on) => go_on as Bool,

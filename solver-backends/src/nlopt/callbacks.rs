@@ -238,6 +238,7 @@ impl<'a, 'cb> CallbackData<'a, 'cb> {
             alpha_primal: 0.0,
             alpha_dual: 0.0,
             line_search_trials: 0,
+            restoration: false,
         };
         let user = self.user.as_mut().expect("checked above");
         if !user(&info) {
