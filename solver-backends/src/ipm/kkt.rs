@@ -428,3 +428,65 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipm::faer_ldl::FaerLdl;
+
+    /// The extra diagonals are part of the factorised and of the refined system: with
+    /// `n = 2`, `m = 1` (one equality row, no bounds) the solve matches the 3 x 3 system
+    /// `[[h0 + e0, 0, j0], [0, h1 + e1, j1], [j0, j1, -c]]` solved by hand (Cramer).
+    #[test]
+    fn extra_diagonals_enter_the_solved_system() {
+        let structure = KktStructure {
+            n: 2,
+            m: 1,
+            slack_rows: vec![],
+            lower: vec![],
+            upper: vec![],
+            hessian: vec![(0, 0), (1, 1)],
+            jacobian: vec![(0, 0), (0, 1)],
+        };
+        let mut kkt = KktSystem::new(structure, FaerLdl::default()).unwrap();
+        let (h, j) = ([2.0, 0.5], [1.0, -3.0]);
+        let (e, c) = ([0.25, 4.0], 0.7);
+        kkt.set_point(&h, &j, &[], &[], &[], &[]);
+        kkt.set_extra_diagonal(&e, &[c]);
+        kkt.factor(0.0, 0.0).unwrap();
+        let mut rhs = PrimalDual::zeros(2, 0, 1, 0, 0);
+        rhs.x.copy_from_slice(&[1.0, -2.0]);
+        rhs.lambda[0] = 0.5;
+        let mut sol = rhs.clone();
+        kkt.solve(&rhs, &mut sol).unwrap();
+        let a = [
+            [h[0] + e[0], 0.0, j[0]],
+            [0.0, h[1] + e[1], j[1]],
+            [j[0], j[1], -c],
+        ];
+        let b = [1.0, -2.0, 0.5];
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(a);
+        let got = [sol.x[0], sol.x[1], sol.lambda[0]];
+        for (k, g) in got.iter().enumerate() {
+            let mut ak = a;
+            for (row, bi) in ak.iter_mut().zip(b) {
+                row[k] = bi;
+            }
+            let want = det(ak) / d;
+            assert!(
+                (g - want).abs() < 1e-12 * want.abs().max(1.0),
+                "{k}: {g} vs {want}"
+            );
+        }
+        // cleared, the system is the plain one again
+        kkt.clear_extra_diagonal();
+        kkt.factor(0.0, 0.0).unwrap();
+        kkt.solve(&rhs, &mut sol).unwrap();
+        assert!((sol.x[0] - got[0]).abs() > 1e-3);
+    }
+}
