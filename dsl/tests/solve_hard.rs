@@ -1,5 +1,6 @@
 //! The hard set of issue 13 (`tests/inputs/hard/`): infeasible, degenerate, unbounded and
-//! badly scaled problems. Each asserts ipm's status and an iteration bound; where Ipopt is
+//! badly scaled problems. Each asserts ipm's status and an iteration bound (with the default
+//! monotone barrier rule and with the quality-function oracle); where Ipopt is
 //! installed it is solved too, and the table of both iteration counts is printed
 //! (`cargo test --release --workspace --test solve_hard -- --nocapture`).
 //! `BRACE_REQUIRE_BACKENDS=1` makes a missing Ipopt a failure.
@@ -24,25 +25,25 @@ const CASES: &[Case] = &[
     Case {
         file: "bryson_path_infeasible",
         status: &[Status::LocallyInfeasible],
-        max_iterations: 120,
+        max_iterations: 80,
         objective: None,
     },
     Case {
         file: "bryson_bound_infeasible",
         status: &[Status::LocallyInfeasible],
-        max_iterations: 120,
+        max_iterations: 80,
         objective: None,
     },
     Case {
         file: "path_vs_dynamics",
         status: &[Status::LocallyInfeasible],
-        max_iterations: 60,
+        max_iterations: 30,
         objective: None,
     },
     Case {
         file: "contradicting_equalities",
         status: &[Status::LocallyInfeasible],
-        max_iterations: 40,
+        max_iterations: 30,
         objective: None,
     },
     Case {
@@ -92,8 +93,15 @@ fn solve(file: &str, mut solver: Box<dyn Solver>) -> Solution {
 }
 
 fn ipm() -> Box<dyn Solver> {
+    ipm_with(&[])
+}
+
+fn ipm_with(options: &[(&str, &str)]) -> Box<dyn Solver> {
     let mut s = IpmSolver::default();
     s.set_option("print_level", "0").unwrap();
+    for (k, v) in options {
+        s.set_option(k, v).unwrap();
+    }
     Box::new(s)
 }
 
@@ -142,30 +150,58 @@ fn ipm_reports_the_hard_set_truthfully_within_its_iteration_bounds() {
         let Some(case) = CASES.iter().find(|c| c.file == file) else {
             continue;
         };
-        if !case.status.contains(&ours.status) {
-            failures.push(format!(
-                "{file}: {} (expected {:?})",
-                ours.status, case.status
-            ));
-        }
-        if ours.iterations > case.max_iterations {
-            failures.push(format!(
-                "{file}: {} iterations > {}",
-                ours.iterations, case.max_iterations
-            ));
-        }
-        if let Some(f) = case.objective
-            && (ours.objective - f).abs() > 1e-4 * f.abs().max(1.0)
-        {
-            failures.push(format!(
-                "{file}: objective {} (expected {f})",
-                ours.objective
-            ));
-        }
-        // A feasible end point is never called infeasible.
-        if ours.status == Status::LocallyInfeasible {
-            assert!(ours.constraint_violation > 1e-4, "{file}");
-        }
+        check(case, &ours, &mut failures);
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The quality-function oracle of adaptive mode meets the same statuses and bounds (it
+/// did not before the l1 restoration: `bryson_path_infeasible` took 1303 iterations).
+#[test]
+fn the_quality_function_oracle_reports_the_hard_set_truthfully_too() {
+    let options = [
+        ("mu_strategy", "adaptive"),
+        ("mu_oracle", "quality-function"),
+    ];
+    let mut failures = Vec::new();
+    for case in CASES {
+        let ours = solve(case.file, ipm_with(&options));
+        eprintln!(
+            "{:<26} {:>20} {:>5}",
+            case.file,
+            ours.status.as_str(),
+            ours.iterations
+        );
+        check(case, &ours, &mut failures);
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Status, iteration bound and objective of one solve against its case.
+fn check(case: &Case, ours: &Solution, failures: &mut Vec<String>) {
+    let file = case.file;
+    if !case.status.contains(&ours.status) {
+        failures.push(format!(
+            "{file}: {} (expected {:?})",
+            ours.status, case.status
+        ));
+    }
+    if ours.iterations > case.max_iterations {
+        failures.push(format!(
+            "{file}: {} iterations > {}",
+            ours.iterations, case.max_iterations
+        ));
+    }
+    if let Some(f) = case.objective
+        && (ours.objective - f).abs() > 1e-4 * f.abs().max(1.0)
+    {
+        failures.push(format!(
+            "{file}: objective {} (expected {f})",
+            ours.objective
+        ));
+    }
+    // A feasible end point is never called infeasible.
+    if ours.status == Status::LocallyInfeasible {
+        assert!(ours.constraint_violation > 1e-4, "{file}");
+    }
 }
