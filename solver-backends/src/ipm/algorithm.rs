@@ -785,10 +785,7 @@ impl<'p> Ipm<'p> {
                     if self.crawl_iterations >= CRAWL_ITERATIONS {
                         self.crawl_iterations = 0;
                         self.iter += 1;
-                        let theta_k = Self::theta(&self.c);
-                        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
-                        self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
-                        if let Err(status) = self.restore(&mut callback, false) {
+                        if let Err(status) = self.restore_from_filter(&mut callback, false) {
                             return status;
                         }
                         (in_restoration_row, last_kind) = (true, 'r');
@@ -804,10 +801,7 @@ impl<'p> Ipm<'p> {
                     };
                 }
                 LineSearch::Failed { eval_error } => {
-                    let theta_k = Self::theta(&self.c);
-                    let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
-                    self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
-                    if let Err(status) = self.restore(&mut callback, eval_error) {
+                    if let Err(status) = self.restore_from_filter(&mut callback, eval_error) {
                         return status;
                     }
                     (in_restoration_row, last_kind) = (true, 'r');

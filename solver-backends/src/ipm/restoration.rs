@@ -33,7 +33,7 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::Ipm;
+use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm};
 use super::inertia::InertiaCorrector;
 use super::settings::MuStrategy;
 use crate::solution::{IterationCallback, IterationInfo, Status};
@@ -275,6 +275,20 @@ impl Ipm<'_> {
             }
             Err(status) => Err(status),
         }
+    }
+
+    /// [`Self::restore`] from an iterate the barrier iteration gives up on (its line
+    /// search failed, or its steps crawl): the iterate joins the filter first, so that the
+    /// restoration must leave it behind (Waechter & Biegler 2006, section 3.3).
+    pub fn restore_from_filter(
+        &mut self,
+        callback: &mut Option<&mut IterationCallback<'_>>,
+        eval_error: bool,
+    ) -> Result<(), Status> {
+        let theta_k = Self::theta(&self.c);
+        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+        self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+        self.restore(callback, eval_error)
     }
 
     /// Runs restoration from the current point.
