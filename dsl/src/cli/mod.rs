@@ -20,8 +20,10 @@ mod provenance;
 pub mod reproduce;
 pub mod resample;
 mod robot;
+pub mod simulate;
 pub mod solve;
 pub mod suf;
+mod view;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -67,6 +69,11 @@ pub enum Command {
     /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
     /// each solution; report.md, results.json and figures.
     Reproduce(reproduce::Args),
+    /// Replay a solution's motion in 3D: one self-contained HTML page (docs/view.md).
+    View(view::Args),
+    /// Run a solution in MuJoCo under the paper's tracking controller, with an optional
+    /// push, payload or lower friction; sim.json and plots of plan against simulation.
+    Simulate(simulate::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -94,6 +101,7 @@ impl TranscriptionArgs {
         crate::transcribe::Options {
             eliminate_gains: !self.no_eliminate,
             robust_eps: self.robust_eps,
+            first_objective_bound: None,
         }
     }
 }
@@ -155,6 +163,8 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Inspect(args) => inspect::run(&args, color),
         Command::Suf(args) => suf::run(&args, color),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::View(args) => view::run(&args, color),
+        Command::Simulate(args) => simulate::run(&args),
     }
 }
 

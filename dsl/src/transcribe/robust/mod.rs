@@ -275,6 +275,8 @@ impl Builder<'_> {
                 placement: Placement::Intervals,
                 bounds: Some((lo, hi)),
                 label: format!("robust block {index}"),
+                span: Some(self.model.robust[index].span),
+                shared_row: false,
             },
             eliminated,
         ))
