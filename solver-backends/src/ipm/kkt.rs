@@ -19,7 +19,10 @@
 //!     [ J                    D   ]      D_ineq = -1/(Sigma_s + dw) - dc
 //! ```
 //!
-//! with `Sigma = S_l^-1 Z_l + S_u^-1 Z_u` (Waechter & Biegler 2006, eq. 13). Iterative
+//! with `Sigma = S_l^-1 Z_l + S_u^-1 Z_u` (Waechter & Biegler 2006, eq. 13). A problem
+//! with more unknowns that reduce onto these diagonals (the restoration phase's slack pairs
+//! p, n, and its proximity term) adds them with [`KktSystem::set_extra_diagonal`]: the
+//! same pattern, so the same symbolic analysis and the same refinement. Iterative
 //! refinement measures the residual of the full system, so the step is accurate for the
 //! unreduced equations even when K is badly conditioned.
 
@@ -106,6 +109,10 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     sigma: Vec<f64>,
     delta_w: f64,
     delta_c: f64,
+    /// Extra diagonals: `extra_x` added to the Hessian block, `extra_c` subtracted from
+    /// the constraint block (both part of the refined system); empty when unused.
+    extra_x: Vec<f64>,
+    extra_c: Vec<f64>,
     pub refinement: RefinementSettings,
     /// A floor on the constraint-block shift of the *factorisation* (added to the
     /// `delta_c` asked for): keeps static-pivoting LDL^T away from zero pivots on rows
@@ -167,6 +174,9 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             sigma: vec![0.0; nw],
             delta_w: 0.0,
             delta_c: 0.0,
+            // reserved: setting them in the iteration does not allocate
+            extra_x: Vec::with_capacity(n),
+            extra_c: Vec::with_capacity(m),
             refinement: RefinementSettings::default(),
             static_delta_c: 1e-12,
             factor_time: std::time::Duration::ZERO,
@@ -221,6 +231,21 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
     }
 
+    /// Adds `d_x` (length n) to the Hessian block's diagonal and `-d_c` (length m) to the
+    /// constraint block's, in the factorisation and in the system refined against, until
+    /// [`Self::clear_extra_diagonal`].
+    pub fn set_extra_diagonal(&mut self, d_x: &[f64], d_c: &[f64]) {
+        self.extra_x.clear();
+        self.extra_x.extend_from_slice(d_x);
+        self.extra_c.clear();
+        self.extra_c.extend_from_slice(d_c);
+    }
+
+    pub fn clear_extra_diagonal(&mut self) {
+        self.extra_x.clear();
+        self.extra_c.clear();
+    }
+
     /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual); the factor
     /// also carries `static_delta_c`, which the refined solves then remove.
     pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
@@ -240,6 +265,12 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         }
         for r in 0..self.structure.m {
             self.values[self.slot_diag[n + r]] -= factor_delta_c;
+        }
+        for (i, &d) in self.extra_x.iter().enumerate() {
+            self.values[self.slot_diag[i]] += d;
+        }
+        for (r, &d) in self.extra_c.iter().enumerate() {
+            self.values[self.slot_diag[n + r]] -= d;
         }
         for (k, &r) in self.structure.slack_rows.iter().enumerate() {
             self.values[self.slot_diag[n + r]] -= 1.0 / (self.sigma[n + k] + delta_w);
@@ -335,6 +366,12 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         for r in 0..st.m {
             out.lambda[r] = -dc * v.lambda[r];
         }
+        for (i, &d) in self.extra_x.iter().enumerate() {
+            out.x[i] += d * v.x[i];
+        }
+        for (r, &d) in self.extra_c.iter().enumerate() {
+            out.lambda[r] -= d * v.lambda[r];
+        }
         for (k, &(r, c)) in st.jacobian.iter().enumerate() {
             out.x[c] += self.j[k] * v.lambda[r];
             out.lambda[r] += self.j[k] * v.x[c];
@@ -389,5 +426,67 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             d.z_u[k] = (r.z_u[k] + self.z_u[k] * d.w(i)) / self.slack_u[k];
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipm::faer_ldl::FaerLdl;
+
+    /// The extra diagonals are part of the factorised and of the refined system: with
+    /// `n = 2`, `m = 1` (one equality row, no bounds) the solve matches the 3 x 3 system
+    /// `[[h0 + e0, 0, j0], [0, h1 + e1, j1], [j0, j1, -c]]` solved by hand (Cramer).
+    #[test]
+    fn extra_diagonals_enter_the_solved_system() {
+        let structure = KktStructure {
+            n: 2,
+            m: 1,
+            slack_rows: vec![],
+            lower: vec![],
+            upper: vec![],
+            hessian: vec![(0, 0), (1, 1)],
+            jacobian: vec![(0, 0), (0, 1)],
+        };
+        let mut kkt = KktSystem::new(structure, FaerLdl::default()).unwrap();
+        let (h, j) = ([2.0, 0.5], [1.0, -3.0]);
+        let (e, c) = ([0.25, 4.0], 0.7);
+        kkt.set_point(&h, &j, &[], &[], &[], &[]);
+        kkt.set_extra_diagonal(&e, &[c]);
+        kkt.factor(0.0, 0.0).unwrap();
+        let mut rhs = PrimalDual::zeros(2, 0, 1, 0, 0);
+        rhs.x.copy_from_slice(&[1.0, -2.0]);
+        rhs.lambda[0] = 0.5;
+        let mut sol = rhs.clone();
+        kkt.solve(&rhs, &mut sol).unwrap();
+        let a = [
+            [h[0] + e[0], 0.0, j[0]],
+            [0.0, h[1] + e[1], j[1]],
+            [j[0], j[1], -c],
+        ];
+        let b = [1.0, -2.0, 0.5];
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(a);
+        let got = [sol.x[0], sol.x[1], sol.lambda[0]];
+        for (k, g) in got.iter().enumerate() {
+            let mut ak = a;
+            for (row, bi) in ak.iter_mut().zip(b) {
+                row[k] = bi;
+            }
+            let want = det(ak) / d;
+            assert!(
+                (g - want).abs() < 1e-12 * want.abs().max(1.0),
+                "{k}: {g} vs {want}"
+            );
+        }
+        // cleared, the system is the plain one again
+        kkt.clear_extra_diagonal();
+        kkt.factor(0.0, 0.0).unwrap();
+        kkt.solve(&rhs, &mut sol).unwrap();
+        assert!((sol.x[0] - got[0]).abs() > 1e-3);
     }
 }
