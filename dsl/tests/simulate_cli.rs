@@ -3,13 +3,16 @@
 //! force the plain controller measures (14.0 N holds, 14.5 N fails along x at M = 11) fails
 //! and one well below it holds, the verdict computed from the run; the payload and
 //! low-friction cases run and report; bad arguments and a solution of another model
-//! version are errors. Skipped without MuJoCo unless `BRACE_REQUIRE_BACKENDS=1`.
+//! version are errors; `--view` writes the replay page with the planned and the simulated
+//! motion (and it opens in headless Chromium if installed). Skipped without MuJoCo unless `BRACE_REQUIRE_BACKENDS=1`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use serde_json::Value;
+
+mod browser_common;
 
 fn mujoco() -> bool {
     if let Some(reason) = brace_physics::unavailable_reason() {
@@ -322,4 +325,141 @@ fn a_sweep_brackets_the_failure_force_of_each_direction() {
             run["figures"]["reasons"]
         );
     }
+}
+
+#[test]
+fn view_writes_the_page_with_the_planned_and_the_simulated_motion() {
+    if !mujoco() {
+        return;
+    }
+    let plan = solution("flat");
+    let dir = scratch("view");
+    let out = brace(&[
+        "simulate",
+        plan.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--view",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sim: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sim.json")).unwrap()).unwrap();
+    let page = dir.join("replay.html");
+    let data = browser_common::page_data(&std::fs::read_to_string(&page).unwrap());
+    let motions = data["motions"].as_array().unwrap();
+    let names: Vec<&str> = motions
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["planned", "simulated"]);
+    let (planned, simulated) = (&motions[0], &motions[1]);
+    // The simulated motion is the run at the control rate: 1.0 s plan + 0.5 s hold at
+    // 400 Hz.
+    let times = simulated["times"].as_array().unwrap();
+    assert_eq!(times.len(), 601);
+    assert!((times[600].as_f64().unwrap() - 1.5).abs() < 1e-9);
+    assert!(simulated["suf"].is_null());
+    // It starts where the plan starts (the run is set to the plan's first state).
+    let pose = |m: &Value, k: usize| -> Vec<f64> {
+        m["poses"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (p0, s0) = (pose(planned, 0), pose(simulated, 0));
+    assert_eq!(p0.len(), s0.len());
+    assert!(p0.iter().zip(&s0).all(|(a, b)| (a - b).abs() < 1e-5));
+    // Its feet are the run's: each foot frame's largest distance from its start is the
+    // slip sim.json reports.
+    let frames = data["frames"].as_array().unwrap();
+    for foot in sim["figures"]["feet"].as_array().unwrap() {
+        let name = foot["frame"].as_str().unwrap();
+        let f = frames.iter().position(|n| n == name).unwrap();
+        let at = |k: usize| {
+            let p = pose(simulated, k);
+            [p[7 * f], p[7 * f + 1], p[7 * f + 2]]
+        };
+        let start = at(0);
+        let moved = (0..times.len())
+            .map(|k| {
+                let p = at(k);
+                (0..3)
+                    .map(|i| (p[i] - start[i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        let slip = foot["slip"].as_f64().unwrap();
+        assert!(
+            (moved - slip).abs() < 1e-5,
+            "{name}: {moved} against {slip}"
+        );
+    }
+    // Its forces are MuJoCo's on the feet, world axes: while the robot holds its final
+    // point, the vertical forces carry its weight.
+    let model = brace_dsl::load_file_with(
+        &model_file(),
+        &brace_dsl::Options::default().set("objective", "G1"),
+    )
+    .unwrap()
+    .model;
+    let robot = model.robots[0].source.load(model.robots[0].base).unwrap();
+    let weight = robot.total_mass() * robot.gravity[2].abs();
+    let hold: Vec<f64> = (0..times.len())
+        .filter(|&k| times[k].as_f64().unwrap() > 1.25)
+        .map(|k| {
+            simulated["forces"][k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|f| f[2].as_f64().unwrap())
+                .sum()
+        })
+        .collect();
+    let mean = hold.iter().sum::<f64>() / hold.len() as f64;
+    assert!(
+        (mean - weight).abs() < 0.02 * weight,
+        "feet carry {mean} N, the weight is {weight} N"
+    );
+    assert_eq!(
+        simulated["forces"][0].as_array().unwrap().len(),
+        data["contacts"].as_array().unwrap().len()
+    );
+
+    // The page draws both motions without an error.
+    let Some(browser) = browser_common::chromium() else {
+        return;
+    };
+    let url = format!("file://{}", page.canonicalize().unwrap().display());
+    let profile = dir.join("profile");
+    for fragment in ["t=1.2", "motion=simulated&t=end"] {
+        let dom = browser_common::headless(
+            &browser,
+            &profile,
+            &format!("{url}#{fragment}"),
+            "--dump-dom",
+        );
+        assert_eq!(
+            browser_common::status(&dom),
+            ("ready".to_string(), String::new()),
+            "#{fragment}"
+        );
+    }
+    let dom = browser_common::headless(
+        &browser,
+        &profile,
+        &format!("{url}#motion=sim"),
+        "--dump-dom",
+    );
+    assert_eq!(
+        browser_common::status(&dom).0,
+        "error",
+        "a motion the page lacks"
+    );
 }

@@ -10,6 +10,9 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+mod browser_common;
+use browser_common::{chromium, headless, page_data, status};
+
 fn brace(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_brace"))
         .args(args)
@@ -52,14 +55,6 @@ fn flagship(dir: &Path, objective: &str) -> PathBuf {
 
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-/// The JSON the page embeds.
-fn page_data(page: &str) -> Value {
-    let open = r#"<script type="application/json" id="replay-data">"#;
-    let start = page.find(open).expect("the page holds its data") + open.len();
-    let end = start + page[start..].find("</script>").unwrap();
-    serde_json::from_str(&page[start..end]).expect("the data is JSON")
 }
 
 /// Frame `name`'s position at sample `k` of motion `m`.
@@ -186,64 +181,6 @@ fn the_flagship_page_holds_the_motion_the_model_requires() {
         .sum();
     assert!(shapes >= 40, "{shapes} shapes");
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// The Chromium binary, or `None` (a skip) unless the backends are required.
-fn chromium() -> Option<PathBuf> {
-    let found = std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths)
-            .map(|p| p.join("chromium"))
-            .find(|p| p.is_file())
-    });
-    if found.is_none() {
-        let required = std::env::var("BRACE_REQUIRE_BACKENDS").as_deref() == Ok("1");
-        assert!(
-            !required,
-            "BRACE_REQUIRE_BACKENDS=1 but `chromium` is not installed (apt-get install chromium)"
-        );
-        eprintln!("skipped: `chromium` is not installed (apt-get install chromium)");
-    }
-    found
-}
-
-/// Runs headless Chromium on `url` with the network blocked; `what` is `--dump-dom` or
-/// `--screenshot=FILE`. Returns stdout.
-fn headless(browser: &Path, profile: &Path, url: &str, what: &str) -> String {
-    let run = Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--host-resolver-rules=MAP * ~NOTFOUND",
-            "--window-size=1000,700",
-            "--virtual-time-budget=10000",
-            "--hide-scrollbars",
-            &format!("--user-data-dir={}", profile.display()),
-            what,
-            url,
-        ])
-        .output()
-        .expect("run chromium");
-    assert!(
-        run.status.success(),
-        "chromium failed: {}",
-        text(&run.stderr)
-    );
-    text(&run.stdout)
-}
-
-/// The page's status marker (`ready`, or `error` with the errors it logged).
-fn status(dom: &str) -> (String, String) {
-    let marker = "data-status=\"";
-    let at = dom.find(marker).expect("the page has a status") + marker.len();
-    let status = dom[at..at + dom[at..].find('"').unwrap()].to_string();
-    let open = "<pre id=\"errors\">";
-    let errors = dom.find(open).map_or(String::new(), |i| {
-        let rest = &dom[i + open.len()..];
-        rest[..rest.find("</pre>").unwrap()].to_string()
-    });
-    (status, errors)
 }
 
 struct Image {

@@ -58,6 +58,10 @@ pub struct Args {
     /// Output folder (default: `sim` beside the solution).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write the replay page (docs/view.md) with the planned and the simulated
+    /// motion (default FILE: `replay.html` in the output folder).
+    #[arg(long, value_name = "FILE", num_args = 0..=1)]
+    pub view: Option<Option<PathBuf>>,
 }
 
 /// `N@T0-T1[:DIR]`.
@@ -439,7 +443,60 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         write_atomic(&out.join("sweep.json"), &text).map_err(|e| (FAILURE, e))?;
     }
     eprintln!("wrote {}", out.display());
+    if let Some(page) = &args.view {
+        let page = page.clone().unwrap_or_else(|| out.join("replay.html"));
+        let simulated = simulated_motion(model, &robot, &contacts, &trace)?;
+        let view_args = super::view::Args {
+            solution: args.solution.clone(),
+            out: Some(page),
+            model: args.model.clone(),
+            set: Vec::new(),
+            rate: 50.0,
+            name: None,
+            compare: Vec::new(),
+        };
+        let code = super::view::run_with(&view_args, false, vec![simulated]);
+        if code != SUCCESS {
+            return Err((code, "the replay page was not written".into()));
+        }
+    }
     Ok(())
+}
+
+/// The simulated run as a replay motion: q at every control tick and the terrain's force
+/// on each foot (MuJoCo's contact forces, world axes), in the order of the page's
+/// contacts (matched by frame; a contact the run does not have shows no force).
+fn simulated_motion(
+    model: &crate::check::ir::Model,
+    robot: &crate::robot::Model,
+    contacts: &[crate::sim::StationaryContact],
+    trace: &Trace,
+) -> Result<crate::replay::Motion, (u8, String)> {
+    let roles = crate::replay::roles(model).map_err(|e| (USER_ERROR, e))?;
+    let order: Vec<Option<usize>> = roles
+        .contacts
+        .iter()
+        .map(|c| contacts.iter().position(|s| s.frame == c.frame))
+        .collect();
+    let forces = trace
+        .foot_forces
+        .iter()
+        .map(|tick| {
+            order
+                .iter()
+                .map(|k| k.map_or([0.0; 3], |k| tick[k]))
+                .collect()
+        })
+        .collect();
+    crate::replay::motion::from_configurations(
+        "simulated",
+        trace.times.clone(),
+        &trace.q,
+        robot,
+        Some(forces),
+        None,
+    )
+    .map_err(|e| (FAILURE, format!("the simulated motion: {e}")))
 }
 
 #[allow(clippy::too_many_arguments)]
