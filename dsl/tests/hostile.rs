@@ -219,6 +219,32 @@ fn a_nan_during_a_solve_names_the_function_interval_and_entry() {
     );
 }
 
+/// The double integrator at mesh 100,000 (before the l1 restoration ipm ended
+/// `locally_infeasible` after 5 iterations): optimal, with the optimum of the continuous
+/// problem, integral of a^2 = 12 for a = 6 - 12 t, to the discretisation's accuracy.
+#[test]
+fn a_mesh_of_100000_intervals_solves_to_the_optimum() {
+    let dir = scratch("move_100000");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            hostile("move_100000.brace").to_str().unwrap(),
+            "--option",
+            "print_level=0",
+            "--out",
+            "out",
+        ],
+    );
+    let stderr = expect(&out, 0, &["status: optimal"]);
+    let solution: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
+            .unwrap();
+    let objective = solution["objective"].as_f64().unwrap();
+    assert!((objective - 12.0).abs() < 1e-3, "{objective}: {stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_mesh_beyond_the_limit_says_the_limit() {
     let dir = scratch("mesh");
