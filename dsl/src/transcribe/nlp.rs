@@ -281,7 +281,11 @@ impl TranscribedNlp {
                 value_s: Vec::new(),
                 jacobian_s: Vec::new(),
             };
-            // One evaluation of each instance first, so that caches are warm.
+            // Machine code made now (not meanwhile in the background: the samples would
+            // mix interpreted and native runs), and one evaluation of each instance first,
+            // so that caches are warm.
+            s.function.value_tape().prepare_native();
+            s.function.jacobian_tape().prepare_native();
             for i in 0..s.instances.len() {
                 s.gather(i, x);
                 s.function.value(&s.input, &mut s.out, &mut s.work);
