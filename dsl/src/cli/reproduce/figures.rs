@@ -170,20 +170,8 @@ pub fn motion(s: &Scenario, runs: &[(&str, Run)]) -> (String, String) {
     for (objective, r) in runs {
         let Some(sol) = &r.solution else { continue };
         let ts = times(sol);
-        let norms = sol["states"]["v"].as_array().map(|points| {
-            points
-                .iter()
-                .filter_map(Value::as_array)
-                .map(|v| {
-                    v.iter()
-                        .filter_map(Value::as_f64)
-                        .map(|x| x * x)
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .collect::<Vec<f64>>()
-        });
-        let points = ts.iter().copied().zip(norms.unwrap_or_default()).collect();
+        let norms = super::study::speeds_squared(sol).into_iter().map(f64::sqrt);
+        let points = ts.iter().copied().zip(norms).collect();
         curves.push(curve(*objective, points, None));
     }
     let panel = Panel {

@@ -141,24 +141,28 @@ fn solve(
     Ok(json)
 }
 
-/// The motion of a solution: the sum over the intervals of v'v (rates of the base and the
-/// joints at the interval's start), the calm stage's objective.
-pub fn motion(solution: &Value) -> f64 {
+/// v'v (rates of the base and the joints) at each mesh point of a solution.
+pub fn speeds_squared(solution: &Value) -> Vec<f64> {
     solution["states"]["v"]
         .as_array()
         .map(|points| {
-            points[..points.len().saturating_sub(1)]
+            points
                 .iter()
                 .filter_map(Value::as_array)
-                .map(|v| {
-                    v.iter()
-                        .filter_map(Value::as_f64)
-                        .map(|x| x * x)
-                        .sum::<f64>()
-                })
-                .sum()
+                .map(|v| v.iter().filter_map(Value::as_f64).map(|x| x * x).sum())
+                .collect()
         })
-        .unwrap_or(f64::NAN)
+        .unwrap_or_default()
+}
+
+/// The motion of a solution: the sum over the intervals of v'v at their start, the calm
+/// stage's objective.
+pub fn motion(solution: &Value) -> f64 {
+    let v2 = speeds_squared(solution);
+    if v2.is_empty() {
+        return f64::NAN;
+    }
+    v2[..v2.len() - 1].iter().sum()
 }
 
 /// The SUF check of `brace suf` on `solution` under the G3 case's robust block.
