@@ -93,6 +93,42 @@ fn every_case_of_the_model_checks() {
     assert_eq!(text(&out.stdout).lines().count(), 4);
 }
 
+/// G1 from the guess crawls: the filter cuts every full step to about 1/64 (the
+/// constraints' curvature makes each raise the violation first). The watchdog
+/// (solver-backends/src/ipm/watchdog.rs) ends the crawl with unchecked full steps:
+/// measured 46 iterations against 59 without it, both optimal.
+#[test]
+fn the_watchdog_shortens_g1s_crawl() {
+    let iterations = |trigger: &str| {
+        let dir = std::env::temp_dir().join(format!(
+            "brace-flagship-watchdog-{trigger}-{}",
+            std::process::id()
+        ));
+        let out = brace(&[
+            "solve",
+            model().to_str().unwrap(),
+            "--set",
+            "objective=G1",
+            "--out",
+            dir.to_str().unwrap(),
+            "--option",
+            "print_level=0",
+            "--option",
+            &format!("watchdog_shortened_iter_trigger={trigger}"),
+        ]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let solution = read_json(&dir.join("solution.json"));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(solution["status"], "optimal");
+        solution["iterations"].as_u64().unwrap()
+    };
+    let (with, without) = (iterations("10"), iterations("0"));
+    assert!(
+        with + 5 < without,
+        "{with} iterations with the watchdog, {without} without"
+    );
+}
+
 /// The paper's pipeline by default: G1 from the guess, then G3 from G1's solution with
 /// rho at 0.9 x its SUF. On flat ground at M = 11 G3 reaches the ceiling that joint 5's
 /// torque limit sets at every mesh point: rho_k <= (20 - |tau_k, joint 5|) / 0.26375 <=

@@ -16,6 +16,7 @@ use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
 use super::restoration::Restoration;
 use super::settings::{IpmSettings, MuOracle, MuStrategy};
+use super::watchdog::{Reference, Watchdog};
 use crate::nlp::EvalError;
 use crate::solution::{
     IterationCallback, IterationInfo, LinearAlgebraStats, Solution, SolveError, Status,
@@ -54,6 +55,16 @@ pub(super) struct Evaluation {
     pub jac: Vec<f64>,
 }
 
+impl Evaluation {
+    /// Copies `other` into `self` without allocating.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.f = other.f;
+        self.grad.copy_from_slice(&other.grad);
+        self.g.copy_from_slice(&other.g);
+        self.jac.copy_from_slice(&other.jac);
+    }
+}
+
 /// How a line search ended.
 pub(super) enum LineSearch {
     Accepted {
@@ -61,6 +72,9 @@ pub(super) enum LineSearch {
         trials: usize,
         kind: char,
         soc: bool,
+        /// Violation and barrier function of the point the step left (after a failed
+        /// watchdog run, the watchdog's point, not the last iterate).
+        from: Reference,
     },
     /// `eval_error`: the last trial could not be evaluated.
     Failed { eval_error: bool },
@@ -143,6 +157,7 @@ pub(super) struct Ipm<'p> {
     pub stalled_iterations: usize,
     /// Iterations in a row that crawl at an infeasible point (see [`CRAWL_ITERATIONS`]).
     pub crawl_iterations: usize,
+    pub watchdog: Watchdog,
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -229,9 +244,19 @@ impl<'p> Ipm<'p> {
             jac: vec![0.0; prob.jac_structure.len()],
         };
         let nh = prob.hess_structure.len();
+        let (nl, nu) = (lower.len(), upper.len());
+        let watchdog = Watchdog::new(
+            opt.watchdog_shortened_iter_trigger,
+            opt.watchdog_trial_iter_max,
+            zeros.clone(),
+            eval.clone(),
+            vec![0.0; m],
+            vec![0.0; nl],
+            vec![0.0; nu],
+            vec![0.0; nh],
+        );
         let mut it = zeros.clone();
         it.x.copy_from_slice(&x0);
-        let (nl, nu) = (lower.len(), upper.len());
         Ok(Self {
             n,
             m,
@@ -291,6 +316,7 @@ impl<'p> Ipm<'p> {
             tiny_step_flag: false,
             stalled_iterations: 0,
             crawl_iterations: 0,
+            watchdog,
             prob,
             opt,
         })
@@ -740,8 +766,6 @@ impl<'p> Ipm<'p> {
             let tau = self.opt.tau_min.max(1.0 - self.mu);
             let step_norm = self.step.primal_norm_inf();
             let mu_before = self.mu;
-            let theta_before = Self::theta(&self.c);
-            let phi_before = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
             self.tiny_step_flag = false;
             match self.line_search(self.mu, tau) {
                 LineSearch::Accepted {
@@ -749,6 +773,7 @@ impl<'p> Ipm<'p> {
                     trials,
                     kind,
                     soc,
+                    from,
                 } => {
                     let (_, ad) = self
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
@@ -773,12 +798,16 @@ impl<'p> Ipm<'p> {
                     let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
                     let crawled = alpha < 1.0
                         && self.mu == mu_before
-                        && theta >= (1.0 - CRAWL_DECREASE) * theta_before
-                        && phi_before - phi
-                            <= CRAWL_DECREASE * CRAWL_DECREASE * phi_before.abs().max(1.0)
+                        && theta >= (1.0 - CRAWL_DECREASE) * from.theta
+                        && from.phi - phi
+                            <= CRAWL_DECREASE * CRAWL_DECREASE * from.phi.abs().max(1.0)
                         && self.unscaled_violation() > self.opt.constr_viol_tol;
+                    // a watchdog step is provisional: the count goes on from its point
+                    // if the watchdog returns there
                     self.crawl_iterations = if crawled {
                         self.crawl_iterations + 1
+                    } else if kind == 'w' {
+                        self.crawl_iterations
                     } else {
                         0
                     };

@@ -6,7 +6,7 @@
 //!   rule keeps the iterates interior;
 //! - the barrier parameter follows the monotone (Fiacco-McCormick) rule or an adaptive
 //!   oracle (Mehrotra probing or Ipopt's quality function) with a monotone fallback (Nocedal, Waechter & Waltz 2009);
-//! - a filter line search with second-order corrections, and a feasibility restoration
+//! - a filter line search with second-order corrections and a watchdog, and a feasibility restoration
 //!   phase on the l1 violation (section 3.3) that also delivers the `LocallyInfeasible`
 //!   verdict, its Newton system reduced onto the KKT matrix's pattern;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
@@ -19,7 +19,7 @@
 //! the l1 problem's slack pairs at their closed-form minimisers for the current point (so
 //! its filter becomes an Armijo search on the l1 merit), its multipliers primal-dual; the
 //! adaptive mode's default oracle is Mehrotra probing (Ipopt's is the quality function,
-//! `mu_oracle`); there is no watchdog and no bound relaxation. A step below rounding level
+//! `mu_oracle`); there is no bound relaxation. A step below rounding level
 //! ends the barrier subproblem (mu decreases; at its floor the solve ends `Acceptable` or
 //! `Stalled`), ten iterations in a row that move neither x nor mu end it likewise, ten
 //! whose shortened steps reduce neither the violation nor the barrier function at an
@@ -65,6 +65,7 @@ mod problem;
 mod restoration;
 pub mod settings;
 mod step;
+mod watchdog;
 
 pub use settings::{IpmSettings, MuStrategy};
 

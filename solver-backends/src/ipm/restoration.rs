@@ -255,6 +255,7 @@ impl Ipm<'_> {
     ) -> Result<(), Status> {
         let outcome = self.restoration(callback);
         self.kkt.clear_extra_diagonal();
+        self.watchdog.reset();
         match outcome {
             Ok(()) => {
                 self.leave_restoration();

@@ -101,6 +101,11 @@ pub struct IpmSettings {
     /// needed a shift (yes; `no` tries the unshifted matrix first every iteration, as
     /// Algorithm IC of Waechter & Biegler does). See [`super::inertia`].
     pub keep_inertia_shift: bool,
+    /// The watchdog ([`super::watchdog`]): it starts after this many (10) iterations in a
+    /// row whose first trial point was rejected (0: never), and takes at most
+    /// `watchdog_trial_iter_max` (3) unchecked full steps. Ipopt's names and defaults.
+    pub watchdog_shortened_iter_trigger: usize,
+    pub watchdog_trial_iter_max: usize,
     /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
     pub diverging_iterates_tol: f64,
     /// 0: silent; 1: final summary; 3: iteration table; 5 (default): table and problem
@@ -147,6 +152,8 @@ impl Default for IpmSettings {
             adaptive_mu_safeguard_factor: 0.0,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
+            watchdog_shortened_iter_trigger: 10,
+            watchdog_trial_iter_max: 3,
             diverging_iterates_tol: 1e20,
             print_level: 5,
         }
@@ -191,6 +198,8 @@ pub const OPTION_NAMES: &[&str] = &[
     "adaptive_mu_safeguard_factor",
     "ldl_kernel",
     "keep_inertia_shift",
+    "watchdog_shortened_iter_trigger",
+    "watchdog_trial_iter_max",
     "diverging_iterates_tol",
     "print_level",
 ];
@@ -337,6 +346,15 @@ impl IpmSettings {
                 }
             }
             "keep_inertia_shift" => self.keep_inertia_shift = flag(key, value)?,
+            "watchdog_shortened_iter_trigger" => {
+                self.watchdog_shortened_iter_trigger = count(key, value)?
+            }
+            "watchdog_trial_iter_max" => {
+                self.watchdog_trial_iter_max = match count(key, value)? {
+                    0 => return Err(bad(key, value, "a positive integer")),
+                    v => v,
+                }
+            }
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
             "adaptive_mu_safeguard_factor" => {
                 let v: f64 = value

@@ -6,6 +6,7 @@ use super::algorithm::{
     S_THETA,
 };
 use super::primal_dual::PrimalDual;
+use super::watchdog::{Reference, Watch};
 use crate::nlp::EvalError;
 
 /// `lhs <= rhs` up to the rounding error of quantities of size `base` (as Ipopt compares):
@@ -183,11 +184,97 @@ impl Ipm<'_> {
             })
     }
 
-    /// Backtracking filter line search with second-order corrections (section 2.3).
+    /// The line search of this iteration: the watchdog's trial while a watchdog run is
+    /// on ([`super::watchdog`]), else the backtracking filter search.
     pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
-        let theta_k = Self::theta(&self.c);
-        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, mu);
-        let slope = self.barrier_slope(&self.step, mu);
+        let tiny = self.tiny_step();
+        let current = Reference {
+            theta: Self::theta(&self.c),
+            phi: self.barrier(self.cur.f, &self.sl, &self.su, mu),
+            slope: self.barrier_slope(&self.step, mu),
+        };
+        if self.watchdog.active() && tiny {
+            // a tiny step ends the run: back at its point, search as usual there (the
+            // factorisation is of another point: no corrections)
+            self.return_to_watchdog_point();
+            let reference = self.watchdog.reference();
+            return self.backtrack(mu, tau, reference, false, false, false);
+        }
+        if self.watchdog.should_start(mu, tiny) {
+            self.store_watchdog_point();
+            let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
+            self.watchdog.started(current, alpha_max);
+        }
+        let Watch::Trial {
+            reference,
+            alpha_test,
+        } = self.watchdog.watch()
+        else {
+            return self.backtrack(mu, tau, current, false, true, tiny);
+        };
+        let (alpha, alpha_d) = self.fraction_to_boundary(&self.step, tau);
+        self.set_trial(false, alpha, alpha_d);
+        let (evaluated, verdict) = match self.evaluate_trial(mu) {
+            Ok(Some((theta, phi))) => (
+                true,
+                self.acceptable(
+                    theta,
+                    phi,
+                    reference.theta,
+                    reference.phi,
+                    alpha_test,
+                    reference.slope,
+                ),
+            ),
+            _ => (false, None),
+        };
+        let derivatives = evaluated && self.finish_trial(true);
+        if let Some(kind) = verdict
+            && derivatives
+        {
+            self.watchdog.succeeded();
+            self.watchdog.count(true);
+            self.augment_filter_if(kind, reference.theta, reference.phi);
+            return LineSearch::Accepted {
+                alpha,
+                trials: 1,
+                kind,
+                soc: false,
+                from: current,
+            };
+        }
+        if self.watchdog.rejected(!derivatives) {
+            self.watchdog.count(true);
+            return LineSearch::Accepted {
+                alpha,
+                trials: 1,
+                kind: 'w',
+                soc: false,
+                from: current,
+            };
+        }
+        self.return_to_watchdog_point();
+        self.watchdog.stopped();
+        self.backtrack(mu, tau, reference, true, false, false)
+    }
+
+    /// Backtracking filter line search with second-order corrections (section 2.3) from
+    /// the current point along `self.step`, judged against `reference`. `skip_first`: the
+    /// full step was tried already; `corrections`: the factorisation is this point's.
+    fn backtrack(
+        &mut self,
+        mu: f64,
+        tau: f64,
+        reference: Reference,
+        skip_first: bool,
+        corrections: bool,
+        tiny: bool,
+    ) -> LineSearch {
+        let Reference {
+            theta: theta_k,
+            phi: phi_k,
+            slope,
+        } = reference;
         let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.step, tau);
         let alpha_min = {
             let base = if slope < 0.0 {
@@ -202,12 +289,13 @@ impl Ipm<'_> {
             };
             (ALPHA_MIN_FRAC * base).max(1e-16)
         };
-        let mut alpha = alpha_max;
+        let mut alpha = if skip_first {
+            0.5 * alpha_max
+        } else {
+            alpha_max
+        };
         let mut trials = 0;
         let mut last_eval_error;
-        // A step below rounding level of the iterate is taken without a test (Ipopt's
-        // tiny_step_tol): the filter cannot judge changes that small.
-        let tiny = self.tiny_step();
         loop {
             trials += 1;
             self.set_trial(false, alpha, alpha_d);
@@ -216,6 +304,9 @@ impl Ipm<'_> {
                 Ok(None) => last_eval_error = false,
                 Ok(Some((theta, phi))) => {
                     last_eval_error = false;
+                    // A step below rounding level of the iterate is taken without a
+                    // test (Ipopt's tiny_step_tol): the filter cannot judge changes
+                    // that small.
                     let verdict = if tiny && trials == 1 {
                         Some('t')
                     } else {
@@ -224,27 +315,32 @@ impl Ipm<'_> {
                     if let Some(kind) = verdict {
                         if self.finish_trial(true) {
                             self.augment_filter_if(kind, theta_k, phi_k);
+                            self.watchdog.count(trials == 1);
                             return LineSearch::Accepted {
                                 alpha,
                                 trials,
                                 kind,
                                 soc: false,
+                                from: reference,
                             };
                         }
                         last_eval_error = true;
-                    } else if trials == 1
+                    } else if corrections
+                        && alpha == alpha_max
                         && theta >= theta_k
                         && self.opt.max_soc > 0
                         && let Some((a, k)) = self
                             .second_order_corrections(mu, tau, alpha, theta, theta_k, phi_k, slope)
                     {
                         self.augment_filter_if(k, theta_k, phi_k);
+                        self.watchdog.count(true);
                         // Ipopt's letters: upper case for a step with a correction
                         return LineSearch::Accepted {
                             alpha: a,
                             trials,
                             kind: k.to_ascii_uppercase(),
                             soc: true,
+                            from: reference,
                         };
                     }
                 }
@@ -256,6 +352,30 @@ impl Ipm<'_> {
                 };
             }
         }
+    }
+
+    /// The watchdog remembers the current point and its step.
+    fn store_watchdog_point(&mut self) {
+        let w = &mut self.watchdog;
+        w.point.copy_from(&self.it);
+        w.eval.copy_from(&self.cur);
+        w.c.copy_from_slice(&self.c);
+        w.sl.copy_from_slice(&self.sl);
+        w.su.copy_from_slice(&self.su);
+        w.hess.copy_from_slice(&self.hess);
+        w.step.copy_from(&self.step);
+    }
+
+    /// Back to the point the watchdog remembered, with its step.
+    fn return_to_watchdog_point(&mut self) {
+        let w = &self.watchdog;
+        self.it.copy_from(&w.point);
+        self.cur.copy_from(&w.eval);
+        self.c.copy_from_slice(&w.c);
+        self.sl.copy_from_slice(&w.sl);
+        self.su.copy_from_slice(&w.su);
+        self.hess.copy_from_slice(&w.hess);
+        self.step.copy_from(&w.step);
     }
 
     pub(super) fn augment_filter_if(&mut self, kind: char, theta_k: f64, phi_k: f64) {
