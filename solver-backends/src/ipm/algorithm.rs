@@ -65,12 +65,46 @@ impl Evaluation {
     }
 }
 
+/// How a step was accepted; its letter follows alpha_pr in the iteration table (Ipopt's
+/// letters, upper case for a step with a second-order correction).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum StepKind {
+    /// Sufficient decrease of the barrier function (Armijo), `f`.
+    Armijo,
+    /// Sufficient decrease of the violation or the barrier function against the filter,
+    /// `h`; the point left joins the filter.
+    Filter,
+    /// Below rounding level of the iterate, taken unchecked, `t`.
+    Tiny,
+    /// A watchdog step taken unchecked, `w` ([`super::watchdog`]).
+    Watchdog,
+}
+
+impl StepKind {
+    pub fn letter(self, corrected: bool) -> char {
+        let letter = match self {
+            StepKind::Armijo => 'f',
+            StepKind::Filter => 'h',
+            StepKind::Tiny => 't',
+            StepKind::Watchdog => 'w',
+        };
+        if corrected {
+            letter.to_ascii_uppercase()
+        } else {
+            letter
+        }
+    }
+}
+
+/// The table's letter for an iteration of the restoration phase.
+pub(super) const RESTORATION_LETTER: char = 'r';
+
 /// How a line search ended.
 pub(super) enum LineSearch {
     Accepted {
         alpha: f64,
         trials: usize,
-        kind: char,
+        kind: StepKind,
         soc: bool,
         /// Violation and barrier function of the point the step left (after a failed
         /// watchdog run, the watchdog's point, not the last iterate).
@@ -731,7 +765,7 @@ impl<'p> Ipm<'p> {
                     if let Err(status) = self.restore(&mut callback, false) {
                         return status;
                     }
-                    (in_restoration_row, last_kind) = (true, 'r');
+                    (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
                     continue;
                 }
             }
@@ -760,7 +794,7 @@ impl<'p> Ipm<'p> {
                 if let Err(status) = self.restore(&mut callback, false) {
                     return status;
                 }
-                (in_restoration_row, last_kind) = (true, 'r');
+                (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
                 continue;
             }
             let tau = self.opt.tau_min.max(1.0 - self.mu);
@@ -778,18 +812,19 @@ impl<'p> Ipm<'p> {
                     let (_, ad) = self
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
                     self.accept_trial(self.mu);
-                    last_kind = kind;
+                    last_kind = kind.letter(soc);
                     if self.diverging() {
                         return Status::Unbounded;
                     }
-                    self.tiny_step_flag = kind == 't';
+                    self.tiny_step_flag = kind == StepKind::Tiny;
                     let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                     let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
-                    self.stalled_iterations = if moved || self.mu != mu_before || kind == 't' {
-                        0
-                    } else {
-                        self.stalled_iterations + 1
-                    };
+                    self.stalled_iterations =
+                        if moved || self.mu != mu_before || kind == StepKind::Tiny {
+                            0
+                        } else {
+                            self.stalled_iterations + 1
+                        };
                     if self.stalled_iterations >= STALL_ITERATIONS {
                         self.iter += 1;
                         return self.stalled_status();
@@ -806,7 +841,7 @@ impl<'p> Ipm<'p> {
                     // if the watchdog returns there
                     self.crawl_iterations = if crawled {
                         self.crawl_iterations + 1
-                    } else if kind == 'w' {
+                    } else if kind == StepKind::Watchdog {
                         self.crawl_iterations
                     } else {
                         0
@@ -817,7 +852,7 @@ impl<'p> Ipm<'p> {
                         if let Err(status) = self.restore_from_filter(&mut callback, false) {
                             return status;
                         }
-                        (in_restoration_row, last_kind) = (true, 'r');
+                        (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
                         continue;
                     }
                     self.last_info = IterationInfo {
@@ -833,7 +868,7 @@ impl<'p> Ipm<'p> {
                     if let Err(status) = self.restore_from_filter(&mut callback, eval_error) {
                         return status;
                     }
-                    (in_restoration_row, last_kind) = (true, 'r');
+                    (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
                     continue;
                 }
             }

@@ -23,7 +23,7 @@ fn sci(v: f64, digits: usize, width: usize) -> String {
 }
 
 /// One row; `restoration` marks restoration-phase iterations with `r`, and `kind` is the
-/// letter after alpha_pr (f: f-type, h: h-type, s: second-order correction, r: restoration).
+/// letter after alpha_pr ([`super::algorithm::StepKind::letter`], or `r` in restoration).
 pub fn row(info: &IterationInfo, restoration: bool, kind: char) -> String {
     let rg = if info.regularization > 0.0 {
         format!("{:5.1}", info.regularization.log10())

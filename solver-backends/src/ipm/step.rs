@@ -3,7 +3,7 @@
 
 use super::algorithm::{
     ALPHA_MIN_FRAC, DELTA, ETA_PHI, GAMMA_PHI, GAMMA_THETA, Ipm, KAPPA_SOC, LineSearch, S_PHI,
-    S_THETA,
+    S_THETA, StepKind,
 };
 use super::primal_dual::PrimalDual;
 use super::watchdog::{Reference, Watch};
@@ -142,7 +142,7 @@ impl Ipm<'_> {
     }
 
     /// Is the trial pair acceptable (filter and sufficient decrease, eqs. 18-20)?
-    /// Returns the step kind: 'f' (Armijo on phi) or 'h' (filter-type).
+    /// Returns how it is acceptable: by the Armijo condition on phi or by the filter.
     pub fn acceptable(
         &self,
         theta: f64,
@@ -151,19 +151,19 @@ impl Ipm<'_> {
         phi_k: f64,
         alpha: f64,
         slope: f64,
-    ) -> Option<char> {
+    ) -> Option<StepKind> {
         if !self.filter.accepts(theta, phi) {
             return None;
         }
         let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
         if theta_k <= self.theta_min && switching {
             let armijo = le_rounded(phi, phi_k + ETA_PHI * alpha * slope, phi_k);
-            return if armijo { Some('f') } else { None };
+            return if armijo { Some(StepKind::Armijo) } else { None };
         }
         if le_rounded(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
             || le_rounded(phi, phi_k - GAMMA_PHI * theta_k, phi_k)
         {
-            Some('h')
+            Some(StepKind::Filter)
         } else {
             None
         }
@@ -248,7 +248,7 @@ impl Ipm<'_> {
             return LineSearch::Accepted {
                 alpha,
                 trials: 1,
-                kind: 'w',
+                kind: StepKind::Watchdog,
                 soc: false,
                 from: current,
             };
@@ -308,7 +308,7 @@ impl Ipm<'_> {
                     // test (Ipopt's tiny_step_tol): the filter cannot judge changes
                     // that small.
                     let verdict = if tiny && trials == 1 {
-                        Some('t')
+                        Some(StepKind::Tiny)
                     } else {
                         self.acceptable(theta, phi, theta_k, phi_k, alpha, slope)
                     };
@@ -334,11 +334,10 @@ impl Ipm<'_> {
                     {
                         self.augment_filter_if(k, theta_k, phi_k);
                         self.watchdog.count(true);
-                        // Ipopt's letters: upper case for a step with a correction
                         return LineSearch::Accepted {
                             alpha: a,
                             trials,
-                            kind: k.to_ascii_uppercase(),
+                            kind: k,
                             soc: true,
                             from: reference,
                         };
@@ -378,8 +377,8 @@ impl Ipm<'_> {
         self.step.copy_from(&w.step);
     }
 
-    pub(super) fn augment_filter_if(&mut self, kind: char, theta_k: f64, phi_k: f64) {
-        if kind == 'h' {
+    pub(super) fn augment_filter_if(&mut self, kind: StepKind, theta_k: f64, phi_k: f64) {
+        if kind == StepKind::Filter {
             self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
         }
     }
@@ -407,7 +406,7 @@ impl Ipm<'_> {
         theta_k: f64,
         phi_k: f64,
         slope: f64,
-    ) -> Option<(f64, char)> {
+    ) -> Option<(f64, StepKind)> {
         let mut alpha_soc = alpha;
         self.c_soc.copy_from_slice(&self.c);
         // corrections continue while each reduces the violation of the previous trial
