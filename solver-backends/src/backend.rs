@@ -1,5 +1,5 @@
-//! What the external backends (Ipopt, NLopt) share: reading and validating an [`Nlp`]'s
-//! structure once, measuring constraint violation, and loading a system library at run
+//! What the backends share: reading and validating an [`Nlp`]'s structure once (every
+//! backend, ipm included, by [`ProblemShape::read`]), measuring constraint violation, and loading a system library at run
 //! time with a message that names the Debian package to install.
 
 use crate::nlp::Nlp;

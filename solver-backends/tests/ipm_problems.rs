@@ -980,3 +980,65 @@ fn bad_problems_are_errors_not_panics() {
     let mut solver = IpmSolver::default();
     assert!(solver.solve(&mut p, None).is_err());
 }
+
+/// The Hessian structure in the upper triangle: ipm refuses it as Ipopt and NLopt do
+/// (one structure check, `backend::ProblemShape::read`), rather than mirroring it.
+struct UpperTriangle(Dense);
+
+impl Nlp for UpperTriangle {
+    fn num_variables(&self) -> usize {
+        self.0.num_variables()
+    }
+    fn num_constraints(&self) -> usize {
+        0
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.0.variable_bounds(l, u)
+    }
+    fn constraint_bounds(&self, _: &mut [f64], _: &mut [f64]) {}
+    fn initial_point(&self, x: &mut [f64]) {
+        self.0.initial_point(x)
+    }
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        self.0.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        self.0.gradient(x, g)
+    }
+    fn constraints(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), EvalError> {
+        Ok(())
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        vec![]
+    }
+    fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), EvalError> {
+        Ok(())
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        vec![(0, 0), (0, 1), (1, 1)]
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.0.hessian_values(x, sigma, lambda, v)
+    }
+}
+
+#[test]
+fn an_upper_triangle_hessian_entry_is_an_invalid_problem() {
+    let mut solver = IpmSolver::default();
+    solver.set_option("print_level", "0").unwrap();
+    match solver.solve(&mut UpperTriangle(rosenbrock()), None) {
+        Err(brace_solvers::SolveError::InvalidProblem(message)) => {
+            assert!(
+                message.contains("(0, 1) not in the lower triangle"),
+                "{message}"
+            )
+        }
+        other => panic!("expected an invalid problem, got {other:?}"),
+    }
+}

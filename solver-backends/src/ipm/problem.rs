@@ -7,6 +7,7 @@
 
 use std::time::{Duration, Instant};
 
+use crate::backend::ProblemShape;
 use crate::nlp::{EvalError, Nlp};
 use crate::solution::SolveError;
 
@@ -64,38 +65,25 @@ impl<'a> ScaledProblem<'a> {
     /// Reads and validates the problem's structure. Scaling is set later by
     /// [`ScaledProblem::compute_scaling`].
     pub fn new(nlp: &'a mut dyn Nlp) -> Result<Self, SolveError> {
-        let n = nlp.num_variables();
-        let m = nlp.num_constraints();
-        let invalid = |m: String| SolveError::InvalidProblem(m);
-        let mut xl = vec![0.0; n];
-        let mut xu = vec![0.0; n];
-        nlp.variable_bounds(&mut xl, &mut xu);
-        let mut gl = vec![0.0; m];
-        let mut gu = vec![0.0; m];
-        nlp.constraint_bounds(&mut gl, &mut gu);
+        // the one structure check of every backend
+        let ProblemShape {
+            n,
+            m,
+            x_l: mut xl,
+            x_u: mut xu,
+            g_l: mut gl,
+            g_u: mut gu,
+            jac_structure: jac,
+            hess_structure: hess,
+            ..
+        } = ProblemShape::read(&*nlp)?;
         for i in 0..n {
             xl[i] = finite_or(xl[i], f64::NEG_INFINITY);
             xu[i] = finite_or(xu[i], f64::INFINITY);
-            if xl[i].is_nan() || xu[i].is_nan() || xl[i] > xu[i] {
-                return Err(invalid(format!(
-                    "variable {} has bounds [{}, {}]",
-                    nlp.variable_name(i),
-                    xl[i],
-                    xu[i]
-                )));
-            }
         }
         for j in 0..m {
             gl[j] = finite_or(gl[j], f64::NEG_INFINITY);
             gu[j] = finite_or(gu[j], f64::INFINITY);
-            if gl[j].is_nan() || gu[j].is_nan() || gl[j] > gu[j] {
-                return Err(invalid(format!(
-                    "constraint {} has bounds [{}, {}]",
-                    nlp.constraint_name(j),
-                    gl[j],
-                    gu[j]
-                )));
-            }
         }
         let mut var_pos = vec![usize::MAX; n];
         let mut free_vars = Vec::new();
@@ -116,32 +104,20 @@ impl<'a> ScaledProblem<'a> {
                 kept_rows.push(j);
             }
         }
-        let jac = nlp.jacobian_structure();
         let mut jac_structure = Vec::new();
         let mut jac_source = Vec::new();
         for (k, &(r, c)) in jac.iter().enumerate() {
-            if r >= m || c >= n {
-                return Err(invalid(format!(
-                    "Jacobian entry {k} at ({r}, {c}) is outside {m} x {n}"
-                )));
-            }
             if row_pos[r] != usize::MAX && var_pos[c] != usize::MAX {
                 jac_structure.push((row_pos[r], var_pos[c]));
                 jac_source.push(k);
             }
         }
-        let hess = nlp.hessian_structure();
         let mut hess_structure = Vec::new();
         let mut hess_source = Vec::new();
         for (k, &(r, c)) in hess.iter().enumerate() {
-            if r >= n || c >= n {
-                return Err(invalid(format!(
-                    "Hessian entry {k} at ({r}, {c}) is outside {n} x {n}"
-                )));
-            }
             if var_pos[r] != usize::MAX && var_pos[c] != usize::MAX {
-                let (a, b) = (var_pos[r], var_pos[c]);
-                hess_structure.push(if a >= b { (a, b) } else { (b, a) });
+                // lower triangle (checked), and the free variables keep their order
+                hess_structure.push((var_pos[r], var_pos[c]));
                 hess_source.push(k);
             }
         }
