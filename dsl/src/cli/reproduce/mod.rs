@@ -143,9 +143,10 @@ pub fn run(args: &Args) -> u8 {
                         String::new()
                     }
                 );
-                // --quick leaves the calm stage to the first solver: Ipopt needs about
-                // 1,800 iterations (3 minutes) for it at M = 11.
-                let calm = first_solver || !args.quick;
+                // The calm stage is shown beside G3, not timed in Table IV: the first
+                // solver's first run only (Ipopt needs about 1,800 iterations, 3 minutes,
+                // for it at M = 11).
+                let calm = first_solver && rep == 0;
                 let runs = objectives(&s, solver, rep, calm, args);
                 for (objective, r) in &runs {
                     eprintln!(
