@@ -110,6 +110,7 @@ impl Checker<'_> {
                 return self.aggregate(agg, args, span);
             }
             "der" => return self.der(args, span, place),
+            "len" => return self.frames_len(args, span, place),
             "linspace" => {
                 self.error(
                     Diagnostic::error(span, "`linspace` is only allowed as an initial guess")
@@ -139,6 +140,25 @@ impl Checker<'_> {
         }
         self.unknown_function(name_id);
         None
+    }
+
+    /// `len(feet)`: the number of frames in a frame list, a constant (for sizes such as
+    /// `vec[3 * len(feet)]`).
+    fn frames_len(&mut self, args: &[ast::Expr], span: Span, place: Place) -> Option<Expr> {
+        self.arity("len", args, 1, span)?;
+        match self.frames_arg(&args[0], place) {
+            Some(list) => Some(Expr::constant(Value::scalar(list.len() as f64), span)),
+            None => {
+                if !std::mem::take(&mut self.silenced_unknown) {
+                    self.error(
+                        Diagnostic::error(args[0].span, "`len` counts the frames of a frame list")
+                            .with_label("not a frame list")
+                            .with_help("pass a `frames` parameter or a list of names, `len([\"LF_FOOT\", \"RF_FOOT\"])`"),
+                    );
+                }
+                None
+            }
+        }
     }
 
     pub(super) fn constructor(
@@ -321,19 +341,15 @@ impl Checker<'_> {
         span: Span,
         place: Place,
     ) -> Option<Expr> {
-        if let Some(caller) = self.current_fn {
-            self.fns[caller].calls.push((f, name.span));
-        }
-        let (params, ret) = self.fns[f].sig.clone()?;
         let fn_name = name.name.clone();
-        if args.len() != params.len() {
+        let n_params = self.fns[f].decl.params.len();
+        if args.len() != n_params {
             let decl_span = self.fns[f].decl.name.span;
             self.error(
                 Diagnostic::error(
                     span,
                     format!(
-                        "`{fn_name}` takes {} arguments, found {}",
-                        params.len(),
+                        "`{fn_name}` takes {n_params} arguments, found {}",
                         args.len()
                     ),
                 )
@@ -342,12 +358,31 @@ impl Checker<'_> {
             );
             return None;
         }
-        let xs = self.args(args, place)?;
+        let (f, value_args) = if self.fns[f].generic {
+            self.instantiate(f, args, span, place)?
+        } else {
+            (f, args.iter().collect())
+        };
+        if let Some(caller) = self.current_fn {
+            self.fns[caller].calls.push((f, name.span));
+        }
+        let (params, ret) = self.fns[f].sig.clone()?;
+        let mut xs = Vec::new();
+        for a in value_args {
+            xs.push(self.expr(a, place));
+        }
+        let xs: Vec<Expr> = xs.into_iter().collect::<Option<_>>()?;
+        let decl = self.fns[f].decl;
+        let value_params: Vec<&ast::FnParam> = decl
+            .params
+            .iter()
+            .filter(|p| !p.ty.kind.is_binding())
+            .collect();
         let mut ok = true;
         for (i, (x, p)) in xs.iter().zip(&params).enumerate() {
             if x.shape != *p {
-                let pname = self.fns[f].decl.params[i].name.name.clone();
-                let pspan = self.fns[f].decl.params[i].ty.span;
+                let pname = value_params[i].name.name.clone();
+                let pspan = value_params[i].ty.span;
                 self.error(
                     Diagnostic::error(
                         x.span,
@@ -430,43 +465,71 @@ impl Checker<'_> {
             return None;
         }
         let summary = self.robots[r].summary.clone();
+        // The robot's own name: in a function's instance `base` is its parameter.
+        let rname = self.robots[r].name.clone();
         let mut xs = Vec::new();
-        let mut frame = None;
+        let mut frames: Option<Vec<String>> = None;
+        let mut stacked = false;
         let mut ok = true;
         for (a, kind) in args.iter().zip(sig.args) {
             if *kind == robots::Arg::Frame {
-                let named = match &a.kind {
-                    ast::ExprKind::Str(s) => Some((s.clone(), a.span)),
-                    ast::ExprKind::Path(p) if p.len() == 1 => match self.lookup(&p[0], place) {
-                        Some(Sym::Frame(s, _)) => Some((s, a.span)),
-                        _ => None,
-                    },
-                    _ => None,
-                };
-                match named {
+                // In a function's instance a frame parameter names a string of the call;
+                // errors point at it.
+                let in_instance = self
+                    .current_fn
+                    .is_some_and(|f| self.fns[f].instance.is_some());
+                let named = match self.frame_arg(a, place) {
                     Some((s, fspan)) => {
-                        if !summary.frame_names.contains(&s) {
-                            let mut d = Diagnostic::error(
-                                fspan,
-                                format!("robot `{}` has no frame \"{s}\"", base.name),
-                            )
-                            .with_label("unknown frame");
-                            if let Some(c) =
-                                super::closest(&s, summary.frame_names.iter().map(String::as_str))
-                            {
-                                d = d.with_help(format!("did you mean \"{c}\"?"));
-                            }
-                            self.error(d);
-                            ok = false;
-                        }
-                        frame = Some(s);
+                        let literal = matches!(a.kind, ast::ExprKind::Str(_));
+                        Some(vec![(
+                            s,
+                            if literal || in_instance {
+                                fspan
+                            } else {
+                                a.span
+                            },
+                        )])
                     }
                     None => {
-                        self.error(
-                            Diagnostic::error(a.span, "a frame is named by a string")
-                                .with_label("expected a frame name such as \"LF_FOOT\"")
-                                .with_help("write the name in quotes, or loop over names: `for foot in [\"LF_FOOT\", \"RF_FOOT\"]`"),
-                        );
+                        stacked = true;
+                        self.frames_arg(a, place)
+                    }
+                };
+                match named {
+                    Some(list) => {
+                        for (s, fspan) in &list {
+                            if !summary.frame_names.contains(s) {
+                                let mut d = Diagnostic::error(
+                                    *fspan,
+                                    format!("robot `{rname}` has no frame \"{s}\""),
+                                )
+                                .with_label("unknown frame");
+                                if *fspan != a.span {
+                                    d = d.with_secondary(
+                                        a.span,
+                                        format!("used here, with robot `{rname}`"),
+                                    );
+                                }
+                                if let Some(c) = super::closest(
+                                    s,
+                                    summary.frame_names.iter().map(String::as_str),
+                                ) {
+                                    d = d.with_help(format!("did you mean \"{c}\"?"));
+                                }
+                                self.error(d);
+                                ok = false;
+                            }
+                        }
+                        frames = Some(list.into_iter().map(|f| f.0).collect::<Vec<_>>());
+                    }
+                    None => {
+                        if !std::mem::take(&mut self.silenced_unknown) {
+                            self.error(
+                                Diagnostic::error(a.span, "a frame is named by a string")
+                                    .with_label("expected a frame name such as \"LF_FOOT\"")
+                                    .with_help("write the name in quotes, a list of names `[\"LF_FOOT\", \"RF_FOOT\"]` (the results stacked), or loop over names: `for foot in [\"LF_FOOT\", \"RF_FOOT\"]`"),
+                            );
+                        }
                         ok = false;
                     }
                 }
@@ -487,14 +550,14 @@ impl Checker<'_> {
                     Diagnostic::error(
                         x.span,
                         format!(
-                            "`{}.{}` needs {which} as {want}, found {}",
-                            base.name, sig.name, x.shape
+                            "`{rname}.{}` needs {which} as {want}, found {}",
+                            sig.name, x.shape
                         ),
                     )
                     .with_label(format!("this is {}", x.shape))
                     .with_note(format!(
                         "{}: nq = {}, nv = {}, nu = {}",
-                        base.name, summary.nq, summary.nv, summary.nu
+                        rname, summary.nq, summary.nv, summary.nu
                     )),
                 );
                 ok = false;
@@ -506,16 +569,31 @@ impl Checker<'_> {
         }
         let uses = xs.iter().fold(Uses::ROBOT, |u, x| u | x.uses);
         let shape = robots::result_shape(sig.func, &summary);
-        Some(Expr {
+        let one = |frame: Option<String>| Expr {
             kind: ExprKind::Robot {
                 robot: RobotId(r),
                 func: sig.func,
-                args: xs,
+                args: xs.clone(),
                 frame,
             },
             shape,
             uses,
             span,
-        })
+        };
+        match frames {
+            // A list of frames: the results stacked, as `[r.f(q, "A"), r.f(q, "B")]`.
+            Some(list) if stacked => {
+                let n = list.len();
+                let parts = list.into_iter().map(|f| one(Some(f))).collect();
+                Some(Expr {
+                    kind: ExprKind::Concat(parts),
+                    shape: Shape::mat(shape.rows * n, shape.cols),
+                    uses,
+                    span,
+                })
+            }
+            Some(mut list) => Some(one(list.pop())),
+            None => Some(one(None)),
+        }
     }
 }

@@ -392,7 +392,11 @@ fn mentioned_in_type(t: &ast::TypeExpr, out: &mut std::collections::HashSet<Stri
             mentioned_in_expr(r, out);
             mentioned_in_expr(c, out);
         }
-        ast::TypeKind::Real | ast::TypeKind::Enum(_) => {}
+        ast::TypeKind::Real
+        | ast::TypeKind::Enum(_)
+        | ast::TypeKind::Robot
+        | ast::TypeKind::Frame
+        | ast::TypeKind::Frames => {}
     }
 }
 

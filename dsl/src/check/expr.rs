@@ -11,7 +11,7 @@ use crate::syntax::ast;
 
 /// Names the language defines itself besides its functions ([`function_names`]).
 const RESERVED_NAMES: &[&str] = &[
-    "pi", "inf", "t", "der", "integral", "final", "linspace", "zeros", "ones", "eye",
+    "pi", "inf", "t", "der", "integral", "final", "linspace", "zeros", "ones", "eye", "len",
 ];
 
 /// Every name the language defines itself; user declarations may not take them.
@@ -355,6 +355,14 @@ impl Checker<'_> {
                 uses: Uses::DISTURBANCE,
                 span,
             }),
+            Sym::Frames(..) => {
+                self.error(
+                    Diagnostic::error(span, format!("frame list `{}` is not a value", id.name))
+                        .with_label("a list of frame names")
+                        .with_help("pass it to a robot function, e.g. `robot.jacobian(q, feet)` (the results stacked), or count it with `len(feet)`"),
+                );
+                None
+            }
             Sym::Frame(..) => {
                 self.error(
                     Diagnostic::error(span, format!("frame name `{}` is not a value", id.name))

@@ -22,6 +22,8 @@ impl<'a> Checker<'a> {
                             body_state: BODY_PENDING,
                             body_uses: Uses::NONE,
                             calls: Vec::new(),
+                            generic: f.params.iter().any(|p| p.ty.kind.is_binding()),
+                            instance: None,
                         });
                         (GlobalKind::Fn, &f.name, self.fns.len() - 1)
                     }
@@ -211,6 +213,10 @@ impl<'a> Checker<'a> {
             }
             ast::Item::Fn(f) => {
                 let index = self.globals[g].index;
+                if self.fns[index].generic {
+                    // Its sizes may name its robot (`vec[r.nq]`): each call has its own.
+                    return Some(Sym::Fn(index));
+                }
                 let mut params = Vec::new();
                 let mut ok = true;
                 for p in &f.params {
@@ -266,6 +272,19 @@ impl<'a> Checker<'a> {
                 let r = size(self, r);
                 let c = size(self, c);
                 Some(Shape::mat(r?, c?))
+            }
+            ast::TypeKind::Robot | ast::TypeKind::Frame | ast::TypeKind::Frames => {
+                let what = match ty.kind {
+                    ast::TypeKind::Robot => "a robot",
+                    ast::TypeKind::Frame => "a frame",
+                    _ => "a frame list",
+                };
+                self.error(
+                    Diagnostic::error(ty.span, format!("only a function parameter can be {what}"))
+                        .with_label("not a value type")
+                        .with_help("write `fn NAME(r: robot, q: vec[r.nq], foot: frame) -> ...` and pass the robot and frame names at the call"),
+                );
+                None
             }
             ast::TypeKind::Enum(_) => {
                 self.error(

@@ -180,6 +180,12 @@ struct FnSlot<'a> {
     /// What the body depends on besides its parameters (ROBOT if it calls robot code).
     body_uses: Uses,
     calls: Vec<(usize, Span)>,
+    /// Whether the function has `robot`, `frame` or `frames` parameters: it is checked
+    /// once per call's binding of them, as an instance, never on its own.
+    generic: bool,
+    /// An instance of a generic function: that function's slot and its parameters'
+    /// bindings.
+    instance: Option<(usize, Vec<scope::Binding>)>,
 }
 
 /// Body states of a function: not checked, being checked, checked, failed.
@@ -202,6 +208,8 @@ pub(crate) struct Checker<'a> {
     globals: Vec<Global<'a>>,
     global_names: HashMap<&'a str, usize>,
     fns: Vec<FnSlot<'a>>,
+    /// The instances of generic functions by the function and its bindings' keys.
+    instances: HashMap<(usize, Vec<String>), usize>,
     robots: Vec<Robot>,
     params_out: Vec<(String, Value)>,
     used: HashSet<Span>,
@@ -242,6 +250,7 @@ impl<'a> Checker<'a> {
             globals: Vec::new(),
             global_names: HashMap::new(),
             fns: Vec::new(),
+            instances: HashMap::new(),
             robots: Vec::new(),
             params_out: Vec::new(),
             used: HashSet::new(),

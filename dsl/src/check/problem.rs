@@ -60,10 +60,22 @@ impl Checker<'_> {
             constraints,
             robust,
             objective,
+            // Indexed by slot (calls name slots): a generic function has no body of its own,
+            // and nothing calls it but through its instances, so it stands as an empty one.
             functions: self
                 .fns
                 .iter()
-                .filter_map(|f| f.body.as_ref().map(|b| (**b).clone()))
+                .map(|f| match &f.body {
+                    Some(b) => (**b).clone(),
+                    None => Function {
+                        name: f.decl.name.name.clone(),
+                        params: Vec::new(),
+                        lets: Vec::new(),
+                        body: Expr::constant(Value::scalar(0.0), f.decl.span),
+                        ret: Shape::SCALAR,
+                        span: f.decl.span,
+                    },
+                })
                 .collect(),
             robots: self.robots.clone(),
             params: self.params_out.clone(),
@@ -83,6 +95,13 @@ impl Checker<'_> {
                 .collect(),
             span: p.span,
         };
+        // The analyses below inline function bodies: no recursion, including through the
+        // instances this problem's calls made.
+        let before = self.diags.len();
+        self.report_recursion();
+        if self.diags.len() > before {
+            return None;
+        }
         let robust_errors = super::robust::check(&mut model);
         if !robust_errors.is_empty() {
             self.diags.extend(robust_errors);

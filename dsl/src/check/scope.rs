@@ -20,8 +20,11 @@ pub enum Sym {
     /// A `for` loop variable: a constant integer within one unrolled iteration.
     Loop(f64),
     Disturbance(Shape),
-    /// A frame name bound by `for foot in ["A", "B"]`, with the span of its string.
+    /// A frame name bound by `for foot in ["A", "B"]` or by a call of a function with a
+    /// `frame` parameter, with the span of its string.
     Frame(String, Span),
+    /// A list of frame names bound by a call of a function with a `frames` parameter.
+    Frames(Vec<(String, Span)>),
 }
 
 impl Sym {
@@ -40,6 +43,32 @@ impl Sym {
             Sym::Loop(_) => "loop variable",
             Sym::Disturbance(_) => "disturbance",
             Sym::Frame(..) => "frame name",
+            Sym::Frames(..) => "frame list",
+        }
+    }
+}
+
+/// What a parameter of a function instance is bound to: a robot or frames known when the
+/// call is checked, or a value passed at run time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Binding {
+    Robot(usize),
+    Frame(String, Span),
+    Frames(Vec<(String, Span)>),
+    Value,
+}
+
+impl Binding {
+    /// What tells two instances apart: the robot and the frame names, not their spans.
+    pub fn key(&self) -> String {
+        match self {
+            Binding::Robot(r) => format!("robot {r}"),
+            Binding::Frame(f, _) => format!("frame {f}"),
+            Binding::Frames(fs) => {
+                let names: Vec<&str> = fs.iter().map(|f| f.0.as_str()).collect();
+                format!("frames {}", names.join(","))
+            }
+            Binding::Value => "value".to_string(),
         }
     }
 }

@@ -101,13 +101,27 @@ pub struct RobotDecl {
 }
 
 /// `real`, `vec[n]` or `mat[r, c]`, sizes as unevaluated expressions; `enum[a, b]` for a
-/// choice param.
+/// choice param; `robot`, `frame` and `frames` for a function's parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TypeKind {
     Real,
     Vec(Box<Expr>),
     Mat(Box<Expr>, Box<Expr>),
     Enum(Vec<Variant>),
+    /// A robot, bound at each call to a declared robot.
+    Robot,
+    /// A frame name, bound at each call to a string.
+    Frame,
+    /// A list of frame names, `["LF_FOOT", "RF_FOOT"]`.
+    Frames,
+}
+
+impl TypeKind {
+    /// Whether a parameter of this type is bound when a call is checked (a robot or its
+    /// frames) rather than passed as a value.
+    pub fn is_binding(&self) -> bool {
+        matches!(self, TypeKind::Robot | TypeKind::Frame | TypeKind::Frames)
+    }
 }
 
 /// A variant of a choice param; `G3 from G1`: the case G3 starts from the solution of G1.

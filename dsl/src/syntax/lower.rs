@@ -322,6 +322,9 @@ fn ty(cx: &Ctx, p: P<'_>) -> R<TypeExpr> {
     let inner = cx.next(&mut it, span, "type")?;
     let kind = match inner.as_rule() {
         Rule::ty_real => TypeKind::Real,
+        Rule::ty_robot => TypeKind::Robot,
+        Rule::ty_frame => TypeKind::Frame,
+        Rule::ty_frames => TypeKind::Frames,
         Rule::ty_vec => {
             let mut d = cx.children(inner);
             let n = expr(cx, cx.next(&mut d, span, "vec size")?)?.0;
