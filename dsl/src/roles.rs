@@ -18,7 +18,9 @@
 //!    interval) or a constant, is its size.
 //! 6. Targets: `ROBOT.position(q, "FRAME") == CONSTANT` at `start`, `end` or a mesh point.
 //! 7. Stationary contacts: a contact whose frame has `always: ROBOT.position(q, "FRAME")
-//!    == CONSTANT` stands at that point (with its cone, the terrain under it).
+//!    == CONSTANT` (or `ROBOT.position(q, FRAMES) == POINTS`, or std.legged's
+//!    `stationary_contacts(ROBOT, q, FRAMES, POINTS) == 0`) stands at that point (with its
+//!    cone, the terrain under it).
 
 use crate::check::ir::{
     ConstraintKind, Expr, ExprKind, Model, RelOp, RobotFn, RobotId, StateId, Timing,
@@ -145,13 +147,14 @@ pub fn roles(model: &Model) -> Result<Roles, String> {
         .constraints
         .iter()
         .filter(|c| c.timing != Timing::Always)
-        .filter_map(|c| {
-            let (frame, position) = frame_position(rid, c)?;
-            Some(Target {
-                frame,
-                position,
-                when: c.timing,
-            })
+        .flat_map(|c| {
+            frame_positions(model, rid, c)
+                .into_iter()
+                .map(|(frame, position)| Target {
+                    frame,
+                    position,
+                    when: c.timing,
+                })
         })
         .collect();
     Ok(Roles {
@@ -191,42 +194,86 @@ pub fn contacts(model: &Model, rid: RobotId) -> Vec<Contact> {
         {
             k.cone.get_or_insert(cone);
         }
-        if c.timing == Timing::Always
-            && let Some((frame, point)) = frame_position(rid, c)
-            && let Some(k) = contacts.iter_mut().find(|k| k.frame == frame)
-        {
-            k.point.get_or_insert(point);
+        if c.timing == Timing::Always {
+            for (frame, point) in frame_positions(model, rid, c) {
+                if let Some(k) = contacts.iter_mut().find(|k| k.frame == frame) {
+                    k.point.get_or_insert(point);
+                }
+            }
         }
     }
     contacts
 }
 
-/// `ROBOT.position(q, "FRAME") == CONSTANT` (either side): the frame and the point.
-fn frame_position(robot: RobotId, c: &crate::check::ir::Constraint) -> Option<(String, [f64; 3])> {
+/// `ROBOT.position(q, "FRAME") == CONSTANT` (either side), a stack of such positions
+/// (`ROBOT.position(q, feet)`) against one point each, or std.legged's
+/// `stationary_contacts(ROBOT, q, feet, POINTS) == 0`: the frames and their points.
+fn frame_positions(
+    model: &Model,
+    robot: RobotId,
+    c: &crate::check::ir::Constraint,
+) -> Vec<(String, [f64; 3])> {
     let ConstraintKind::Compare {
         lhs,
         op: RelOp::Eq,
         rhs,
     } = &c.kind
     else {
-        return None;
+        return Vec::new();
     };
-    let (call, value) = match (&lhs.kind, &rhs.kind) {
+    let (side, value) = match (&lhs.kind, &rhs.kind) {
         (ExprKind::Const(v), _) => (rhs, v),
         (_, ExprKind::Const(v)) => (lhs, v),
-        _ => return None,
+        _ => return Vec::new(),
     };
-    let ExprKind::Robot {
-        robot: r,
-        func: RobotFn::Position,
-        frame: Some(frame),
-        ..
-    } = &call.kind
-    else {
-        return None;
+    // A call `f(.., POINTS)` whose body is `POSITIONS - POINTS`, against zero.
+    let (positions, points) = match &side.kind {
+        ExprKind::Call(id, args) if value.data.iter().all(|x| *x == 0.0) => {
+            let ExprKind::Binary(BinOp::Sub, p, k) = &model.functions[id.0].body.kind else {
+                return Vec::new();
+            };
+            let (ExprKind::Param(k), true) = (&k.kind, model.functions[id.0].lets.is_empty())
+            else {
+                return Vec::new();
+            };
+            match args.get(*k).map(|a| &a.kind) {
+                Some(ExprKind::Const(points)) => (p.as_ref(), points),
+                _ => return Vec::new(),
+            }
+        }
+        _ => (side, value),
     };
-    (*r == robot && value.data.len() == 3)
-        .then(|| (frame.clone(), [value.data[0], value.data[1], value.data[2]]))
+    let Some(frames) = stacked_positions(robot, positions) else {
+        return Vec::new();
+    };
+    if points.data.len() != 3 * frames.len() {
+        return Vec::new();
+    }
+    frames
+        .into_iter()
+        .zip(points.data.chunks(3))
+        .map(|(f, p)| (f, [p[0], p[1], p[2]]))
+        .collect()
+}
+
+/// The frames of `robot.position(q, "FRAME")` or of a vertical stack of them.
+fn stacked_positions(robot: RobotId, e: &Expr) -> Option<Vec<String>> {
+    match &e.kind {
+        ExprKind::Robot {
+            robot: r,
+            func: RobotFn::Position,
+            frame: Some(frame),
+            ..
+        } if *r == robot => Some(vec![frame.clone()]),
+        ExprKind::Concat(parts) => {
+            let mut out = Vec::new();
+            for p in parts {
+                out.extend(stacked_positions(robot, p)?);
+            }
+            Some(out)
+        }
+        _ => None,
+    }
 }
 
 /// Calls `f` on `e` and every sub-expression (not into function bodies).

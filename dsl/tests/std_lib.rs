@@ -95,7 +95,10 @@ fn the_embedded_names_are_the_modules_and_robots() {
         eprintln!("skipped: $BRACE_STD_LIB is set");
         return;
     }
-    assert_eq!(std_lib::module_names(), ["std.contact", "std.rotations"]);
+    assert_eq!(
+        std_lib::module_names(),
+        ["std.contact", "std.legged", "std.rotations"]
+    );
     assert_eq!(std_lib::robot_names(), ["std.anymal_kinova"]);
     assert!(matches!(
         std_lib::locate(&std_lib::robot_file("anymal_kinova")),
@@ -128,10 +131,17 @@ fn a_std_lib_model_checks_and_solves_from_an_empty_folder() {
 #[test]
 fn brace_std_lib_replaces_the_embedded_copy() {
     let dir = base_shift_alone("override");
-    // An empty folder has no robots: the embedded ones are not used.
+    // An empty folder has no modules and no robots: the embedded ones are not used.
     let empty = scratch("override-empty");
     let out = brace_in(&dir, Some(&empty), &["check", "base_shift.brace"]);
     assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("the standard library has no module `std.legged`"),
+        "{stderr}"
+    );
+    std::fs::write(empty.join("legged.brace"), "").unwrap();
+    let out = brace_in(&dir, Some(&empty), &["check", "base_shift.brace"]);
     let stderr = text(&out.stderr);
     assert!(
         stderr.contains("the standard library has no robot `std.anymal_kinova`"),
@@ -146,6 +156,11 @@ fn brace_std_lib_replaces_the_embedded_copy() {
         .unwrap()
         .replace("\"LF_FOOT\"", "\"LF_TOE\"");
     std::fs::write(robot.join("anymal_kinova.urdf"), urdf).unwrap();
+    std::fs::copy(
+        std_lib_dir().join("legged.brace"),
+        copy.join("legged.brace"),
+    )
+    .unwrap();
     let out = brace_in(&dir, Some(&copy), &["check", "base_shift.brace"]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = text(&out.stderr);

@@ -134,8 +134,23 @@ impl Checker<'_> {
                         let span = list
                             .first()
                             .map_or(*span, |f| f.1.to(list[list.len() - 1].1));
-                        ((0, list.len()), Some(list), span)
+                        ((0, list.len()), Some(list.clone()), span)
                     }
+                    ast::ForIter::Named(id) => match self.lookup(id, Place::Constant) {
+                        Some(Sym::Frames(list)) => ((0, list.len()), Some(list), id.span),
+                        found => {
+                            if found.is_none() {
+                                self.unknown_name(id, Place::Constant);
+                            } else {
+                                self.error(
+                                    Diagnostic::error(id.span, format!("`{}` is not a list of frame names", id.name))
+                                        .with_label("a loop runs over a range or frame names")
+                                        .with_help("write `for i in 0..n`, `for foot in [\"LF_FOOT\", \"RF_FOOT\"]` or name a `const feet = [\"LF_FOOT\", \"RF_FOOT\"]`"),
+                                );
+                            }
+                            return;
+                        }
+                    },
                 };
                 let (a, b) = count;
                 if b - a > *budget {
@@ -161,7 +176,7 @@ impl Checker<'_> {
                         self.used.insert(ix.span);
                         declared += 1;
                     }
-                    if let (Some(v), Some(list)) = (var, names) {
+                    if let (Some(v), Some(list)) = (var, &names) {
                         if !self.declare_local(v, Sym::Frame(list[i].0.clone(), list[i].1)) {
                             self.locals.truncate(self.locals.len() - declared);
                             break;

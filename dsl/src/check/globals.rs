@@ -172,6 +172,27 @@ impl<'a> Checker<'a> {
         let item = self.globals[g].item;
         match item {
             ast::Item::Const(c) => {
+                // `const feet = ["LF_FOOT", "RF_FOOT"]`: a list of frame names, for loops and
+                // `frames` parameters.
+                if let ast::ExprKind::Matrix {
+                    rows,
+                    is_matrix: false,
+                } = &c.value.kind
+                    && rows.len() == 1
+                    && !rows[0].is_empty()
+                    && rows[0]
+                        .iter()
+                        .all(|e| matches!(e.kind, ast::ExprKind::Str(_)))
+                {
+                    let list = rows[0]
+                        .iter()
+                        .filter_map(|e| match &e.kind {
+                            ast::ExprKind::Str(s) => Some((s.clone(), e.span)),
+                            _ => None,
+                        })
+                        .collect();
+                    return Some(Sym::Frames(list));
+                }
                 let x = self.expr(&c.value, Place::Constant)?;
                 let v = self.constant_of(&x, "a const")?;
                 Some(Sym::Const(v))

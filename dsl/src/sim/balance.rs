@@ -1,4 +1,4 @@
-//! Static balance at a posture (the flagship's `balance_tau`, computed in Rust): the
+//! Static balance at a posture (std.legged's `balance_tau`, computed in Rust): the
 //! contact forces of least norm that carry the base's share of gravity, and the joint
 //! torques that carry the rest. The feed-forward torque of a robot held at a posture.
 

@@ -323,6 +323,8 @@ pub enum ForIter {
     Range(Expr, Expr),
     /// Frame names, each with its span.
     Names(Vec<(String, Span)>),
+    /// The frame names of a `const` list, `for foot in feet`.
+    Named(Ident),
 }
 
 /// `robust for f: TYPE in SET(radius, ...) with u += G * f, ... { constraints }`.

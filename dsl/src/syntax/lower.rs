@@ -595,6 +595,11 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
                             .collect();
                         iter = Some(ForIter::Names(list));
                     }
+                    Rule::list_name => {
+                        let mut li = cx.children(c);
+                        let name = ident(cx, cx.next(&mut li, span, "list name")?);
+                        iter = Some(ForIter::Named(name));
+                    }
                     _ => body = constraint_block(cx, c)?,
                 }
             }
@@ -614,8 +619,8 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
                         "`for i, name in [...]` pairs an index with names; a range gives only `i`",
                     )));
                 }
-                (ForIter::Names(_), None) => (None, first),
-                (ForIter::Names(_), Some(second)) => (first, Some(second)),
+                (ForIter::Names(_) | ForIter::Named(_), None) => (None, first),
+                (ForIter::Names(_) | ForIter::Named(_), Some(second)) => (first, Some(second)),
             };
             ConstraintStmt::For {
                 index,
