@@ -213,48 +213,8 @@ impl<'a> Checker<'a> {
             };
             match bound {
                 Some(b) => bindings.push(b),
-                None if matches!(&a.kind, ast::ExprKind::Path(q) if q.len() == 1)
-                    && self.visible_span(&a_name(a)).is_none() =>
-                {
-                    if let ast::ExprKind::Path(q) = &a.kind {
-                        self.unknown_name(&q[0], place);
-                    }
-                    ok = false;
-                }
                 None => {
-                    let (what, example) = match p.ty.kind {
-                        ast::TypeKind::Robot => {
-                            ("a robot", "a name declared by `robot NAME = urdf(...)`")
-                        }
-                        ast::TypeKind::Frame => ("a frame", "a frame name such as \"LF_FOOT\""),
-                        _ => (
-                            "a frame list",
-                            "a list of frame names such as [\"LF_FOOT\", \"RF_FOOT\"]",
-                        ),
-                    };
-                    if !std::mem::take(&mut self.silenced_unknown) {
-                        self.error(
-                            Diagnostic::error(
-                                a.span,
-                                format!(
-                                    "argument `{}` of `{}` must be {what}",
-                                    p.name.name, decl.name.name
-                                ),
-                            )
-                            .with_label(format!("expected {example}"))
-                            .with_secondary(
-                                p.ty.span,
-                                format!(
-                                    "declared as `{}`",
-                                    match p.ty.kind {
-                                        ast::TypeKind::Robot => "robot",
-                                        ast::TypeKind::Frame => "frame",
-                                        _ => "frames",
-                                    }
-                                ),
-                            ),
-                        );
-                    }
+                    self.bad_binding(decl, p, a, place);
                     ok = false;
                 }
             }
@@ -264,7 +224,7 @@ impl<'a> Checker<'a> {
         }
         let key = (f, bindings.iter().map(Binding::key).collect::<Vec<_>>());
         if let Some(&instance) = self.instances.get(&key) {
-            return Some((instance, values));
+            return (self.fns[instance].body_state != BODY_FAILED).then_some((instance, values));
         }
         let instance = self.fns.len();
         self.fns.push(FnSlot {
@@ -298,6 +258,45 @@ impl<'a> Checker<'a> {
             return None;
         }
         Some((instance, values))
+    }
+
+    /// Reports an argument that does not give what parameter `p` binds (an unknown name
+    /// as such).
+    fn bad_binding(&mut self, decl: &ast::FnDecl, p: &ast::FnParam, a: &ast::Expr, place: Place) {
+        if let ast::ExprKind::Path(path) = &a.kind
+            && path.len() == 1
+            && self.visible_span(&path[0].name).is_none()
+        {
+            self.unknown_name(&path[0], place);
+            return;
+        }
+        if std::mem::take(&mut self.silenced_unknown) {
+            return;
+        }
+        let (what, word, example) = match p.ty.kind {
+            ast::TypeKind::Robot => (
+                "a robot",
+                "robot",
+                "a name declared by `robot NAME = urdf(...)`",
+            ),
+            ast::TypeKind::Frame => ("a frame", "frame", "a frame name such as \"LF_FOOT\""),
+            _ => (
+                "a frame list",
+                "frames",
+                "a list of frame names such as [\"LF_FOOT\", \"RF_FOOT\"]",
+            ),
+        };
+        self.error(
+            Diagnostic::error(
+                a.span,
+                format!(
+                    "argument `{}` of `{}` must be {what}",
+                    p.name.name, decl.name.name
+                ),
+            )
+            .with_label(format!("expected {example}"))
+            .with_secondary(p.ty.span, format!("declared as `{word}`")),
+        );
     }
 
     /// The shapes of an instance's value parameters and of its result, whose sizes may
@@ -376,13 +375,5 @@ impl<'a> Checker<'a> {
             },
             _ => None,
         }
-    }
-}
-
-/// The name of a one-word path argument.
-fn a_name(a: &ast::Expr) -> String {
-    match &a.kind {
-        ast::ExprKind::Path(p) => p[0].name.clone(),
-        _ => String::new(),
     }
 }
