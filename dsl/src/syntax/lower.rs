@@ -322,6 +322,9 @@ fn ty(cx: &Ctx, p: P<'_>) -> R<TypeExpr> {
     let inner = cx.next(&mut it, span, "type")?;
     let kind = match inner.as_rule() {
         Rule::ty_real => TypeKind::Real,
+        Rule::ty_robot => TypeKind::Robot,
+        Rule::ty_frame => TypeKind::Frame,
+        Rule::ty_frames => TypeKind::Frames,
         Rule::ty_vec => {
             let mut d = cx.children(inner);
             let n = expr(cx, cx.next(&mut d, span, "vec size")?)?.0;
@@ -592,6 +595,11 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
                             .collect();
                         iter = Some(ForIter::Names(list));
                     }
+                    Rule::list_name => {
+                        let mut li = cx.children(c);
+                        let name = ident(cx, cx.next(&mut li, span, "list name")?);
+                        iter = Some(ForIter::Named(name));
+                    }
                     _ => body = constraint_block(cx, c)?,
                 }
             }
@@ -611,8 +619,8 @@ fn constraint_stmt(cx: &Ctx, p: P<'_>) -> R<ConstraintStmt> {
                         "`for i, name in [...]` pairs an index with names; a range gives only `i`",
                     )));
                 }
-                (ForIter::Names(_), None) => (None, first),
-                (ForIter::Names(_), Some(second)) => (first, Some(second)),
+                (ForIter::Names(_) | ForIter::Named(_), None) => (None, first),
+                (ForIter::Names(_) | ForIter::Named(_), Some(second)) => (first, Some(second)),
             };
             ConstraintStmt::For {
                 index,
