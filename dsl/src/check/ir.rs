@@ -725,6 +725,14 @@ pub enum Sense {
     Feasible,
 }
 
+impl Sense {
+    /// The factor that makes the objective one to minimise: -1 for `maximize` (the NLP
+    /// minimises `-e`, and an NLP objective value maps back by the same factor).
+    pub fn sign(self) -> f64 {
+        if self == Sense::Maximize { -1.0 } else { 1.0 }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Objective {
     pub sense: Sense,

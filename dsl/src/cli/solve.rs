@@ -316,11 +316,7 @@ pub(super) fn second_stage(
         ..options.clone()
     };
     let t = crate::transcribe::transcribe_with(model, &options).map_err(|d| d.message.clone())?;
-    let sign = if model.objective.sense == crate::check::ir::Sense::Maximize {
-        -1.0
-    } else {
-        1.0
-    };
+    let sign = model.objective.sense.sign();
     let within = model.objective.second.as_ref().map_or(0.0, |s| s.within);
     Ok((
         t,
@@ -480,12 +476,7 @@ fn solve_case(
         if let Some(row) = transcription.nlp.shared_row()
             && transcription.nlp.constraints(&solution.x, &mut g).is_ok()
         {
-            let sign = if model.objective.sense == crate::check::ir::Sense::Maximize {
-                -1.0
-            } else {
-                1.0
-            };
-            stage["first_objective"] = json!(sign * g[row]);
+            stage["first_objective"] = json!(model.objective.sense.sign() * g[row]);
         }
         json["lexicographic"] = stage;
     }

@@ -55,7 +55,7 @@ pub mod robust;
 pub mod stages;
 pub mod warm;
 
-use crate::check::ir::{Decl, Horizon, Init, Model, Sense};
+use crate::check::ir::{Decl, Horizon, Init, Model};
 use crate::diagnostics::Diagnostic;
 use crate::eval::CompiledFunction;
 use crate::graph::{Function, Sym};
@@ -208,11 +208,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
         implicit: builder.dynamics == Dynamics::Implicit,
         slopes: builder.slopes,
         node_midpoints: builder.node_midpoints,
-        objective_sign: if objective_sign == Sense::Maximize {
-            -1.0
-        } else {
-            1.0
-        },
+        objective_sign: objective_sign.sign(),
         compile_seconds: start.elapsed().as_secs_f64(),
         gains,
     })

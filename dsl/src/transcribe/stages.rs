@@ -520,10 +520,7 @@ impl<'m> Builder<'m> {
         sense: crate::check::ir::Sense,
         expr: &Expr,
     ) -> LowerResult<Vec<StageFunction>> {
-        let sign = match sense {
-            crate::check::ir::Sense::Maximize => -1.0,
-            _ => 1.0,
-        };
+        let sign = sense.sign();
         let mut terms = Vec::new();
         split_terms(expr, sign, &mut terms)?;
         let interval: Vec<_> = terms
