@@ -1,16 +1,10 @@
 //! The `brace` binary: exit codes 0 (ok), 1 (the program is wrong), 2 (usage, missing
 //! file), the summary line, diagnostics on stderr, `--set` overrides.
 
+mod cli_common;
+use cli_common::{brace, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
+use std::process::Command;
 
 fn repo(rel: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -18,10 +12,6 @@ fn repo(rel: &str) -> String {
         .join(rel)
         .display()
         .to_string()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 fn temp_file(name: &str, contents: &[u8]) -> PathBuf {

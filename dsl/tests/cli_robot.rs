@@ -1,15 +1,10 @@
 //! `brace robot info|eval`: the command prints Pinocchio's numbers for a golden state, and
 //! bad input gets the documented exit codes.
 
+mod cli_common;
+use cli_common::{brace};
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .output()
-        .expect("run brace")
-}
 
 /// The robot's URDF (the std-lib's copy).
 fn flagship_urdf() -> String {

@@ -7,6 +7,8 @@
 //! Regenerate after an intended change: `BRACE_BLESS=1 cargo test --release -p brace-dsl
 //! --test golden_derivatives` (then review the diff).
 
+mod cli_common;
+use cli_common::{brace};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,13 +78,6 @@ fn read(path: &Path) -> Value {
     let text = std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("{}: {e} (bless with BRACE_BLESS=1)", path.display()));
     serde_json::from_str(&text).unwrap()
-}
-
-fn brace(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 fn temp(name: &str) -> PathBuf {

@@ -3,34 +3,15 @@
 //! or a hang. The big inputs are generated here, in a temporary folder.
 //! Release mode: `cargo test --release --workspace --test hostile`.
 
+mod cli_common;
+use cli_common::{brace_in, scratch, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn brace_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .current_dir(dir)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
 
 fn hostile(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../tests/inputs/hostile")
         .join(name)
-}
-
-/// A fresh folder for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-hostile-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// The problem of the table's generated files, with `extra` lines inside it.

@@ -3,16 +3,11 @@
 //! second SIGINT ends the process at once with no half-written file.
 //! Release mode: `cargo test --release --workspace --test interrupt`.
 
+mod cli_common;
+use cli_common::{scratch};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-int-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// The cart-pole example on 20,000 intervals: about 20 iterations of 0.1 s each.
 fn long_problem(dir: &Path) -> PathBuf {

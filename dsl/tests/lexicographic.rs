@@ -3,6 +3,8 @@
 //! second with the first held within its tolerance by one summed constraint row.
 //! Release mode: `cargo test --release --workspace --test lexicographic`.
 
+mod cli_common;
+use cli_common::{brace, read_json};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -10,18 +12,6 @@ use serde_json::Value;
 
 fn model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/inputs/ok/lexicographic.brace")
-}
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// u in [0, 1]^2 on N = 4 intervals. The first stage: sum(u0 + u1) is at most 2N = 8, at

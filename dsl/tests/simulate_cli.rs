@@ -6,6 +6,8 @@
 //! version are errors; `--view` writes the replay page with the planned and the simulated
 //! motion (and it opens in headless Chromium if installed). Skipped without MuJoCo unless `BRACE_REQUIRE_BACKENDS=1`.
 
+mod cli_common;
+use cli_common::{brace, scratch};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -23,20 +25,6 @@ fn mujoco() -> bool {
         return false;
     }
     true
-}
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-sim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn model_file() -> PathBuf {

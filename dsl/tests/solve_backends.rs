@@ -11,6 +11,8 @@
 
 mod solve_common;
 
+mod cli_common;
+use cli_common::{brace_in, scratch};
 use brace_dsl::cli::solve::{build_solver, solution_json};
 use brace_dsl::transcribe::readout::Series;
 use brace_solvers::ipopt::Ipopt;
@@ -263,24 +265,6 @@ fn nlopt_slsqp_agrees_with_ipm_on_small_meshes() {
     let slsqp = [("algorithm", "slsqp")];
     assert_agree("pendulum", Some(10), "nlopt", &slsqp, 1e-3);
     assert_each_confirms_the_other("cart_pole", Some(10), "nlopt", &slsqp, 1e-3);
-}
-
-/// Runs the `brace` binary in `dir`.
-fn brace_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .current_dir(dir)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-/// A fresh folder for one test.
-fn scratch(test: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-backends-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// `brace solve --solver ipopt` writes an optimal solution.json, at the objective ipm

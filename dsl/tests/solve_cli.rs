@@ -1,37 +1,12 @@
 //! `brace solve` end to end: exit codes, the summary, solution.json and trajectory.csv.
 //! Release mode: `cargo test --release -p brace-dsl --test solve_cli`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn brace_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .current_dir(dir)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
+mod cli_common;
+use cli_common::{brace_in, read_json, scratch, text};
+use std::path::Path;
 
 fn example(name: &str) -> String {
     format!("{}/../examples/{name}.brace", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// A fresh folder for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-solve-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("solution.json"))
-        .expect("valid JSON")
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! `std-lib/` (but `models/`), a copied std-lib model checks and solves from an empty
 //! folder with `$BRACE_STD_LIB` unset, and `$BRACE_STD_LIB` replaces the embedded copy.
 
+mod cli_common;
+use cli_common::{scratch, text};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -31,14 +33,6 @@ fn files(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
     }
 }
 
-/// A fresh empty folder for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-stdlib-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// `brace ARGS` in `dir`, with `$BRACE_STD_LIB` set to `std_lib` or removed.
 fn brace_in(dir: &Path, std_lib: Option<&Path>, args: &[&str]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_brace"));
@@ -50,12 +44,8 @@ fn brace_in(dir: &Path, std_lib: Option<&Path>, args: &[&str]) -> Output {
     cmd.output().expect("run brace")
 }
 
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 /// A folder holding only a copy of the std-lib's base_shift model.
-fn base_shift_alone(test: &str) -> PathBuf {
+fn base_shift_alone(test: &str) -> cli_common::Scratch {
     let dir = scratch(test);
     std::fs::copy(
         std_lib_dir().join("models/anymal_kinova/base_shift.brace"),

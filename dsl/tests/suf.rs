@@ -4,6 +4,8 @@
 //! quadruped's solved radius included.
 //! Release mode: `cargo test --release -p brace-dsl --test suf`.
 
+mod cli_common;
+use cli_common::{brace, scratch, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -16,26 +18,6 @@ fn input(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../tests/inputs")
         .join(name)
-}
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// A fresh folder for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-suf-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Solves `path` with brace's ipm; the solution as `brace solve` writes it.

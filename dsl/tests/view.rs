@@ -5,6 +5,8 @@
 //! unless `BRACE_REQUIRE_BACKENDS=1` (scripts/test.sh), which makes it a failure.
 //! Release mode: `cargo test --release --workspace --test view`.
 
+mod cli_common;
+use cli_common::{brace, read_json, scratch, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -13,27 +15,8 @@ use serde_json::Value;
 mod browser_common;
 use browser_common::{chromium, headless, page_data, status};
 
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(path)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-view-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Solves the flagship (flat ground, M = 11) with `objective`; the solution's path.
@@ -51,10 +34,6 @@ fn flagship(dir: &Path, objective: &str) -> PathBuf {
     ]);
     assert!(run.status.success(), "{}", text(&run.stderr));
     out.join("solution.json")
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// Frame `name`'s position at sample `k` of motion `m`.
