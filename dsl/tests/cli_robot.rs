@@ -2,9 +2,9 @@
 //! bad input gets the documented exit codes.
 
 mod cli_common;
-use cli_common::{brace};
+use cli_common::brace;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// The robot's URDF (the std-lib's copy).
 fn flagship_urdf() -> String {

@@ -95,8 +95,9 @@ fn every_case_of_the_model_checks() {
 
 /// G1 from the guess crawls: the filter cuts every full step to about 1/64 (the
 /// constraints' curvature makes each raise the violation first). The watchdog
-/// (solver-backends/src/ipm/watchdog.rs) ends the crawl with unchecked full steps:
-/// measured 46 iterations against 59 without it, both optimal.
+/// (solver-backends/src/ipm/watchdog.rs, off by default, on here with Ipopt's trigger)
+/// ends the crawl with unchecked full steps: measured 46 iterations against 59 without it,
+/// both optimal.
 #[test]
 fn the_watchdog_shortens_g1s_crawl() {
     let iterations = |trigger: &str| {

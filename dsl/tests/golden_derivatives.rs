@@ -8,10 +8,9 @@
 //! --test golden_derivatives` (then review the diff).
 
 mod cli_common;
-use cli_common::{brace};
+use cli_common::brace;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use brace_solvers::Nlp;
 use serde_json::Value;

@@ -6,7 +6,7 @@
 mod cli_common;
 use cli_common::{brace_in, scratch, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn hostile(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

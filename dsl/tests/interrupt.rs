@@ -4,7 +4,7 @@
 //! Release mode: `cargo test --release --workspace --test interrupt`.
 
 mod cli_common;
-use cli_common::{scratch};
+use cli_common::scratch;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -6,9 +6,6 @@
 mod cli_common;
 use cli_common::{brace, read_json};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-use serde_json::Value;
 
 fn model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/inputs/ok/lexicographic.brace")

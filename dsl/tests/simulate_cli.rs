@@ -9,7 +9,6 @@
 mod cli_common;
 use cli_common::{brace, scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use serde_json::Value;
@@ -38,7 +37,7 @@ fn solution(scenario: &'static str) -> PathBuf {
     static RAMP: OnceLock<PathBuf> = OnceLock::new();
     let cell = if scenario == "flat" { &FLAT } else { &RAMP };
     cell.get_or_init(|| {
-        let dir = scratch(&format!("solve-{scenario}"));
+        let dir = scratch(&format!("solve-{scenario}")).keep();
         let model = model_file();
         let set = format!("scenario={scenario}");
         let out = brace(&[

@@ -12,12 +12,12 @@
 mod solve_common;
 
 mod cli_common;
-use cli_common::{brace_in, scratch};
 use brace_dsl::cli::solve::{build_solver, solution_json};
 use brace_dsl::transcribe::readout::Series;
 use brace_solvers::ipopt::Ipopt;
 use brace_solvers::nlopt::Nlopt;
 use brace_solvers::{Solution, Status};
+use cli_common::{brace_in, scratch};
 use solve_common::*;
 
 /// `|f_ipm - f_other| / max(1, |f_ipm|)`: the requirement for ipm vs Ipopt.

@@ -7,7 +7,6 @@
 mod cli_common;
 use cli_common::{brace, scratch, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use brace_dsl::suf::{self, Options, Report};
 use brace_solvers::ipm::IpmSolver;

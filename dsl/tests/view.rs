@@ -8,7 +8,6 @@
 mod cli_common;
 use cli_common::{brace, read_json, scratch, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
 

@@ -33,8 +33,7 @@ pub fn text(bytes: &[u8]) -> String {
 pub fn read_json(path: &Path) -> Value {
     let text = std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("cannot read `{}`: {e}", path.display()));
-    serde_json::from_str(&text)
-        .unwrap_or_else(|e| panic!("`{}` is not JSON: {e}", path.display()))
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("`{}` is not JSON: {e}", path.display()))
 }
 
 /// An empty folder for one test, `brace-NAME-PID` in the temporary folder, removed when
@@ -47,6 +46,14 @@ pub fn scratch(name: &str) -> Scratch {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create a scratch folder");
     Scratch(dir)
+}
+
+impl Scratch {
+    /// The folder, left in place after the test (a fixture that outlives the guard, e.g.
+    /// a solution shared by several tests).
+    pub fn keep(self) -> PathBuf {
+        std::mem::ManuallyDrop::new(self).0.clone()
+    }
 }
 
 impl std::ops::Deref for Scratch {

@@ -6,7 +6,7 @@
 //!   rule keeps the iterates interior;
 //! - the barrier parameter follows the monotone (Fiacco-McCormick) rule or an adaptive
 //!   oracle (Mehrotra probing or Ipopt's quality function) with a monotone fallback (Nocedal, Waechter & Waltz 2009);
-//! - a filter line search with second-order corrections and a watchdog, and a feasibility restoration
+//! - a filter line search with second-order corrections and a watchdog (off by default), and a feasibility restoration
 //!   phase on the l1 violation (section 3.3) that also delivers the `LocallyInfeasible`
 //!   verdict, its Newton system reduced onto the KKT matrix's pattern;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse

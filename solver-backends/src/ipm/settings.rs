@@ -101,9 +101,9 @@ pub struct IpmSettings {
     /// needed a shift (yes; `no` tries the unshifted matrix first every iteration, as
     /// Algorithm IC of Waechter & Biegler does). See [`super::inertia`].
     pub keep_inertia_shift: bool,
-    /// The watchdog ([`super::watchdog`]): it starts after this many (10) iterations in a
-    /// row whose first trial point was rejected (0: never), and takes at most
-    /// `watchdog_trial_iter_max` (3) unchecked full steps. Ipopt's names and defaults.
+    /// The watchdog ([`super::watchdog`]): it starts after this many iterations in a row
+    /// whose first trial point was rejected (Ipopt: 10; here 0, off, by default: see
+    /// docs/solve.md), and takes at most `watchdog_trial_iter_max` (3) unchecked full steps.
     pub watchdog_shortened_iter_trigger: usize,
     pub watchdog_trial_iter_max: usize,
     /// An iterate with `|x_i|` above this (1e20) ends the solve as `Unbounded`.
@@ -152,7 +152,7 @@ impl Default for IpmSettings {
             adaptive_mu_safeguard_factor: 0.0,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
-            watchdog_shortened_iter_trigger: 10,
+            watchdog_shortened_iter_trigger: 0,
             watchdog_trial_iter_max: 3,
             diverging_iterates_tol: 1e20,
             print_level: 5,
