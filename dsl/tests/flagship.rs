@@ -221,6 +221,70 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A second start (`brace solve --also-from`, docs/solve.md): the 40 degree ramp at
+/// M = 11, solved by the chain (G1, then G3 from it) and also from the G3 trajectory of
+/// the 30 degree ramp (`tests/data/anymal_kinova/ramp30_M11_G3_trajectory.json`, its
+/// radius and gains afresh from that trajectory's SUF on this ramp). The better is kept,
+/// so it is never below the chain's; from the neighbouring incline's optimum it reaches
+/// joint 5's ceiling at every interval. Measured: the chain ends at a local optimum,
+/// sum rho 744.20 (rho 64.83 and 72.74 N at k = 0, 1, where the nominal motion spends
+/// 2.9 and 0.8 N m of joint 5's 20), in 102 iterations; the second start at 758.29 (75.83 N
+/// throughout) in 15.
+#[test]
+fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_ramp() {
+    let dir = std::env::temp_dir().join(format!("brace-flagship-ramp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let start = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/data/anymal_kinova/ramp30_M11_G3_trajectory.json");
+    let out = brace(&[
+        "solve",
+        model().to_str().unwrap(),
+        "--set",
+        "scenario=ramp",
+        "--set",
+        "incline_deg=40",
+        "--also-from",
+        start.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--option",
+        "print_level=0",
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let kept = read_json(&dir.join("solution.json"));
+    let chain = read_json(&dir.join("stages/start=chain/solution.json"));
+    let second = read_json(&dir.join("stages/start=also_from/solution.json"));
+    let objective = |v: &Value| v["objective"].as_f64().unwrap();
+    assert!(objective(&kept) >= objective(&chain), "{stderr}");
+    assert!(objective(&kept) >= objective(&second), "{stderr}");
+    assert_eq!(second["status"], "optimal");
+    let tau = kept["controls"]["tau"].as_array().unwrap();
+    let rho = kept["controls"]["rho"].as_array().unwrap();
+    assert_eq!(rho.len(), 10);
+    for (k, r) in rho.iter().enumerate() {
+        let r = r.as_f64().unwrap();
+        let ceiling = (20.0 - tau[k][16].as_f64().unwrap().abs()) / 0.26375;
+        assert!(r <= ceiling + 1e-3, "k = {k}: rho {r} above {ceiling}");
+        assert!(r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
+    }
+    // The independent check on this ramp: the radius is no larger than the affine SUF.
+    let out = brace(&[
+        "suf",
+        model().to_str().unwrap(),
+        "--solution",
+        dir.join("solution.json").to_str().unwrap(),
+        "--set",
+        "scenario=ramp",
+        "--set",
+        "incline_deg=40",
+        "--directions",
+        "20",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `brace reproduce --quick`: flat ground at M = 11, G1, G2 and G3 with both solvers; the
 /// report, the results with the documented fields, and G3's SUF above G1's and G2's.
 #[test]

@@ -549,3 +549,89 @@ fn an_unknown_option_suggests_the_closest_keys() {
     let stderr = solve("nlopt", "maxeval=10");
     assert!(stderr.contains("did you mean `max_eval`?"), "{stderr}");
 }
+
+/// `--also-from`: the same case solved from its own start and from another solution,
+/// the better kept. The two-link arm has several local minima (docs/solve.md, "Solvers"):
+/// from the file's guess ipm ends at 69.93, from a guess with dq = 0 at 58.98. Started
+/// also from the latter's solution, the result is no worse than either start.
+#[test]
+fn also_from_keeps_the_better_of_two_starts() {
+    let dir = scratch("alsofrom");
+    let quiet = ["--option", "print_level=0"];
+    let arm = example("two_link_arm");
+    let source = std::fs::read_to_string(&arm).unwrap();
+    let still = source.replace("init [pi / 2, 0]", "init [0, 0]");
+    assert_ne!(source, still, "the dq guess of the example changed");
+    std::fs::write(dir.join("still.brace"), still).unwrap();
+    let out = brace_in(
+        &dir,
+        &["solve", "still.brace", "--out", "still", quiet[0], quiet[1]],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let objective = |path: &str| read_json(&dir.join(path))["objective"].as_f64().unwrap();
+    let still = objective("still/solution.json");
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &arm,
+            "--out",
+            "both",
+            "--also-from",
+            "still/solution.json",
+            quiet[0],
+            quiet[1],
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let chain = objective("both/stages/start=chain/solution.json");
+    let second = objective("both/stages/start=also_from/solution.json");
+    let kept = read_json(&dir.join("both/solution.json"));
+    let best = chain.min(second);
+    assert_eq!(kept["objective"].as_f64().unwrap(), best);
+    let record = &kept["second_start"];
+    assert_eq!(
+        record["kept"],
+        if second < chain { "also_from" } else { "chain" }
+    );
+    assert_eq!(record["chain"]["objective"].as_f64().unwrap(), chain);
+    // A start at a minimum of the same problem stays there (or descends).
+    assert!(second <= still * (1.0 + 1e-6), "{second} from {still}");
+    assert!(best <= still * (1.0 + 1e-6), "{best} vs {still}");
+    // The kept start's files are the ones in the output folder.
+    let csv = |p: &str| std::fs::read_to_string(dir.join(p)).unwrap();
+    let kept_dir = format!("both/stages/start={}", record["kept"].as_str().unwrap());
+    assert_eq!(
+        csv("both/trajectory.csv"),
+        csv(&format!("{kept_dir}/trajectory.csv"))
+    );
+
+    // A missing or unreadable file is refused before the solve, as is --init beside it.
+    let out = brace_in(&dir, &["solve", &arm, "--also-from", "missing.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("missing.json"),
+        "{}",
+        text(&out.stderr)
+    );
+    std::fs::write(
+        dir.join("bad.json"),
+        "{\"time\": [0, 1], \"states\": {\"q\": 1}}",
+    )
+    .unwrap();
+    let out = brace_in(&dir, &["solve", &arm, "--also-from", "bad.json"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            &arm,
+            "--also-from",
+            "still/solution.json",
+            "--init",
+            "still/solution.json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -137,10 +137,90 @@ pub fn with_robust_start(
     Ok((start, notes))
 }
 
+/// `solution` without the radius decisions of `model`'s robust blocks: started from it,
+/// [`with_robust_start`] gives each radius and its gains afresh from the affine SUF of the
+/// solution's trajectory under `model`'s blocks. A second start (`--also-from`) from a
+/// solution of another case (another incline, say) thus starts inside this case's robust
+/// rows, where that case's own radius and gains could violate them.
+pub fn without_radii(model: &Model, solution: &Value) -> Value {
+    let mut start = solution.clone();
+    for block in &model.robust {
+        let (section, name) = match &block.set.radius.kind {
+            ExprKind::Control(id) => ("controls", &model.controls[id.0].name),
+            ExprKind::Var(id) => ("vars", &model.vars[id.0].name),
+            _ => continue,
+        };
+        if let Some(map) = start[section].as_object_mut() {
+            map.remove(name);
+        }
+    }
+    start
+}
+
+/// The solver options of a second start, before the user's `--option`s: the adaptive
+/// barrier update for the barrier methods (NLopt has none). The start is near a solution
+/// of a neighbouring case with the multipliers afresh, and the monotone update, from
+/// `mu_init` = 0.1, first drives the iterate far from it: the flagship's G3 on the 40
+/// degree ramp (M = 11) from Ipopt's optimum (75.83 N throughout), ipm monotone ended at
+/// 3000 iterations with sum(rho) 550.5, adaptive took 19 iterations to 758.29.
+pub fn second_start_options(solver: &str) -> &'static [(&'static str, &'static str)] {
+    match solver {
+        "ipm" | "ipopt" => &[("mu_strategy", "adaptive")],
+        _ => &[],
+    }
+}
+
+/// Whether the solution `other` is better than `first` for a problem that maximises
+/// (`maximize`) or minimises: it ended `optimal` or `acceptable` and either `first` did
+/// not or its objective (in the problem's sense, as solution.json holds it) is better by
+/// more than 1e-9 relatively. A tie keeps `first`.
+pub fn better(maximize: bool, first: &Value, other: &Value) -> bool {
+    let solved = |v: &Value| matches!(v["status"].as_str(), Some("optimal" | "acceptable"));
+    let objective = |v: &Value| v["objective"].as_f64().filter(|o| o.is_finite());
+    let (Some(b), true) = (objective(other), solved(other)) else {
+        return false;
+    };
+    let Some(a) = objective(first).filter(|_| solved(first)) else {
+        return true;
+    };
+    let margin = 1e-9 * a.abs().max(b.abs()).max(1.0);
+    if maximize {
+        b > a + margin
+    } else {
+        b < a - margin
+    }
+}
+
 fn model_len(model: &Model, control: &str) -> usize {
     model
         .controls
         .iter()
         .find(|c| c.name == control)
         .map_or(0, |c| c.shape.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(status: &str, objective: f64) -> Value {
+        json!({"status": status, "objective": objective})
+    }
+
+    #[test]
+    fn the_better_result_is_solved_and_ahead_by_more_than_a_tie() {
+        let (a, b) = (result("optimal", 744.2), result("acceptable", 758.3));
+        assert!(better(true, &a, &b));
+        assert!(!better(true, &b, &a));
+        assert!(better(false, &b, &a));
+        // A tie (to 1e-9) keeps the first; an unsolved result never wins.
+        assert!(!better(true, &a, &result("optimal", 744.2 * (1.0 + 1e-12))));
+        assert!(!better(true, &a, &result("max_iterations", 900.0)));
+        assert!(better(true, &result("locally_infeasible", 900.0), &a));
+        assert!(!better(
+            true,
+            &a,
+            &json!({"status": "optimal", "objective": null})
+        ));
+    }
 }

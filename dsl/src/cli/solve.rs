@@ -167,6 +167,12 @@ pub struct Args {
     /// its choice variants start from (`G3 from G1`).
     #[arg(long)]
     pub no_chain: bool,
+    /// A second start: solve the case asked for also from this solution's states,
+    /// controls and vars (of any case of the model: another incline, another mesh), its
+    /// robust radii and gains afresh from that trajectory's SUF, and keep the better
+    /// result. The other goes to `OUT/stages/start=.../`.
+    #[arg(long, value_name = "SOLUTION.json", conflicts_with = "init")]
+    pub also_from: Option<PathBuf>,
     #[command(flatten)]
     pub transcription: super::TranscriptionArgs,
 }
@@ -185,6 +191,17 @@ pub fn run(args: &Args, color: bool) -> u8 {
         eprintln!("error: {e}");
         return USAGE_ERROR;
     }
+    // The second start's file is read and checked before the long solves.
+    let also_from = match &args.also_from {
+        Some(path) => match crate::limits::read_json(path) {
+            Ok(v) => Some(v),
+            Err(e) => {
+                eprintln!("error: cannot read `{}`: {e}", path.display());
+                return USAGE_ERROR;
+            }
+        },
+        None => None,
+    };
     let (compiled, transcription) = match super::load_and_transcribe(
         &args.file,
         &args.set,
@@ -194,6 +211,20 @@ pub fn run(args: &Args, color: bool) -> u8 {
         Ok(loaded) => loaded,
         Err(code) => return code,
     };
+    if let (Some(v), Some(path)) = (&also_from, &args.also_from) {
+        let how = crate::solution_file::Match::OtherCase;
+        // The radius's start (the SUF of the file's trajectory) is tried here too: a file
+        // it cannot use is the user's, refused before the chain's solves.
+        let model = &compiled.model;
+        let checked = crate::solution_file::check_for_model(v, model, how).and_then(|()| {
+            let start = super::chain::without_radii(model, v);
+            super::chain::with_robust_start(model, &transcription, &compiled.sources, &start)
+        });
+        if let Err(e) = checked {
+            eprintln!("error: cannot start from `{}`: {e}", path.display());
+            return USAGE_ERROR;
+        }
+    }
     let dir = args
         .out
         .clone()
@@ -252,7 +283,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
             dir: &dir,
             lexicographic: None,
         };
-        return solve_case(args, &options, &compiled, transcription, case).0;
+        return solve_starts(args, &options, &compiled, transcription, case, &also_from).0;
     }
     // A lexicographic objective: the first stage, then the second from its solution.
     let first_dir = dir.join("stages").join("first_objective");
@@ -264,7 +295,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
         dir: &first_dir,
         lexicographic: None,
     };
-    let (code, first) = solve_case(args, &options, &compiled, transcription, case);
+    let (code, first) = solve_starts(args, &options, &compiled, transcription, case, &also_from);
     let first = match (code, first) {
         (SUCCESS | ACCEPTABLE, Some(first)) => first,
         (code, _) => {
@@ -326,6 +357,119 @@ pub(super) fn second_stage(
             "within": within,
         }),
     ))
+}
+
+/// [`solve_case`], and with `--also-from` (`second`) the same case again from that
+/// solution (its radii stripped: `chain::without_radii`); the better of the two
+/// (`chain::better`) is written to `case.dir` with `second_start` saying what was tried,
+/// each start's own results stay in `case.dir/stages/start=chain|also_from/`.
+fn solve_starts(
+    args: &Args,
+    options: &[(String, String)],
+    compiled: &crate::Compiled,
+    transcription: Transcription,
+    case: Case<'_>,
+    second: &Option<Value>,
+) -> (u8, Option<Value>) {
+    let Some(second) = second else {
+        return solve_case(args, options, compiled, transcription, case);
+    };
+    let model = &compiled.model;
+    let stages = case.dir.join("stages");
+    let first_dir = stages.join("start=chain");
+    let (first_code, first) = solve_case(
+        args,
+        options,
+        compiled,
+        transcription,
+        Case {
+            dir: &first_dir,
+            ..case
+        },
+    );
+    let other = match crate::transcribe::transcribe_with(model, &args.transcription.options()) {
+        Ok(t) => t,
+        Err(d) => {
+            eprintln!("error: {}", d.message);
+            return (FAILURE, None);
+        }
+    };
+    let start = super::chain::without_radii(model, second);
+    let second_dir = stages.join("start=also_from");
+    eprintln!("brace: the same case again from --also-from (a second start; the better is kept)");
+    let mut second_options: Vec<(String, String)> =
+        super::chain::second_start_options(&args.solver)
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+    second_options.extend(options.iter().cloned());
+    let (second_code, second) = solve_case(
+        args,
+        &second_options,
+        compiled,
+        other,
+        Case {
+            set: case.set,
+            previous: Some(&start),
+            dir: &second_dir,
+            lexicographic: None,
+        },
+    );
+    // A start that could not be made (or written) is an error, not a worse result.
+    if first.is_none() {
+        return (first_code, None);
+    }
+    if second.is_none() {
+        return (second_code, None);
+    }
+    let maximize = model.objective.sense == crate::check::ir::Sense::Maximize;
+    let objective = |v: &Option<Value>| v.as_ref().map_or(Value::Null, |v| v["objective"].clone());
+    let summary = |v: &Option<Value>| {
+        let v = v.as_ref().unwrap_or(&Value::Null);
+        json!({"status": v["status"], "objective": v["objective"],
+               "iterations": v["iterations"], "solve_time_s": v["solve_time_s"]})
+    };
+    let record = |kept: &str| {
+        json!({
+            "from": args.also_from.as_ref().map(|p| p.display().to_string()),
+            "kept": kept,
+            "chain": summary(&first),
+            "also_from": summary(&second),
+        })
+    };
+    let (code, kept, from, name) = match (&first, &second) {
+        (Some(a), Some(b)) if super::chain::better(maximize, a, b) => {
+            (second_code, second.clone(), &second_dir, "also_from")
+        }
+        _ => (first_code, first.clone(), &first_dir, "chain"),
+    };
+    let Some(mut kept) = kept else {
+        return (code, None);
+    };
+    kept["second_start"] = record(name);
+    eprintln!(
+        "brace: kept the start from {name} (objectives: chain {}, also_from {})",
+        objective(&first),
+        objective(&second)
+    );
+    if let Err(e) = copy_outputs(from, case.dir, &kept) {
+        eprintln!(
+            "error: cannot write the results to `{}`: {e}",
+            case.dir.display()
+        );
+        return (FAILURE, None);
+    }
+    (code, Some(kept))
+}
+
+/// The output files of one start copied to `dir`, its solution.json as `json`.
+fn copy_outputs(from: &Path, dir: &Path, json: &Value) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for file in ["trajectory.csv", "states.svg", "controls.svg"] {
+        write_whole(&dir.join(file), &std::fs::read_to_string(from.join(file))?)?;
+    }
+    let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
+    write_whole(&dir.join("solution.json"), &json)
 }
 
 /// Where one case of a solve stands: its `--set` values (those of a stage of the chain

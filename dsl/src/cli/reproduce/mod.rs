@@ -79,19 +79,31 @@ fn in_fig3(s: &Scenario) -> bool {
     s.intervals == 10 && (s.scenario != "ramp" || s.incline_deg == 20.0)
 }
 
-/// G1, then G2 and G3 from it, then the calm G3, of `s` with `solver`, repetition `rep`.
+/// G1, then G2 and G3 from it, then the calm G3, of `s` with `solver`, repetition `rep`;
+/// G3 also from `second` when given (the ramp sweep's previous incline), keeping the
+/// better.
 fn objectives(
     s: &Scenario,
     solver: &str,
     rep: usize,
     calm: bool,
+    second: Option<&Value>,
     args: &Args,
 ) -> Vec<(&'static str, Run)> {
-    let g1 = one_run(s, "G1", solver, None, rep, args.directions);
+    let g1 = one_run(s, "G1", solver, None, None, rep, args.directions);
     let mut runs = vec![("G1", g1)];
     if let Some(start) = runs[0].1.solution.clone() {
         for objective in ["G2", "G3"] {
-            let r = one_run(s, objective, solver, Some(&start), rep, args.directions);
+            let second = second.filter(|_| objective == "G3");
+            let r = one_run(
+                s,
+                objective,
+                solver,
+                Some(&start),
+                second,
+                rep,
+                args.directions,
+            );
             runs.push((objective, r));
         }
     }
@@ -99,7 +111,15 @@ fn objectives(
     // the second stage is new work.
     if let Some(g3) = runs.iter().find(|(o, r)| calm && *o == "G3" && solved(r)) {
         let start = g3.1.solution.clone();
-        let r = one_run(s, "G3calm", solver, start.as_ref(), rep, args.directions);
+        let r = one_run(
+            s,
+            "G3calm",
+            solver,
+            start.as_ref(),
+            None,
+            rep,
+            args.directions,
+        );
         runs.push(("G3calm", r));
     }
     runs
@@ -123,8 +143,13 @@ pub fn run(args: &Args) -> u8 {
     let mut records = Vec::new();
     let mut figures = Vec::new();
     let mut sweep = Vec::new();
+    // The ramp sweep's second starts: incline, intervals and what each start reached.
+    let mut starts = Vec::new();
     // The finest flat G3 solution of the first solver (Table III, Fig. 7).
     let mut finest: Option<(Scenario, Value)> = None;
+    // Per solver, the G3 solution of the ramp's previous incline: the sweep's second
+    // start (a continuation in the incline; docs/reproduce.md, "Second starts").
+    let mut previous_incline: std::collections::HashMap<String, Value> = Default::default();
     let solutions = args.out.join("solutions");
     if let Err(e) = std::fs::create_dir_all(&solutions) {
         eprintln!("error: cannot create `{}`: {e}", solutions.display());
@@ -147,7 +172,16 @@ pub fn run(args: &Args) -> u8 {
                 // solver's first run only (Ipopt needs about 1,800 iterations, 3 minutes,
                 // for it at M = 11).
                 let calm = first_solver && rep == 0;
-                let runs = objectives(&s, solver, rep, calm, args);
+                let second = previous_incline
+                    .get(solver)
+                    .filter(|_| s.scenario == "ramp");
+                let runs = objectives(&s, solver, rep, calm, second, args);
+                if s.scenario == "ramp"
+                    && let Some(g3) = runs.iter().find(|(o, r)| *o == "G3" && solved(r))
+                    && let Some(solution) = &g3.1.solution
+                {
+                    previous_incline.insert(solver.clone(), solution.clone());
+                }
                 for (objective, r) in &runs {
                     eprintln!(
                         "  {objective}: {} after {} iterations, {:.2} s; SUF mean {:.2} N",
@@ -181,6 +215,9 @@ pub fn run(args: &Args) -> u8 {
                 if s.scenario == "ramp" {
                     for (objective, r) in &runs {
                         sweep.push((s.incline_deg, objective.to_string(), r.suf.clone()));
+                        if let Some(second) = r.record.get("second_start") {
+                            starts.push((s.incline_deg, s.intervals, second.clone()));
+                        }
                     }
                 }
                 if s.scenario == "flat"
@@ -203,7 +240,7 @@ pub fn run(args: &Args) -> u8 {
     });
     if !sweep.is_empty() {
         figures.push(figures::fig4(&sweep));
-        results["ramp_sweep"] = ramp_sweep(&sweep);
+        results["ramp_sweep"] = ramp_sweep(&sweep, &starts);
     }
     let mut problems = Vec::new();
     if let Some((s, g3)) = &finest {
@@ -264,8 +301,10 @@ pub fn run(args: &Args) -> u8 {
     }
 }
 
-/// Fig. 4's numbers: per incline, each objective's mean and deviation of the SUF.
-fn ramp_sweep(sweep: &[(f64, String, Vec<f64>)]) -> Value {
+/// Fig. 4's numbers: per incline, each objective's mean and deviation of the SUF; where G3
+/// had a second start, `G3_starts`: which start was kept and each one's mean radius
+/// (sum(rho), the objective, over the intervals).
+fn ramp_sweep(sweep: &[(f64, String, Vec<f64>)], starts: &[(f64, usize, Value)]) -> Value {
     let mut inclines: Vec<f64> = sweep.iter().map(|(a, _, _)| *a).collect();
     inclines.dedup();
     json!(
@@ -277,8 +316,39 @@ fn ramp_sweep(sweep: &[(f64, String, Vec<f64>)]) -> Value {
                     let (mean, std, _, _) = stats(suf);
                     row[objective.as_str()] = json!({ "mean": mean, "std": std });
                 }
+                if let Some((_, n, second)) = starts.iter().find(|(x, _, _)| *x == a) {
+                    let mean =
+                        |start: &str| second[start]["objective"].as_f64().map(|o| o / *n as f64);
+                    row["G3_starts"] = json!({
+                        "kept": second["kept"],
+                        "chain_mean": mean("chain"),
+                        "also_from_mean": mean("also_from"),
+                    });
+                }
                 row
             })
             .collect::<Vec<_>>()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sweep_gives_each_start_its_mean_radius_where_there_were_two() {
+        let sweep = vec![
+            (0.0, "G3".to_string(), vec![75.0, 76.0]),
+            (10.0, "G3".to_string(), vec![70.0, 80.0]),
+        ];
+        let second = json!({"kept": "also_from", "chain": {"objective": 140.0},
+                            "also_from": {"objective": 150.0}});
+        let rows = ramp_sweep(&sweep, &[(10.0, 2, second)]);
+        assert_eq!(rows[0]["G3"]["mean"], 75.5);
+        assert!(rows[0].get("G3_starts").is_none());
+        assert_eq!(rows[1]["G3"]["std"], 5.0);
+        assert_eq!(rows[1]["G3_starts"]["kept"], "also_from");
+        assert_eq!(rows[1]["G3_starts"]["chain_mean"], 70.0);
+        assert_eq!(rows[1]["G3_starts"]["also_from_mean"], 75.0);
+    }
 }

@@ -186,17 +186,23 @@ fn fig4_table(out: &mut String, sweep: &[Value]) {
     out.push_str(
         "\n## Fig. 4: SUF on the ramp\n\n\
          Mean ± standard deviation over the motion of the SUF per interval (N), M = 11, the \
-         first solver.\n\n| incline (deg) | G1 | G2 | G3 |\n| ---: | ---: | ---: | ---: |\n",
+         first solver. G3 above 0 degrees is started twice, from G1 (the chain) and from \
+         the previous incline's G3, and the better kept; the last columns are each \
+         start's mean radius.\n\n| incline (deg) | G1 | G2 | G3 | G3 from G1 alone | G3 from the previous incline |\n\
+         | ---: | ---: | ---: | ---: | ---: | ---: |\n",
     );
     for row in sweep {
         let cell = |o: &str| format!("{} ± {}", num(&row[o]["mean"], 2), num(&row[o]["std"], 2));
+        let starts = &row["G3_starts"];
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             row["incline_deg"],
             cell("G1"),
             cell("G2"),
-            cell("G3")
+            cell("G3"),
+            num(&starts["chain_mean"], 2),
+            num(&starts["also_from_mean"], 2)
         );
     }
 }

@@ -85,12 +85,83 @@ pub fn compile(s: &Scenario, objective: &str) -> Result<crate::Compiled, String>
     crate::compile_with(MODEL, &options).map_err(|e| e.to_string())
 }
 
-/// Solves one objective of scenario `s`, from `previous` (the G1 solution) when given.
+/// Solves one objective of scenario `s`, from `previous` (the G1 solution) when given,
+/// and with `second` also from that solution (a second start, as `brace solve
+/// --also-from`: its radius and gains afresh from its trajectory's SUF under this case);
+/// the better result is returned, with `second_start` saying what each start reached and
+/// the iterations and times summed over both.
 fn solve(
     s: &Scenario,
     objective: &str,
     solver_name: &str,
     previous: Option<&Value>,
+    second: Option<&Value>,
+    threads: usize,
+) -> Result<Value, String> {
+    let first = solve_from(s, objective, solver_name, previous, &[], threads);
+    let Some(second) = second else {
+        return first;
+    };
+    let model = compile(s, objective)?.model;
+    let start = super::super::chain::without_radii(&model, second);
+    let extra = super::super::chain::second_start_options(solver_name);
+    let other = solve_from(s, objective, solver_name, Some(&start), extra, threads);
+    let maximize = model.objective.sense == crate::check::ir::Sense::Maximize;
+    let summary = |r: &Result<Value, String>| match r {
+        Ok(v) => json!({
+            "status": v["status"], "objective": v["objective"], "iterations": v["iterations"],
+            "total_time_s": v["reproduce"]["total_time_s"],
+        }),
+        Err(e) => json!({ "status": format!("error: {e}") }),
+    };
+    let record = json!({ "chain": summary(&first), "also_from": summary(&other) });
+    let sum = |key: &str| {
+        [&first, &other]
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .map(|v| {
+                v["reproduce"][key]
+                    .as_f64()
+                    .or(v[key].as_f64())
+                    .unwrap_or(0.0)
+            })
+            .sum::<f64>()
+    };
+    let (compile_time, total_time, solve_time) = (
+        sum("compile_time_s"),
+        sum("total_time_s"),
+        sum("solve_time_s"),
+    );
+    let iterations: u64 = [&first, &other]
+        .iter()
+        .filter_map(|r| r.as_ref().ok())
+        .filter_map(|v| v["iterations"].as_u64())
+        .sum();
+    let (kept, name) = match (first, other) {
+        (Ok(a), Ok(b)) if super::super::chain::better(maximize, &a, &b) => (b, "also_from"),
+        (Ok(a), _) => (a, "chain"),
+        (Err(_), Ok(b)) => (b, "also_from"),
+        (Err(e), Err(_)) => return Err(e),
+    };
+    let mut kept = kept;
+    kept["second_start"] = record;
+    kept["second_start"]["kept"] = json!(name);
+    kept["iterations"] = json!(iterations);
+    kept["solve_time_s"] = json!(solve_time);
+    kept["reproduce"]["compile_time_s"] = json!(compile_time);
+    kept["reproduce"]["total_time_s"] = json!(total_time);
+    Ok(kept)
+}
+
+/// One solve of objective `objective` of `s`, from `previous` when given (a solution of
+/// another case: by name, with a robust radius it lacks from its SUF), with the study's
+/// settings and then `extra` options.
+fn solve_from(
+    s: &Scenario,
+    objective: &str,
+    solver_name: &str,
+    previous: Option<&Value>,
+    extra: &[(&str, &str)],
     threads: usize,
 ) -> Result<Value, String> {
     let started = Instant::now();
@@ -107,6 +178,7 @@ fn solve(
     options.extend(
         study_settings(solver_name)
             .iter()
+            .chain(extra)
             .map(|(k, v)| (k.to_string(), v.to_string())),
     );
     let (mut solver, _) = super::super::solve::build_solver(solver_name, false, &options)
@@ -230,12 +302,14 @@ pub fn stats(xs: &[f64]) -> (f64, f64, f64, f64) {
     (mean, std, min, max)
 }
 
-/// Solves `objective` of `s` (repetition `rep`) and checks its SUF.
+/// Solves `objective` of `s` (repetition `rep`), also from `second` when given (see
+/// [`solve`]), and checks its SUF.
 pub fn one_run(
     s: &Scenario,
     objective: &str,
     solver: &str,
     previous: Option<&Value>,
+    second: Option<&Value>,
     rep: usize,
     directions: usize,
 ) -> Run {
@@ -260,7 +334,7 @@ pub fn one_run(
         suf_lp: Vec::new(),
         solution: None,
     };
-    let solution = match solve(s, objective, solver, previous, threads) {
+    let solution = match solve(s, objective, solver, previous, second, threads) {
         Ok(v) => v,
         Err(e) => return failed(format!("error: {e}")),
     };
@@ -292,6 +366,9 @@ pub fn one_run(
     record["suf_max"] = json!(max);
     record["suf_check_failures"] = json!(check.failures);
     record["motion_vv"] = json!(motion(&solution));
+    if let Some(second) = solution.get("second_start") {
+        record["second_start"] = second.clone();
+    }
     Run {
         record,
         suf: reported,
