@@ -147,9 +147,11 @@ pub fn run(args: &Args) -> u8 {
     let mut starts = Vec::new();
     // The finest flat G3 solution of the first solver (Table III, Fig. 7).
     let mut finest: Option<(Scenario, Value)> = None;
-    // Per solver, the G3 solution of the ramp's previous incline: the sweep's second
-    // start (a continuation in the incline; docs/reproduce.md, "Second starts").
-    let mut previous_incline: std::collections::HashMap<String, Value> = Default::default();
+    // The first solver's G3 solution of the ramp's previous incline: the sweep's second
+    // start (a continuation in the incline; docs/reproduce.md, "Second starts"). Fig. 4
+    // shows the first solver only, and Ipopt's second start can be slow: from its 0
+    // degree solution on 10 degrees, 3,000 iterations (19 minutes) to no gain.
+    let mut previous_incline: Option<Value> = None;
     let solutions = args.out.join("solutions");
     if let Err(e) = std::fs::create_dir_all(&solutions) {
         eprintln!("error: cannot create `{}`: {e}", solutions.display());
@@ -173,14 +175,15 @@ pub fn run(args: &Args) -> u8 {
                 // for it at M = 11).
                 let calm = first_solver && rep == 0;
                 let second = previous_incline
-                    .get(solver)
-                    .filter(|_| s.scenario == "ramp");
+                    .as_ref()
+                    .filter(|_| first_solver && s.scenario == "ramp");
                 let runs = objectives(&s, solver, rep, calm, second, args);
-                if s.scenario == "ramp"
+                if first_solver
+                    && s.scenario == "ramp"
                     && let Some(g3) = runs.iter().find(|(o, r)| *o == "G3" && solved(r))
                     && let Some(solution) = &g3.1.solution
                 {
-                    previous_incline.insert(solver.clone(), solution.clone());
+                    previous_incline = Some(solution.clone());
                 }
                 for (objective, r) in &runs {
                     eprintln!(
