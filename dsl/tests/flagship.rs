@@ -282,6 +282,24 @@ fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_r
         "20",
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
+    // The radius starts from the SUF at this mesh's points: another mesh's trajectory is
+    // refused before any solve, with the way to bring it onto this one.
+    let out = brace(&[
+        "solve",
+        model().to_str().unwrap(),
+        "--set",
+        "intervals=20",
+        "--also-from",
+        start.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("brace resample"),
+        "{}",
+        text(&out.stderr)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

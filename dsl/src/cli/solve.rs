@@ -168,8 +168,8 @@ pub struct Args {
     #[arg(long)]
     pub no_chain: bool,
     /// A second start: solve the case asked for also from this solution's states,
-    /// controls and vars (of any case of the model: another incline, another mesh), its
-    /// robust radii and gains afresh from that trajectory's SUF, and keep the better
+    /// controls and vars (of any case of the model: another incline), its robust radii
+    /// and gains afresh from that trajectory's SUF (on this mesh), and keep the better
     /// result. The other goes to `OUT/stages/start=.../`.
     #[arg(long, value_name = "SOLUTION.json", conflicts_with = "init")]
     pub also_from: Option<PathBuf>,
@@ -221,7 +221,15 @@ pub fn run(args: &Args, color: bool) -> u8 {
             super::chain::with_robust_start(model, &transcription, &compiled.sources, &start)
         });
         if let Err(e) = checked {
-            eprintln!("error: cannot start from `{}`: {e}", path.display());
+            let help = match v["intervals"].as_u64() {
+                Some(n) if n as usize != model.intervals => format!(
+                    "\nhelp: bring it onto this mesh of {} intervals first: `brace resample {} --format json --rate R` (R intervals per unit of time)",
+                    model.intervals,
+                    path.display()
+                ),
+                _ => String::new(),
+            };
+            eprintln!("error: cannot start from `{}`: {e}{help}", path.display());
             return USAGE_ERROR;
         }
     }
