@@ -395,6 +395,19 @@ fn solve_starts(
             ..case
         },
     );
+    // Ctrl-C during the first start: no second one; the first's results are the answer.
+    if super::interrupt::requested()
+        && let Some(first) = &first
+    {
+        if let Err(e) = copy_outputs(&first_dir, case.dir, first) {
+            eprintln!(
+                "error: cannot write the results to `{}`: {e}",
+                case.dir.display()
+            );
+            return (FAILURE, None);
+        }
+        return (first_code, Some(first.clone()));
+    }
     let other = match crate::transcribe::transcribe_with(model, &args.transcription.options()) {
         Ok(t) => t,
         Err(d) => {
