@@ -4,8 +4,9 @@
 //! the one model text, and the paper's pipeline G1 then G3 on flat ground.
 //! Release mode: `cargo test --release --workspace --test flagship`.
 
+mod cli_common;
+use cli_common::{brace, read_json, scratch, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use brace_dsl::suf::{self, Options};
 use serde_json::Value;
@@ -13,22 +14,6 @@ use serde_json::Value;
 fn model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../std-lib/models/anymal_kinova/pick_and_place.brace")
-}
-
-fn brace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_brace"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run brace")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// SCENARIOS.md section 8: the SUF of the constant guess (static balance, the least-norm
@@ -101,10 +86,7 @@ fn every_case_of_the_model_checks() {
 #[test]
 fn the_watchdog_shortens_g1s_crawl() {
     let iterations = |trigger: &str| {
-        let dir = std::env::temp_dir().join(format!(
-            "brace-flagship-watchdog-{trigger}-{}",
-            std::process::id()
-        ));
+        let dir = scratch(&format!("flagship-watchdog-{trigger}"));
         let out = brace(&[
             "solve",
             model().to_str().unwrap(),
@@ -119,7 +101,6 @@ fn the_watchdog_shortens_g1s_crawl() {
         ]);
         assert!(out.status.success(), "{}", text(&out.stderr));
         let solution = read_json(&dir.join("solution.json"));
-        let _ = std::fs::remove_dir_all(&dir);
         assert_eq!(solution["status"], "optimal");
         solution["iterations"].as_u64().unwrap()
     };
@@ -136,8 +117,7 @@ fn the_watchdog_shortens_g1s_crawl() {
 /// 75.8294 N (the lever from joint 5's axis to the gripper is 0.26375 m in any posture).
 #[test]
 fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
-    let dir = std::env::temp_dir().join(format!("brace-flagship-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("flagship");
     let out = brace(&[
         "solve",
         model().to_str().unwrap(),
@@ -219,7 +199,6 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
         "--json",
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A second start (`brace solve --also-from`, docs/solve.md): the 40 degree ramp at
@@ -233,8 +212,7 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
 /// throughout) in 15.
 #[test]
 fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_ramp() {
-    let dir = std::env::temp_dir().join(format!("brace-flagship-ramp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("flagship-ramp");
     let start = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../tests/data/anymal_kinova/ramp30_M11_G3_trajectory.json");
     let out = brace(&[
@@ -301,15 +279,13 @@ fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_r
         "{}",
         text(&out.stderr)
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `brace reproduce --quick`: flat ground at M = 11, G1, G2 and G3 with both solvers; the
 /// report, the results with the documented fields, and G3's SUF above G1's and G2's.
 #[test]
 fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
-    let dir = std::env::temp_dir().join(format!("brace-reproduce-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("reproduce");
     let out = brace(&["reproduce", "--quick", "--out", dir.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let results = read_json(&dir.join("results.json"));
@@ -425,7 +401,6 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
             "{r}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn series(solution: &Value, section: &str, name: &str) -> Vec<Vec<f64>> {
