@@ -16,7 +16,7 @@ use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
 use super::restoration::Restoration;
 use super::settings::{IpmSettings, MuOracle, MuStrategy};
-use super::watchdog::{Reference, Watchdog};
+use super::watchdog::{Reference, StoredPoint, Watchdog};
 use crate::nlp::EvalError;
 use crate::solution::{
     IterationCallback, IterationInfo, LinearAlgebraStats, Solution, SolveError, Status,
@@ -282,12 +282,15 @@ impl<'p> Ipm<'p> {
         let watchdog = Watchdog::new(
             opt.watchdog_shortened_iter_trigger,
             opt.watchdog_trial_iter_max,
-            zeros.clone(),
-            eval.clone(),
-            vec![0.0; m],
-            vec![0.0; nl],
-            vec![0.0; nu],
-            vec![0.0; nh],
+            StoredPoint {
+                point: zeros.clone(),
+                eval: eval.clone(),
+                c: vec![0.0; m],
+                sl: vec![0.0; nl],
+                su: vec![0.0; nu],
+                hess: vec![0.0; nh],
+                step: zeros.clone(),
+            },
         );
         let mut it = zeros.clone();
         it.x.copy_from_slice(&x0);

@@ -355,7 +355,7 @@ impl Ipm<'_> {
 
     /// The watchdog remembers the current point and its step.
     fn store_watchdog_point(&mut self) {
-        let w = &mut self.watchdog;
+        let w = &mut self.watchdog.stored;
         w.point.copy_from(&self.it);
         w.eval.copy_from(&self.cur);
         w.c.copy_from_slice(&self.c);
@@ -367,7 +367,7 @@ impl Ipm<'_> {
 
     /// Back to the point the watchdog remembered, with its step.
     fn return_to_watchdog_point(&mut self) {
-        let w = &self.watchdog;
+        let w = &self.watchdog.stored;
         self.it.copy_from(&w.point);
         self.cur.copy_from(&w.eval);
         self.c.copy_from_slice(&w.c);

@@ -32,6 +32,18 @@ pub(super) enum Watch {
     },
 }
 
+/// The point a run started from: the iterate, its evaluation, violation, bound slacks,
+/// Hessian and step.
+pub(super) struct StoredPoint {
+    pub point: PrimalDual,
+    pub eval: Evaluation,
+    pub c: Vec<f64>,
+    pub sl: Vec<f64>,
+    pub su: Vec<f64>,
+    pub hess: Vec<f64>,
+    pub step: PrimalDual,
+}
+
 /// The remembered point and the counters.
 pub(super) struct Watchdog {
     trigger: usize,
@@ -42,13 +54,7 @@ pub(super) struct Watchdog {
     trials: usize,
     /// mu at the last line search: a change ends the run.
     mu: f64,
-    pub point: PrimalDual,
-    pub eval: Evaluation,
-    pub c: Vec<f64>,
-    pub sl: Vec<f64>,
-    pub su: Vec<f64>,
-    pub hess: Vec<f64>,
-    pub step: PrimalDual,
+    pub stored: StoredPoint,
     reference: Reference,
     /// The remembered point's largest step (fraction to the boundary), with which the
     /// sufficient-decrease tests of the run are made.
@@ -56,18 +62,9 @@ pub(super) struct Watchdog {
 }
 
 impl Watchdog {
-    /// `trigger` 0 turns the watchdog off. The buffers take the shapes of the
-    /// iteration's own (`point`, `eval`, ...), so that a run does not allocate.
-    pub fn new(
-        trigger: usize,
-        trial_max: usize,
-        point: PrimalDual,
-        eval: Evaluation,
-        c: Vec<f64>,
-        sl: Vec<f64>,
-        su: Vec<f64>,
-        hess: Vec<f64>,
-    ) -> Self {
+    /// `trigger` 0 turns the watchdog off. `stored` has the shapes of the iteration's
+    /// own vectors, so that a run does not allocate.
+    pub fn new(trigger: usize, trial_max: usize, stored: StoredPoint) -> Self {
         Self {
             trigger,
             trial_max,
@@ -75,13 +72,7 @@ impl Watchdog {
             active: false,
             trials: 0,
             mu: f64::NAN,
-            step: point.clone(),
-            point,
-            eval,
-            c,
-            sl,
-            su,
-            hess,
+            stored,
             reference: Reference {
                 theta: 0.0,
                 phi: 0.0,
