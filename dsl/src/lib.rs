@@ -17,6 +17,7 @@
 pub mod scalar;
 
 pub mod ad;
+pub mod audit;
 pub mod check;
 pub mod cli;
 pub mod diagnostics;

@@ -45,8 +45,8 @@ pub struct Contact {
     /// The control (by name) and its first row of the three of this force.
     pub control: String,
     pub row: usize,
-    /// The friction cone's unit normal and coefficient, when a constant cone is stated.
-    pub cone: Option<([f64; 3], f64)>,
+    /// The friction pyramid, when a constant one is stated.
+    pub cone: Option<Cone>,
     /// Where the frame stays throughout, when an `always` position constraint says so.
     pub point: Option<[f64; 3]>,
 }
@@ -56,6 +56,45 @@ impl Contact {
     pub fn entry_names(&self) -> [String; 3] {
         ["x", "y", "z"].map(|axis| format!("{}.{axis}", self.frame))
     }
+}
+
+/// A friction pyramid of std.contact: rows `t.f - m n.f`, `-t.f - m n.f`, `b.f - m n.f`,
+/// `-b.f - m n.f`, each <= 0, with `m = mu / sqrt(2)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cone {
+    /// Unit normal of the surface, pointing to the robot's side.
+    pub normal: [f64; 3],
+    /// The pyramid's edges' directions in the surface, `t` and `b`.
+    pub tangents: [[f64; 3]; 2],
+    pub mu: f64,
+}
+
+impl Cone {
+    /// The four rows at force `f` (<= 0 inside).
+    pub fn rows(&self, f: &[f64]) -> [f64; 4] {
+        let dot = |a: &[f64; 3]| a[0] * f[0] + a[1] * f[1] + a[2] * f[2];
+        let (t, b, n) = (
+            dot(&self.tangents[0]),
+            dot(&self.tangents[1]),
+            dot(&self.normal),
+        );
+        let m = self.mu / 2f64.sqrt();
+        [t - m * n, -t - m * n, b - m * n, -b - m * n]
+    }
+}
+
+/// std.contact's `surface_tangent(n)` and `cross(n, t)`: the tangents
+/// `friction_pyramid_on` uses.
+fn surface_tangents(n: [f64; 3]) -> [[f64; 3]; 2] {
+    let along = [1.0 - n[0] * n[0], -n[1] * n[0], -n[2] * n[0]];
+    let len = along.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let t = along.map(|x| x / len);
+    let b = [
+        n[1] * t[2] - n[2] * t[1],
+        n[2] * t[0] - n[0] * t[2],
+        n[0] * t[1] - n[1] * t[0],
+    ];
+    [t, b]
 }
 
 /// Where the robust blocks' disturbance acts and how large it may be.
@@ -87,7 +126,7 @@ pub struct Target {
 pub fn roles(model: &Model) -> Result<Roles, String> {
     let Some(robot) = model.robots.first() else {
         return Err(format!(
-            "problem `{}` declares no robot (`robot NAME = urdf(...)`), so there is no motion to replay",
+            "problem `{}` declares no robot (`robot NAME = urdf(...)`), so it describes no robot motion",
             model.name
         ));
     };
@@ -112,7 +151,7 @@ pub fn roles(model: &Model) -> Result<Roles, String> {
             .ok_or_else(|| {
                 let names: Vec<&str> = several.iter().map(|&i| model.states[i].name.as_str()).collect();
                 format!(
-                    "states {} are all sized `{}.nq`; brace view replays the one named `q`, and there is none",
+                    "states {} are all sized `{}.nq`; the robot motion is the one named `q`, and there is none",
                     names.join(", "),
                     robot.name
                 )
@@ -355,11 +394,9 @@ fn control_rows(model: &Model, e: &Expr) -> Option<(String, usize)> {
     }
 }
 
-/// `friction_pyramid_on(c[a..a+3], n, mu) <= 0` (or `_oriented`) with constant n, mu.
-fn friction_cone(
-    model: &Model,
-    c: &crate::check::ir::Constraint,
-) -> Option<(String, usize, ([f64; 3], f64))> {
+/// `friction_pyramid_on(c[a..a+3], n, mu) <= 0` (or `_oriented` with constant tangents)
+/// with constant n, mu.
+fn friction_cone(model: &Model, c: &crate::check::ir::Constraint) -> Option<(String, usize, Cone)> {
     let ConstraintKind::Compare {
         lhs, op: RelOp::Le, ..
     } = &c.kind
@@ -370,24 +407,42 @@ fn friction_cone(
         return None;
     };
     let name = model.functions[id.0].name.rsplit('.').next()?;
-    let (n, mu) = match (name, args.as_slice()) {
-        ("friction_pyramid_on", [_, n, mu]) => (n, mu),
-        ("friction_pyramid_oriented", [_, n, _, _, mu]) => (n, mu),
+    let (n, tangents, mu) = match (name, args.as_slice()) {
+        ("friction_pyramid_on", [_, n, mu]) => (n, None, mu),
+        ("friction_pyramid_oriented", [_, n, t1, t2, mu]) => (n, Some([t1, t2]), mu),
         _ => return None,
     };
-    let (ExprKind::Const(n), ExprKind::Const(mu)) = (&n.kind, &mu.kind) else {
+    let constant3 = |e: &Expr| match &e.kind {
+        ExprKind::Const(v) if v.data.len() == 3 && v.data.iter().all(|x| x.is_finite()) => {
+            Some([v.data[0], v.data[1], v.data[2]])
+        }
+        _ => None,
+    };
+    let (n, ExprKind::Const(mu)) = (constant3(n)?, &mu.kind) else {
         return None;
     };
-    if n.data.len() != 3 || mu.data.len() != 1 || args[0].shape.len() != 3 {
+    if mu.data.len() != 1 || args[0].shape.len() != 3 || !mu.data[0].is_finite() {
         return None;
     }
     let (control, row) = control_rows(model, &args[0])?;
-    let norm = n.data.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if !(norm > 0.0 && norm.is_finite() && mu.data[0].is_finite()) {
+    let norm = n.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm > 0.0) {
         return None;
     }
-    let unit = [n.data[0] / norm, n.data[1] / norm, n.data[2] / norm];
-    Some((control, row, (unit, mu.data[0])))
+    let normal = n.map(|x| x / norm);
+    let tangents = match tangents {
+        Some([t1, t2]) => [constant3(t1)?, constant3(t2)?],
+        None => surface_tangents(normal),
+    };
+    Some((
+        control,
+        row,
+        Cone {
+            normal,
+            tangents,
+            mu: mu.data[0],
+        },
+    ))
 }
 
 /// `ROBOT.jacobian(q, "FRAME")' * f` with `f` the robust block's disturbance: the frame.

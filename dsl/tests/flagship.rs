@@ -315,6 +315,7 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
         assert_eq!(r["status"], "optimal", "{r}");
         assert_eq!(r["threads"], 1);
         assert_eq!(r["suf_check_failures"].as_array().unwrap().len(), 0, "{r}");
+        assert_eq!(r["audit"]["passed"], true, "{r}");
     }
     for solver in ["ipm", "ipopt"] {
         let mean = |objective: &str| {

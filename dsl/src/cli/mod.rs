@@ -8,6 +8,7 @@
 //! done, e.g. a solver failed; for `brace suf`, also: the check failed); `brace solve`
 //! adds [`solve::ACCEPTABLE`] 4 and [`solve::NOT_SOLVED`] 5.
 
+pub mod audit;
 mod chain;
 mod check;
 pub mod derivatives;
@@ -74,6 +75,9 @@ pub enum Command {
     /// Run a solution in MuJoCo under the paper's tracking controller, with an optional
     /// push, payload or lower friction; sim.json and plots of plan against simulation.
     Simulate(simulate::Args),
+    /// Re-evaluate a solution's motion in plain f64 rigid-body code (not the NLP's graph
+    /// or tapes): contacts, friction, URDF limits, the integrator, eq. 2, targets.
+    Audit(audit::Args),
 }
 
 /// The transcription's options on the command line (`brace solve`, `brace inspect`).
@@ -165,6 +169,7 @@ fn dispatch(cli: Cli) -> u8 {
         Command::Reproduce(args) => reproduce::run(&args),
         Command::View(args) => view::run(&args, color),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Audit(args) => audit::run(&args),
     }
 }
 

@@ -5,7 +5,7 @@
 //! the base orientation of each state that is a floating robot's q as a quaternion.
 //! Commands that read a solution with a model warn when it came from another model file.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde_json::{Map, Value, json};
 
@@ -182,4 +182,90 @@ mod tests {
         assert_eq!(content_hash(b""), "fnv1a64:cbf29ce484222325");
         assert_ne!(content_hash(b"mesh 10"), content_hash(b"mesh 11"));
     }
+}
+
+/// The model file and `--set` values a solution records.
+fn recorded_case(
+    solution: &Value,
+    model: Option<&Path>,
+) -> Result<(PathBuf, Vec<(String, String)>), String> {
+    let recorded = solution["provenance"]["model"]["path"].as_str();
+    let path = match (model, recorded) {
+        (Some(p), _) => p.to_path_buf(),
+        (None, Some(p)) => PathBuf::from(p),
+        (None, None) => return Err("the solution records no model file (give --model FILE)".into()),
+    };
+    let sets = solution["provenance"]["set"]
+        .as_object()
+        .map(|m| {
+            m.iter()
+                .map(|(k, v)| {
+                    (
+                        k.clone(),
+                        v.as_str().map_or_else(|| v.to_string(), str::to_string),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok((path, sets))
+}
+
+/// The model a solution came from: its file, the `--set` values and the compiled case.
+pub struct SolvedModel {
+    pub file: PathBuf,
+    pub sets: Vec<(String, String)>,
+    pub compiled: crate::Compiled,
+}
+
+/// The model that solved `solution` (read from `solution_path`): `model` if given, else
+/// the file its provenance records, compiled with its `--set` values, and checked to fit
+/// the solution (its series included). `verb` names the command in the hints (`simulate`).
+/// Errors carry their exit code.
+pub fn model_of(
+    solution: &Value,
+    solution_path: &Path,
+    model: Option<&Path>,
+    verb: &str,
+) -> Result<SolvedModel, (u8, String)> {
+    use super::{USAGE_ERROR, USER_ERROR};
+    let usage = |m: String| (USAGE_ERROR, m);
+    let (model_file, sets) = recorded_case(solution, model).map_err(usage)?;
+    let mut options = crate::Options::default();
+    for (name, value) in &sets {
+        options = options.set(name, value);
+    }
+    if model.is_none() && !model_file.exists() {
+        return Err(usage(format!(
+            "the model file the solution records, `{}`, does not exist from here (a relative \
+             path is as `brace solve` was given it); give it with --model FILE",
+            model_file.display()
+        )));
+    }
+    let compiled = crate::load_file_with(&model_file, &options).map_err(|e| {
+        (
+            USER_ERROR,
+            format!("cannot compile `{}`: {e}", model_file.display()),
+        )
+    })?;
+    if let Some(mismatch) = other_model(solution, &model_file, &compiled.model) {
+        return Err(usage(format!(
+            "{mismatch}; {verb} it with the model it was solved from"
+        )));
+    }
+    let how = crate::solution_file::Match::SameModel {
+        series_needed: true,
+    };
+    crate::solution_file::check_for_model(solution, &compiled.model, how).map_err(|e| {
+        usage(format!(
+            "`{}` does not fit `{}`: {e}",
+            solution_path.display(),
+            model_file.display()
+        ))
+    })?;
+    Ok(SolvedModel {
+        file: model_file,
+        sets,
+        compiled,
+    })
 }

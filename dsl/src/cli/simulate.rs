@@ -113,33 +113,6 @@ pub fn parse_push(text: &str) -> Result<Push, String> {
     })
 }
 
-/// The model file and `--set` values a solution records.
-fn provenance(
-    solution: &Value,
-    model: Option<&Path>,
-) -> Result<(PathBuf, Vec<(String, String)>), String> {
-    let recorded = solution["provenance"]["model"]["path"].as_str();
-    let path = match (model, recorded) {
-        (Some(p), _) => p.to_path_buf(),
-        (None, Some(p)) => PathBuf::from(p),
-        (None, None) => return Err("the solution records no model file (give --model FILE)".into()),
-    };
-    let sets = solution["provenance"]["set"]
-        .as_object()
-        .map(|m| {
-            m.iter()
-                .map(|(k, v)| {
-                    (
-                        k.clone(),
-                        v.as_str().map_or_else(|| v.to_string(), str::to_string),
-                    )
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    Ok((path, sets))
-}
-
 /// Planned against simulated curves of entries `offset..` of `reference`/`sim`, one panel
 /// per limb (the joint name's prefix up to its first `_`).
 fn limb_plot(
@@ -248,40 +221,9 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
     }
     let solution = crate::limits::read_json(&args.solution)
         .map_err(|e| usage(format!("cannot read `{}`: {e}", args.solution.display())))?;
-    let (model_file, sets) = provenance(&solution, args.model.as_deref()).map_err(usage)?;
-    let mut options = crate::Options::default();
-    for (name, value) in &sets {
-        options = options.set(name, value);
-    }
-    if args.model.is_none() && !model_file.exists() {
-        return Err(usage(format!(
-            "the model file the solution records, `{}`, does not exist from here (a relative \
-             path is as `brace solve` was given it); give it with --model FILE",
-            model_file.display()
-        )));
-    }
-    let compiled = crate::load_file_with(&model_file, &options).map_err(|e| {
-        (
-            USER_ERROR,
-            format!("cannot compile `{}`: {e}", model_file.display()),
-        )
-    })?;
-    let model = &compiled.model;
-    if let Some(mismatch) = super::provenance::other_model(&solution, &model_file, model) {
-        return Err(usage(format!(
-            "{mismatch}; simulate it with the model it was solved from"
-        )));
-    }
-    let how = crate::solution_file::Match::SameModel {
-        series_needed: true,
-    };
-    crate::solution_file::check_for_model(&solution, model, how).map_err(|e| {
-        usage(format!(
-            "`{}` does not fit `{}`: {e}",
-            args.solution.display(),
-            model_file.display()
-        ))
-    })?;
+    let solved =
+        super::provenance::model_of(&solution, &args.solution, args.model.as_deref(), "simulate")?;
+    let model = &solved.compiled.model;
     let robot_decl = model
         .robots
         .first()
@@ -326,8 +268,8 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         .map_err(|e| (FAILURE, format!("cannot create `{}`: {e}", out.display())))?;
     let doc = sim_json(
         args,
-        &model_file,
-        &sets,
+        &solved.file,
+        &solved.sets,
         &plan,
         &contacts,
         &settings,

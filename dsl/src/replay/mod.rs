@@ -69,8 +69,8 @@ impl Replay<'_> {
                     "name": c.frame,
                     "frame": frame(&c.frame)?,
                     "force": format!("{}[{}..{}]", c.control, c.row, c.row + 3),
-                    "normal": c.cone.map(|(n, _)| n),
-                    "mu": c.cone.map(|(_, mu)| mu),
+                    "normal": c.cone.map(|cone| cone.normal),
+                    "mu": c.cone.map(|cone| cone.mu),
                 }))
             })
             .collect::<Result<Vec<_>, String>>()?;

@@ -16,7 +16,7 @@
 mod balance;
 mod mjcf;
 mod pd;
-mod plan;
+pub(crate) mod plan;
 mod report;
 mod run;
 mod settings;

@@ -25,11 +25,11 @@ pub fn stationary_contacts(model: &Model) -> Result<Vec<StationaryContact>, Stri
     let mut out = Vec::new();
     for c in &roles.contacts {
         match (c.point, c.cone) {
-            (Some(point), Some((normal, mu))) => out.push(StationaryContact {
+            (Some(point), Some(cone)) => out.push(StationaryContact {
                 frame: c.frame.clone(),
                 point,
-                normal,
-                mu,
+                normal: cone.normal,
+                mu: cone.mu,
             }),
             (None, _) => {
                 return Err(format!(

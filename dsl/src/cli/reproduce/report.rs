@@ -62,14 +62,14 @@ fn reference_suf(r: &Value) -> String {
 
 fn runs_table(out: &mut String, runs: &[&Value]) {
     out.push_str(
-        "| scenario | incline | M | solver | objective | status | iterations | total s | solve s | SUF mean | min | max | reference mean | check | motion sum v'v |\n\
-         | --- | ---: | ---: | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |\n",
+        "| scenario | incline | M | solver | objective | status | iterations | total s | solve s | SUF mean | min | max | reference mean | check | audit | motion sum v'v |\n\
+         | --- | ---: | ---: | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: |\n",
     );
     for r in runs {
         let failures = r["suf_check_failures"].as_array().map_or(0, Vec::len);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r["scenario"].as_str().unwrap_or("?"),
             r["incline_deg"],
             r["mesh_points"],
@@ -88,8 +88,45 @@ fn runs_table(out: &mut String, runs: &[&Value]) {
             } else {
                 format!("{failures} failures")
             },
+            audit_cell(&r["audit"]),
             num(&r["motion_vv"], 1)
         );
+    }
+}
+
+/// `ok` and the worst residual of eq. 2, or the families violated with their worst.
+fn audit_cell(audit: &Value) -> String {
+    if let Some(e) = audit["error"].as_str() {
+        return format!("not audited: {e}");
+    }
+    let checks = audit["checks"].as_array().map_or(&[][..], Vec::as_slice);
+    let worst = |c: &Value| {
+        format!(
+            "{} {:.1e}",
+            c["name"].as_str().unwrap_or("?"),
+            c["worst"].as_f64().unwrap_or(f64::NAN)
+        )
+    };
+    let failed: Vec<String> = checks
+        .iter()
+        .filter(|c| c["passed"] != true)
+        .map(worst)
+        .collect();
+    if failed.is_empty() {
+        let motion = checks.iter().find(|c| {
+            c["name"]
+                .as_str()
+                .is_some_and(|n| n.starts_with("equations of motion"))
+        });
+        format!(
+            "ok{}",
+            motion.map_or(String::new(), |c| format!(
+                " (eq. 2 {:.0e})",
+                c["worst"].as_f64().unwrap_or(0.0)
+            ))
+        )
+    } else {
+        format!("**violated**: {}", failed.join(", "))
     }
 }
 
@@ -297,7 +334,10 @@ pub fn text(results: &Value, solvers: &[String]) -> String {
          (affine SUF) for G1 and G2, the radius rho for G3 (checked: rho <= suf_affine <= suf_lp). \
          Times in s: compile (check and transcription) + solve. G3calm is G3 then the least \
          motion (sum of v'v over the intervals) that keeps sum(rho) within 1% of its optimum \
-         (its first stage starts from the G3 solution; iterations of both stages). The \
+         (its first stage starts from the G3 solution; iterations of both stages). The audit \
+         re-evaluates each solution in plain f64 rigid-body code, not the NLP's graph or tapes \
+         (`brace audit`: stationary feet, friction pyramids, URDF limits, the Euler step, eq. 2, \
+         the gripper targets; `ok` with eq. 2's worst residual in N or N m). The \
          reference mean is the specification's (an independent implementation with Ipopt; G1 is a feasibility \
          problem, so its solution and everything started from it depend on the solver's \
          path).\n\n",

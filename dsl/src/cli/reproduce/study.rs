@@ -366,6 +366,12 @@ pub fn one_run(
     record["suf_max"] = json!(max);
     record["suf_check_failures"] = json!(check.failures);
     record["motion_vv"] = json!(motion(&solution));
+    record["audit"] = match compile(s, objective)
+        .and_then(|c| crate::audit::audit(&c.model, &solution, crate::audit::DEFAULT_TOLERANCE))
+    {
+        Ok(audit) => audit.to_json(),
+        Err(e) => json!({ "passed": false, "error": e }),
+    };
     if let Some(second) = solution.get("second_start") {
         record["second_start"] = second.clone();
     }
