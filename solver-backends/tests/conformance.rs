@@ -474,3 +474,50 @@ fn ipopt_warm_start_uses_the_given_multipliers() {
         assert!((a - b).abs() < 1e-5 * (1.0 + b.abs()), "lambda {a} vs {b}");
     }
 }
+
+/// ipm re-started from its own primal-dual optimum of each feasible problem of the suite,
+/// with a small initial barrier, ends in at most max(5, a third of the cold start's)
+/// iterations, at the same objective.
+#[test]
+fn ipm_warm_starts_from_each_optimum_in_a_few_iterations() {
+    let mut failures = Vec::new();
+    let mut rows = Vec::new();
+    for mut p in testset::all() {
+        if matches!(p.expected, Expected::Infeasible) {
+            continue;
+        }
+        let mut solver = IpmSolver::default();
+        solver.set_option("print_level", "0").unwrap();
+        let cold = solver.solve(p.nlp.as_mut(), None).unwrap();
+        if !cold.status.is_success() {
+            continue;
+        }
+        let mut warm_nlp = WarmStarted {
+            inner: p.nlp.as_mut(),
+            x: cold.x.clone(),
+            lambda: cold.lambda.clone(),
+            z_l: cold.z_l.clone(),
+            z_u: cold.z_u.clone(),
+        };
+        solver.set_option("mu_init", "1e-9").unwrap();
+        let warm = solver.solve(&mut warm_nlp, None).unwrap();
+        let bound = 5.max(cold.iterations / 3);
+        rows.push(format!(
+            "{:<28} cold {:>4}  warm {:>4} {}",
+            p.name, cold.iterations, warm.iterations, warm.status
+        ));
+        let scale = 1.0 + cold.objective.abs();
+        if !warm.status.is_success()
+            || warm.iterations > bound
+            || (warm.objective - cold.objective).abs() > 1e-6 * scale
+        {
+            failures.push(format!(
+                "{}: warm {} in {} iterations (bound {bound}), f {} against {}",
+                p.name, warm.status, warm.iterations, warm.objective, cold.objective
+            ));
+        }
+    }
+    eprintln!("{}", rows.join("\n"));
+    assert!(rows.len() > 10, "too few problems ran");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
