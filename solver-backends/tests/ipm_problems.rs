@@ -2,123 +2,10 @@
 //! `brace_solvers::testset`). Run with `--release`.
 
 use brace_solvers::ipm::IpmSolver;
+mod ipm_common;
+
 use brace_solvers::{EvalError, IterationInfo, Nlp, Solution, Solver, Status};
-
-/// A small dense NLP given by plain functions: every Jacobian entry and every
-/// lower-triangle Hessian entry is structurally present.
-struct Dense {
-    /// Objective and Hessian evaluations that returned NaN/Inf (the solver must have cut
-    /// those steps).
-    nan_evaluations: usize,
-    /// Warm-start multipliers (lambda, z_l, z_u).
-    multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
-    n: usize,
-    m: usize,
-    x_l: Vec<f64>,
-    x_u: Vec<f64>,
-    g_l: Vec<f64>,
-    g_u: Vec<f64>,
-    x0: Vec<f64>,
-    f: fn(&[f64]) -> f64,
-    grad: fn(&[f64], &mut [f64]),
-    g: fn(&[f64], &mut [f64]),
-    /// Row-major m x n.
-    jac: fn(&[f64], &mut [f64]),
-    /// Dense n x n (row-major) Hessian of `sigma f + lambda' g`.
-    hess: fn(&[f64], f64, &[f64], &mut [f64]),
-}
-
-const INF: f64 = f64::INFINITY;
-
-fn finite(v: f64, what: &str) -> Result<f64, EvalError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(EvalError::new(format!("{what} is {v}")))
-    }
-}
-
-impl Nlp for Dense {
-    fn num_variables(&self) -> usize {
-        self.n
-    }
-    fn num_constraints(&self) -> usize {
-        self.m
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.copy_from_slice(&self.x_l);
-        u.copy_from_slice(&self.x_u);
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.copy_from_slice(&self.g_l);
-        u.copy_from_slice(&self.g_u);
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x0);
-    }
-    fn initial_multipliers(&self, lambda: &mut [f64], z_l: &mut [f64], z_u: &mut [f64]) -> bool {
-        match &self.multipliers {
-            Some((l, zl, zu)) => {
-                lambda.copy_from_slice(l);
-                z_l.copy_from_slice(zl);
-                z_u.copy_from_slice(zu);
-                true
-            }
-            None => false,
-        }
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        let f = (self.f)(x);
-        if !f.is_finite() {
-            self.nan_evaluations += 1;
-        }
-        finite(f, "f")
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        (self.grad)(x, g);
-        Ok(())
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        (self.g)(x, g);
-        Ok(())
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.m)
-            .flat_map(|r| (0..self.n).map(move |c| (r, c)))
-            .collect()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
-        (self.jac)(x, v);
-        Ok(())
-    }
-    fn hessian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.n)
-            .flat_map(|r| (0..=r).map(move |c| (r, c)))
-            .collect()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        let n = self.n;
-        let mut full = vec![0.0; n * n];
-        (self.hess)(x, sigma, lambda, &mut full);
-        if full.iter().any(|v| !v.is_finite()) {
-            self.nan_evaluations += 1;
-        }
-        let mut k = 0;
-        for r in 0..n {
-            for c in 0..=r {
-                v[k] = full[r * n + c];
-                k += 1;
-            }
-        }
-        Ok(())
-    }
-}
+use ipm_common::{Dense, INF};
 
 fn solve_with(p: &mut Dense, options: &[(&str, &str)]) -> Solution {
     let mut solver = IpmSolver::default();
@@ -145,6 +32,7 @@ fn hs071() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 4,
         m: 2,
         x_l: vec![1.0; 4],
@@ -237,6 +125,7 @@ fn rosenbrock() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
@@ -279,6 +168,7 @@ fn equality_only() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 3,
         m: 2,
         x_l: vec![-INF; 3],
@@ -335,6 +225,7 @@ fn bound_only() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 3,
         m: 0,
         x_l: vec![0.0; 3],
@@ -384,6 +275,7 @@ fn infeasible() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 2,
         x_l: vec![-INF; 2],
@@ -423,6 +315,7 @@ fn inconsistent_equalities() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 2,
         x_l: vec![0.0; 2],
@@ -590,6 +483,7 @@ fn double_well() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
@@ -639,6 +533,7 @@ fn duplicated_rows() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 2,
         x_l: vec![-INF; 2],
@@ -686,6 +581,7 @@ fn unbounded() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 1,
         x_l: vec![0.0; 2],
@@ -718,6 +614,7 @@ fn friction_pyramids() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 12,
         m: 19,
         x_l: vec![-INF; 12],
@@ -803,6 +700,7 @@ fn nan_region() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
@@ -846,6 +744,7 @@ fn hessian_nan_region() -> Dense {
     Dense {
         nan_evaluations: 0,
         multipliers: None,
+        upper_triangle: false,
         n: 2,
         m: 0,
         x_l: vec![-INF; 2],
@@ -983,56 +882,15 @@ fn bad_problems_are_errors_not_panics() {
 
 /// The Hessian structure in the upper triangle: ipm refuses it as Ipopt and NLopt do
 /// (one structure check, `backend::ProblemShape::read`), rather than mirroring it.
-struct UpperTriangle(Dense);
-
-impl Nlp for UpperTriangle {
-    fn num_variables(&self) -> usize {
-        self.0.num_variables()
-    }
-    fn num_constraints(&self) -> usize {
-        0
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.0.variable_bounds(l, u)
-    }
-    fn constraint_bounds(&self, _: &mut [f64], _: &mut [f64]) {}
-    fn initial_point(&self, x: &mut [f64]) {
-        self.0.initial_point(x)
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        self.0.objective(x)
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        self.0.gradient(x, g)
-    }
-    fn constraints(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), EvalError> {
-        Ok(())
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        vec![]
-    }
-    fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), EvalError> {
-        Ok(())
-    }
-    fn hessian_structure(&self) -> Vec<(usize, usize)> {
-        vec![(0, 0), (0, 1), (1, 1)]
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.0.hessian_values(x, sigma, lambda, v)
-    }
-}
-
 #[test]
 fn an_upper_triangle_hessian_entry_is_an_invalid_problem() {
+    let mut upper = Dense {
+        upper_triangle: true,
+        ..rosenbrock()
+    };
     let mut solver = IpmSolver::default();
     solver.set_option("print_level", "0").unwrap();
-    match solver.solve(&mut UpperTriangle(rosenbrock()), None) {
+    match solver.solve(&mut upper, None) {
         Err(brace_solvers::SolveError::InvalidProblem(message)) => {
             assert!(
                 message.contains("(0, 1) not in the lower triangle"),

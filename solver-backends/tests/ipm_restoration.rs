@@ -5,82 +5,10 @@
 //! restoration's iterations. Run with `--release`.
 
 use brace_solvers::ipm::IpmSolver;
-use brace_solvers::{EvalError, IterationInfo, Nlp, Solution, Solver, Status};
+mod ipm_common;
 
-const INF: f64 = f64::INFINITY;
-
-/// A dense NLP of plain functions (every Jacobian and lower-triangle Hessian entry present).
-struct Dense {
-    n: usize,
-    m: usize,
-    x_l: Vec<f64>,
-    x_u: Vec<f64>,
-    g_l: Vec<f64>,
-    g_u: Vec<f64>,
-    x0: Vec<f64>,
-    f: fn(&[f64]) -> f64,
-    grad: fn(&[f64], &mut [f64]),
-    g: fn(&[f64], &mut [f64]),
-    /// Row-major m x n.
-    jac: fn(&[f64], &mut [f64]),
-    /// Lower triangle, row-major, of `sigma Hess f + sum lambda_i Hess g_i`.
-    hess: fn(&[f64], f64, &[f64], &mut [f64]),
-}
-
-impl Nlp for Dense {
-    fn num_variables(&self) -> usize {
-        self.n
-    }
-    fn num_constraints(&self) -> usize {
-        self.m
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.copy_from_slice(&self.x_l);
-        u.copy_from_slice(&self.x_u);
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.copy_from_slice(&self.g_l);
-        u.copy_from_slice(&self.g_u);
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x0);
-    }
-    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
-        Ok((self.f)(x))
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        (self.grad)(x, g);
-        Ok(())
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
-        (self.g)(x, g);
-        Ok(())
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.m)
-            .flat_map(|r| (0..self.n).map(move |c| (r, c)))
-            .collect()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
-        (self.jac)(x, v);
-        Ok(())
-    }
-    fn hessian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.n)
-            .flat_map(|r| (0..=r).map(move |c| (r, c)))
-            .collect()
-    }
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        v: &mut [f64],
-    ) -> Result<(), EvalError> {
-        (self.hess)(x, sigma, lambda, v);
-        Ok(())
-    }
-}
+use brace_solvers::{IterationInfo, Solution, Solver, Status};
+use ipm_common::{Dense, INF};
 
 /// Solves with each barrier strategy; returns the solution and the number of iterations
 /// the callback saw in restoration, and whether two successive rows were identical.
@@ -132,6 +60,9 @@ fn solve_each(make: fn() -> Dense) -> Vec<(String, Solution, usize)> {
 /// `x^2 + 2 (x - 1)^2` at x = 2/3. The verdict must come from the l1 restoration.
 fn contradicting_rows() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        upper_triangle: false,
         n: 1,
         m: 3,
         x_l: vec![-INF],
@@ -172,6 +103,9 @@ fn an_infeasible_problem_ends_at_a_minimiser_of_the_l1_violation_in_few_iteratio
 /// solution is (1, 0, 1/2).
 fn waechter_biegler() -> Dense {
     Dense {
+        nan_evaluations: 0,
+        multipliers: None,
+        upper_triangle: false,
         n: 3,
         m: 2,
         x_l: vec![-INF, 0.0, 0.0],

@@ -3,6 +3,126 @@
 
 use brace_solvers::{EvalError, Nlp};
 
+/// A small dense NLP given by plain functions: every Jacobian entry and every
+/// lower-triangle Hessian entry is structurally present.
+pub struct Dense {
+    /// Objective and Hessian evaluations that returned NaN/Inf (the solver must have cut
+    /// those steps).
+    pub nan_evaluations: usize,
+    /// Warm-start multipliers (lambda, z_l, z_u).
+    pub multipliers: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    pub n: usize,
+    pub m: usize,
+    pub x_l: Vec<f64>,
+    pub x_u: Vec<f64>,
+    pub g_l: Vec<f64>,
+    pub g_u: Vec<f64>,
+    pub x0: Vec<f64>,
+    pub f: fn(&[f64]) -> f64,
+    pub grad: fn(&[f64], &mut [f64]),
+    pub g: fn(&[f64], &mut [f64]),
+    /// Row-major m x n.
+    pub jac: fn(&[f64], &mut [f64]),
+    /// Dense n x n (row-major) Hessian of `sigma f + lambda' g`.
+    pub hess: fn(&[f64], f64, &[f64], &mut [f64]),
+    /// Give the Hessian's structure in the upper triangle (an invalid problem, which the
+    /// solvers must refuse) instead of the lower.
+    pub upper_triangle: bool,
+}
+
+pub const INF: f64 = f64::INFINITY;
+
+fn finite(v: f64, what: &str) -> Result<f64, EvalError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(EvalError::new(format!("{what} is {v}")))
+    }
+}
+
+impl Nlp for Dense {
+    fn num_variables(&self) -> usize {
+        self.n
+    }
+    fn num_constraints(&self) -> usize {
+        self.m
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.copy_from_slice(&self.x_l);
+        u.copy_from_slice(&self.x_u);
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.copy_from_slice(&self.g_l);
+        u.copy_from_slice(&self.g_u);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x0);
+    }
+    fn initial_multipliers(&self, lambda: &mut [f64], z_l: &mut [f64], z_u: &mut [f64]) -> bool {
+        match &self.multipliers {
+            Some((l, zl, zu)) => {
+                lambda.copy_from_slice(l);
+                z_l.copy_from_slice(zl);
+                z_u.copy_from_slice(zu);
+                true
+            }
+            None => false,
+        }
+    }
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        let f = (self.f)(x);
+        if !f.is_finite() {
+            self.nan_evaluations += 1;
+        }
+        finite(f, "f")
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        (self.grad)(x, g);
+        Ok(())
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        (self.g)(x, g);
+        Ok(())
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        (0..self.m)
+            .flat_map(|r| (0..self.n).map(move |c| (r, c)))
+            .collect()
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
+        (self.jac)(x, v);
+        Ok(())
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        let upper = self.upper_triangle;
+        (0..self.n)
+            .flat_map(|r| (0..=r).map(move |c| if upper { (c, r) } else { (r, c) }))
+            .collect()
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let n = self.n;
+        let mut full = vec![0.0; n * n];
+        (self.hess)(x, sigma, lambda, &mut full);
+        if full.iter().any(|v| !v.is_finite()) {
+            self.nan_evaluations += 1;
+        }
+        let mut k = 0;
+        for r in 0..n {
+            for c in 0..=r {
+                v[k] = full[r * n + c];
+                k += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Pendulum brought to rest: states (theta, omega) at N+1 mesh points, torque u on N
 /// intervals, semi-implicit Euler defects, `|u| <= u_max`, a speed limit `|omega + omega^3 / 20| <= 40`
 /// as an inequality row, the initial state fixed. Banded Jacobian and diagonal Hessian.
