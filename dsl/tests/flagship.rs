@@ -16,6 +16,15 @@ fn model() -> PathBuf {
         .join("../std-lib/models/anymal_kinova/pick_and_place.brace")
 }
 
+/// `brace solve` of the flagship into `out`, quietly, with `extra` arguments.
+fn solve(out: &Path, extra: &[&str]) -> std::process::Output {
+    let (model, out) = (model(), out.to_str().unwrap().to_string());
+    let mut args = vec!["solve", model.to_str().unwrap(), "--out", &out];
+    args.extend(["--option", "print_level=0"]);
+    args.extend(extra);
+    brace(&args)
+}
+
 /// SCENARIOS.md section 8: the SUF of the constant guess (static balance, the least-norm
 /// contact forces of a 6 x 6 solve) on flat ground, the same at every mesh point, for
 /// three friction coefficients. Independent of any solver path.
@@ -87,18 +96,8 @@ fn every_case_of_the_model_checks() {
 fn the_watchdog_shortens_g1s_crawl() {
     let iterations = |trigger: &str| {
         let dir = scratch(&format!("flagship-watchdog-{trigger}"));
-        let out = brace(&[
-            "solve",
-            model().to_str().unwrap(),
-            "--set",
-            "objective=G1",
-            "--out",
-            dir.to_str().unwrap(),
-            "--option",
-            "print_level=0",
-            "--option",
-            &format!("watchdog_shortened_iter_trigger={trigger}"),
-        ]);
+        let trigger = format!("watchdog_shortened_iter_trigger={trigger}");
+        let out = solve(&dir, &["--set", "objective=G1", "--option", &trigger]);
         assert!(out.status.success(), "{}", text(&out.stderr));
         let solution = read_json(&dir.join("solution.json"));
         assert_eq!(solution["status"], "optimal");
@@ -118,14 +117,7 @@ fn the_watchdog_shortens_g1s_crawl() {
 #[test]
 fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
     let dir = scratch("flagship");
-    let out = brace(&[
-        "solve",
-        model().to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--option",
-        "print_level=0",
-    ]);
+    let out = solve(&dir, &[]);
     let stderr = text(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let g1 = read_json(&dir.join("stages/scenario=flat_objective=G1/solution.json"));
@@ -215,20 +207,11 @@ fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_r
     let dir = scratch("flagship-ramp");
     let start = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../tests/data/anymal_kinova/ramp30_M11_G3_trajectory.json");
-    let out = brace(&[
-        "solve",
-        model().to_str().unwrap(),
-        "--set",
-        "scenario=ramp",
-        "--set",
-        "incline_deg=40",
-        "--also-from",
-        start.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--option",
-        "print_level=0",
-    ]);
+    let ramp = ["--set", "scenario=ramp", "--set", "incline_deg=40"];
+    let out = solve(
+        &dir,
+        &[&ramp[..], &["--also-from", start.to_str().unwrap()]].concat(),
+    );
     let stderr = text(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let kept = read_json(&dir.join("solution.json"));
@@ -248,31 +231,26 @@ fn a_second_start_from_the_30_degree_ramp_reaches_the_ceiling_on_the_40_degree_r
         assert!(r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
     }
     // The independent check on this ramp: the radius is no larger than the affine SUF.
-    let out = brace(&[
+    let (model, solution) = (model(), dir.join("solution.json"));
+    let suf = [
         "suf",
-        model().to_str().unwrap(),
+        model.to_str().unwrap(),
         "--solution",
-        dir.join("solution.json").to_str().unwrap(),
-        "--set",
-        "scenario=ramp",
-        "--set",
-        "incline_deg=40",
-        "--directions",
-        "20",
-    ]);
+        solution.to_str().unwrap(),
+    ];
+    let out = brace(&[&suf[..], &ramp, &["--directions", "20"]].concat());
     assert!(out.status.success(), "{}", text(&out.stderr));
     // The radius starts from the SUF at this mesh's points: another mesh's trajectory is
     // refused before any solve, with the way to bring it onto this one.
-    let out = brace(&[
-        "solve",
-        model().to_str().unwrap(),
-        "--set",
-        "intervals=20",
-        "--also-from",
-        start.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let out = solve(
+        &dir,
+        &[
+            "--set",
+            "intervals=20",
+            "--also-from",
+            start.to_str().unwrap(),
+        ],
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("brace resample"),
