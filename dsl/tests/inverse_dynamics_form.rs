@@ -4,8 +4,9 @@
 //! the one of `inverse_dynamics(q, 0, a)`; a sum whose two `q` differ is lowered as written
 //! and keeps the mass-matrix graph, with the same values.
 
+mod defect_common;
 use brace_dsl::graph::Function;
-use brace_dsl::transcribe::stages::Builder;
+use defect_common::{defect_of, point};
 
 /// The defect stage function of ANYmal's dynamics with `lhs` as the left side of eq. 2.
 fn defect(lhs: &str) -> Function {
@@ -29,19 +30,7 @@ problem p {{
 }}
 "#
     );
-    let compiled = brace_dsl::compile(&source).unwrap_or_else(|e| panic!("{e}"));
-    let builder = Builder::new(&compiled.model).unwrap_or_else(|e| panic!("{e:?}"));
-    builder
-        .defect()
-        .unwrap_or_else(|e| panic!("{e:?}"))
-        .function
-}
-
-/// A generic point of the defect's inputs (|psi| < 1).
-fn point(f: &Function) -> Vec<f64> {
-    (0..f.n_inputs())
-        .map(|i| 0.3 * ((i as f64) * 0.77).sin())
-        .collect()
+    defect_of(&source)
 }
 
 fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {

@@ -4,8 +4,9 @@
 //! static balance of std.legged satisfies the equations that define it at a generic
 //! configuration, and a model's stationary contacts are found through the helper.
 
+mod defect_common;
 use brace_dsl::graph::Function;
-use brace_dsl::transcribe::stages::Builder;
+use defect_common::{defect_of, point};
 
 const FEET: &str = r#"["LF_FOOT", "LH_FOOT", "RF_FOOT", "RH_FOOT"]"#;
 
@@ -34,20 +35,7 @@ problem p {{
 fn defect(decls: &str, row: &str) -> Function {
     let body =
         format!("    dynamics {{\n        der(q) == anymal.qdot(q, v)\n        {row}\n    }}");
-    let source = anymal_problem(decls, &body);
-    let compiled = brace_dsl::compile(&source).unwrap_or_else(|e| panic!("{e}"));
-    let builder = Builder::new(&compiled.model).unwrap_or_else(|e| panic!("{e:?}"));
-    builder
-        .defect()
-        .unwrap_or_else(|e| panic!("{e:?}"))
-        .function
-}
-
-/// A generic point of the defect's inputs (|psi| < 1: MRPs away from their singularity).
-fn point(f: &Function) -> Vec<f64> {
-    (0..f.n_inputs())
-        .map(|i| 0.3 * ((i as f64) * 0.77).sin())
-        .collect()
+    defect_of(&anymal_problem(decls, &body))
 }
 
 #[test]
