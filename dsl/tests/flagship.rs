@@ -201,6 +201,42 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
     assert!(out.status.success(), "{}", text(&out.stderr));
 }
 
+/// The handstand at M = 11: G3's optimum is a face once rho sits at its ceiling, and the
+/// monotone barrier problems at mu = 0.1 and below are solved by no Newton iteration in
+/// sight (measured: 1500 iterations at mu = 0.1, sum rho 614.18). With `mu_stall_iter=30`
+/// a barrier problem whose error has stopped falling counts as solved, and G3 reaches
+/// joint 5's ceiling at every interval (measured: 132 iterations).
+#[test]
+fn mu_stall_iter_lets_g3_reach_the_ceiling_on_the_handstand() {
+    let dir = scratch("flagship-handstand-stall");
+    let out = brace(&[
+        "solve",
+        model().to_str().unwrap(),
+        "--set",
+        "scenario=handstand",
+        "--out",
+        dir.to_str().unwrap(),
+        "--option",
+        "print_level=0",
+        "--option",
+        "max_iter=600",
+        "--option",
+        "mu_stall_iter=30",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let g3 = read_json(&dir.join("solution.json"));
+    assert_eq!(g3["status"], "optimal");
+    assert_eq!(g3["parameters"]["objective"], "G3");
+    let rho = g3["controls"]["rho"].as_array().unwrap();
+    assert_eq!(rho.len(), 10);
+    for (k, r) in rho.iter().enumerate() {
+        let r = r.as_f64().unwrap();
+        assert!(r > 75.8, "k = {k}: rho {r} short of the 75.83 N ceiling");
+    }
+    let violation = g3["constraint_violation"].as_f64().unwrap();
+    assert!(violation < 1e-6, "constraint violation {violation}");
+}
+
 /// A second start (`brace solve --also-from`, docs/solve.md): the 40 degree ramp at
 /// M = 11, solved by the chain (G1, then G3 from it) and also from the G3 trajectory of
 /// the 30 degree ramp (`tests/data/anymal_kinova/ramp30_M11_G3_trajectory.json`, its

@@ -192,6 +192,10 @@ pub(super) struct Ipm<'p> {
     /// Iterations in a row that crawl at an infeasible point (see [`CRAWL_ITERATIONS`]).
     pub crawl_iterations: usize,
     pub watchdog: Watchdog,
+    /// Monotone mode: the least barrier error at the current mu, and the iterations
+    /// since it last fell by 1% (see `IpmSettings::mu_stall_iter`).
+    pub mu_best_error: f64,
+    pub mu_stall_iterations: usize,
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -354,6 +358,8 @@ impl<'p> Ipm<'p> {
             stalled_iterations: 0,
             crawl_iterations: 0,
             watchdog,
+            mu_best_error: f64::INFINITY,
+            mu_stall_iterations: 0,
             prob,
             opt,
         })

@@ -6,13 +6,28 @@ use super::algorithm::Ipm;
 
 impl Ipm<'_> {
     /// Decreases mu while the barrier problem counts as solved; `tiny_step` (the last step
-    /// was below rounding level) counts as solving it once. Returns whether mu changed.
+    /// was below rounding level) counts as solving it once, and so does a barrier problem
+    /// whose error has not fallen by 1% below its least value at this mu for
+    /// `mu_stall_iter` iterations (if set). Returns whether mu changed.
     pub(super) fn monotone_update(&mut self, tiny_step: bool) -> bool {
         let tol = self.opt.tol;
         let mut decreased = false;
         loop {
             let e = self.errors(self.mu).overall();
-            let solved = e <= self.opt.barrier_tol_factor * self.mu || (tiny_step && !decreased);
+            let mut stalled = false;
+            if !decreased {
+                if e < 0.99 * self.mu_best_error {
+                    self.mu_best_error = e;
+                    self.mu_stall_iterations = 0;
+                } else {
+                    self.mu_stall_iterations += 1;
+                }
+                stalled = self.opt.mu_stall_iter > 0
+                    && self.mu_stall_iterations >= self.opt.mu_stall_iter;
+            }
+            let solved = e <= self.opt.barrier_tol_factor * self.mu
+                || (tiny_step && !decreased)
+                || stalled;
             if !solved || self.mu <= (tol / 10.0).max(self.opt.mu_min) {
                 break;
             }
@@ -23,6 +38,10 @@ impl Ipm<'_> {
             );
             self.mu = new_mu;
             self.filter.reset(self.theta_max);
+        }
+        if decreased {
+            self.mu_best_error = f64::INFINITY;
+            self.mu_stall_iterations = 0;
         }
         decreased
     }

@@ -93,6 +93,13 @@ pub struct IpmSettings {
     /// Free mode never sets mu below this factor times the larger of the primal and
     /// dual infeasibility (0: no safeguard, Ipopt's default).
     pub adaptive_mu_safeguard_factor: f64,
+    /// Monotone (and adaptive fixed) mode: a barrier problem whose error has not fallen
+    /// by 1% below its least value at the current mu for this many iterations counts as
+    /// solved, and mu decreases (0, the default: off, as Ipopt). Not in Ipopt: for
+    /// problems whose optimum is a face (the robust pick-and-place's G3 once rho sits at
+    /// its ceiling), where the barrier problems at large mu are solved by no Newton
+    /// iteration in sight (docs/solve.md).
+    pub mu_stall_iter: usize,
     /// faer kernel for the KKT factorisation: `auto` (default: supernodal above 20 flops
     /// per factor entry, as in robot problems with dense blocks), `simplicial` or
     /// `supernodal`.
@@ -150,6 +157,7 @@ impl Default for IpmSettings {
             adaptive_mu_kkterror_red_fact: 0.9999,
             adaptive_mu_kkterror_red_iters: 4,
             adaptive_mu_safeguard_factor: 0.0,
+            mu_stall_iter: 0,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
             watchdog_shortened_iter_trigger: 0,
@@ -196,6 +204,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "adaptive_mu_kkterror_red_fact",
     "adaptive_mu_kkterror_red_iters",
     "adaptive_mu_safeguard_factor",
+    "mu_stall_iter",
     "ldl_kernel",
     "keep_inertia_shift",
     "watchdog_shortened_iter_trigger",
@@ -356,6 +365,7 @@ impl IpmSettings {
                 }
             }
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
+            "mu_stall_iter" => self.mu_stall_iter = count(key, value)?,
             "adaptive_mu_safeguard_factor" => {
                 let v: f64 = value
                     .trim()
