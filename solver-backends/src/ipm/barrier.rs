@@ -25,9 +25,8 @@ impl Ipm<'_> {
                 stalled = self.opt.mu_stall_iter > 0
                     && self.mu_stall_iterations >= self.opt.mu_stall_iter;
             }
-            let solved = e <= self.opt.barrier_tol_factor * self.mu
-                || (tiny_step && !decreased)
-                || stalled;
+            let solved =
+                e <= self.opt.barrier_tol_factor * self.mu || (tiny_step && !decreased) || stalled;
             if !solved || self.mu <= (tol / 10.0).max(self.opt.mu_min) {
                 break;
             }
