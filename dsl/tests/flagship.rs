@@ -201,20 +201,17 @@ fn g1_then_g3_reaches_the_joint_5_ceiling_on_flat_ground() {
 #[test]
 fn mu_stall_iter_lets_g3_reach_the_ceiling_on_the_handstand() {
     let dir = scratch("flagship-handstand-stall");
-    let out = brace(&[
-        "solve",
-        model().to_str().unwrap(),
-        "--set",
-        "scenario=handstand",
-        "--out",
-        dir.to_str().unwrap(),
-        "--option",
-        "print_level=0",
-        "--option",
-        "max_iter=600",
-        "--option",
-        "mu_stall_iter=30",
-    ]);
+    let out = solve(
+        &dir,
+        &[
+            "--set",
+            "scenario=handstand",
+            "--option",
+            "max_iter=600",
+            "--option",
+            "mu_stall_iter=30",
+        ],
+    );
     assert!(out.status.success(), "{}", text(&out.stderr));
     let g3 = read_json(&dir.join("solution.json"));
     assert_eq!(g3["status"], "optimal");
