@@ -382,6 +382,19 @@ struct WarmStarted<'a> {
     z_u: Vec<f64>,
 }
 
+impl<'a> WarmStarted<'a> {
+    /// `inner` started from `solution`'s primal-dual point.
+    fn at(inner: &'a mut dyn Nlp, solution: &Solution) -> Self {
+        WarmStarted {
+            inner,
+            x: solution.x.clone(),
+            lambda: solution.lambda.clone(),
+            z_l: solution.z_l.clone(),
+            z_u: solution.z_u.clone(),
+        }
+    }
+}
+
 impl Nlp for WarmStarted<'_> {
     fn num_variables(&self) -> usize {
         self.inner.num_variables()
@@ -446,13 +459,7 @@ fn ipopt_warm_start_uses_the_given_multipliers() {
     }
     let mut p = testset::by_name("hs071").unwrap();
     let cold = Ipopt::new().solve(p.nlp.as_mut(), None).unwrap();
-    let mut warm_nlp = WarmStarted {
-        inner: p.nlp.as_mut(),
-        x: cold.x.clone(),
-        lambda: cold.lambda.clone(),
-        z_l: cold.z_l.clone(),
-        z_u: cold.z_u.clone(),
-    };
+    let mut warm_nlp = WarmStarted::at(p.nlp.as_mut(), &cold);
     let mut solver = Ipopt::new();
     for (k, v) in [
         ("warm_start_bound_push", "1e-9"),
@@ -492,13 +499,7 @@ fn ipm_warm_starts_from_each_optimum_in_a_few_iterations() {
         if !cold.status.is_success() {
             continue;
         }
-        let mut warm_nlp = WarmStarted {
-            inner: p.nlp.as_mut(),
-            x: cold.x.clone(),
-            lambda: cold.lambda.clone(),
-            z_l: cold.z_l.clone(),
-            z_u: cold.z_u.clone(),
-        };
+        let mut warm_nlp = WarmStarted::at(p.nlp.as_mut(), &cold);
         solver.set_option("mu_init", "1e-9").unwrap();
         let warm = solver.solve(&mut warm_nlp, None).unwrap();
         let bound = 5.max(cold.iterations / 3);
