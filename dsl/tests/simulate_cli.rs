@@ -1,6 +1,6 @@
 //! `brace simulate` on flagship solutions solved here (G1, M = 11): on flat ground and on
 //! the ramp the plan tracks with small errors and no slip; a push well above the failure
-//! force the plain controller measures (14.0 N holds, 14.5 N fails along x at M = 11) fails
+//! force the plain controller measures (45.5 N holds, 46.0 N fails along x at M = 11) fails
 //! and one well below it holds, the verdict computed from the run; the payload and
 //! low-friction cases run and report; bad arguments and a solution of another model
 //! version are errors; `--view` writes the replay page with the planned and the simulated
@@ -159,19 +159,19 @@ fn a_push_well_above_the_failure_force_fails_and_one_well_below_holds() {
         "{}",
         weak["figures"]["reasons"]
     );
-    let strong = simulate(&plan, "push-50", &["--push", "50@0.3-0.6:x"]);
+    let strong = simulate(&plan, "push-100", &["--push", "100@0.3-0.6:x"]);
     assert_eq!(strong["figures"]["passed"], false);
     assert!(!strong["figures"]["reasons"].as_array().unwrap().is_empty());
     assert!(
         largest_slip(&strong) > 0.01,
-        "50 N moved no foot: {}",
+        "100 N moved no foot: {}",
         largest_slip(&strong)
     );
     assert!(
         f64_at(&strong, "/figures/point_deviation")
             > 2.0 * f64_at(&weak, "/figures/point_deviation")
     );
-    assert_eq!(f64_at(&strong, "/disturbance/push/force_n"), 50.0);
+    assert_eq!(f64_at(&strong, "/disturbance/push/force_n"), 100.0);
 }
 
 #[test]
@@ -183,10 +183,10 @@ fn payload_and_low_friction_runs_report_their_figures() {
     let calm = simulate(&plan, "calm", &[]);
     let loaded = simulate(&plan, "payload", &["--payload", "0.5"]);
     assert_eq!(f64_at(&loaded, "/disturbance/payload_kg"), 0.5);
-    // 4.9 N down at the gripper: the soft arm gains let it sag.
+    // 4.9 N down at the gripper sags it (0.9 cm under sim/pd.rs's arm gains).
     assert!(
         f64_at(&loaded, "/figures/point_deviation")
-            > f64_at(&calm, "/figures/point_deviation") + 0.02
+            > f64_at(&calm, "/figures/point_deviation") + 0.005
     );
     // Friction: the G1 stance's forces are nearly normal, so 0.2 still holds and no
     // friction at all lets the feet slide.

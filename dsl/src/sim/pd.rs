@@ -24,11 +24,15 @@ pub const LEG_GAINS: [(&str, PdGains); 3] = [
     ),
 ];
 
-/// Arm gains by position along the arm (joints 1-3, then the wrist 4-6): the URDF has no
-/// motor inertia, and stiffer gains at 400 Hz make the wrist oscillate.
+/// Arm gains by position along the arm (joints 1-3, then the wrist 4-6), standing in for
+/// the arm's own joint-trajectory controller. Five times the gains used before
+/// (40 / 0.4 and 10 / 0.05): with those the shoulder and elbow lagged the calm G3 plans
+/// by up to 0.26 rad and the gripper left its path by 25 cm (now 0.05 rad and 7 cm, the
+/// G1 plan's 4.8 cm now 1.9 cm); at 400 Hz these still do not excite the wrist, whose
+/// links are light (the URDF has no motor inertia).
 pub const ARM_GAINS: [PdGains; 2] = [
-    PdGains { kp: 40.0, kd: 0.4 },
-    PdGains { kp: 10.0, kd: 0.05 },
+    PdGains { kp: 200.0, kd: 2.0 },
+    PdGains { kp: 50.0, kd: 0.5 },
 ];
 
 /// The gains of each joint (brace's order): legs by their name's suffix, the other joints
