@@ -139,11 +139,15 @@ pub fn audit(model: &Model, solution: &Value, tolerance: f64) -> Result<Audit, S
         .fold(0.0f64, |m, x| m.max(x.abs()));
     let force_tolerance = tolerance * (1.0 + largest);
     let mut not_checked = Vec::new();
+    let contact_frames: Vec<usize> = roles
+        .contacts
+        .iter()
+        .map(|c| frame(&c.frame))
+        .collect::<Result<_, _>>()?;
 
     let mut stationary = Check::new("stationary contacts", "m", tolerance);
     let mut cones = Check::new("friction pyramids", "N", force_tolerance);
-    for (i, c) in roles.contacts.iter().enumerate() {
-        let f = frame(&c.frame)?;
+    for (i, (c, &f)) in roles.contacts.iter().zip(&contact_frames).enumerate() {
         if let Some(point) = c.point {
             for (k, q) in plan.q.iter().enumerate() {
                 let p = frame_position(&robot, &robot.configuration(q), f).0;
@@ -185,11 +189,6 @@ pub fn audit(model: &Model, solution: &Value, tolerance: f64) -> Result<Audit, S
         Some(at_end) => {
             let mut defect = Check::new("configuration step", "m, rad", tolerance);
             let mut motion = Check::new("equations of motion (eq. 2)", "N, N m", force_tolerance);
-            let jacobian_frames: Vec<usize> = roles
-                .contacts
-                .iter()
-                .map(|c| frame(&c.frame))
-                .collect::<Result<_, _>>()?;
             for k in 0..n {
                 let h = plan.times[k + 1] - plan.times[k];
                 let e = if at_end { k + 1 } else { k };
@@ -206,7 +205,7 @@ pub fn audit(model: &Model, solution: &Value, tolerance: f64) -> Result<Audit, S
                 for j in 0..nu {
                     residual[joints_v + j] -= plan.tau[k][j];
                 }
-                for (c, &f) in jacobian_frames.iter().enumerate() {
+                for (c, &f) in contact_frames.iter().enumerate() {
                     let jac = frame_jacobian_mrp(&robot, q, f);
                     let lambda = &forces[c][k];
                     for (col, r) in residual.iter_mut().enumerate() {
