@@ -413,6 +413,69 @@ fn reproduce_quick_writes_the_report_and_g3_is_the_most_robust() {
             "{r}"
         );
     }
+    physics_study_of_the_quick_plans(&results["physics"], &report);
+}
+
+/// The plans in physics of `brace reproduce --quick` (MuJoCo is installed by the test
+/// command): every flat plan of ipm simulated; where the plan holds unpushed, a bisected
+/// failure force per direction; on each robust plan a push of 0.9 x its smallest SUF in
+/// all six directions, under which the oracle recourse (tau += K f) moves the feet less
+/// than the plain controller.
+fn physics_study_of_the_quick_plans(physics: &Value, report: &str) {
+    assert!(
+        report.contains("## The plans in physics (MuJoCo)"),
+        "{report}"
+    );
+    let plans = physics["plans"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{physics}"));
+    let plan = |objective: &str| {
+        plans
+            .iter()
+            .find(|p| p["objective"] == objective)
+            .unwrap_or_else(|| panic!("{objective} in {physics}"))
+    };
+    for objective in ["G1", "G2", "G3", "G3calm"] {
+        let p = plan(objective);
+        assert_eq!(p["mesh_points"], 11, "{p}");
+        assert!(p["error"].is_null(), "{p}");
+        let u = &p["unpushed"];
+        assert!(u["position_rms"].as_f64().unwrap() < u["position_max"].as_f64().unwrap());
+        // A plan that holds unpushed has its sweeps, one that fails has none.
+        assert_eq!(
+            u["passed"].as_bool().unwrap(),
+            !p["sweep_plain"].is_null(),
+            "{p}"
+        );
+        if let Some(sweep) = p["sweep_plain"].as_array() {
+            assert_eq!(sweep.len(), 6, "{p}");
+            for d in sweep {
+                let (holds, fails) = (d["holds_n"].as_f64().unwrap(), d["fails_n"].as_f64());
+                if let Some(fails) = fails {
+                    assert!(fails > holds && fails - holds <= 0.5 + 1e-9, "{d}");
+                }
+            }
+        }
+        let robust = objective.starts_with("G3");
+        assert_eq!(robust, !p["suf_test"].is_null(), "{p}");
+    }
+    // G1, the nominal plan, tracks its joints to a few milliradians and keeps its feet.
+    let g1 = &plan("G1")["unpushed"];
+    assert_eq!(g1["passed"], true, "{g1}");
+    assert!(g1["position_rms"].as_f64().unwrap() < 0.01, "{g1}");
+    let calm = plan("G3calm");
+    let test = &calm["suf_test"];
+    let suf = calm["plan_suf_min"].as_f64().unwrap();
+    assert!(
+        (test["force_n"].as_f64().unwrap() - 0.9 * suf).abs() < 1e-9,
+        "{test}"
+    );
+    let directions = test["directions"].as_array().unwrap();
+    assert_eq!(directions.len(), 6);
+    for d in directions {
+        let feet = |c: &str| d[c]["feet_moved_max"].as_f64().unwrap();
+        assert!(feet("oracle") < feet("plain"), "{d}");
+    }
 }
 
 fn series(solution: &Value, section: &str, name: &str) -> Vec<Vec<f64>> {

@@ -10,13 +10,16 @@
 //! - Table III, the constraint families' evaluation times on the finest flat mesh;
 //! - Fig. 7, the finest G3 plan's SUF when resampled at 10 to 200 Hz against 400 Hz;
 //! - beyond the paper, the calm G3 (`G3calm`: G3, then the least motion that keeps
-//!   sum(rho) within 1% of its optimum), its SUF and motion beside plain G3's.
+//!   sum(rho) within 1% of its optimum), its SUF and motion beside plain G3's;
+//! - the flat-ground plans in physics (MuJoCo, when installed): tracking, the failure
+//!   force per push direction, and a push of 0.9 x SUF on the robust plans.
 //!
 //! `--quick` is flat ground at M = 11, once, with Table III and Fig. 7 on that mesh, and
 //! the calm G3 with the first solver only.
 
 mod evaluation_times;
 mod figures;
+mod physics;
 mod report;
 mod sampling;
 mod study;
@@ -54,6 +57,10 @@ pub struct Args {
     /// Repetitions of each evaluation for Table III.
     #[arg(long, default_value_t = 20)]
     pub eval_reps: usize,
+    /// Leave out the plans in physics (MuJoCo; left out anyway, with a note, when
+    /// libmujoco-dev is not installed).
+    #[arg(long)]
+    pub no_physics: bool,
 }
 
 /// The study's scenarios: flat ground on each mesh of Table IV (repeated), the other
@@ -152,6 +159,13 @@ pub fn run(args: &Args) -> u8 {
     // shows the first solver only, and Ipopt's second start can be slow: from its 0
     // degree solution on 10 degrees, 3,000 iterations (19 minutes) to no gain.
     let mut previous_incline: Option<Value> = None;
+    // The plans in physics, or why they are left out.
+    let physics_left_out = if args.no_physics {
+        Some("--no-physics".to_string())
+    } else {
+        physics::unavailable()
+    };
+    let mut physics_rows = Vec::new();
     let solutions = args.out.join("solutions");
     if let Err(e) = std::fs::create_dir_all(&solutions) {
         eprintln!("error: cannot create `{}`: {e}", solutions.display());
@@ -215,6 +229,9 @@ pub fn run(args: &Args) -> u8 {
                     figures.push(figures::conservatism(&s, &runs));
                     figures.push(figures::motion(&s, &runs));
                 }
+                if s.scenario == "flat" && physics_left_out.is_none() {
+                    physics_rows.extend(physics::study(&s, &runs));
+                }
                 if s.scenario == "ramp" {
                     for (objective, r) in &runs {
                         sweep.push((s.incline_deg, objective.to_string(), r.suf.clone()));
@@ -245,6 +262,10 @@ pub fn run(args: &Args) -> u8 {
         figures.push(figures::fig4(&sweep));
         results["ramp_sweep"] = ramp_sweep(&sweep, &starts);
     }
+    results["physics"] = match &physics_left_out {
+        None => json!({ "plans": physics_rows }),
+        Some(reason) => json!({ "left_out": reason }),
+    };
     let mut problems = Vec::new();
     if let Some((s, g3)) = &finest {
         eprintln!("brace reproduce: Table III on {}", s.label());

@@ -360,5 +360,148 @@ pub fn text(results: &Value, solvers: &[String]) -> String {
             .map_or(&[], Vec::as_slice),
     );
     fig7_table(&mut out, &results["sampling"]);
+    physics_tables(&mut out, &results["physics"]);
     out
+}
+
+/// A run's verdict in a cell: `holds` or `fails` with the largest foot movement (cm).
+fn verdict_cell(figures: &Value) -> String {
+    let moved = figures["feet_moved_max"].as_f64().unwrap_or(f64::NAN) * 100.0;
+    match figures["passed"].as_bool() {
+        Some(true) => format!("holds, feet {moved:.1} cm"),
+        Some(false) => format!("fails, feet {moved:.1} cm"),
+        None => "-".into(),
+    }
+}
+
+/// The plans in physics: the unpushed runs, the failure forces per direction and the
+/// push of 0.9 x SUF (`physics.rs`).
+fn physics_tables(out: &mut String, physics: &Value) {
+    out.push_str("\n## The plans in physics (MuJoCo)\n\n");
+    if let Some(reason) = physics["left_out"].as_str() {
+        let _ = writeln!(out, "Left out: {reason}.");
+        return;
+    }
+    let plans = physics["plans"].as_array().map_or(&[][..], Vec::as_slice);
+    out.push_str(
+        "Each flat-ground plan of the first solver tracked at 400 Hz by the paper's PD + \
+         feed-forward controller (`brace simulate`, docs/simulate.md), 0.5 s held after its \
+         end. Verdict limits: a foot moving 1 cm, off its terrain 20 ms, the gripper 8 cm \
+         off its path, a joint at its effort limit 50 ms. Pushes at the gripper from 0.3 to \
+         0.6 s.\n\n\
+         | objective | M | plan SUF min (N) | joint RMS / max (rad) | feet moved (cm) | gripper off path (cm) | unpushed |\n\
+         | --- | ---: | ---: | --- | ---: | ---: | --- |\n",
+    );
+    for p in plans {
+        let u = &p["unpushed"];
+        let verdict = if let Some(e) = p["error"].as_str() {
+            format!("not simulated: {e}")
+        } else if u["passed"].as_bool() == Some(true) {
+            "holds".into()
+        } else {
+            let reasons: Vec<&str> = u["reasons"]
+                .as_array()
+                .map(|a| a.iter().filter_map(Value::as_str).collect())
+                .unwrap_or_default();
+            format!("fails: {}", reasons.join("; "))
+        };
+        let cm = |v: &Value| num(&json_cm(v), 1);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} / {} | {} | {} | {verdict} |",
+            p["objective"].as_str().unwrap_or("?"),
+            p["mesh_points"],
+            num(&p["plan_suf_min"], 1),
+            num(&u["position_rms"], 3),
+            num(&u["position_max"], 3),
+            cm(&u["feet_moved_max"]),
+            cm(&u["point_deviation"]),
+        );
+    }
+    let swept: Vec<(&Value, &str, &Value)> = plans
+        .iter()
+        .flat_map(|p| {
+            [("plain", "sweep_plain"), ("oracle", "sweep_oracle")]
+                .into_iter()
+                .filter(|(_, key)| p.get(*key).is_some())
+                .map(move |(name, key)| (p, name, &p[key]))
+        })
+        .collect();
+    if swept.is_empty() {
+        out.push_str("\nNo plan holds unpushed, so none has a failure force.\n");
+    } else {
+        out.push_str(
+            "\nThe failure force per push direction, where the plan holds unpushed: the \
+             largest push that holds / the smallest that fails (N), bisected to 0.5 N up to \
+             256 N; the oracle adds the plan's recourse tau += K f with the true push.\n\n\
+             | objective | M | controller | +x | -x | +y | -y | +z | -z | plan SUF min (N) |\n\
+             | --- | ---: | --- | --- | --- | --- | --- | --- | --- | ---: |\n",
+        );
+        for (p, controller, sweep) in swept {
+            let cells: Vec<String> = sweep
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .map(|d| match d["fails_n"].as_f64() {
+                            Some(f) => format!("{} / {f:.1}", num(&d["holds_n"], 1)),
+                            None => format!("> {}", num(&d["holds_n"], 0)),
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "| {} | {} | {controller} | {} | {} |",
+                p["objective"].as_str().unwrap_or("?"),
+                p["mesh_points"],
+                cells.join(" | "),
+                num(&p["plan_suf_min"], 1),
+            );
+        }
+    }
+    let tested: Vec<&Value> = plans
+        .iter()
+        .filter(|p| p.get("suf_test").is_some())
+        .collect();
+    if tested.is_empty() {
+        return;
+    }
+    out.push_str(
+        "\nThe SUF claim tested directly: a push of 0.9 x the plan's smallest SUF along each \
+         direction, with the oracle recourse and with the plain controller (verdict and the \
+         largest foot movement). A plan that fails unpushed fails these too; the feet's \
+         movement beside the unpushed run's then shows what the push adds.\n\n\
+         | objective | M | push (N) | controller | +x | -x | +y | -y | +z | -z | held | feet unpushed (cm) |\n\
+         | --- | ---: | ---: | --- | --- | --- | --- | --- | --- | --- | ---: | ---: |\n",
+    );
+    for p in tested {
+        let test = &p["suf_test"];
+        let directions = test["directions"].as_array().map_or(&[][..], Vec::as_slice);
+        for controller in ["oracle", "plain"] {
+            let cells: Vec<String> = directions
+                .iter()
+                .map(|d| verdict_cell(&d[controller]))
+                .collect();
+            let held = directions
+                .iter()
+                .filter(|d| d[controller]["passed"].as_bool() == Some(true))
+                .count();
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {controller} | {} | {held} of {} | {} |",
+                p["objective"].as_str().unwrap_or("?"),
+                p["mesh_points"],
+                num(&test["force_n"], 1),
+                cells.join(" | "),
+                directions.len(),
+                num(&json_cm(&p["unpushed"]["feet_moved_max"]), 1),
+            );
+        }
+    }
+}
+
+/// Metres as centimetres (NaN passes through as `-`).
+fn json_cm(v: &Value) -> Value {
+    v.as_f64()
+        .map_or(Value::Null, |m| serde_json::json!(m * 100.0))
 }
