@@ -458,6 +458,9 @@ fn physics_study_of_the_quick_plans(physics: &Value, report: &str) {
         }
         let robust = objective.starts_with("G3");
         assert_eq!(robust, !p["suf_test"].is_null(), "{p}");
+        // The model's friction pyramid is inscribed in the cone: no plan leaves the cone.
+        let used = p["plan_friction_use_max"].as_f64().unwrap();
+        assert!((0.0..=1.0 + 1e-6).contains(&used), "{p}");
     }
     // G1, the nominal plan, tracks its joints to a few milliradians and keeps its feet.
     let g1 = &plan("G1")["unpushed"];

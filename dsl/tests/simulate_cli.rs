@@ -85,6 +85,11 @@ fn simulate(solution: &Path, name: &str, args: &[&str]) -> Value {
             "{plot}"
         );
     }
+    let feet = std::fs::read_to_string(out_dir.join("feet.svg")).unwrap();
+    assert!(
+        feet.starts_with("<svg") && feet.contains("RH_FOOT friction use"),
+        "feet.svg"
+    );
     serde_json::from_str(&std::fs::read_to_string(out_dir.join("sim.json")).unwrap()).unwrap()
 }
 
@@ -100,6 +105,15 @@ fn largest_slip(sim: &Value) -> f64 {
         .unwrap()
         .iter()
         .map(|f| f["slip"].as_f64().unwrap())
+        .fold(0.0, f64::max)
+}
+
+fn largest_friction_use(sim: &Value) -> f64 {
+    sim["figures"]["feet"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["friction_use_max"].as_f64().unwrap())
         .fold(0.0, f64::max)
 }
 
@@ -132,6 +146,12 @@ fn a_flat_g1_plan_tracks_with_small_errors_and_no_slip() {
     }
     let sim = simulate(&solution("flat"), "flat", &[]);
     assert_tracks(&sim);
+    // On flat ground G1's feet carry the robot almost vertically.
+    assert!(
+        largest_friction_use(&sim) < 0.2,
+        "{}",
+        sim["figures"]["feet"]
+    );
     assert_eq!(sim["disturbance"]["point"], "j2s6s200_end_effector");
     assert_eq!(sim["terrain"].as_array().unwrap().len(), 4);
 }
@@ -145,6 +165,12 @@ fn a_ramp_g1_plan_tracks_with_small_errors_and_no_slip() {
     assert_tracks(&sim);
     let normal_x = f64_at(&sim, "/terrain/0/normal/0");
     assert!((normal_x + 20f64.to_radians().sin()).abs() < 1e-12);
+    // Standing still on 20 degrees, the feet's forces sum to the weight: tangential over
+    // normal tan(20 deg) in sum, so at least that share of mu at one foot, and inside the
+    // cone (the plan holds).
+    let share = 20f64.to_radians().tan() / 0.7;
+    let used = largest_friction_use(&sim);
+    assert!(used > 0.95 * share && used < 1.0, "{used} against {share}");
 }
 
 #[test]

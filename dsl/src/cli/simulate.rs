@@ -15,8 +15,8 @@ use serde_json::{Value, json};
 use super::plot::{Curve, Panel, Plot, svg};
 use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
 use crate::sim::{
-    ContactSettings, Limits, Plan, Push, RunOptions, Trace, gains_for, report, simulate,
-    stationary_contacts,
+    ContactSettings, Limits, Plan, Push, RunOptions, StationaryContact, Trace, gains_for,
+    planned_contact_forces, report, simulate, stationary_contacts,
 };
 
 #[derive(Debug, clap::Args)]
@@ -154,6 +154,63 @@ fn limb_plot(
     }
 }
 
+/// Per contact, two panels: how far the foot moved from its start (cm), and the friction
+/// use of its planned force (per interval) against the simulated one (1 = the cone's
+/// surface, where it slides).
+fn feet_plot(
+    contacts: &[StationaryContact],
+    trace: &Trace,
+    plan_times: &[f64],
+    planned: &[Vec<[f64; 3]>],
+) -> Plot {
+    let curve = |label: &str, points: Vec<(f64, f64)>, steps: Option<f64>| Curve {
+        label: label.to_string(),
+        points,
+        steps,
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+    };
+    let mut panels = Vec::new();
+    for (k, contact) in contacts.iter().enumerate() {
+        let start = trace.feet.first().map(|f| f[k]).unwrap_or_default();
+        let moved = trace
+            .times
+            .iter()
+            .zip(&trace.feet)
+            .map(|(&t, f)| {
+                let d: f64 = (0..3).map(|i| (f[k][i] - start[i]).powi(2)).sum();
+                (t, 100.0 * d.sqrt())
+            })
+            .collect();
+        panels.push(Panel {
+            title: format!("{} moved (cm)", contact.frame),
+            curves: vec![curve("sim", moved, None)],
+        });
+        let plan_use = plan_times
+            .iter()
+            .zip(&planned[k])
+            .filter_map(|(&t, f)| Some((t, contact.friction_use(f)?)))
+            .collect();
+        let sim_use = trace
+            .times
+            .iter()
+            .zip(trace.foot_forces.iter().zip(&trace.touching))
+            .filter(|(_, (_, touching))| touching[k])
+            .filter_map(|(&t, (f, _))| Some((t, contact.friction_use(&f[k])?)))
+            .collect();
+        let mut plan_curve = curve("plan", plan_use, plan_times.last().copied());
+        plan_curve.upper = 1.0;
+        panels.push(Panel {
+            title: format!("{} friction use", contact.frame),
+            curves: vec![plan_curve, curve("sim", sim_use, None)],
+        });
+    }
+    Plot {
+        panels,
+        not_drawn: Vec::new(),
+    }
+}
+
 fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, text)
@@ -255,9 +312,9 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         simulate(&robot, &contacts, &plan, &settings, &run_options).map_err(|e| (USER_ERROR, e))?;
     let wall = started.elapsed().as_secs_f64();
     let names = robot.joint_names();
-    let frames: Vec<String> = contacts.iter().map(|c| c.frame.clone()).collect();
     let limits = Limits::default();
-    let figures = report(&trace, &names, &frames, args.rate, &limits);
+    let figures = report(&trace, &names, &contacts, args.rate, &limits);
+    let planned_forces = planned_contact_forces(model, &solution).map_err(usage)?;
 
     let out = args
         .out
@@ -307,6 +364,9 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         let plot = limb_plot(&names, &trace.times, reference, sim, offset);
         write_atomic(&out.join(file), &svg(title, &plot)).map_err(|e| (FAILURE, e))?;
     }
+    let feet = feet_plot(&contacts, &trace, &plan.times, &planned_forces);
+    let title = "feet: movement from the start (cm) and friction use |f_t| / (mu f_n), planned and simulated";
+    write_atomic(&out.join("feet.svg"), &svg(title, &feet)).map_err(|e| (FAILURE, e))?;
     println!(
         "simulated {:.3} s ({} mesh points, {} Hz control, {} s physics step) in {wall:.2} s",
         trace.times.last().copied().unwrap_or(0.0),
@@ -320,6 +380,18 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         figures.position_max_all,
         figures.feet.iter().fold(0.0f64, |a, f| a.max(f.slip)),
         figures.point_deviation
+    );
+    let planned_use = contacts
+        .iter()
+        .zip(&planned_forces)
+        .flat_map(|(c, forces)| forces.iter().filter_map(|f| c.friction_use(f)))
+        .fold(0.0f64, f64::max);
+    println!(
+        "friction use |f_t| / (mu f_n), 1 where a foot slides: at most {planned_use:.2} in the plan, {:.2} in simulation",
+        figures
+            .feet
+            .iter()
+            .fold(0.0f64, |a, f| a.max(f.friction_use_max))
     );
     if figures.passed {
         println!("verdict: the plan holds in simulation");

@@ -33,4 +33,4 @@ pub use run::{Push, RunOptions, Trace, simulate};
 pub use settings::ContactSettings;
 pub use state::RobotSim;
 pub use sweep::{DIRECTIONS, DirectionResult, Sweep, sweep};
-pub use terrain::{StationaryContact, stationary_contacts};
+pub use terrain::{StationaryContact, planned_contact_forces, stationary_contacts};

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::run::Trace;
+use super::terrain::StationaryContact;
 
 /// The limits of the verdict: a run passes when every figure is within its limit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -45,6 +46,9 @@ pub struct FootReport {
     pub longest_off: f64,
     /// Smallest normal force seen while touching (N).
     pub min_normal_force: f64,
+    /// The most of the friction cone its force used while touching (|f_t| / (mu f_n), 1
+    /// at the cone's surface; `StationaryContact::friction_use`).
+    pub friction_use_max: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -105,7 +109,7 @@ fn longest(flags: impl Iterator<Item = bool>, dt: f64) -> f64 {
 pub fn report(
     trace: &Trace,
     joint_names: &[&str],
-    frames: &[String],
+    contacts: &[StationaryContact],
     rate: f64,
     limits: &Limits,
 ) -> Report {
@@ -121,10 +125,10 @@ pub fn report(
     let position_rms_all =
         (all.iter().map(|x| x * x).sum::<f64>() / all.len().max(1) as f64).sqrt();
     let position_max_all = all.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    let feet: Vec<FootReport> = frames
+    let feet: Vec<FootReport> = contacts
         .iter()
         .enumerate()
-        .map(|(k, frame)| {
+        .map(|(k, contact)| {
             let start = trace.feet.first().map(|f| f[k]).unwrap_or_default();
             let slip = trace.feet.iter().fold(0.0f64, |a, f| {
                 a.max(
@@ -134,15 +138,23 @@ pub fn report(
                     .sqrt(),
                 )
             });
-            let min_normal_force = trace
-                .foot_forces
-                .iter()
-                .zip(&trace.touching)
-                .filter(|(_, t)| t[k])
-                .map(|(f, _)| (f[k][0].powi(2) + f[k][1].powi(2) + f[k][2].powi(2)).sqrt())
+            let touching_forces = || {
+                trace
+                    .foot_forces
+                    .iter()
+                    .zip(&trace.touching)
+                    .filter(|(_, t)| t[k])
+                    .map(|(f, _)| f[k])
+            };
+            let min_normal_force = touching_forces()
+                .map(|f| contact.split(&f).0)
                 .fold(f64::INFINITY, f64::min);
+            let friction_use_max = touching_forces()
+                .filter_map(|f| contact.friction_use(&f))
+                .fold(0.0f64, f64::max);
             FootReport {
-                frame: frame.clone(),
+                frame: contact.frame.clone(),
+                friction_use_max,
                 slip,
                 longest_off: longest(trace.touching.iter().map(|t| !t[k]), dt),
                 min_normal_force: if min_normal_force.is_finite() {

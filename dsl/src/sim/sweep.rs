@@ -52,7 +52,6 @@ pub fn sweep(
     limits: &Limits,
 ) -> Result<Vec<DirectionResult>, String> {
     let names = robot.joint_names();
-    let frames: Vec<String> = contacts.iter().map(|c| c.frame.clone()).collect();
     let holds = |force: f64, direction: [f64; 3]| -> Result<bool, String> {
         let options = RunOptions {
             push: Some(Push {
@@ -64,7 +63,7 @@ pub fn sweep(
             ..base.clone()
         };
         let trace = simulate(robot, contacts, plan, settings, &options)?;
-        Ok(report(&trace, &names, &frames, base.rate, limits).passed)
+        Ok(report(&trace, &names, contacts, base.rate, limits).passed)
     };
     if !holds(0.0, [1.0, 0.0, 0.0])? {
         return Err(

@@ -4,6 +4,8 @@
 //! std.contact). That reproduces the ground, the slabs, the ramp and the handstand's
 //! ceiling of the flagship without naming them.
 
+use serde_json::Value;
+
 use crate::check::ir::Model;
 
 /// One stationary point contact of the plan.
@@ -56,4 +58,81 @@ pub fn stationary_contacts(model: &Model) -> Result<Vec<StationaryContact>, Stri
         );
     }
     Ok(out)
+}
+
+impl StationaryContact {
+    /// The force's component along the surface normal and the length of the rest (N).
+    pub fn split(&self, force: &[f64; 3]) -> (f64, f64) {
+        let n = self.normal;
+        let normal = force[0] * n[0] + force[1] * n[1] + force[2] * n[2];
+        let tangential = (0..3)
+            .map(|i| (force[i] - normal * n[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        (normal, tangential)
+    }
+
+    /// How much of the friction cone a force uses: |f_t| / (mu f_n), 1 at the cone's
+    /// surface (MuJoCo's elliptic cone; the plan's pyramid is inscribed in it, so a plan
+    /// reaches 1 only at a pyramid's corner). `None` without a pushing normal force.
+    pub fn friction_use(&self, force: &[f64; 3]) -> Option<f64> {
+        let (normal, tangential) = self.split(force);
+        (normal > 1e-6 && self.mu > 0.0).then(|| tangential / (self.mu * normal))
+    }
+}
+
+/// The planned contact force of each contact (in `contacts`' order) per interval, from the
+/// solution's contact-force control.
+pub fn planned_contact_forces(
+    model: &Model,
+    solution: &Value,
+) -> Result<Vec<Vec<[f64; 3]>>, String> {
+    let roles = crate::roles::roles(model)?;
+    let series = crate::solution_file::series(solution)?;
+    roles
+        .contacts
+        .iter()
+        .map(|c| {
+            let (_, rows) = series
+                .controls
+                .iter()
+                .find(|(name, _)| *name == c.control)
+                .ok_or_else(|| format!("the solution has no `{}`", c.control))?;
+            rows.iter()
+                .map(|r| match r.get(c.row..c.row + 3) {
+                    Some(f) => Ok([f[0], f[1], f[2]]),
+                    None => Err(format!("`{}` has fewer than {} rows", c.control, c.row + 3)),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_force_splits_along_a_tilted_normal_and_uses_its_share_of_the_cone() {
+        let angle = 0.3f64;
+        let contact = StationaryContact {
+            frame: "foot".into(),
+            point: [0.0; 3],
+            normal: [-angle.sin(), 0.0, angle.cos()],
+            mu: 0.5,
+        };
+        // 40 N along the normal, 6 N along the surface's x tangent and 8 N along y.
+        let t = [angle.cos(), 0.0, angle.sin()];
+        let n = contact.normal;
+        let f = [
+            40.0 * n[0] + 6.0 * t[0],
+            40.0 * n[1] + 8.0,
+            40.0 * n[2] + 6.0 * t[2],
+        ];
+        let (normal, tangential) = contact.split(&f);
+        assert!((normal - 40.0).abs() < 1e-12 && (tangential - 10.0).abs() < 1e-12);
+        assert!((contact.friction_use(&f).unwrap() - 10.0 / 20.0).abs() < 1e-12);
+        // A force pulling away from the surface uses no cone.
+        assert_eq!(contact.friction_use(&f.map(|x| -x)), None);
+    }
 }

@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use super::study::{Run, Scenario, compile};
 use crate::sim::{
     ContactSettings, DIRECTIONS, Limits, Plan, Push, Report, RunOptions, StationaryContact, Sweep,
-    report, simulate, stationary_contacts, sweep,
+    planned_contact_forces, report, simulate, stationary_contacts, sweep,
 };
 
 /// The push window (s) of the sweeps and of the SUF test: mid-motion, as in
@@ -34,7 +34,8 @@ struct Case {
     robot: crate::robot::Model,
     contacts: Vec<StationaryContact>,
     plan: Plan,
-    frames: Vec<String>,
+    /// The planned contact forces per contact and interval.
+    forces: Vec<Vec<[f64; 3]>>,
 }
 
 impl Case {
@@ -45,12 +46,12 @@ impl Case {
         let robot = decl.source.load(decl.base).map_err(|e| e.to_string())?;
         let contacts = stationary_contacts(model)?;
         let plan = Plan::from_solution(model, solution)?;
-        let frames = contacts.iter().map(|c| c.frame.clone()).collect();
+        let forces = planned_contact_forces(model, solution)?;
         Ok(Case {
             robot,
             contacts,
             plan,
-            frames,
+            forces,
         })
     }
 
@@ -77,7 +78,7 @@ impl Case {
         Ok(report(
             &trace,
             &names,
-            &self.frames,
+            &self.contacts,
             options.rate,
             &Limits::default(),
         ))
@@ -102,6 +103,15 @@ impl Case {
         Ok(json!(results))
     }
 
+    /// The most of its friction cone a planned contact force uses (1 at its surface).
+    fn planned_friction_use(&self) -> f64 {
+        self.contacts
+            .iter()
+            .zip(&self.forces)
+            .flat_map(|(c, forces)| forces.iter().filter_map(|f| c.friction_use(f)))
+            .fold(0.0, f64::max)
+    }
+
     fn suf_min(&self) -> Option<f64> {
         let radius = self.plan.radius.as_ref()?;
         Some(radius.iter().copied().fold(f64::INFINITY, f64::min))
@@ -112,6 +122,7 @@ impl Case {
 fn figures(r: &Report) -> Value {
     let slip = r.feet.iter().fold(0.0f64, |a, f| a.max(f.slip));
     let longest_off = r.feet.iter().fold(0.0f64, |a, f| a.max(f.longest_off));
+    let friction_use = r.feet.iter().fold(0.0f64, |a, f| a.max(f.friction_use_max));
     let least_normal = r
         .feet
         .iter()
@@ -123,6 +134,7 @@ fn figures(r: &Report) -> Value {
         "feet_moved_max": slip,
         "foot_off_longest_s": longest_off,
         "least_normal_force": least_normal,
+        "friction_use_max": friction_use,
         "point_deviation": r.point_deviation,
         "passed": r.passed,
         "reasons": r.reasons,
@@ -140,6 +152,7 @@ fn study_plan(s: &Scenario, objective: &str, solution: &Value) -> Result<Value, 
         "mesh_points": s.intervals + 1,
         "objective": objective,
         "plan_suf_min": case.suf_min(),
+        "plan_friction_use_max": case.planned_friction_use(),
         "unpushed": figures(&unpushed),
         "window_s": [WINDOW.0, WINDOW.1],
     });

@@ -388,9 +388,11 @@ fn physics_tables(out: &mut String, physics: &Value) {
          feed-forward controller (`brace simulate`, docs/simulate.md), 0.5 s held after its \
          end. Verdict limits: a foot moving 1 cm, off its terrain 20 ms, the gripper 8 cm \
          off its path, a joint at its effort limit 50 ms. Pushes at the gripper from 0.3 to \
-         0.6 s.\n\n\
-         | objective | M | plan SUF min (N) | joint RMS / max (rad) | feet moved (cm) | gripper off path (cm) | unpushed |\n\
-         | --- | ---: | ---: | --- | ---: | ---: | --- |\n",
+         0.6 s. Friction use is |f_t| / (mu f_n) at its largest over the feet, 1 at the \
+         friction cone's surface, where a foot slides; the plan's pyramid is inscribed in \
+         the cone, so a plan reaches 1 only at a pyramid's corner.\n\n\
+         | objective | M | plan SUF min (N) | joint RMS / max (rad) | feet moved (cm) | friction use plan / sim | gripper off path (cm) | unpushed |\n\
+         | --- | ---: | ---: | --- | ---: | --- | ---: | --- |\n",
     );
     for p in plans {
         let u = &p["unpushed"];
@@ -408,13 +410,15 @@ fn physics_tables(out: &mut String, physics: &Value) {
         let cm = |v: &Value| num(&json_cm(v), 1);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} / {} | {} | {} | {verdict} |",
+            "| {} | {} | {} | {} / {} | {} | {} / {} | {} | {verdict} |",
             p["objective"].as_str().unwrap_or("?"),
             p["mesh_points"],
             num(&p["plan_suf_min"], 1),
             num(&u["position_rms"], 3),
             num(&u["position_max"], 3),
             cm(&u["feet_moved_max"]),
+            num(&p["plan_friction_use_max"], 2),
+            num(&u["friction_use_max"], 2),
             cm(&u["point_deviation"]),
         );
     }

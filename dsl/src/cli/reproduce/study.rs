@@ -73,15 +73,35 @@ pub struct Run {
     pub solution: Option<Value>,
 }
 
+/// Where the built-in model lives in the repository: what a solution records as its model
+/// file, so that `brace simulate`, `view` or `suf` find it (from the repository's root,
+/// else with `--model`).
+pub const MODEL_PATH: &str = "std-lib/models/anymal_kinova/pick_and_place.brace";
+
+/// The `--set` values of objective `objective` of `s`.
+fn sets(s: &Scenario, objective: &str) -> Vec<crate::check::Override> {
+    [
+        ("scenario", s.scenario.to_string()),
+        ("objective", objective.to_string()),
+        ("incline_deg", s.incline_deg.to_string()),
+        ("intervals", s.intervals.to_string()),
+    ]
+    .into_iter()
+    .map(|(name, value)| crate::check::Override {
+        name: name.to_string(),
+        value,
+    })
+    .collect()
+}
+
 pub fn compile(s: &Scenario, objective: &str) -> Result<crate::Compiled, String> {
-    let options = crate::Options {
+    let mut options = crate::Options {
         name: Some("pick_and_place.brace".into()),
         ..Default::default()
+    };
+    for o in sets(s, objective) {
+        options = options.set(&o.name, &o.value);
     }
-    .set("scenario", s.scenario)
-    .set("objective", objective)
-    .set("incline_deg", &s.incline_deg.to_string())
-    .set("intervals", &s.intervals.to_string());
     crate::compile_with(MODEL, &options).map_err(|e| e.to_string())
 }
 
@@ -184,7 +204,23 @@ fn solve_from(
     let (mut solver, _) = super::super::solve::build_solver(solver_name, false, &options)
         .map_err(|e| e.to_string())?;
     let solution = solver.solve(&mut t.nlp, None).map_err(|e| e.to_string())?;
+    // What `brace solve` records beside a solution: the model file, the `--set` values,
+    // the solver and its options.
+    let provenance = |json: &mut Value, t: &crate::transcribe::Transcription, x: &[f64]| {
+        if let Value::Object(map) = json {
+            map.extend(super::super::provenance::describe(
+                std::path::Path::new(MODEL_PATH),
+                &sets(s, objective),
+                model,
+                solver_name,
+                &options,
+                previous.is_some(),
+                &t.trajectory(model, x).states,
+            ));
+        }
+    };
     let mut json = super::super::solve::solution_json(model, &t, &solution, solver_name);
+    provenance(&mut json, &t, &solution.x);
     let mut solve_time = solution.solve_time.as_secs_f64();
     let mut compile_time = compile_time;
     if model.objective.second.is_some() && solution.status.is_success() {
@@ -201,6 +237,7 @@ fn solve_from(
             .map_err(|e| e.to_string())?;
         solve_time += solution.solve_time.as_secs_f64();
         json = super::super::solve::solution_json(model, &second, &solution, solver_name);
+        provenance(&mut json, &second, &solution.x);
         json["lexicographic"] = stage;
         json["lexicographic"]["first_stage_iterations"] = json!(first_iterations);
         json["iterations"] = json!(first_iterations + solution.iterations);
