@@ -367,9 +367,10 @@ pub fn text(results: &Value, solvers: &[String]) -> String {
 /// A run's verdict in a cell: `holds` or `fails` with the largest foot movement (cm).
 fn verdict_cell(figures: &Value) -> String {
     let moved = figures["feet_moved_max"].as_f64().unwrap_or(f64::NAN) * 100.0;
+    let used = figures["friction_use_max"].as_f64().unwrap_or(f64::NAN);
     match figures["passed"].as_bool() {
-        Some(true) => format!("holds, feet {moved:.1} cm"),
-        Some(false) => format!("fails, feet {moved:.1} cm"),
+        Some(true) => format!("holds, feet {moved:.1} cm, use {used:.2}"),
+        Some(false) => format!("fails, feet {moved:.1} cm, use {used:.2}"),
         None => "-".into(),
     }
 }
@@ -472,8 +473,8 @@ fn physics_tables(out: &mut String, physics: &Value) {
     }
     out.push_str(
         "\nThe SUF claim tested directly: a push of 0.9 x the plan's smallest SUF along each \
-         direction, with the oracle recourse and with the plain controller (verdict and the \
-         largest foot movement). A plan that fails unpushed fails these too; the feet's \
+         direction, with the oracle recourse and with the plain controller (verdict, the \
+         largest foot movement and the largest friction use: 1.00 where a foot slid). A plan that fails unpushed fails these too; the feet's \
          movement beside the unpushed run's then shows what the push adds.\n\n\
          | objective | M | push (N) | controller | +x | -x | +y | -y | +z | -z | held | feet unpushed (cm) |\n\
          | --- | ---: | ---: | --- | --- | --- | --- | --- | --- | --- | ---: | ---: |\n",
