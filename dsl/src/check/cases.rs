@@ -396,7 +396,9 @@ fn mentioned_in_type(t: &ast::TypeExpr, out: &mut std::collections::HashSet<Stri
         | ast::TypeKind::Enum(_)
         | ast::TypeKind::Robot
         | ast::TypeKind::Frame
-        | ast::TypeKind::Frames => {}
+        | ast::TypeKind::Frames
+        | ast::TypeKind::State
+        | ast::TypeKind::Control => {}
     }
 }
 
@@ -483,6 +485,7 @@ pub fn mentioned_in_items(items: &[ast::ProblemItem], out: &mut std::collections
                 mentioned_in_items(&b.then, out);
                 mentioned_in_items(&b.otherwise, out);
             }
+            P::Use(u) => u.args.iter().for_each(|e| mentioned_in_expr(e, out)),
         }
     }
 }

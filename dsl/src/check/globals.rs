@@ -28,7 +28,8 @@ impl<'a> Checker<'a> {
                         (GlobalKind::Fn, &f.name, self.fns.len() - 1)
                     }
                     ast::Item::Robot(r) => (GlobalKind::Robot, &r.name, 0),
-                    ast::Item::Import(_) | ast::Item::Problem(_) => continue,
+                    // Blocks are expanded into the problems before checking (blocks.rs).
+                    ast::Item::Import(_) | ast::Item::Problem(_) | ast::Item::Block(_) => continue,
                 };
                 if is_builtin_name(name.name.as_str()) {
                     self.error(
@@ -304,6 +305,14 @@ impl<'a> Checker<'a> {
                     Diagnostic::error(ty.span, format!("only a function parameter can be {what}"))
                         .with_label("not a value type")
                         .with_help("write `fn NAME(r: robot, q: vec[r.nq], foot: frame) -> ...` and pass the robot and frame names at the call"),
+                );
+                None
+            }
+            ast::TypeKind::State | ast::TypeKind::Control => {
+                self.error(
+                    Diagnostic::error(ty.span, "only a block parameter can name a state or a control")
+                        .with_label("not a value type")
+                        .with_help("write `block NAME(x: state, u: control) { ... }` and `use NAME(x, u)` in the problem"),
                 );
                 None
             }

@@ -5,6 +5,7 @@
 //! [`ir::Model`] — or every error of the program at once. Warnings (unused declarations)
 //! come back with the model.
 
+mod blocks;
 mod calls;
 pub mod cases;
 mod constraints;
@@ -121,7 +122,8 @@ pub fn check(
             false
         }
     });
-    let resolved = choices.resolve(&modules_list, &mut diagnostics);
+    let expanded = blocks::expand(&modules_list, &mut diagnostics);
+    let resolved = choices.resolve(&expanded, &mut diagnostics);
     let mut checker = Checker::new(&resolved, main);
     checker.diags = diagnostics;
     checker.overrides = override_exprs;

@@ -23,8 +23,26 @@ pub enum Item {
     Const(ConstDecl),
     Param(ParamDecl),
     Fn(FnDecl),
+    Block(BlockDecl),
     Robot(RobotDecl),
     Problem(Problem),
+}
+
+/// `block NAME(params) { problem items }`: items that `use NAME(args)` puts into a problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockDecl {
+    pub name: Ident,
+    pub params: Vec<FnParam>,
+    pub items: Vec<ProblemItem>,
+    pub span: Span,
+}
+
+/// `use NAME(args)` in a problem: the block's items with its parameters bound to `args`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Use {
+    pub block: Ident,
+    pub args: Vec<Expr>,
+    pub span: Span,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +132,9 @@ pub enum TypeKind {
     Frame,
     /// A list of frame names, `["LF_FOOT", "RF_FOOT"]`.
     Frames,
+    /// A block's parameter: the name of a state or of a control of the problem.
+    State,
+    Control,
 }
 
 impl TypeKind {
@@ -174,6 +195,7 @@ pub enum ProblemItem {
     Objective(Objective),
     Constraint(ConstraintStmt),
     If(IfBlock<ProblemItem>),
+    Use(Use),
 }
 
 #[derive(Debug, Clone, PartialEq)]

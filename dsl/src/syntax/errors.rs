@@ -41,6 +41,8 @@ const PROBLEM_ITEM_STARTS: &[Rule] = &[
     Rule::kw_at,
     Rule::kw_always,
     Rule::kw_robust,
+    Rule::kw_use,
+    Rule::use_item,
     Rule::problem_if,
     Rule::constraint_if,
     Rule::horizon,
@@ -68,12 +70,14 @@ const TOP_ITEM_STARTS: &[Rule] = &[
     Rule::kw_const,
     Rule::kw_param,
     Rule::kw_fn,
+    Rule::kw_block,
     Rule::kw_robot,
     Rule::kw_problem,
     Rule::import,
     Rule::const_decl,
     Rule::param_decl,
     Rule::fn_decl,
+    Rule::block_decl,
     Rule::robot_decl,
     Rule::problem,
 ];
@@ -118,6 +122,8 @@ fn rule_name(rule: Rule) -> String {
         Rule::kw_const => "`const`",
         Rule::kw_param => "`param`",
         Rule::kw_fn => "`fn`",
+        Rule::kw_block => "`block`",
+        Rule::kw_use => "`use`",
         Rule::kw_let => "`let`",
         Rule::kw_robot => "`robot`",
         Rule::kw_urdf => "`urdf`",
@@ -163,7 +169,8 @@ pub(super) fn expected_words(positives: &[Rule]) -> Vec<String> {
     if has(TOP_ITEM_STARTS) {
         push(
             &mut words,
-            "a declaration (`import`, `const`, `param`, `fn`, `robot` or `problem`)".into(),
+            "a declaration (`import`, `const`, `param`, `fn`, `block`, `robot` or `problem`)"
+                .into(),
         );
     }
     if has(PROBLEM_ITEM_STARTS) {
@@ -171,7 +178,7 @@ pub(super) fn expected_words(positives: &[Rule]) -> Vec<String> {
             &mut words,
             "a problem item (`horizon`, `mesh`, `integrator`, `state`, `control`, `var`, \
              `let`, `dynamics`, `minimize`, `maximize`, `find feasible`, `at`, `always`, \
-             `for`, `robust` or `if`)"
+             `for`, `robust`, `if` or `use`)"
                 .into(),
         );
     }

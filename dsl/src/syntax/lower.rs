@@ -96,6 +96,8 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_from
             | Rule::kw_then
             | Rule::kw_within
+            | Rule::kw_block
+            | Rule::kw_use
     )
 }
 
@@ -170,6 +172,7 @@ fn item(cx: &Ctx, p: P<'_>) -> R<Item> {
         Rule::const_decl => Item::Const(const_decl(cx, p)?),
         Rule::param_decl => Item::Param(param_decl(cx, p)?),
         Rule::fn_decl => Item::Fn(fn_decl(cx, p)?),
+        Rule::block_decl => Item::Block(block_decl(cx, p)?),
         Rule::robot_decl => Item::Robot(robot_decl(cx, p)?),
         Rule::problem => Item::Problem(problem(cx, p)?),
         _ => return Err(cx.broken(cx.span(&p), "item")),
@@ -257,6 +260,49 @@ fn fn_decl(cx: &Ctx, p: P<'_>) -> R<FnDecl> {
     })
 }
 
+fn block_decl(cx: &Ctx, p: P<'_>) -> R<BlockDecl> {
+    let span = cx.span(&p);
+    let mut params = Vec::new();
+    let mut name = None;
+    let mut items = Vec::new();
+    for c in cx.children(p) {
+        match c.as_rule() {
+            Rule::ident => name = Some(ident(cx, c)),
+            Rule::fn_params => {
+                for fp in cx.children(c) {
+                    params.push(fn_param(cx, fp)?);
+                }
+            }
+            Rule::problem_body => {
+                for item in cx.children(c) {
+                    items.push(problem_item(cx, item)?);
+                }
+            }
+            _ => return Err(cx.broken(cx.span(&c), "block")),
+        }
+    }
+    let name = name.ok_or_else(|| cx.broken(span, "block name"))?;
+    Ok(BlockDecl {
+        name,
+        params,
+        items,
+        span,
+    })
+}
+
+fn use_item(cx: &Ctx, p: P<'_>) -> R<Use> {
+    let span = cx.span(&p);
+    let mut it = cx.children(p);
+    let block = ident(cx, cx.next(&mut it, span, "block name")?);
+    let mut args = Vec::new();
+    if let Some(a) = it.next() {
+        for e in cx.children(a) {
+            args.push(expr(cx, e)?.0);
+        }
+    }
+    Ok(Use { block, args, span })
+}
+
 fn fn_param(cx: &Ctx, p: P<'_>) -> R<FnParam> {
     let span = cx.span(&p);
     let mut it = cx.children(p);
@@ -325,6 +371,8 @@ fn ty(cx: &Ctx, p: P<'_>) -> R<TypeExpr> {
         Rule::ty_robot => TypeKind::Robot,
         Rule::ty_frame => TypeKind::Frame,
         Rule::ty_frames => TypeKind::Frames,
+        Rule::ty_state => TypeKind::State,
+        Rule::ty_control => TypeKind::Control,
         Rule::ty_vec => {
             let mut d = cx.children(inner);
             let n = expr(cx, cx.next(&mut d, span, "vec size")?)?.0;
@@ -385,6 +433,7 @@ fn problem_item(cx: &Ctx, p: P<'_>) -> R<ProblemItem> {
         }
         Rule::objective => ProblemItem::Objective(objective(cx, p)?),
         Rule::problem_if => ProblemItem::If(if_block(cx, p, Rule::problem_if, problem_item)?),
+        Rule::use_item => ProblemItem::Use(use_item(cx, p)?),
         _ => ProblemItem::Constraint(constraint_stmt(cx, p)?),
     })
 }
