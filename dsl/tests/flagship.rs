@@ -473,6 +473,12 @@ fn physics_study_of_the_quick_plans(physics: &Value, report: &str) {
         (test["force_n"].as_f64().unwrap() - 0.9 * suf).abs() < 1e-9,
         "{test}"
     );
+    // The calm plan's hind feet slip unpushed: each reason names when its force reached
+    // the cone, and the report gives the plan's friction use there.
+    for slide in calm["unpushed"]["sliding"].as_array().unwrap() {
+        let from = slide["from_s"].as_f64().unwrap();
+        assert!(from > 0.0 && from <= 1.5, "{slide}");
+    }
     let directions = test["directions"].as_array().unwrap();
     assert_eq!(directions.len(), 6);
     for d in directions {

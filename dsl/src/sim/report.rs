@@ -49,7 +49,14 @@ pub struct FootReport {
     /// The most of the friction cone its force used while touching (|f_t| / (mu f_n), 1
     /// at the cone's surface; `StationaryContact::friction_use`).
     pub friction_use_max: f64,
+    /// When its force first reached the cone's surface (a friction use of at least
+    /// [`SLIDING_USE`]) while touching, the time a slide can begin (s).
+    pub sliding_from_s: Option<f64>,
 }
+
+/// The friction use from which a foot counts as on its cone's surface (MuJoCo's soft
+/// contacts reach 1 only while sliding).
+pub const SLIDING_USE: f64 = 0.995;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -152,9 +159,23 @@ pub fn report(
             let friction_use_max = touching_forces()
                 .filter_map(|f| contact.friction_use(&f))
                 .fold(0.0f64, f64::max);
+            // The first tick is left out: the foot only just touches (see `touching`).
+            let sliding_from_s = trace
+                .times
+                .iter()
+                .zip(trace.foot_forces.iter().zip(&trace.touching))
+                .skip(1)
+                .find(|(_, (f, touching))| {
+                    touching[k]
+                        && contact
+                            .friction_use(&f[k])
+                            .is_some_and(|u| u >= SLIDING_USE)
+                })
+                .map(|(&t, _)| t);
             FootReport {
                 frame: contact.frame.clone(),
                 friction_use_max,
+                sliding_from_s,
                 slip,
                 longest_off: longest(trace.touching.iter().map(|t| !t[k]), dt),
                 min_normal_force: if min_normal_force.is_finite() {
@@ -190,8 +211,12 @@ pub fn report(
     }
     for f in &feet {
         if f.slip > limits.slip {
+            let cone = f
+                .sliding_from_s
+                .map(|t| format!(", its force on the friction cone from {t:.3} s"))
+                .unwrap_or_default();
             reasons.push(format!(
-                "{} slipped {:.3} m (limit {} m)",
+                "{} slipped {:.3} m (limit {} m){cone}",
                 f.frame, f.slip, limits.slip
             ));
         }

@@ -112,6 +112,25 @@ impl Case {
             .fold(0.0, f64::max)
     }
 
+    /// Each foot whose simulated force reached its cone: when, and how much of the cone
+    /// the plan asks of it at that time (what the report gives as the reason a plan's
+    /// feet slide).
+    fn sliding(&self, r: &Report) -> Value {
+        let rows: Vec<Value> = r
+            .feet
+            .iter()
+            .zip(self.contacts.iter().zip(&self.forces))
+            .filter_map(|(foot, (contact, forces))| {
+                let t = foot.sliding_from_s?;
+                let planned = (t <= self.plan.duration())
+                    .then(|| contact.friction_use(&forces[self.plan.interval(t)]))
+                    .flatten();
+                Some(json!({ "frame": foot.frame, "from_s": t, "plan_use": planned }))
+            })
+            .collect();
+        json!(rows)
+    }
+
     fn suf_min(&self) -> Option<f64> {
         let radius = self.plan.radius.as_ref()?;
         Some(radius.iter().copied().fold(f64::INFINITY, f64::min))
@@ -119,7 +138,7 @@ impl Case {
 }
 
 /// A run's figures in the report: tracking, the feet, the gripper and the verdict.
-fn figures(r: &Report) -> Value {
+fn figures(case: &Case, r: &Report) -> Value {
     let slip = r.feet.iter().fold(0.0f64, |a, f| a.max(f.slip));
     let longest_off = r.feet.iter().fold(0.0f64, |a, f| a.max(f.longest_off));
     let friction_use = r.feet.iter().fold(0.0f64, |a, f| a.max(f.friction_use_max));
@@ -135,6 +154,7 @@ fn figures(r: &Report) -> Value {
         "foot_off_longest_s": longest_off,
         "least_normal_force": least_normal,
         "friction_use_max": friction_use,
+        "sliding": case.sliding(r),
         "point_deviation": r.point_deviation,
         "passed": r.passed,
         "reasons": r.reasons,
@@ -153,7 +173,7 @@ fn study_plan(s: &Scenario, objective: &str, solution: &Value) -> Result<Value, 
         "objective": objective,
         "plan_suf_min": case.suf_min(),
         "plan_friction_use_max": case.planned_friction_use(),
-        "unpushed": figures(&unpushed),
+        "unpushed": figures(&case, &unpushed),
         "window_s": [WINDOW.0, WINDOW.1],
     });
     let robust = case.plan.gain.is_some();
@@ -177,8 +197,8 @@ fn study_plan(s: &Scenario, objective: &str, solution: &Value) -> Result<Value, 
             let plain = case.run(false, Some(push))?;
             directions.push(json!({
                 "direction": name,
-                "oracle": figures(&oracle),
-                "plain": figures(&plain),
+                "oracle": figures(&case, &oracle),
+                "plain": figures(&case, &plain),
             }));
         }
         row["suf_test"] = json!({ "share": SUF_SHARE, "force_n": force, "directions": directions });

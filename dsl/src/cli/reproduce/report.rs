@@ -423,6 +423,7 @@ fn physics_tables(out: &mut String, physics: &Value) {
             cm(&u["point_deviation"]),
         );
     }
+    sliding_lines(out, plans);
     let swept: Vec<(&Value, &str, &Value)> = plans
         .iter()
         .flat_map(|p| {
@@ -502,6 +503,49 @@ fn physics_tables(out: &mut String, physics: &Value) {
                 num(&json_cm(&p["unpushed"]["feet_moved_max"]), 1),
             );
         }
+    }
+}
+
+/// Where the unpushed runs' feet reached their friction cones, beside what the plan asks
+/// of the cone there: the reason a plan's feet slide.
+fn sliding_lines(out: &mut String, plans: &[Value]) {
+    let lines: Vec<String> = plans
+        .iter()
+        .filter_map(|p| {
+            let feet = p["unpushed"]["sliding"]
+                .as_array()
+                .filter(|a| !a.is_empty())?;
+            let parts: Vec<String> = feet
+                .iter()
+                .map(|f| {
+                    let asks = match f["plan_use"].as_f64() {
+                        Some(u) => format!("the plan asks {u:.2} of it there"),
+                        None => "after the plan".into(),
+                    };
+                    format!(
+                        "{} at {} s ({asks})",
+                        f["frame"].as_str().unwrap_or("?"),
+                        num(&f["from_s"], 2)
+                    )
+                })
+                .collect();
+            Some(format!(
+                "- {} (M = {}): {}",
+                p["objective"].as_str().unwrap_or("?"),
+                p["mesh_points"],
+                parts.join("; ")
+            ))
+        })
+        .collect();
+    if lines.is_empty() {
+        return;
+    }
+    out.push_str(
+        "\nWhere a foot's simulated force reached its friction cone in the unpushed run (a \
+         slide can begin there):\n\n",
+    );
+    for l in lines {
+        let _ = writeln!(out, "{l}");
     }
 }
 
