@@ -404,8 +404,8 @@ impl Nlp for Rescaled {
     }
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
         self.inner.constraints(x, g)?;
-        for j in 0..g.len() {
-            g[j] *= self.g_scale[j];
+        for (g, s) in g.iter_mut().zip(&self.g_scale) {
+            *g *= s;
         }
         Ok(())
     }
@@ -462,15 +462,15 @@ fn results_are_unscaled_when_scaling_is_active() {
             sol.z_l
         );
     }
-    for j in 0..2 {
-        let expected = plain.lambda[j] * fs / gs[j];
+    for (j, &scale) in gs.iter().enumerate() {
+        let expected = plain.lambda[j] * fs / scale;
         assert!(
             (sol.lambda[j] - expected).abs() < 1e-5 * expected.abs().max(1.0),
             "lambda = {:?}",
             sol.lambda
         );
         assert!(
-            (sol.g[j] / gs[j] - plain.g[j]).abs() < 1e-6,
+            (sol.g[j] / scale - plain.g[j]).abs() < 1e-6,
             "g = {:?}",
             sol.g
         );

@@ -233,9 +233,9 @@ impl<'a> ScaledProblem<'a> {
         for (k, &(r, _)) in self.jac_structure.iter().enumerate() {
             row_max[r] = row_max[r].max(self.jac_full[self.jac_source[k]].abs());
         }
-        for r in 0..self.m() {
-            let s = if row_max[r] > max_gradient {
-                max_gradient / row_max[r]
+        for (r, &row_max) in row_max.iter().enumerate() {
+            let s = if row_max > max_gradient {
+                max_gradient / row_max
             } else {
                 1.0
             };
