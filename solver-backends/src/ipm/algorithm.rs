@@ -7,10 +7,10 @@
 
 use std::time::Instant;
 
-use super::faer_ldl::FaerLdl;
 use super::filter::Filter;
 use super::inertia::{InertiaCorrector, InertiaSettings, Regularization};
 use super::kkt::{KktStructure, KktSystem, RefinementSettings};
+use super::linear_solver::ChosenSolver;
 use super::log;
 use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
@@ -170,7 +170,7 @@ pub(super) struct Ipm<'p> {
     pub zeros_u: Vec<f64>,
     /// The restoration phase's vectors and memory.
     pub resto: Restoration,
-    pub kkt: KktSystem<FaerLdl>,
+    pub kkt: KktSystem<ChosenSolver>,
     pub inertia: InertiaCorrector,
     pub filter: Filter,
     pub mu: f64,
@@ -268,8 +268,11 @@ impl<'p> Ipm<'p> {
             jacobian: prob.jac_structure.clone(),
         };
         let zeros = structure.zeros();
-        let mut kkt = KktSystem::new(structure, FaerLdl::with_variant(opt.ldl_kernel))
-            .map_err(|e| SolveError::InvalidProblem(format!("KKT analysis: {e}")))?;
+        let mut kkt = KktSystem::new(
+            structure,
+            ChosenSolver::new(opt.linear_solver, opt.ldl_kernel),
+        )
+        .map_err(|e| SolveError::InvalidProblem(format!("KKT analysis: {e}")))?;
         kkt.refinement = RefinementSettings {
             min_steps: 1,
             max_steps: opt.max_refinement_steps,
@@ -931,15 +934,11 @@ impl<'p> Ipm<'p> {
             Err(_) => (f64::NAN, vec![f64::NAN; m_full]),
         };
         let mut viol = 0.0f64;
-        for j in 0..m_full {
-            viol = viol
-                .max(self.prob.full_g_l[j] - g[j])
-                .max(g[j] - self.prob.full_g_u[j]);
+        for ((g, lo), hi) in g.iter().zip(&self.prob.full_g_l).zip(&self.prob.full_g_u) {
+            viol = viol.max(lo - g).max(g - hi);
         }
-        for i in 0..n_full {
-            viol = viol
-                .max(self.prob.full_x_l[i] - x[i])
-                .max(x[i] - self.prob.full_x_u[i]);
+        for ((x, lo), hi) in x.iter().zip(&self.prob.full_x_l).zip(&self.prob.full_x_u) {
+            viol = viol.max(lo - x).max(x - hi);
         }
         Solution {
             status,

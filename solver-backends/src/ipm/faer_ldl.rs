@@ -178,6 +178,10 @@ impl SymmetricLinearSolver for FaerLdl {
         );
         Ok(())
     }
+
+    fn factor_nnz(&self) -> Option<usize> {
+        FaerLdl::factor_nnz(self)
+    }
 }
 
 /// The KKT pattern permuted once into the elimination order (and to the triangle the

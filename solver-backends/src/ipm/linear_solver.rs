@@ -7,6 +7,10 @@
 
 use std::fmt;
 
+use super::dense_ldl::DenseLdl;
+use super::faer_ldl::{FactorVariant, FaerLdl};
+use super::settings::LinearSolverKind;
+
 /// Lower triangle (row >= col) of a symmetric matrix in compressed sparse column form,
 /// rows sorted and unique within each column.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -100,4 +104,58 @@ pub trait SymmetricLinearSolver {
     fn factor(&mut self, values: &[f64]) -> Result<Inertia, LinearSolverError>;
     /// Overwrites `rhs` with the solution of A x = rhs for the last factorisation.
     fn solve(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError>;
+    /// Entries stored by the factor (the fill), once analysed, if the backend knows it.
+    fn factor_nnz(&self) -> Option<usize> {
+        None
+    }
+}
+
+/// The linear solver the `linear_solver` option chooses (static dispatch: the iteration
+/// calls it a few times per iteration, every call a factorisation or a solve). One per
+/// solve, so the size of the variants does not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum ChosenSolver {
+    /// `ldl`: faer's sparse LDL^T ([`FaerLdl`]), the default.
+    Ldl(FaerLdl),
+    /// `dense`: faer's dense Bunch-Kaufman ([`DenseLdl`]), for small problems.
+    Dense(DenseLdl),
+}
+
+impl ChosenSolver {
+    pub fn new(kind: LinearSolverKind, variant: FactorVariant) -> Self {
+        match kind {
+            LinearSolverKind::Ldl => ChosenSolver::Ldl(FaerLdl::with_variant(variant)),
+            LinearSolverKind::Dense => ChosenSolver::Dense(DenseLdl::new()),
+        }
+    }
+}
+
+impl SymmetricLinearSolver for ChosenSolver {
+    fn analyse(&mut self, pattern: &SymmetricPattern) -> Result<(), LinearSolverError> {
+        match self {
+            ChosenSolver::Ldl(s) => s.analyse(pattern),
+            ChosenSolver::Dense(s) => s.analyse(pattern),
+        }
+    }
+
+    fn factor(&mut self, values: &[f64]) -> Result<Inertia, LinearSolverError> {
+        match self {
+            ChosenSolver::Ldl(s) => s.factor(values),
+            ChosenSolver::Dense(s) => s.factor(values),
+        }
+    }
+
+    fn solve(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        match self {
+            ChosenSolver::Ldl(s) => s.solve(rhs),
+            ChosenSolver::Dense(s) => s.solve(rhs),
+        }
+    }
+
+    fn factor_nnz(&self) -> Option<usize> {
+        match self {
+            ChosenSolver::Ldl(s) => s.factor_nnz(),
+            ChosenSolver::Dense(s) => SymmetricLinearSolver::factor_nnz(s),
+        }
+    }
 }

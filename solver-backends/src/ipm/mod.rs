@@ -10,8 +10,9 @@
 //!   phase on the l1 violation (section 3.3) that also delivers the `LocallyInfeasible`
 //!   verdict, its Newton system reduced onto the KKT matrix's pattern;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
-//!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]) with inertia
-//!   correction, and each step is refined on the full primal-dual system ([`kkt`]);
+//!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]; the option
+//!   `linear_solver = dense` takes the dense Bunch-Kaufman of [`dense_ldl`] instead) with
+//!   inertia correction, and each step is refined on the full primal-dual system ([`kkt`]);
 //! - gradient-based scaling of objective and rows; results are unscaled.
 //!
 //! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
@@ -54,6 +55,7 @@
 
 mod algorithm;
 mod barrier;
+pub mod dense_ldl;
 pub mod faer_ldl;
 pub mod filter;
 pub mod inertia;
@@ -67,11 +69,12 @@ pub mod settings;
 mod step;
 mod watchdog;
 
-pub use settings::{IpmSettings, MuStrategy};
+pub use settings::{IpmSettings, LinearSolverKind, MuStrategy};
 
 use crate::nlp::Nlp;
 use crate::solution::{IterationCallback, Solution, SolveError};
 use crate::solver::Solver;
+use linear_solver::SymmetricLinearSolver;
 
 /// The `ipm` backend: settings plus [`Solver`].
 #[derive(Debug, Clone, Default)]

@@ -27,6 +27,17 @@ pub enum MuOracle {
     QualityFunction,
 }
 
+/// The linear solver of the KKT systems (`linear_solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearSolverKind {
+    /// `ldl`: faer's sparse LDL^T with a fill-reducing ordering ([`super::faer_ldl`]).
+    Ldl,
+    /// `dense`: faer's dense Bunch-Kaufman `L B L^T` ([`super::dense_ldl`]): the KKT
+    /// matrix held dense (order^2 memory, order^3 / 3 flops per factorisation), for
+    /// problems of at most [`super::dense_ldl::MAX_ORDER`] KKT unknowns.
+    Dense,
+}
+
 /// Every option of the solver. `Default` gives the documented defaults.
 #[derive(Debug, Clone)]
 pub struct IpmSettings {
@@ -100,7 +111,10 @@ pub struct IpmSettings {
     /// its ceiling), where the barrier problems at large mu are solved by no Newton
     /// iteration in sight (docs/solve.md).
     pub mu_stall_iter: usize,
-    /// faer kernel for the KKT factorisation: `auto` (default: supernodal above 20 flops
+    /// Linear solver of the KKT systems: `ldl` (default, faer's sparse LDL^T) or `dense`
+    /// (dense Bunch-Kaufman, small problems only).
+    pub linear_solver: LinearSolverKind,
+    /// faer kernel for the KKT factorisation (of `linear_solver = ldl`): `auto` (default: supernodal above 20 flops
     /// per factor entry, as in robot problems with dense blocks), `simplicial` or
     /// `supernodal`.
     pub ldl_kernel: FactorVariant,
@@ -158,6 +172,7 @@ impl Default for IpmSettings {
             adaptive_mu_kkterror_red_iters: 4,
             adaptive_mu_safeguard_factor: 0.0,
             mu_stall_iter: 0,
+            linear_solver: LinearSolverKind::Ldl,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
             watchdog_shortened_iter_trigger: 0,
@@ -205,6 +220,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "adaptive_mu_kkterror_red_iters",
     "adaptive_mu_safeguard_factor",
     "mu_stall_iter",
+    "linear_solver",
     "ldl_kernel",
     "keep_inertia_shift",
     "watchdog_shortened_iter_trigger",
@@ -313,7 +329,7 @@ impl IpmSettings {
                     .trim()
                     .parse()
                     .map_err(|_| bad(key, value, "a number"))?;
-                if !(v >= 0.0) {
+                if v.is_nan() || v < 0.0 {
                     return Err(bad(key, value, "a non-negative number"));
                 }
                 self.constr_mult_init_max = v;
@@ -345,6 +361,13 @@ impl IpmSettings {
             }
             "adaptive_mu_kkterror_red_iters" => {
                 self.adaptive_mu_kkterror_red_iters = count(key, value)?.max(1)
+            }
+            "linear_solver" => {
+                self.linear_solver = match value.trim() {
+                    "ldl" => LinearSolverKind::Ldl,
+                    "dense" => LinearSolverKind::Dense,
+                    _ => return Err(bad(key, value, "`ldl` or `dense`")),
+                }
             }
             "ldl_kernel" => {
                 self.ldl_kernel = match value.trim() {
