@@ -96,8 +96,27 @@ impl StepKind {
     }
 }
 
-/// The table's letter for an iteration of the restoration phase.
-pub(super) const RESTORATION_LETTER: char = 'r';
+/// What a row of the iteration table reports after alpha_pr: how the iterate of the row
+/// was reached. The letter is for the table only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum RowKind {
+    /// The starting point (a blank).
+    Start,
+    /// A step of the barrier iteration; `corrected`: with a second-order correction.
+    Step { kind: StepKind, corrected: bool },
+    /// An iteration of the restoration phase (`r`), or the first barrier iteration after it.
+    Restoration,
+}
+
+impl RowKind {
+    pub fn letter(self) -> char {
+        match self {
+            RowKind::Start => ' ',
+            RowKind::Step { kind, corrected } => kind.letter(corrected),
+            RowKind::Restoration => 'r',
+        }
+    }
+}
 
 /// How a line search ended.
 pub(super) enum LineSearch {
@@ -645,12 +664,12 @@ impl<'p> Ipm<'p> {
         }
     }
 
-    pub fn print_row(&mut self, info: &IterationInfo, restoration: bool, kind: char) {
+    pub fn print_row(&mut self, info: &IterationInfo, kind: RowKind) {
         if self.opt.print_level >= 3 {
             if self.printed_rows.is_multiple_of(10) {
                 eprintln!("{}", log::HEADER);
             }
-            eprintln!("{}", log::row(info, restoration, kind));
+            eprintln!("{}", log::row(info, kind));
             self.printed_rows += 1;
         }
     }
@@ -687,8 +706,7 @@ impl<'p> Ipm<'p> {
             return Status::EvaluationError;
         }
         let mut acceptable_count = 0;
-        let mut last_kind = ' ';
-        let mut in_restoration_row = false;
+        let mut last_kind = RowKind::Start;
         let mut mu_max = f64::INFINITY;
         if self.opt.mu_strategy == MuStrategy::Adaptive {
             // Ipopt's mu_max_fact and mu_max
@@ -698,8 +716,7 @@ impl<'p> Ipm<'p> {
             // -- convergence tests at the current point
             let e0 = self.errors(0.0);
             let info = self.info(&e0);
-            self.print_row(&info, in_restoration_row, last_kind);
-            in_restoration_row = false;
+            self.print_row(&info, last_kind);
             if let Some(cb) = callback.as_deref_mut()
                 && !cb(&info)
             {
@@ -777,7 +794,7 @@ impl<'p> Ipm<'p> {
                     if let Err(status) = self.restore(&mut callback, false) {
                         return status;
                     }
-                    (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
+                    last_kind = RowKind::Restoration;
                     continue;
                 }
             }
@@ -806,7 +823,7 @@ impl<'p> Ipm<'p> {
                 if let Err(status) = self.restore(&mut callback, false) {
                     return status;
                 }
-                (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
+                last_kind = RowKind::Restoration;
                 continue;
             }
             let tau = self.opt.tau_min.max(1.0 - self.mu);
@@ -824,7 +841,10 @@ impl<'p> Ipm<'p> {
                     let (_, ad) = self
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
                     self.accept_trial(self.mu);
-                    last_kind = kind.letter(soc);
+                    last_kind = RowKind::Step {
+                        kind,
+                        corrected: soc,
+                    };
                     if self.diverging() {
                         return Status::Unbounded;
                     }
@@ -864,7 +884,7 @@ impl<'p> Ipm<'p> {
                         if let Err(status) = self.restore_from_filter(&mut callback, false) {
                             return status;
                         }
-                        (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
+                        last_kind = RowKind::Restoration;
                         continue;
                     }
                     self.last_info = IterationInfo {
@@ -880,7 +900,7 @@ impl<'p> Ipm<'p> {
                     if let Err(status) = self.restore_from_filter(&mut callback, eval_error) {
                         return status;
                     }
-                    (in_restoration_row, last_kind) = (true, RESTORATION_LETTER);
+                    last_kind = RowKind::Restoration;
                     continue;
                 }
             }

@@ -1,5 +1,6 @@
 //! The iteration table on stderr, in Ipopt's layout.
 
+use super::algorithm::RowKind;
 use crate::solution::IterationInfo;
 
 pub const HEADER: &str =
@@ -22,9 +23,9 @@ fn sci(v: f64, digits: usize, width: usize) -> String {
     format!("{text:>width$}")
 }
 
-/// One row; `restoration` marks restoration-phase iterations with `r`, and `kind` is the
-/// letter after alpha_pr ([`super::algorithm::StepKind::letter`], or `r` in restoration).
-pub fn row(info: &IterationInfo, restoration: bool, kind: char) -> String {
+/// One row; a restoration-phase row is marked with `r` after the iteration number, and
+/// `kind`'s letter follows alpha_pr ([`RowKind::letter`]).
+pub(super) fn row(info: &IterationInfo, kind: RowKind) -> String {
     let rg = if info.regularization > 0.0 {
         format!("{:5.1}", info.regularization.log10())
     } else {
@@ -33,7 +34,11 @@ pub fn row(info: &IterationInfo, restoration: bool, kind: char) -> String {
     format!(
         "{:4}{} {} {} {} {:5.1} {} {} {} {}{} {:2}",
         info.iteration,
-        if restoration { 'r' } else { ' ' },
+        if kind == RowKind::Restoration {
+            'r'
+        } else {
+            ' '
+        },
         sci(info.objective, 7, 14),
         sci(info.inf_pr, 2, 8),
         sci(info.inf_du, 2, 8),
@@ -46,7 +51,7 @@ pub fn row(info: &IterationInfo, restoration: bool, kind: char) -> String {
         rg,
         sci(info.alpha_dual, 2, 8),
         sci(info.alpha_primal, 2, 8),
-        kind,
+        kind.letter(),
         info.line_search_trials
     )
 }

@@ -33,7 +33,7 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RESTORATION_LETTER};
+use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RowKind};
 use super::inertia::InertiaCorrector;
 use super::settings::MuStrategy;
 use crate::solution::{IterationCallback, IterationInfo, Status};
@@ -524,7 +524,7 @@ impl Ipm<'_> {
                 line_search_trials: trials,
                 restoration: true,
             };
-            self.print_row(&info, true, RESTORATION_LETTER);
+            self.print_row(&info, RowKind::Restoration);
             if let Some(cb) = callback.as_deref_mut()
                 && !cb(&info)
             {
