@@ -7,6 +7,7 @@
 
 use std::time::Instant;
 
+use super::barrier::Barrier;
 use super::filter::Filter;
 use super::inertia::{InertiaCorrector, InertiaSettings, Regularization};
 use super::kkt::{KktStructure, KktSystem, RefinementSettings};
@@ -15,7 +16,7 @@ use super::log;
 use super::primal_dual::PrimalDual;
 use super::problem::ScaledProblem;
 use super::restoration::Restoration;
-use super::settings::{IpmSettings, MuOracle, MuStrategy};
+use super::settings::{IpmSettings, MuOracle};
 use super::watchdog::{Reference, StoredPoint, Watchdog};
 use crate::nlp::EvalError;
 use crate::solution::{
@@ -192,15 +193,13 @@ pub(super) struct Ipm<'p> {
     pub kkt: KktSystem<ChosenSolver>,
     pub inertia: InertiaCorrector,
     pub filter: Filter,
-    pub mu: f64,
+    /// The barrier parameter and its update rule.
+    pub barrier: Barrier,
     pub theta_max: f64,
     pub theta_min: f64,
     pub iter: usize,
     pub start: Instant,
     pub reg: Regularization,
-    /// Adaptive mode: free (oracle) or fixed (monotone fallback), and the last KKT errors.
-    pub free_mode: bool,
-    pub kkt_refs: Vec<f64>,
     pub last_info: IterationInfo,
     pub printed_rows: usize,
     /// The last step was below rounding level (`step.rs::tiny_step`): the barrier
@@ -211,10 +210,19 @@ pub(super) struct Ipm<'p> {
     /// Iterations in a row that crawl at an infeasible point (see [`CRAWL_ITERATIONS`]).
     pub crawl_iterations: usize,
     pub watchdog: Watchdog,
-    /// Monotone mode: the least barrier error at the current mu, and the iterations
-    /// since it last fell by 1% (see `IpmSettings::mu_stall_iter`).
-    pub mu_best_error: f64,
-    pub mu_stall_iterations: usize,
+}
+
+/// `max |s z - mu|` over the bounds (lower: slacks `sl`, multipliers `zl`; upper: `su`,
+/// `zu`).
+fn complementarity_error(sl: &[f64], zl: &[f64], su: &[f64], zu: &[f64], mu: f64) -> f64 {
+    let mut compl = 0.0f64;
+    for k in 0..sl.len() {
+        compl = compl.max((sl[k] * zl[k] - mu).abs());
+    }
+    for k in 0..su.len() {
+        compl = compl.max((su[k] * zu[k] - mu).abs());
+    }
+    compl
 }
 
 /// Push a value into `[l, u]` by Ipopt's `bound_push` / `bound_frac` rule (section 3.6).
@@ -366,22 +374,18 @@ impl<'p> Ipm<'p> {
                 ..InertiaSettings::default()
             }),
             filter: Filter::new(4096),
-            mu: opt.mu_init,
+            barrier: Barrier::new(&opt),
             theta_max: f64::INFINITY,
             theta_min: 0.0,
             iter: 0,
             start: Instant::now(),
             reg: Regularization::default(),
-            free_mode: opt.mu_strategy == MuStrategy::Adaptive,
-            kkt_refs: Vec::with_capacity(opt.adaptive_mu_kkterror_red_iters.max(1)),
             last_info: IterationInfo::default(),
             printed_rows: 0,
             tiny_step_flag: false,
             stalled_iterations: 0,
             crawl_iterations: 0,
             watchdog,
-            mu_best_error: f64::INFINITY,
-            mu_stall_iterations: 0,
             prob,
             opt,
         })
@@ -450,7 +454,7 @@ impl<'p> Ipm<'p> {
         c.iter().map(|v| v.abs()).sum()
     }
 
-    pub fn barrier(&self, f: f64, sl: &[f64], su: &[f64], mu: f64) -> f64 {
+    pub fn barrier_function(&self, f: f64, sl: &[f64], su: &[f64], mu: f64) -> f64 {
         let logs: f64 = sl.iter().chain(su).map(|v| v.ln()).sum();
         f - mu * logs
     }
@@ -490,13 +494,7 @@ impl<'p> Ipm<'p> {
         self.lagrangian_gradient();
         let dual = self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let primal = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let mut compl = 0.0f64;
-        for k in 0..self.sl.len() {
-            compl = compl.max((self.sl[k] * self.it.z_l[k] - mu).abs());
-        }
-        for k in 0..self.su.len() {
-            compl = compl.max((self.su[k] * self.it.z_u[k] - mu).abs());
-        }
+        let compl = complementarity_error(&self.sl, &self.it.z_l, &self.su, &self.it.z_u, mu);
         let z1: f64 = self
             .it
             .z_l
@@ -659,7 +657,7 @@ impl<'p> Ipm<'p> {
             objective: self.cur.f / self.prob.obj_scale,
             inf_pr: errors.primal,
             inf_du: errors.dual,
-            mu: self.mu,
+            mu: self.barrier.mu(),
             ..self.last_info
         }
     }
@@ -707,11 +705,8 @@ impl<'p> Ipm<'p> {
         }
         let mut acceptable_count = 0;
         let mut last_kind = RowKind::Start;
-        let mut mu_max = f64::INFINITY;
-        if self.opt.mu_strategy == MuStrategy::Adaptive {
-            // Ipopt's mu_max_fact and mu_max
-            mu_max = (1e3 * self.average_complementarity().max(self.opt.mu_init)).min(1e5);
-        }
+        let average_complementarity = self.average_complementarity();
+        self.barrier.start(&self.opt, average_complementarity);
         loop {
             // -- convergence tests at the current point
             let e0 = self.errors(0.0);
@@ -751,21 +746,29 @@ impl<'p> Ipm<'p> {
             }
 
             // -- barrier parameter (monotone mode; adaptive fixed mode)
-            let adaptive = self.opt.mu_strategy == MuStrategy::Adaptive;
-            if !adaptive || !self.free_mode {
-                if adaptive {
-                    let k = self.kkt_error();
-                    if self.kkt_sufficient_progress(k) {
-                        self.free_mode = true;
-                        self.remember_kkt(k);
-                    }
+            if self.barrier.fixed_adaptive() {
+                let k = self.kkt_error();
+                self.barrier.resume_free_mode_if_progress(&self.opt, k);
+            }
+            if !self.barrier.free_mode() {
+                // the barrier problem's error at any mu (only complementarity depends on it)
+                let e = self.errors(self.barrier.mu());
+                let (sl, zl, su, zu) = (&self.sl, &self.it.z_l, &self.su, &self.it.z_u);
+                let decreased =
+                    self.barrier
+                        .monotone_update(&self.opt, self.tiny_step_flag, |mu| {
+                            Errors {
+                                compl: complementarity_error(sl, zl, su, zu, mu),
+                                ..e
+                            }
+                            .overall()
+                        });
+                if decreased {
+                    self.filter.reset(self.theta_max);
                 }
-                if !self.free_mode {
-                    let decreased = self.monotone_update(self.tiny_step_flag);
-                    if self.tiny_step_flag && !decreased {
-                        // A tiny step with mu at its floor: nothing left to do.
-                        return self.stalled_status();
-                    }
+                if self.tiny_step_flag && !decreased {
+                    // A tiny step with mu at its floor: nothing left to do.
+                    return self.stalled_status();
                 }
             }
 
@@ -788,7 +791,10 @@ impl<'p> Ipm<'p> {
                 &self.it.z_l,
                 &self.it.z_u,
             );
-            match self.inertia.factor(&mut self.kkt, self.mu, false, 0.0) {
+            match self
+                .inertia
+                .factor(&mut self.kkt, self.barrier.mu(), false, 0.0)
+            {
                 Ok(reg) => self.reg = reg,
                 Err(_) => {
                     if let Err(status) = self.restore(&mut callback, false) {
@@ -798,39 +804,35 @@ impl<'p> Ipm<'p> {
                     continue;
                 }
             }
-            if adaptive && self.free_mode {
+            if self.barrier.free_mode() {
                 let oracle = match self.opt.mu_oracle {
                     MuOracle::Probing => self.probing_mu(),
                     MuOracle::QualityFunction => {
-                        let tau = self.opt.tau_min.max(1.0 - self.mu);
-                        self.quality_function_mu(tau, mu_max)
+                        let tau = self.opt.tau_min.max(1.0 - self.barrier.mu());
+                        self.quality_function_mu(tau, self.barrier.mu_max())
                     }
                 };
                 if let Some(mu) = oracle {
-                    // Safeguard (Ipopt's adaptive_mu_safeguard_factor): no mu far below the
-                    // current infeasibilities.
                     let e = self.errors(0.0);
-                    let floor = (self.opt.adaptive_mu_safeguard_factor * e.dual.max(e.primal))
-                        .max(self.opt.mu_min)
-                        .min(mu_max);
-                    let new_mu = mu.clamp(floor, mu_max);
-                    self.mu = new_mu;
+                    self.barrier
+                        .set_from_oracle(&self.opt, mu, e.dual, e.primal);
                 }
                 self.filter.reset(self.theta_max);
             }
-            self.build_rhs(self.mu);
-            if !self.solve_step(self.mu) {
+            let mu = self.barrier.mu();
+            self.build_rhs(mu);
+            if !self.solve_step(mu) {
                 if let Err(status) = self.restore(&mut callback, false) {
                     return status;
                 }
                 last_kind = RowKind::Restoration;
                 continue;
             }
-            let tau = self.opt.tau_min.max(1.0 - self.mu);
+            let tau = self.opt.tau_min.max(1.0 - mu);
             let step_norm = self.step.primal_norm_inf();
-            let mu_before = self.mu;
+            let mu_before = mu;
             self.tiny_step_flag = false;
-            match self.line_search(self.mu, tau) {
+            match self.line_search(mu, tau) {
                 LineSearch::Accepted {
                     alpha,
                     trials,
@@ -840,7 +842,7 @@ impl<'p> Ipm<'p> {
                 } => {
                     let (_, ad) = self
                         .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
-                    self.accept_trial(self.mu);
+                    self.accept_trial(mu);
                     last_kind = RowKind::Step {
                         kind,
                         corrected: soc,
@@ -852,7 +854,7 @@ impl<'p> Ipm<'p> {
                     let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                     let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
                     self.stalled_iterations =
-                        if moved || self.mu != mu_before || kind == StepKind::Tiny {
+                        if moved || self.barrier.mu() != mu_before || kind == StepKind::Tiny {
                             0
                         } else {
                             self.stalled_iterations + 1
@@ -862,9 +864,9 @@ impl<'p> Ipm<'p> {
                         return self.stalled_status();
                     }
                     let theta = Self::theta(&self.c);
-                    let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+                    let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, mu);
                     let crawled = alpha < 1.0
-                        && self.mu == mu_before
+                        && self.barrier.mu() == mu_before
                         && theta >= (1.0 - CRAWL_DECREASE) * from.theta
                         && from.phi - phi
                             <= CRAWL_DECREASE * CRAWL_DECREASE * from.phi.abs().max(1.0)
@@ -904,17 +906,13 @@ impl<'p> Ipm<'p> {
                     continue;
                 }
             }
-            if adaptive && self.free_mode {
+            if self.barrier.free_mode() {
                 let k = self.kkt_error();
-                if self.kkt_sufficient_progress(k) {
-                    self.remember_kkt(k);
-                } else {
-                    // Globalisation: fall back to monotone mode from the current average
-                    // complementarity.
-                    self.free_mode = false;
-                    self.mu = (0.8 * self.average_complementarity())
-                        .max(self.opt.mu_min)
-                        .min(mu_max);
+                let average_complementarity = self.average_complementarity();
+                if self
+                    .barrier
+                    .check_free_mode_progress(&self.opt, k, average_complementarity)
+                {
                     self.filter.reset(self.theta_max);
                 }
             }

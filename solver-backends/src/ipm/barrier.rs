@@ -1,50 +1,180 @@
 //! The barrier parameter: the monotone Fiacco-McCormick rule (Waechter & Biegler 2006,
 //! eq. 7) and the adaptive mode of Nocedal, Waechter & Waltz (2009): Mehrotra's probing
-//! oracle or Ipopt's quality function in free mode, a KKT-error test that falls back to monotone (fixed) mode.
+//! oracle or Ipopt's quality function in free mode, a KKT-error test that falls back to
+//! monotone (fixed) mode. [`Barrier`] owns mu and makes these decisions; the oracles and
+//! the KKT error, which need the Newton system, are methods of the iteration.
 
 use super::algorithm::Ipm;
+use super::settings::{IpmSettings, MuStrategy};
 
-impl Ipm<'_> {
-    /// Decreases mu while the barrier problem counts as solved; `tiny_step` (the last step
-    /// was below rounding level) counts as solving it once, and so does a barrier problem
-    /// whose error has not fallen by 1% below its least value at this mu for
-    /// `mu_stall_iter` iterations (if set). Returns whether mu changed.
-    pub(super) fn monotone_update(&mut self, tiny_step: bool) -> bool {
-        let tol = self.opt.tol;
+/// The barrier parameter and the strategy that updates it: the only owner of mu (every
+/// other part of the iteration reads it with [`Barrier::mu`]). The restoration phase has a
+/// barrier parameter of its own, `mu_R` (`restoration.rs`).
+pub(super) struct Barrier {
+    mu: f64,
+    adaptive: bool,
+    /// Adaptive mode: free (the oracle picks mu) or fixed (the monotone rule, the
+    /// fallback); always false in monotone mode.
+    free_mode: bool,
+    /// Adaptive mode: the last KKT errors of accepted free-mode iterates, and mu's ceiling
+    /// (Ipopt's `mu_max`, set by [`Barrier::start`]).
+    kkt_refs: Vec<f64>,
+    mu_max: f64,
+    /// Monotone rule: the least barrier error at the current mu, and the iterations since
+    /// it last fell by 1% (see `IpmSettings::mu_stall_iter`).
+    best_error: f64,
+    stall_iterations: usize,
+}
+
+impl Barrier {
+    pub fn new(opt: &IpmSettings) -> Self {
+        let adaptive = opt.mu_strategy == MuStrategy::Adaptive;
+        Self {
+            mu: opt.mu_init,
+            adaptive,
+            free_mode: adaptive,
+            kkt_refs: Vec::with_capacity(opt.adaptive_mu_kkterror_red_iters.max(1)),
+            mu_max: f64::INFINITY,
+            best_error: f64::INFINITY,
+            stall_iterations: 0,
+        }
+    }
+
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// Adaptive mode's ceiling of mu (infinite in monotone mode).
+    pub fn mu_max(&self) -> f64 {
+        self.mu_max
+    }
+
+    /// In free mode mu comes from the oracle this iteration.
+    pub fn free_mode(&self) -> bool {
+        self.free_mode
+    }
+
+    /// Adaptive mode in fixed mode: each iteration's KKT error decides whether free mode
+    /// resumes ([`Barrier::resume_free_mode_if_progress`]).
+    pub fn fixed_adaptive(&self) -> bool {
+        self.adaptive && !self.free_mode
+    }
+
+    /// At the start point, with its average complementarity: the ceiling of adaptive
+    /// mode (Ipopt's `mu_max_fact` and `mu_max`).
+    pub fn start(&mut self, opt: &IpmSettings, average_complementarity: f64) {
+        if self.adaptive {
+            self.mu_max = (1e3 * average_complementarity.max(opt.mu_init)).min(1e5);
+        }
+    }
+
+    /// Adaptive fixed mode: back to free mode if the KKT error `kkt_error` shows
+    /// sufficient progress.
+    pub fn resume_free_mode_if_progress(&mut self, opt: &IpmSettings, kkt_error: f64) {
+        if self.sufficient_progress(opt, kkt_error) {
+            self.free_mode = true;
+            self.remember(opt, kkt_error);
+        }
+    }
+
+    /// The monotone rule (Waechter & Biegler 2006, eq. 7): decreases mu while the barrier
+    /// problem counts as solved, its error at a mu given by `error_at(mu)`; `tiny_step`
+    /// (the last step was below rounding level) counts as solving it once, and so does a
+    /// barrier problem whose error has not fallen by 1% below its least value at this mu
+    /// for `mu_stall_iter` iterations (if set). Returns whether mu changed (the caller
+    /// then resets the filter).
+    pub fn monotone_update(
+        &mut self,
+        opt: &IpmSettings,
+        tiny_step: bool,
+        error_at: impl Fn(f64) -> f64,
+    ) -> bool {
+        let tol = opt.tol;
         let mut decreased = false;
         loop {
-            let e = self.errors(self.mu).overall();
+            let e = error_at(self.mu);
             let mut stalled = false;
             if !decreased {
-                if e < 0.99 * self.mu_best_error {
-                    self.mu_best_error = e;
-                    self.mu_stall_iterations = 0;
+                if e < 0.99 * self.best_error {
+                    self.best_error = e;
+                    self.stall_iterations = 0;
                 } else {
-                    self.mu_stall_iterations += 1;
+                    self.stall_iterations += 1;
                 }
-                stalled = self.opt.mu_stall_iter > 0
-                    && self.mu_stall_iterations >= self.opt.mu_stall_iter;
+                stalled = opt.mu_stall_iter > 0 && self.stall_iterations >= opt.mu_stall_iter;
             }
             let solved =
-                e <= self.opt.barrier_tol_factor * self.mu || (tiny_step && !decreased) || stalled;
-            if !solved || self.mu <= (tol / 10.0).max(self.opt.mu_min) {
+                e <= opt.barrier_tol_factor * self.mu || (tiny_step && !decreased) || stalled;
+            if !solved || self.mu <= (tol / 10.0).max(opt.mu_min) {
                 break;
             }
             decreased = true;
-            let new_mu = (tol / 10.0).max(self.opt.mu_min).max(
-                (self.opt.mu_linear_decrease_factor * self.mu)
-                    .min(self.mu.powf(self.opt.mu_superlinear_decrease_power)),
+            self.mu = (tol / 10.0).max(opt.mu_min).max(
+                (opt.mu_linear_decrease_factor * self.mu)
+                    .min(self.mu.powf(opt.mu_superlinear_decrease_power)),
             );
-            self.mu = new_mu;
-            self.filter.reset(self.theta_max);
         }
         if decreased {
-            self.mu_best_error = f64::INFINITY;
-            self.mu_stall_iterations = 0;
+            self.best_error = f64::INFINITY;
+            self.stall_iterations = 0;
         }
         decreased
     }
 
+    /// Free mode: mu from the oracle's value, kept below the ceiling and (Ipopt's
+    /// `adaptive_mu_safeguard_factor`) not far below the current dual and primal
+    /// infeasibilities.
+    pub fn set_from_oracle(&mut self, opt: &IpmSettings, oracle_mu: f64, dual: f64, primal: f64) {
+        let floor = (opt.adaptive_mu_safeguard_factor * dual.max(primal))
+            .max(opt.mu_min)
+            .min(self.mu_max);
+        self.mu = oracle_mu.clamp(floor, self.mu_max);
+    }
+
+    /// Free mode, after the step: the new iterate's KKT error must show sufficient
+    /// progress, else (globalisation) fixed mode from the current average
+    /// complementarity. Returns whether it fell back (the caller then resets the filter).
+    pub fn check_free_mode_progress(
+        &mut self,
+        opt: &IpmSettings,
+        kkt_error: f64,
+        average_complementarity: f64,
+    ) -> bool {
+        if self.sufficient_progress(opt, kkt_error) {
+            self.remember(opt, kkt_error);
+            return false;
+        }
+        self.free_mode = false;
+        self.mu = (0.8 * average_complementarity)
+            .max(opt.mu_min)
+            .min(self.mu_max);
+        true
+    }
+
+    /// After a restoration the iteration goes on in fixed mode until the KKT error shows
+    /// sufficient progress again.
+    pub fn leave_free_mode(&mut self) {
+        self.free_mode = false;
+    }
+
+    fn sufficient_progress(&self, opt: &IpmSettings, value: f64) -> bool {
+        if self.kkt_refs.is_empty() {
+            return true;
+        }
+        let max_ref = self.kkt_refs.iter().fold(0.0f64, |a, &b| a.max(b));
+        value <= opt.adaptive_mu_kkterror_red_fact * max_ref
+    }
+
+    fn remember(&mut self, opt: &IpmSettings, value: f64) {
+        let cap = opt.adaptive_mu_kkterror_red_iters.max(1);
+        if self.kkt_refs.len() == cap {
+            self.kkt_refs.remove(0);
+        }
+        self.kkt_refs.push(value);
+    }
+}
+
+impl Ipm<'_> {
     /// A scalar KKT error for the adaptive globalisation (barrier-free, squared).
     pub(super) fn kkt_error(&mut self) -> f64 {
         self.lagrangian_gradient();
@@ -65,22 +195,6 @@ impl Ipm<'_> {
         (d + p + c).sqrt()
     }
 
-    pub(super) fn kkt_sufficient_progress(&self, value: f64) -> bool {
-        if self.kkt_refs.is_empty() {
-            return true;
-        }
-        let max_ref = self.kkt_refs.iter().fold(0.0f64, |a, &b| a.max(b));
-        value <= self.opt.adaptive_mu_kkterror_red_fact * max_ref
-    }
-
-    pub(super) fn remember_kkt(&mut self, value: f64) {
-        let cap = self.opt.adaptive_mu_kkterror_red_iters.max(1);
-        if self.kkt_refs.len() == cap {
-            self.kkt_refs.remove(0);
-        }
-        self.kkt_refs.push(value);
-    }
-
     /// Mehrotra's probing oracle: the affine-scaling step (mu = 0) predicts the
     /// complementarity reachable; mu = sigma * avg with sigma = (mu_aff / avg)^3.
     pub(super) fn probing_mu(&mut self) -> Option<f64> {
@@ -89,7 +203,7 @@ impl Ipm<'_> {
             return None;
         }
         self.build_rhs(0.0);
-        if !self.solve_step(self.mu) {
+        if !self.solve_step(self.barrier.mu()) {
             return None;
         }
         let (ap, ad) = self.fraction_to_boundary(&self.step, 1.0);
@@ -120,7 +234,7 @@ impl Ipm<'_> {
             return None;
         }
         self.build_rhs(0.0);
-        if !self.solve_step(self.mu) {
+        if !self.solve_step(self.barrier.mu()) {
             return None;
         }
         let n_d = self.residual_w.len().max(1) as f64;
@@ -128,7 +242,7 @@ impl Ipm<'_> {
         let primal_sq = self.c.iter().map(|v| v * v).sum::<f64>() / self.m.max(1) as f64;
         self.soc_step.copy_from(&self.step);
         self.build_rhs(avg);
-        if !self.solve_step(self.mu) {
+        if !self.solve_step(self.barrier.mu()) {
             return None;
         }
         // step <- d_cen = d(avg) - d_aff

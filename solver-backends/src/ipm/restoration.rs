@@ -35,7 +35,6 @@
 
 use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RowKind};
 use super::inertia::InertiaCorrector;
-use super::settings::MuStrategy;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
@@ -259,11 +258,7 @@ impl Ipm<'_> {
         match outcome {
             Ok(()) => {
                 self.leave_restoration();
-                if self.opt.mu_strategy == MuStrategy::Adaptive {
-                    // the barrier iteration goes on in monotone (fixed) mode until the KKT
-                    // error shows sufficient progress again
-                    self.free_mode = false;
-                }
+                self.barrier.leave_free_mode();
                 self.tiny_step_flag = false;
                 self.stalled_iterations = 0;
                 Ok(())
@@ -287,7 +282,7 @@ impl Ipm<'_> {
         eval_error: bool,
     ) -> Result<(), Status> {
         let theta_k = Self::theta(&self.c);
-        let phi_k = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+        let phi_k = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
         self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
         self.restore(callback, eval_error)
     }
@@ -317,7 +312,7 @@ impl Ipm<'_> {
         let c_inf0 = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         // Ipopt's start (capped: a violation of 1e6 would otherwise make the barrier
         // terms dwarf the penalty's)
-        let mut mu_r = self.mu.max(c_inf0).min(1e3);
+        let mut mu_r = self.barrier.mu().max(c_inf0).min(1e3);
         let rho = self.opt.resto_penalty_parameter;
         let ks = self.opt.kappa_sigma;
         self.resto.x_r.copy_from_slice(&self.it.x);
@@ -444,7 +439,7 @@ impl Ipm<'_> {
             let mut eval_failures = 0;
             for trial in 1..=MAX_BACKTRACKS {
                 self.set_trial(false, alpha, 0.0);
-                match self.evaluate_trial(self.mu) {
+                match self.evaluate_trial(self.barrier.mu()) {
                     Ok(Some(_)) => {
                         let psi_t = self.restoration_merit(
                             &self.trial.x,
@@ -531,7 +526,7 @@ impl Ipm<'_> {
                 return Err(Status::UserStop);
             }
             // -- back to the barrier iteration?
-            let phi = self.barrier(self.cur.f, &self.sl, &self.su, self.mu);
+            let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
             let filter_ok = theta <= required * theta_start && self.filter.accepts(theta, phi);
             if filter_ok || c_inf <= feasible_enough {
                 if !filter_ok {
@@ -595,10 +590,10 @@ impl Ipm<'_> {
     fn leave_restoration(&mut self) {
         self.hess_current = false;
         for k in 0..self.sl.len() {
-            self.it.z_l[k] = (self.mu / self.sl[k]).min(1e3);
+            self.it.z_l[k] = (self.barrier.mu() / self.sl[k]).min(1e3);
         }
         for k in 0..self.su.len() {
-            self.it.z_u[k] = (self.mu / self.su[k]).min(1e3);
+            self.it.z_u[k] = (self.barrier.mu() / self.su[k]).min(1e3);
         }
         self.least_squares_multipliers();
         self.last_info = IterationInfo::default();

@@ -134,7 +134,7 @@ impl Ipm<'_> {
         self.residual_c(&self.trial, &self.tr.g, &mut c_trial);
         self.c_trial = c_trial;
         let theta = Self::theta(&self.c_trial);
-        let phi = self.barrier(self.tr.f, &self.sl_t, &self.su_t, mu);
+        let phi = self.barrier_function(self.tr.f, &self.sl_t, &self.su_t, mu);
         if !theta.is_finite() || !phi.is_finite() {
             return Err(EvalError::new("barrier function is not finite"));
         }
@@ -190,7 +190,7 @@ impl Ipm<'_> {
         let tiny = self.tiny_step();
         let current = Reference {
             theta: Self::theta(&self.c),
-            phi: self.barrier(self.cur.f, &self.sl, &self.su, mu),
+            phi: self.barrier_function(self.cur.f, &self.sl, &self.su, mu),
             slope: self.barrier_slope(&self.step, mu),
         };
         if self.watchdog.active() && tiny {

@@ -53,7 +53,7 @@ pub(super) struct Watchdog {
     active: bool,
     trials: usize,
     /// mu at the last line search: a change ends the run.
-    mu: f64,
+    mu_seen: f64,
     pub stored: StoredPoint,
     reference: Reference,
     /// The remembered point's largest step (fraction to the boundary), with which the
@@ -71,7 +71,7 @@ impl Watchdog {
             shortened: 0,
             active: false,
             trials: 0,
-            mu: f64::NAN,
+            mu_seen: f64::NAN,
             stored,
             reference: Reference {
                 theta: 0.0,
@@ -96,9 +96,9 @@ impl Watchdog {
     /// changed, and says whether a run should start now (the caller then stores the
     /// point and calls [`Self::started`]).
     pub fn should_start(&mut self, mu: f64, tiny: bool) -> bool {
-        if mu != self.mu {
+        if mu != self.mu_seen {
             self.reset();
-            self.mu = mu;
+            self.mu_seen = mu;
         }
         self.trigger > 0 && !self.active && !tiny && self.shortened >= self.trigger
     }
