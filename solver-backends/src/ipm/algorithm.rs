@@ -134,6 +134,29 @@ pub(super) enum LineSearch {
     Failed { eval_error: bool },
 }
 
+/// How a barrier iteration ended.
+enum Iteration {
+    /// A step was taken; the next row's kind.
+    Stepped(RowKind),
+    /// The iteration hands over to the restoration phase.
+    Restore(RestorationEntry),
+    /// The solve ends.
+    Ended(Status),
+}
+
+/// Why the barrier iteration hands over to the restoration phase ([`Ipm::restore`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum RestorationEntry {
+    /// No step: the KKT matrix could not be factorised or the step not solved for.
+    NoStep,
+    /// The line search found no acceptable step; `eval_error`: its last trial point could
+    /// not be evaluated. The point joins the filter.
+    LineSearchFailed { eval_error: bool },
+    /// [`CRAWL_ITERATIONS`] shortened steps in a row without progress. The point joins
+    /// the filter.
+    Crawl,
+}
+
 /// The optimality-error components of an iterate (scaled problem).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Errors {
@@ -744,180 +767,178 @@ impl<'p> Ipm<'p> {
             if self.time_exceeded() {
                 return Status::TimeLimit;
             }
-
-            // -- barrier parameter (monotone mode; adaptive fixed mode)
-            if self.barrier.fixed_adaptive() {
-                let k = self.kkt_error();
-                self.barrier.resume_free_mode_if_progress(&self.opt, k);
-            }
-            if !self.barrier.free_mode() {
-                // the barrier problem's error at any mu (only complementarity depends on it)
-                let e = self.errors(self.barrier.mu());
-                let (sl, zl, su, zu) = (&self.sl, &self.it.z_l, &self.su, &self.it.z_u);
-                let decreased =
-                    self.barrier
-                        .monotone_update(&self.opt, self.tiny_step_flag, |mu| {
-                            Errors {
-                                compl: complementarity_error(sl, zl, su, zu, mu),
-                                ..e
-                            }
-                            .overall()
-                        });
-                if decreased {
-                    self.filter.reset(self.theta_max);
-                }
-                if self.tiny_step_flag && !decreased {
-                    // A tiny step with mu at its floor: nothing left to do.
-                    return self.stalled_status();
-                }
-            }
-
-            // -- the Newton system (the Hessian comes with an accepted trial point; after
-            //    the start or a restoration it is evaluated here)
-            if !self.hess_current
-                && self
-                    .prob
-                    .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
-                    .is_err()
-            {
-                return Status::EvaluationError;
-            }
-            self.hess_current = false;
-            self.kkt.set_point(
-                &self.hess,
-                &self.cur.jac,
-                &self.sl,
-                &self.su,
-                &self.it.z_l,
-                &self.it.z_u,
-            );
-            match self
-                .inertia
-                .factor(&mut self.kkt, self.barrier.mu(), false, 0.0)
-            {
-                Ok(reg) => self.reg = reg,
-                Err(_) => {
-                    if let Err(status) = self.restore(&mut callback, false) {
+            last_kind = match self.barrier_iteration() {
+                Iteration::Stepped(kind) => kind,
+                // -- the one way into the restoration phase
+                Iteration::Restore(entry) => {
+                    if let Err(status) = self.restore(&mut callback, entry) {
                         return status;
                     }
-                    last_kind = RowKind::Restoration;
-                    continue;
+                    RowKind::Restoration
                 }
-            }
-            if self.barrier.free_mode() {
-                let oracle = match self.opt.mu_oracle {
-                    MuOracle::Probing => self.probing_mu(),
-                    MuOracle::QualityFunction => {
-                        let tau = self.opt.tau_min.max(1.0 - self.barrier.mu());
-                        self.quality_function_mu(tau, self.barrier.mu_max())
+                Iteration::Ended(status) => return status,
+            };
+        }
+    }
+
+    /// One iteration of the barrier method from the current point (its convergence tests
+    /// passed): the barrier parameter, the Newton system, the line search, the step.
+    fn barrier_iteration(&mut self) -> Iteration {
+        // -- barrier parameter (monotone mode; adaptive fixed mode)
+        if self.barrier.fixed_adaptive() {
+            let k = self.kkt_error();
+            self.barrier.resume_free_mode_if_progress(&self.opt, k);
+        }
+        if !self.barrier.free_mode() {
+            // the barrier problem's error at any mu (only complementarity depends on it)
+            let e = self.errors(self.barrier.mu());
+            let (sl, zl, su, zu) = (&self.sl, &self.it.z_l, &self.su, &self.it.z_u);
+            let decreased = self
+                .barrier
+                .monotone_update(&self.opt, self.tiny_step_flag, |mu| {
+                    Errors {
+                        compl: complementarity_error(sl, zl, su, zu, mu),
+                        ..e
                     }
-                };
-                if let Some(mu) = oracle {
-                    let e = self.errors(0.0);
-                    self.barrier
-                        .set_from_oracle(&self.opt, mu, e.dual, e.primal);
-                }
+                    .overall()
+                });
+            if decreased {
                 self.filter.reset(self.theta_max);
             }
-            let mu = self.barrier.mu();
-            self.build_rhs(mu);
-            if !self.solve_step(mu) {
-                if let Err(status) = self.restore(&mut callback, false) {
-                    return status;
-                }
-                last_kind = RowKind::Restoration;
-                continue;
+            if self.tiny_step_flag && !decreased {
+                // A tiny step with mu at its floor: nothing left to do.
+                return Iteration::Ended(self.stalled_status());
             }
-            let tau = self.opt.tau_min.max(1.0 - mu);
-            let step_norm = self.step.primal_norm_inf();
-            let mu_before = mu;
-            self.tiny_step_flag = false;
-            match self.line_search(mu, tau) {
-                LineSearch::Accepted {
-                    alpha,
-                    trials,
-                    kind,
-                    soc,
-                    from,
-                } => {
-                    let (_, ad) = self
-                        .fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
-                    self.accept_trial(mu);
-                    last_kind = RowKind::Step {
-                        kind,
-                        corrected: soc,
-                    };
-                    if self.diverging() {
-                        return Status::Unbounded;
-                    }
-                    self.tiny_step_flag = kind == StepKind::Tiny;
-                    let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                    let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
-                    self.stalled_iterations =
-                        if moved || self.barrier.mu() != mu_before || kind == StepKind::Tiny {
-                            0
-                        } else {
-                            self.stalled_iterations + 1
-                        };
-                    if self.stalled_iterations >= STALL_ITERATIONS {
-                        self.iter += 1;
-                        return self.stalled_status();
-                    }
-                    let theta = Self::theta(&self.c);
-                    let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, mu);
-                    let crawled = alpha < 1.0
-                        && self.barrier.mu() == mu_before
-                        && theta >= (1.0 - CRAWL_DECREASE) * from.theta
-                        && from.phi - phi
-                            <= CRAWL_DECREASE * CRAWL_DECREASE * from.phi.abs().max(1.0)
-                        && self.unscaled_violation() > self.opt.constr_viol_tol;
-                    // a watchdog step is provisional: the count goes on from its point
-                    // if the watchdog returns there
-                    self.crawl_iterations = if crawled {
-                        self.crawl_iterations + 1
-                    } else if kind == StepKind::Watchdog {
-                        self.crawl_iterations
-                    } else {
-                        0
-                    };
-                    if self.crawl_iterations >= CRAWL_ITERATIONS {
-                        self.crawl_iterations = 0;
-                        self.iter += 1;
-                        if let Err(status) = self.restore_from_filter(&mut callback, false) {
-                            return status;
-                        }
-                        last_kind = RowKind::Restoration;
-                        continue;
-                    }
-                    self.last_info = IterationInfo {
-                        step_norm,
-                        regularization: self.reg.delta_w,
-                        alpha_primal: alpha,
-                        alpha_dual: ad,
-                        line_search_trials: trials,
-                        ..IterationInfo::default()
-                    };
-                }
-                LineSearch::Failed { eval_error } => {
-                    if let Err(status) = self.restore_from_filter(&mut callback, eval_error) {
-                        return status;
-                    }
-                    last_kind = RowKind::Restoration;
-                    continue;
-                }
-            }
-            if self.barrier.free_mode() {
-                let k = self.kkt_error();
-                let average_complementarity = self.average_complementarity();
-                if self
-                    .barrier
-                    .check_free_mode_progress(&self.opt, k, average_complementarity)
-                {
-                    self.filter.reset(self.theta_max);
-                }
-            }
-            self.iter += 1;
         }
+
+        // -- the Newton system (the Hessian comes with an accepted trial point; after
+        //    the start or a restoration it is evaluated here)
+        if !self.hess_current
+            && self
+                .prob
+                .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
+                .is_err()
+        {
+            return Iteration::Ended(Status::EvaluationError);
+        }
+        self.hess_current = false;
+        self.kkt.set_point(
+            &self.hess,
+            &self.cur.jac,
+            &self.sl,
+            &self.su,
+            &self.it.z_l,
+            &self.it.z_u,
+        );
+        match self
+            .inertia
+            .factor(&mut self.kkt, self.barrier.mu(), false, 0.0)
+        {
+            Ok(reg) => self.reg = reg,
+            Err(_) => return Iteration::Restore(RestorationEntry::NoStep),
+        }
+        if self.barrier.free_mode() {
+            let oracle = match self.opt.mu_oracle {
+                MuOracle::Probing => self.probing_mu(),
+                MuOracle::QualityFunction => {
+                    let tau = self.opt.tau_min.max(1.0 - self.barrier.mu());
+                    self.quality_function_mu(tau, self.barrier.mu_max())
+                }
+            };
+            if let Some(mu) = oracle {
+                let e = self.errors(0.0);
+                self.barrier
+                    .set_from_oracle(&self.opt, mu, e.dual, e.primal);
+            }
+            self.filter.reset(self.theta_max);
+        }
+        let mu = self.barrier.mu();
+        self.build_rhs(mu);
+        if !self.solve_step(mu) {
+            return Iteration::Restore(RestorationEntry::NoStep);
+        }
+
+        // -- the line search
+        let tau = self.opt.tau_min.max(1.0 - mu);
+        let step_norm = self.step.primal_norm_inf();
+        let mu_before = mu;
+        self.tiny_step_flag = false;
+        let (alpha, trials, kind, soc, from) = match self.line_search(mu, tau) {
+            LineSearch::Accepted {
+                alpha,
+                trials,
+                kind,
+                soc,
+                from,
+            } => (alpha, trials, kind, soc, from),
+            LineSearch::Failed { eval_error } => {
+                return Iteration::Restore(RestorationEntry::LineSearchFailed { eval_error });
+            }
+        };
+
+        // -- the step
+        let (_, ad) = self.fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
+        self.accept_trial(mu);
+        if self.diverging() {
+            return Iteration::Ended(Status::Unbounded);
+        }
+        self.tiny_step_flag = kind == StepKind::Tiny;
+        let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
+        self.stalled_iterations =
+            if moved || self.barrier.mu() != mu_before || kind == StepKind::Tiny {
+                0
+            } else {
+                self.stalled_iterations + 1
+            };
+        if self.stalled_iterations >= STALL_ITERATIONS {
+            self.iter += 1;
+            return Iteration::Ended(self.stalled_status());
+        }
+        let theta = Self::theta(&self.c);
+        let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, mu);
+        let crawled = alpha < 1.0
+            && self.barrier.mu() == mu_before
+            && theta >= (1.0 - CRAWL_DECREASE) * from.theta
+            && from.phi - phi <= CRAWL_DECREASE * CRAWL_DECREASE * from.phi.abs().max(1.0)
+            && self.unscaled_violation() > self.opt.constr_viol_tol;
+        // a watchdog step is provisional: the count goes on from its point
+        // if the watchdog returns there
+        self.crawl_iterations = if crawled {
+            self.crawl_iterations + 1
+        } else if kind == StepKind::Watchdog {
+            self.crawl_iterations
+        } else {
+            0
+        };
+        if self.crawl_iterations >= CRAWL_ITERATIONS {
+            self.crawl_iterations = 0;
+            self.iter += 1;
+            return Iteration::Restore(RestorationEntry::Crawl);
+        }
+        self.last_info = IterationInfo {
+            step_norm,
+            regularization: self.reg.delta_w,
+            alpha_primal: alpha,
+            alpha_dual: ad,
+            line_search_trials: trials,
+            ..IterationInfo::default()
+        };
+        if self.barrier.free_mode() {
+            let k = self.kkt_error();
+            let average_complementarity = self.average_complementarity();
+            if self
+                .barrier
+                .check_free_mode_progress(&self.opt, k, average_complementarity)
+            {
+                self.filter.reset(self.theta_max);
+            }
+        }
+        self.iter += 1;
+        Iteration::Stepped(RowKind::Step {
+            kind,
+            corrected: soc,
+        })
     }
 
     /// The final point in the original, unscaled problem.

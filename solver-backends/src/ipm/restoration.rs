@@ -33,7 +33,7 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RowKind};
+use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind};
 use super::inertia::InertiaCorrector;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
@@ -242,16 +242,24 @@ impl Ipm<'_> {
         )
     }
 
-    /// The one entry to the restoration phase from the barrier iteration. `Ok` when the
-    /// barrier iteration can go on; otherwise the final status. A point that meets the
-    /// constraints is never called infeasible: a restoration that cannot improve on it
-    /// ends as a stall (or acceptable); `eval_error` (the line search ended on a point
-    /// that could not be evaluated) turns an infeasibility verdict into that error.
+    /// The one entry to the restoration phase from the barrier iteration, for the reason
+    /// `entry`. `Ok` when the barrier iteration can go on; otherwise the final status.
+    /// After a failed line search or a crawl the iterate joins the filter first, so that
+    /// the restoration must leave it behind (Waechter & Biegler 2006, section 3.3). A
+    /// point that meets the constraints is never called infeasible: a restoration that
+    /// cannot improve on it ends as a stall (or acceptable); a line search that ended on a
+    /// point that could not be evaluated turns an infeasibility verdict into that error.
     pub fn restore(
         &mut self,
         callback: &mut Option<&mut IterationCallback<'_>>,
-        eval_error: bool,
+        entry: RestorationEntry,
     ) -> Result<(), Status> {
+        let eval_error = entry == (RestorationEntry::LineSearchFailed { eval_error: true });
+        if entry != RestorationEntry::NoStep {
+            let theta_k = Self::theta(&self.c);
+            let phi_k = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
+            self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+        }
         let outcome = self.restoration(callback);
         self.kkt.clear_extra_diagonal();
         self.watchdog.reset();
@@ -271,20 +279,6 @@ impl Ipm<'_> {
             }
             Err(status) => Err(status),
         }
-    }
-
-    /// [`Self::restore`] from an iterate the barrier iteration gives up on (its line
-    /// search failed, or its steps crawl): the iterate joins the filter first, so that the
-    /// restoration must leave it behind (Waechter & Biegler 2006, section 3.3).
-    pub fn restore_from_filter(
-        &mut self,
-        callback: &mut Option<&mut IterationCallback<'_>>,
-        eval_error: bool,
-    ) -> Result<(), Status> {
-        let theta_k = Self::theta(&self.c);
-        let phi_k = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
-        self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
-        self.restore(callback, eval_error)
     }
 
     /// Runs restoration from the current point.
