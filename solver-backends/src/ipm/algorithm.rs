@@ -176,63 +176,103 @@ impl Errors {
     }
 }
 
-pub(super) struct Ipm<'p> {
-    pub prob: ScaledProblem<'p>,
-    pub opt: IpmSettings,
-    pub n: usize,
-    pub m: usize,
+/// The layout of `w = (x, s)`: the scaled problem's sizes, the bounds of w and which of
+/// them are finite, and the rows that have slacks. Fixed for the solve.
+pub(super) struct Shape {
+    pub(super) n: usize,
+    pub(super) m: usize,
     /// Bounds of w = (x, s); `lower`/`upper` list the finite ones.
-    pub w_l: Vec<f64>,
-    pub w_u: Vec<f64>,
-    pub lower: Vec<usize>,
-    pub upper: Vec<usize>,
-    pub slack_rows: Vec<usize>,
-    pub it: PrimalDual,
-    pub trial: PrimalDual,
-    pub step: PrimalDual,
-    pub soc_step: PrimalDual,
-    pub rhs: PrimalDual,
-    pub residual_w: Vec<f64>,
-    pub cur: Evaluation,
-    pub tr: Evaluation,
-    pub c: Vec<f64>,
-    pub c_trial: Vec<f64>,
-    pub c_soc: Vec<f64>,
-    pub hess: Vec<f64>,
+    w_l: Vec<f64>,
+    w_u: Vec<f64>,
+    pub(super) lower: Vec<usize>,
+    pub(super) upper: Vec<usize>,
+    pub(super) slack_rows: Vec<usize>,
+}
+
+/// The primal-dual points: the current iterate, the trial point of the line search, the
+/// Newton step and the second-order correction's step.
+pub(super) struct Iterates {
+    pub(super) it: PrimalDual,
+    pub(super) trial: PrimalDual,
+    pub(super) step: PrimalDual,
+    pub(super) soc_step: PrimalDual,
+}
+
+/// What the problem's functions give at the current (`cur`, `c`, `hess`, `sl`, `su`) and
+/// the trial point (`tr`, `c_trial`, `hess_trial`, `sl_t`, `su_t`): evaluations,
+/// constraint residuals `c(w)`, Hessians and bound slacks.
+pub(super) struct Evaluations {
+    pub(super) cur: Evaluation,
+    pub(super) tr: Evaluation,
+    pub(super) c: Vec<f64>,
+    pub(super) c_trial: Vec<f64>,
+    /// The residual that a second-order correction aims at.
+    pub(super) c_soc: Vec<f64>,
+    pub(super) hess: Vec<f64>,
     /// Hessian at the trial point, evaluated on acceptance so that a NaN there rejects
     /// the trial (the step is cut) instead of ending the solve.
-    pub hess_trial: Vec<f64>,
+    pub(super) hess_trial: Vec<f64>,
     /// `hess` belongs to the current iterate.
-    pub hess_current: bool,
-    pub zero_hess: Vec<f64>,
-    pub sl: Vec<f64>,
-    pub su: Vec<f64>,
-    pub sl_t: Vec<f64>,
-    pub su_t: Vec<f64>,
-    pub zeros_l: Vec<f64>,
-    pub zeros_u: Vec<f64>,
-    /// The restoration phase's vectors and memory.
-    pub resto: Restoration,
-    pub kkt: KktSystem<ChosenSolver>,
-    pub inertia: InertiaCorrector,
-    pub filter: Filter,
-    /// The barrier parameter and its update rule.
-    pub barrier: Barrier,
-    pub theta_max: f64,
-    pub theta_min: f64,
-    pub iter: usize,
-    pub start: Instant,
-    pub reg: Regularization,
-    pub last_info: IterationInfo,
-    pub printed_rows: usize,
+    pub(super) hess_current: bool,
+    pub(super) sl: Vec<f64>,
+    pub(super) su: Vec<f64>,
+    pub(super) sl_t: Vec<f64>,
+    pub(super) su_t: Vec<f64>,
+}
+
+/// Scratch vectors: the right-hand side of the Newton system, the Lagrangian gradient,
+/// and zeros of the Hessian's and the bounds' sizes.
+pub(super) struct Workspace {
+    pub(super) rhs: PrimalDual,
+    pub(super) residual_w: Vec<f64>,
+    pub(super) zero_hess: Vec<f64>,
+    zeros_l: Vec<f64>,
+    zeros_u: Vec<f64>,
+}
+
+/// The iteration count, the clock, the table's state, and the counters that end a solve
+/// or hand it to the restoration phase.
+pub(super) struct Info {
+    pub(super) iter: usize,
+    start: Instant,
+    /// The step figures the next table row reports.
+    pub(super) last_info: IterationInfo,
+    printed_rows: usize,
     /// The last step was below rounding level (`step.rs::tiny_step`): the barrier
     /// problem counts as solved, mu must decrease (Waechter & Biegler 2006, sec. 3.9).
-    pub tiny_step_flag: bool,
+    pub(super) tiny_step_flag: bool,
     /// Iterations in a row without progress (see [`STALL_ITERATIONS`]).
-    pub stalled_iterations: usize,
+    pub(super) stalled_iterations: usize,
     /// Iterations in a row that crawl at an infeasible point (see [`CRAWL_ITERATIONS`]).
-    pub crawl_iterations: usize,
-    pub watchdog: Watchdog,
+    crawl_iterations: usize,
+}
+
+/// The interior-point iteration, in named parts (after Clarabel's solver: data,
+/// variables, residuals, KKT system, info, settings; and Ipopt's strategy objects for the
+/// barrier update, the line search's filter and watchdog, and the restoration phase).
+pub(super) struct Ipm<'p> {
+    /// The data: the scaled, reduced problem and the layout of its variables.
+    pub(super) prob: ScaledProblem<'p>,
+    pub(super) shape: Shape,
+    pub(super) opt: IpmSettings,
+    pub(super) vars: Iterates,
+    pub(super) evals: Evaluations,
+    pub(super) work: Workspace,
+    /// The KKT system, its inertia correction and the last correction's shifts.
+    pub(super) kkt: KktSystem<ChosenSolver>,
+    pub(super) inertia: InertiaCorrector,
+    pub(super) reg: Regularization,
+    /// The barrier parameter and its update rule.
+    pub(super) barrier: Barrier,
+    /// The line search's filter with its limits (eq. 21 and the switching rule), and the
+    /// watchdog.
+    pub(super) filter: Filter,
+    pub(super) theta_max: f64,
+    pub(super) theta_min: f64,
+    pub(super) watchdog: Watchdog,
+    /// The restoration phase's vectors and memory.
+    pub(super) resto: Restoration,
+    pub(super) info: Info,
 }
 
 /// `max |s z - mu|` over the bounds (lower: slacks `sl`, multipliers `zl`; upper: `su`,
@@ -352,34 +392,42 @@ impl<'p> Ipm<'p> {
         let mut it = zeros.clone();
         it.x.copy_from_slice(&x0);
         Ok(Self {
-            n,
-            m,
-            w_l,
-            w_u,
-            lower,
-            upper,
-            slack_rows,
-            trial: zeros.clone(),
-            step: zeros.clone(),
-            soc_step: zeros.clone(),
-            rhs: zeros,
-            it,
-            residual_w: vec![0.0; n + ns],
-            cur: eval.clone(),
-            tr: eval,
-            c: vec![0.0; m],
-            c_trial: vec![0.0; m],
-            c_soc: vec![0.0; m],
-            hess: vec![0.0; nh],
-            hess_trial: vec![0.0; nh],
-            hess_current: false,
-            zero_hess: vec![0.0; nh],
-            sl: vec![0.0; nl],
-            su: vec![0.0; nu],
-            sl_t: vec![0.0; nl],
-            su_t: vec![0.0; nu],
-            zeros_l: vec![0.0; nl],
-            zeros_u: vec![0.0; nu],
+            shape: Shape {
+                n,
+                m,
+                w_l,
+                w_u,
+                lower,
+                upper,
+                slack_rows,
+            },
+            vars: Iterates {
+                trial: zeros.clone(),
+                step: zeros.clone(),
+                soc_step: zeros.clone(),
+                it,
+            },
+            evals: Evaluations {
+                cur: eval.clone(),
+                tr: eval,
+                c: vec![0.0; m],
+                c_trial: vec![0.0; m],
+                c_soc: vec![0.0; m],
+                hess: vec![0.0; nh],
+                hess_trial: vec![0.0; nh],
+                hess_current: false,
+                sl: vec![0.0; nl],
+                su: vec![0.0; nu],
+                sl_t: vec![0.0; nl],
+                su_t: vec![0.0; nu],
+            },
+            work: Workspace {
+                rhs: zeros,
+                residual_w: vec![0.0; n + ns],
+                zero_hess: vec![0.0; nh],
+                zeros_l: vec![0.0; nl],
+                zeros_u: vec![0.0; nu],
+            },
             resto: Restoration::new(
                 n,
                 m,
@@ -400,14 +448,16 @@ impl<'p> Ipm<'p> {
             barrier: Barrier::new(&opt),
             theta_max: f64::INFINITY,
             theta_min: 0.0,
-            iter: 0,
-            start: Instant::now(),
             reg: Regularization::default(),
-            last_info: IterationInfo::default(),
-            printed_rows: 0,
-            tiny_step_flag: false,
-            stalled_iterations: 0,
-            crawl_iterations: 0,
+            info: Info {
+                iter: 0,
+                start: Instant::now(),
+                last_info: IterationInfo::default(),
+                printed_rows: 0,
+                tiny_step_flag: false,
+                stalled_iterations: 0,
+                crawl_iterations: 0,
+            },
             watchdog,
             prob,
             opt,
@@ -434,10 +484,10 @@ impl<'p> Ipm<'p> {
 
     /// `c(w)` for the point `p` with constraint values `g`.
     pub fn residual_c(&self, p: &PrimalDual, g: &[f64], c: &mut [f64]) {
-        for r in 0..self.m {
+        for r in 0..self.shape.m {
             c[r] = g[r] - self.prob.g_l[r];
         }
-        for (k, &r) in self.slack_rows.iter().enumerate() {
+        for (k, &r) in self.shape.slack_rows.iter().enumerate() {
             c[r] = g[r] - p.s[k];
         }
     }
@@ -445,12 +495,12 @@ impl<'p> Ipm<'p> {
     /// Slacks to the bounds of `p`; false if one is not positive.
     pub fn bound_slacks(&self, p: &PrimalDual, sl: &mut [f64], su: &mut [f64]) -> bool {
         let mut ok = true;
-        for (k, &i) in self.lower.iter().enumerate() {
-            sl[k] = p.w(i) - self.w_l[i];
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            sl[k] = p.w(i) - self.shape.w_l[i];
             ok &= sl[k] > 0.0;
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            su[k] = self.w_u[i] - p.w(i);
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            su[k] = self.shape.w_u[i] - p.w(i);
             ok &= su[k] > 0.0;
         }
         ok
@@ -458,19 +508,19 @@ impl<'p> Ipm<'p> {
 
     /// `sl`, `su` of the current point.
     pub fn refresh_bound_slacks(&mut self) -> bool {
-        let mut sl = std::mem::take(&mut self.sl);
-        let mut su = std::mem::take(&mut self.su);
-        let ok = self.bound_slacks(&self.it, &mut sl, &mut su);
-        self.sl = sl;
-        self.su = su;
+        let mut sl = std::mem::take(&mut self.evals.sl);
+        let mut su = std::mem::take(&mut self.evals.su);
+        let ok = self.bound_slacks(&self.vars.it, &mut sl, &mut su);
+        self.evals.sl = sl;
+        self.evals.su = su;
         ok
     }
 
     /// `c` of the current point.
     pub fn refresh_residual_c(&mut self) {
-        let mut c = std::mem::take(&mut self.c);
-        self.residual_c(&self.it, &self.cur.g, &mut c);
-        self.c = c;
+        let mut c = std::mem::take(&mut self.evals.c);
+        self.residual_c(&self.vars.it, &self.evals.cur.g, &mut c);
+        self.evals.c = c;
     }
 
     pub fn theta(c: &[f64]) -> f64 {
@@ -484,51 +534,69 @@ impl<'p> Ipm<'p> {
 
     /// grad phi_mu(w)' d for a primal direction d.
     pub fn barrier_slope(&self, d: &PrimalDual, mu: f64) -> f64 {
-        let mut slope: f64 = self.cur.grad.iter().zip(&d.x).map(|(g, dx)| g * dx).sum();
-        for (k, &i) in self.lower.iter().enumerate() {
-            slope -= mu * d.w(i) / self.sl[k];
+        let mut slope: f64 = self
+            .evals
+            .cur
+            .grad
+            .iter()
+            .zip(&d.x)
+            .map(|(g, dx)| g * dx)
+            .sum();
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            slope -= mu * d.w(i) / self.evals.sl[k];
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            slope += mu * d.w(i) / self.su[k];
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            slope += mu * d.w(i) / self.evals.su[k];
         }
         slope
     }
 
     /// `residual_w = grad_w L = [grad f + J' lambda; -lambda_I] - z_l + z_u` at the current point.
     pub fn lagrangian_gradient(&mut self) {
-        let n = self.n;
-        self.residual_w[..n].copy_from_slice(&self.cur.grad);
+        let n = self.shape.n;
+        self.work.residual_w[..n].copy_from_slice(&self.evals.cur.grad);
         for (k, &(r, col)) in self.prob.jac_structure.iter().enumerate() {
-            self.residual_w[col] += self.cur.jac[k] * self.it.lambda[r];
+            self.work.residual_w[col] += self.evals.cur.jac[k] * self.vars.it.lambda[r];
         }
-        for (k, &r) in self.slack_rows.iter().enumerate() {
-            self.residual_w[n + k] = -self.it.lambda[r];
+        for (k, &r) in self.shape.slack_rows.iter().enumerate() {
+            self.work.residual_w[n + k] = -self.vars.it.lambda[r];
         }
-        for (k, &i) in self.lower.iter().enumerate() {
-            self.residual_w[i] -= self.it.z_l[k];
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            self.work.residual_w[i] -= self.vars.it.z_l[k];
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            self.residual_w[i] += self.it.z_u[k];
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            self.work.residual_w[i] += self.vars.it.z_u[k];
         }
     }
 
     /// Optimality errors at the current point for barrier parameter `mu` (eq. 5).
     pub fn errors(&mut self, mu: f64) -> Errors {
         self.lagrangian_gradient();
-        let dual = self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let primal = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let compl = complementarity_error(&self.sl, &self.it.z_l, &self.su, &self.it.z_u, mu);
+        let dual = self
+            .work
+            .residual_w
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let primal = self.evals.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let compl = complementarity_error(
+            &self.evals.sl,
+            &self.vars.it.z_l,
+            &self.evals.su,
+            &self.vars.it.z_u,
+            mu,
+        );
         let z1: f64 = self
+            .vars
             .it
             .z_l
             .iter()
-            .chain(&self.it.z_u)
+            .chain(&self.vars.it.z_u)
             .map(|v| v.abs())
             .sum();
-        let l1: f64 = self.it.lambda.iter().map(|v| v.abs()).sum();
-        let nz = (self.sl.len() + self.su.len()) as f64;
-        let s_d = if self.m as f64 + nz > 0.0 {
-            S_MAX.max((l1 + z1) / (self.m as f64 + nz)) / S_MAX
+        let l1: f64 = self.vars.it.lambda.iter().map(|v| v.abs()).sum();
+        let nz = (self.evals.sl.len() + self.evals.su.len()) as f64;
+        let s_d = if self.shape.m as f64 + nz > 0.0 {
+            S_MAX.max((l1 + z1) / (self.shape.m as f64 + nz)) / S_MAX
         } else {
             1.0
         };
@@ -548,20 +616,22 @@ impl<'p> Ipm<'p> {
 
     /// Average complementarity `(s_l'z_l + s_u'z_u) / n_bounds`.
     pub fn average_complementarity(&self) -> f64 {
-        let nb = self.sl.len() + self.su.len();
+        let nb = self.evals.sl.len() + self.evals.su.len();
         if nb == 0 {
             return 0.0;
         }
         let sum: f64 = self
+            .evals
             .sl
             .iter()
-            .zip(&self.it.z_l)
+            .zip(&self.vars.it.z_l)
             .map(|(s, z)| s * z)
             .sum::<f64>()
             + self
+                .evals
                 .su
                 .iter()
-                .zip(&self.it.z_u)
+                .zip(&self.vars.it.z_u)
                 .map(|(s, z)| s * z)
                 .sum::<f64>();
         sum / nb as f64
@@ -571,8 +641,8 @@ impl<'p> Ipm<'p> {
     /// bounds), for the termination test.
     pub fn unscaled_violation(&self) -> f64 {
         let mut v = 0.0f64;
-        for r in 0..self.m {
-            let g = self.cur.g[r] / self.prob.row_scale[r];
+        for r in 0..self.shape.m {
+            let g = self.evals.cur.g[r] / self.prob.row_scale[r];
             let (lo, hi) = (
                 self.prob.g_l[r] / self.prob.row_scale[r],
                 self.prob.g_u[r] / self.prob.row_scale[r],
@@ -586,42 +656,42 @@ impl<'p> Ipm<'p> {
 
     /// Slacks, bound multipliers and constraint multipliers at the start (section 3.6).
     pub fn initialise(&mut self) -> Result<(), EvalError> {
-        Self::evaluate(&mut self.prob, &self.it.x, &mut self.cur, true)?;
-        let n = self.n;
-        for (k, &r) in self.slack_rows.iter().enumerate() {
-            self.it.s[k] = push_into_bounds(
-                self.cur.g[r],
-                self.w_l[n + k],
-                self.w_u[n + k],
+        Self::evaluate(&mut self.prob, &self.vars.it.x, &mut self.evals.cur, true)?;
+        let n = self.shape.n;
+        for (k, &r) in self.shape.slack_rows.iter().enumerate() {
+            self.vars.it.s[k] = push_into_bounds(
+                self.evals.cur.g[r],
+                self.shape.w_l[n + k],
+                self.shape.w_u[n + k],
                 self.opt.bound_push,
                 self.opt.bound_frac,
             );
         }
         self.refresh_bound_slacks();
-        self.it.z_l.fill(self.opt.bound_mult_init_val);
-        self.it.z_u.fill(self.opt.bound_mult_init_val);
+        self.vars.it.z_l.fill(self.opt.bound_mult_init_val);
+        self.vars.it.z_u.fill(self.opt.bound_mult_init_val);
         let mut warm = false;
         if self.opt.warm_start {
             let mut zl = vec![0.0; n];
             let mut zu = vec![0.0; n];
-            let mut lambda = vec![0.0; self.m];
+            let mut lambda = vec![0.0; self.shape.m];
             if self.prob.initial_multipliers(&mut lambda, &mut zl, &mut zu) {
                 warm = true;
-                self.it.lambda.copy_from_slice(&lambda);
+                self.vars.it.lambda.copy_from_slice(&lambda);
                 // Bound multipliers must be positive; keep the given ones where they are.
                 let floor = self.opt.mu_init.min(1.0) * 1e-2;
-                for (k, &i) in self.lower.iter().enumerate() {
-                    self.it.z_l[k] = if i < n {
+                for (k, &i) in self.shape.lower.iter().enumerate() {
+                    self.vars.it.z_l[k] = if i < n {
                         zl[i].max(floor)
                     } else {
-                        (-lambda[self.slack_rows[i - n]]).max(floor)
+                        (-lambda[self.shape.slack_rows[i - n]]).max(floor)
                     };
                 }
-                for (k, &i) in self.upper.iter().enumerate() {
-                    self.it.z_u[k] = if i < n {
+                for (k, &i) in self.shape.upper.iter().enumerate() {
+                    self.vars.it.z_u[k] = if i < n {
                         zu[i].max(floor)
                     } else {
-                        lambda[self.slack_rows[i - n]].max(floor)
+                        lambda[self.shape.slack_rows[i - n]].max(floor)
                     };
                 }
             }
@@ -630,7 +700,7 @@ impl<'p> Ipm<'p> {
             self.least_squares_multipliers();
         }
         self.refresh_residual_c();
-        let theta0 = Self::theta(&self.c);
+        let theta0 = Self::theta(&self.evals.c);
         self.theta_max = 1e4 * theta0.max(1.0);
         self.theta_min = 1e-4 * theta0.max(1.0);
         self.filter.reset(self.theta_max);
@@ -640,58 +710,65 @@ impl<'p> Ipm<'p> {
     /// `lambda = argmin ||grad f + A' lambda - z_l + z_u||` (Ipopt's initial estimate),
     /// discarded if larger than `constr_mult_init_max`.
     pub fn least_squares_multipliers(&mut self) {
-        self.it.lambda.fill(0.0);
-        if self.m == 0 || self.opt.constr_mult_init_max <= 0.0 {
+        self.vars.it.lambda.fill(0.0);
+        if self.shape.m == 0 || self.opt.constr_mult_init_max <= 0.0 {
             return;
         }
         self.kkt.set_point(
-            &self.zero_hess,
-            &self.cur.jac,
-            &self.sl,
-            &self.su,
-            &self.zeros_l,
-            &self.zeros_u,
+            &self.work.zero_hess,
+            &self.evals.cur.jac,
+            &self.evals.sl,
+            &self.evals.su,
+            &self.work.zeros_l,
+            &self.work.zeros_u,
         );
         if self.kkt.factor(1.0, 0.0).is_err() {
             return;
         }
         self.lagrangian_gradient();
-        self.rhs.fill(0.0);
-        for i in 0..self.n {
-            self.rhs.x[i] = -self.residual_w[i];
+        self.work.rhs.fill(0.0);
+        for i in 0..self.shape.n {
+            self.work.rhs.x[i] = -self.work.residual_w[i];
         }
-        for k in 0..self.slack_rows.len() {
-            self.rhs.s[k] = -self.residual_w[self.n + k];
+        for k in 0..self.shape.slack_rows.len() {
+            self.work.rhs.s[k] = -self.work.residual_w[self.shape.n + k];
         }
-        if self.kkt.solve(&self.rhs, &mut self.step).is_err() || !self.step.is_finite() {
+        if self.kkt.solve(&self.work.rhs, &mut self.vars.step).is_err()
+            || !self.vars.step.is_finite()
+        {
             return;
         }
-        let big = self.step.lambda.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let big = self
+            .vars
+            .step
+            .lambda
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
         if big <= self.opt.constr_mult_init_max {
-            self.it.lambda.copy_from_slice(&self.step.lambda);
+            self.vars.it.lambda.copy_from_slice(&self.vars.step.lambda);
         }
     }
 
     // ---------------------------------------------------------------- main loop
 
-    pub fn info(&self, errors: &Errors) -> IterationInfo {
+    pub fn iteration_info(&self, errors: &Errors) -> IterationInfo {
         IterationInfo {
-            iteration: self.iter,
-            objective: self.cur.f / self.prob.obj_scale,
+            iteration: self.info.iter,
+            objective: self.evals.cur.f / self.prob.obj_scale,
             inf_pr: errors.primal,
             inf_du: errors.dual,
             mu: self.barrier.mu(),
-            ..self.last_info
+            ..self.info.last_info
         }
     }
 
     pub fn print_row(&mut self, info: &IterationInfo, kind: RowKind) {
         if self.opt.print_level >= 3 {
-            if self.printed_rows.is_multiple_of(10) {
+            if self.info.printed_rows.is_multiple_of(10) {
                 eprintln!("{}", log::HEADER);
             }
             eprintln!("{}", log::row(info, kind));
-            self.printed_rows += 1;
+            self.info.printed_rows += 1;
         }
     }
 
@@ -713,13 +790,13 @@ impl<'p> Ipm<'p> {
     /// the line search can no longer tell a step's effect from rounding, and a
     /// feasibility restoration would call the problem infeasible).
     pub fn diverging(&self) -> bool {
-        let big = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let big = self.vars.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let tol = self.opt.diverging_iterates_tol;
         big > tol || (big > 1e-4 * tol && self.unscaled_violation() <= 1e3 * f64::EPSILON * big)
     }
 
     pub fn time_exceeded(&self) -> bool {
-        self.start.elapsed().as_secs_f64() > self.opt.max_wall_time
+        self.info.start.elapsed().as_secs_f64() > self.opt.max_wall_time
     }
 
     pub fn run(&mut self, mut callback: Option<&mut IterationCallback<'_>>) -> Status {
@@ -733,7 +810,7 @@ impl<'p> Ipm<'p> {
         loop {
             // -- convergence tests at the current point
             let e0 = self.errors(0.0);
-            let info = self.info(&e0);
+            let info = self.iteration_info(&e0);
             self.print_row(&info, last_kind);
             if let Some(cb) = callback.as_deref_mut()
                 && !cb(&info)
@@ -761,7 +838,7 @@ impl<'p> Ipm<'p> {
             } else {
                 acceptable_count = 0;
             }
-            if self.iter >= self.opt.max_iter {
+            if self.info.iter >= self.opt.max_iter {
                 return Status::MaxIterations;
             }
             if self.time_exceeded() {
@@ -792,20 +869,25 @@ impl<'p> Ipm<'p> {
         if !self.barrier.free_mode() {
             // the barrier problem's error at any mu (only complementarity depends on it)
             let e = self.errors(self.barrier.mu());
-            let (sl, zl, su, zu) = (&self.sl, &self.it.z_l, &self.su, &self.it.z_u);
-            let decreased = self
-                .barrier
-                .monotone_update(&self.opt, self.tiny_step_flag, |mu| {
-                    Errors {
-                        compl: complementarity_error(sl, zl, su, zu, mu),
-                        ..e
-                    }
-                    .overall()
-                });
+            let (sl, zl, su, zu) = (
+                &self.evals.sl,
+                &self.vars.it.z_l,
+                &self.evals.su,
+                &self.vars.it.z_u,
+            );
+            let decreased =
+                self.barrier
+                    .monotone_update(&self.opt, self.info.tiny_step_flag, |mu| {
+                        Errors {
+                            compl: complementarity_error(sl, zl, su, zu, mu),
+                            ..e
+                        }
+                        .overall()
+                    });
             if decreased {
                 self.filter.reset(self.theta_max);
             }
-            if self.tiny_step_flag && !decreased {
+            if self.info.tiny_step_flag && !decreased {
                 // A tiny step with mu at its floor: nothing left to do.
                 return Iteration::Ended(self.stalled_status());
             }
@@ -813,22 +895,27 @@ impl<'p> Ipm<'p> {
 
         // -- the Newton system (the Hessian comes with an accepted trial point; after
         //    the start or a restoration it is evaluated here)
-        if !self.hess_current
+        if !self.evals.hess_current
             && self
                 .prob
-                .hessian(&self.it.x, 1.0, &self.it.lambda, &mut self.hess)
+                .hessian(
+                    &self.vars.it.x,
+                    1.0,
+                    &self.vars.it.lambda,
+                    &mut self.evals.hess,
+                )
                 .is_err()
         {
             return Iteration::Ended(Status::EvaluationError);
         }
-        self.hess_current = false;
+        self.evals.hess_current = false;
         self.kkt.set_point(
-            &self.hess,
-            &self.cur.jac,
-            &self.sl,
-            &self.su,
-            &self.it.z_l,
-            &self.it.z_u,
+            &self.evals.hess,
+            &self.evals.cur.jac,
+            &self.evals.sl,
+            &self.evals.su,
+            &self.vars.it.z_l,
+            &self.vars.it.z_u,
         );
         match self
             .inertia
@@ -860,9 +947,9 @@ impl<'p> Ipm<'p> {
 
         // -- the line search
         let tau = self.opt.tau_min.max(1.0 - mu);
-        let step_norm = self.step.primal_norm_inf();
+        let step_norm = self.vars.step.primal_norm_inf();
         let mu_before = mu;
-        self.tiny_step_flag = false;
+        self.info.tiny_step_flag = false;
         let (alpha, trials, kind, soc, from) = match self.line_search(mu, tau) {
             LineSearch::Accepted {
                 alpha,
@@ -877,26 +964,33 @@ impl<'p> Ipm<'p> {
         };
 
         // -- the step
-        let (_, ad) = self.fraction_to_boundary(if soc { &self.soc_step } else { &self.step }, tau);
+        let (_, ad) = self.fraction_to_boundary(
+            if soc {
+                &self.vars.soc_step
+            } else {
+                &self.vars.step
+            },
+            tau,
+        );
         self.accept_trial(mu);
         if self.diverging() {
             return Iteration::Ended(Status::Unbounded);
         }
-        self.tiny_step_flag = kind == StepKind::Tiny;
-        let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        self.info.tiny_step_flag = kind == StepKind::Tiny;
+        let x_max = self.vars.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let moved = alpha * step_norm > STALL_STEP * (1.0 + x_max);
-        self.stalled_iterations =
+        self.info.stalled_iterations =
             if moved || self.barrier.mu() != mu_before || kind == StepKind::Tiny {
                 0
             } else {
-                self.stalled_iterations + 1
+                self.info.stalled_iterations + 1
             };
-        if self.stalled_iterations >= STALL_ITERATIONS {
-            self.iter += 1;
+        if self.info.stalled_iterations >= STALL_ITERATIONS {
+            self.info.iter += 1;
             return Iteration::Ended(self.stalled_status());
         }
-        let theta = Self::theta(&self.c);
-        let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, mu);
+        let theta = Self::theta(&self.evals.c);
+        let phi = self.barrier_function(self.evals.cur.f, &self.evals.sl, &self.evals.su, mu);
         let crawled = alpha < 1.0
             && self.barrier.mu() == mu_before
             && theta >= (1.0 - CRAWL_DECREASE) * from.theta
@@ -904,19 +998,19 @@ impl<'p> Ipm<'p> {
             && self.unscaled_violation() > self.opt.constr_viol_tol;
         // a watchdog step is provisional: the count goes on from its point
         // if the watchdog returns there
-        self.crawl_iterations = if crawled {
-            self.crawl_iterations + 1
+        self.info.crawl_iterations = if crawled {
+            self.info.crawl_iterations + 1
         } else if kind == StepKind::Watchdog {
-            self.crawl_iterations
+            self.info.crawl_iterations
         } else {
             0
         };
-        if self.crawl_iterations >= CRAWL_ITERATIONS {
-            self.crawl_iterations = 0;
-            self.iter += 1;
+        if self.info.crawl_iterations >= CRAWL_ITERATIONS {
+            self.info.crawl_iterations = 0;
+            self.info.iter += 1;
             return Iteration::Restore(RestorationEntry::Crawl);
         }
-        self.last_info = IterationInfo {
+        self.info.last_info = IterationInfo {
             step_norm,
             regularization: self.reg.delta_w,
             alpha_primal: alpha,
@@ -934,7 +1028,7 @@ impl<'p> Ipm<'p> {
                 self.filter.reset(self.theta_max);
             }
         }
-        self.iter += 1;
+        self.info.iter += 1;
         Iteration::Stepped(RowKind::Step {
             kind,
             corrected: soc,
@@ -945,21 +1039,21 @@ impl<'p> Ipm<'p> {
     pub fn solution(&mut self, status: Status) -> Solution {
         let n_full = self.prob.n_full;
         let m_full = self.prob.m_full;
-        let x = self.prob.full_x(&self.it.x);
+        let x = self.prob.full_x(&self.vars.it.x);
         let mut lambda = vec![0.0; m_full];
         for (r, &j) in self.prob.kept_rows.iter().enumerate() {
-            lambda[j] = self.it.lambda[r] * self.prob.row_scale[r] / self.prob.obj_scale;
+            lambda[j] = self.vars.it.lambda[r] * self.prob.row_scale[r] / self.prob.obj_scale;
         }
         let mut z_l = vec![0.0; n_full];
         let mut z_u = vec![0.0; n_full];
-        for (k, &i) in self.lower.iter().enumerate() {
-            if i < self.n {
-                z_l[self.prob.free_vars[i]] = self.it.z_l[k] / self.prob.obj_scale;
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            if i < self.shape.n {
+                z_l[self.prob.free_vars[i]] = self.vars.it.z_l[k] / self.prob.obj_scale;
             }
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            if i < self.n {
-                z_u[self.prob.free_vars[i]] = self.it.z_u[k] / self.prob.obj_scale;
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            if i < self.shape.n {
+                z_u[self.prob.free_vars[i]] = self.vars.it.z_u[k] / self.prob.obj_scale;
             }
         }
         let (objective, g) = match self.prob.unscaled_at(&x, &lambda) {
@@ -987,8 +1081,8 @@ impl<'p> Ipm<'p> {
             lambda,
             z_l,
             z_u,
-            iterations: self.iter,
-            solve_time: self.start.elapsed(),
+            iterations: self.info.iter,
+            solve_time: self.info.start.elapsed(),
             eval_time: self.prob.eval_time,
             constraint_violation: if viol.is_nan() {
                 f64::NAN

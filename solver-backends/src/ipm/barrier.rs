@@ -178,18 +178,20 @@ impl Ipm<'_> {
     /// A scalar KKT error for the adaptive globalisation (barrier-free, squared).
     pub(super) fn kkt_error(&mut self) -> f64 {
         self.lagrangian_gradient();
-        let d = self.residual_w.iter().map(|v| v * v).sum::<f64>();
-        let p = self.c.iter().map(|v| v * v).sum::<f64>();
+        let d = self.work.residual_w.iter().map(|v| v * v).sum::<f64>();
+        let p = self.evals.c.iter().map(|v| v * v).sum::<f64>();
         let c = self
+            .evals
             .sl
             .iter()
-            .zip(&self.it.z_l)
+            .zip(&self.vars.it.z_l)
             .map(|(s, z)| (s * z).powi(2))
             .sum::<f64>()
             + self
+                .evals
                 .su
                 .iter()
-                .zip(&self.it.z_u)
+                .zip(&self.vars.it.z_u)
                 .map(|(s, z)| (s * z).powi(2))
                 .sum::<f64>();
         (d + p + c).sqrt()
@@ -206,15 +208,17 @@ impl Ipm<'_> {
         if !self.solve_step(self.barrier.mu()) {
             return None;
         }
-        let (ap, ad) = self.fraction_to_boundary(&self.step, 1.0);
+        let (ap, ad) = self.fraction_to_boundary(&self.vars.step, 1.0);
         let mut sum = 0.0;
-        for (k, &i) in self.lower.iter().enumerate() {
-            sum += (self.sl[k] + ap * self.step.w(i)) * (self.it.z_l[k] + ad * self.step.z_l[k]);
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            sum += (self.evals.sl[k] + ap * self.vars.step.w(i))
+                * (self.vars.it.z_l[k] + ad * self.vars.step.z_l[k]);
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            sum += (self.su[k] - ap * self.step.w(i)) * (self.it.z_u[k] + ad * self.step.z_u[k]);
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            sum += (self.evals.su[k] - ap * self.vars.step.w(i))
+                * (self.vars.it.z_u[k] + ad * self.vars.step.z_u[k]);
         }
-        let nb = (self.sl.len() + self.su.len()) as f64;
+        let nb = (self.evals.sl.len() + self.evals.su.len()) as f64;
         let mu_aff = (sum / nb).max(0.0);
         let sigma = (mu_aff / avg).powi(3).min(100.0);
         Some(sigma * avg)
@@ -237,29 +241,30 @@ impl Ipm<'_> {
         if !self.solve_step(self.barrier.mu()) {
             return None;
         }
-        let n_d = self.residual_w.len().max(1) as f64;
-        let dual_sq = self.residual_w.iter().map(|v| v * v).sum::<f64>() / n_d;
-        let primal_sq = self.c.iter().map(|v| v * v).sum::<f64>() / self.m.max(1) as f64;
-        self.soc_step.copy_from(&self.step);
+        let n_d = self.work.residual_w.len().max(1) as f64;
+        let dual_sq = self.work.residual_w.iter().map(|v| v * v).sum::<f64>() / n_d;
+        let primal_sq =
+            self.evals.c.iter().map(|v| v * v).sum::<f64>() / self.shape.m.max(1) as f64;
+        self.vars.soc_step.copy_from(&self.vars.step);
         self.build_rhs(avg);
         if !self.solve_step(self.barrier.mu()) {
             return None;
         }
         // step <- d_cen = d(avg) - d_aff
-        self.step.axpy(-1.0, &self.soc_step);
-        let nb = (self.sl.len() + self.su.len()).max(1) as f64;
+        self.vars.step.axpy(-1.0, &self.vars.soc_step);
+        let nb = (self.evals.sl.len() + self.evals.su.len()).max(1) as f64;
         let quality = |ipm: &mut Self, sigma: f64| -> f64 {
-            ipm.trial.copy_from(&ipm.soc_step);
-            ipm.trial.axpy(sigma, &ipm.step);
-            let (ap, ad) = ipm.fraction_to_boundary(&ipm.trial, tau);
-            let d = &ipm.trial;
+            ipm.vars.trial.copy_from(&ipm.vars.soc_step);
+            ipm.vars.trial.axpy(sigma, &ipm.vars.step);
+            let (ap, ad) = ipm.fraction_to_boundary(&ipm.vars.trial, tau);
+            let d = &ipm.vars.trial;
             let mut compl = 0.0;
-            for (k, &i) in ipm.lower.iter().enumerate() {
-                let v = (ipm.sl[k] + ap * d.w(i)) * (ipm.it.z_l[k] + ad * d.z_l[k]);
+            for (k, &i) in ipm.shape.lower.iter().enumerate() {
+                let v = (ipm.evals.sl[k] + ap * d.w(i)) * (ipm.vars.it.z_l[k] + ad * d.z_l[k]);
                 compl += v * v;
             }
-            for (k, &i) in ipm.upper.iter().enumerate() {
-                let v = (ipm.su[k] - ap * d.w(i)) * (ipm.it.z_u[k] + ad * d.z_u[k]);
+            for (k, &i) in ipm.shape.upper.iter().enumerate() {
+                let v = (ipm.evals.su[k] - ap * d.w(i)) * (ipm.vars.it.z_u[k] + ad * d.z_u[k]);
                 compl += v * v;
             }
             (1.0 - ad).powi(2) * dual_sq + (1.0 - ap).powi(2) * primal_sq + compl / nb

@@ -112,10 +112,10 @@ impl Solver for IpmSolver {
         if print_level >= 5 {
             eprintln!(
                 "ipm: {} variables ({} fixed), {} constraints ({} inequalities), nnz(J) = {}, nnz(H) = {}, nnz(L) = {}",
-                ipm.n,
+                ipm.shape.n,
                 ipm.prob.fixed_vars.len(),
-                ipm.m,
-                ipm.slack_rows.len(),
+                ipm.shape.m,
+                ipm.shape.slack_rows.len(),
                 ipm.prob.jac_structure.len(),
                 ipm.prob.hess_structure.len(),
                 ipm.kkt.linear_solver().factor_nnz().unwrap_or(0)

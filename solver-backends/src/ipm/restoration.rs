@@ -139,7 +139,7 @@ impl Ipm<'_> {
     fn restoration_pairs(&mut self, mu_r: f64) {
         let rho = self.opt.resto_penalty_parameter;
         let r = &mut self.resto;
-        for (i, &c) in self.c.iter().enumerate() {
+        for (i, &c) in self.evals.c.iter().enumerate() {
             r.p[i] = slack_pair(-c, rho, mu_r);
             r.n[i] = slack_pair(c, rho, mu_r);
         }
@@ -150,7 +150,7 @@ impl Ipm<'_> {
     fn restoration_diagonals(&mut self, mu_r: f64) {
         let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
         let r = &mut self.resto;
-        for i in 0..self.m {
+        for i in 0..self.shape.m {
             r.diag_c[i] = r.p[i] / r.z_p[i] + r.n[i] / r.z_n[i];
         }
         for (d, &d2) in r.diag_x.iter_mut().zip(&r.d_r2) {
@@ -162,7 +162,7 @@ impl Ipm<'_> {
     /// `primal_dual`: the iterates lambda_R, z_l, z_u; otherwise the gradient of the merit
     /// psi: the multipliers that make the pairs minimisers (`h'(c)`) and `mu_R / s`.
     fn restoration_gradient(&mut self, mu_r: f64, proximity: bool, primal_dual: bool) -> f64 {
-        let n = self.n;
+        let n = self.shape.n;
         let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
         let r = &self.resto;
         let lambda = |row: usize| {
@@ -172,33 +172,36 @@ impl Ipm<'_> {
                 0.5 * (mu_r / r.n[row] - mu_r / r.p[row])
             }
         };
-        self.residual_w.fill(0.0);
+        self.work.residual_w.fill(0.0);
         for (k, &(row, col)) in self.prob.jac_structure.iter().enumerate() {
-            self.residual_w[col] += self.cur.jac[k] * lambda(row);
+            self.work.residual_w[col] += self.evals.cur.jac[k] * lambda(row);
         }
-        for (k, &row) in self.slack_rows.iter().enumerate() {
-            self.residual_w[n + k] = -lambda(row);
+        for (k, &row) in self.shape.slack_rows.iter().enumerate() {
+            self.work.residual_w[n + k] = -lambda(row);
         }
         if proximity {
             for i in 0..n {
-                self.residual_w[i] += zeta * r.d_r2[i] * (self.it.x[i] - r.x_r[i]);
+                self.work.residual_w[i] += zeta * r.d_r2[i] * (self.vars.it.x[i] - r.x_r[i]);
             }
         }
-        for (k, &i) in self.lower.iter().enumerate() {
-            self.residual_w[i] -= if primal_dual {
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            self.work.residual_w[i] -= if primal_dual {
                 r.z_l[k]
             } else {
-                mu_r / self.sl[k]
+                mu_r / self.evals.sl[k]
             };
         }
-        for (k, &i) in self.upper.iter().enumerate() {
-            self.residual_w[i] += if primal_dual {
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            self.work.residual_w[i] += if primal_dual {
                 r.z_u[k]
             } else {
-                mu_r / self.su[k]
+                mu_r / self.evals.su[k]
             };
         }
-        self.residual_w.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+        self.work
+            .residual_w
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()))
     }
 
     /// The restoration problem's optimality error at `mu_R` (eq. 5's scaling), and the
@@ -207,14 +210,14 @@ impl Ipm<'_> {
         let rho = self.opt.resto_penalty_parameter;
         let r = &self.resto;
         let mut compl = 0.0f64;
-        for k in 0..self.sl.len() {
-            compl = compl.max((self.sl[k] * r.z_l[k] - mu_r).abs());
+        for k in 0..self.evals.sl.len() {
+            compl = compl.max((self.evals.sl[k] * r.z_l[k] - mu_r).abs());
         }
-        for k in 0..self.su.len() {
-            compl = compl.max((self.su[k] * r.z_u[k] - mu_r).abs());
+        for k in 0..self.evals.su.len() {
+            compl = compl.max((self.evals.su[k] * r.z_u[k] - mu_r).abs());
         }
         let mut dual_pairs = 0.0f64;
-        for i in 0..self.m {
+        for i in 0..self.shape.m {
             compl = compl
                 .max((r.p[i] * r.z_p[i] - mu_r).abs())
                 .max((r.n[i] * r.z_n[i] - mu_r).abs());
@@ -231,8 +234,8 @@ impl Ipm<'_> {
             .map(|v| v.abs())
             .sum();
         let l1: f64 = r.lambda.iter().map(|v| v.abs()).sum();
-        let nz = (r.z_l.len() + r.z_u.len() + 2 * self.m) as f64;
-        let s_d = S_MAX.max((l1 + z1) / (self.m as f64 + nz).max(1.0)) / S_MAX;
+        let nz = (r.z_l.len() + r.z_u.len() + 2 * self.shape.m) as f64;
+        let s_d = S_MAX.max((l1 + z1) / (self.shape.m as f64 + nz).max(1.0)) / S_MAX;
         let s_c = S_MAX.max(z1 / nz.max(1.0)) / S_MAX;
         let dual = self.restoration_gradient(mu_r, true, true).max(dual_pairs);
         let dual_l1 = self.restoration_gradient(mu_r, false, true).max(dual_pairs);
@@ -256,8 +259,13 @@ impl Ipm<'_> {
     ) -> Result<(), Status> {
         let eval_error = entry == (RestorationEntry::LineSearchFailed { eval_error: true });
         if entry != RestorationEntry::NoStep {
-            let theta_k = Self::theta(&self.c);
-            let phi_k = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
+            let theta_k = Self::theta(&self.evals.c);
+            let phi_k = self.barrier_function(
+                self.evals.cur.f,
+                &self.evals.sl,
+                &self.evals.su,
+                self.barrier.mu(),
+            );
             self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
         }
         let outcome = self.restoration(callback);
@@ -267,8 +275,8 @@ impl Ipm<'_> {
             Ok(()) => {
                 self.leave_restoration();
                 self.barrier.leave_free_mode();
-                self.tiny_step_flag = false;
-                self.stalled_iterations = 0;
+                self.info.tiny_step_flag = false;
+                self.info.stalled_iterations = 0;
                 Ok(())
             }
             Err(Status::LocallyInfeasible) if eval_error => Err(Status::EvaluationError),
@@ -290,8 +298,8 @@ impl Ipm<'_> {
             return Err(Status::Unbounded);
         }
         // the restoration uses `hess` for its own Hessian
-        self.hess_current = false;
-        let theta_start = Self::theta(&self.c);
+        self.evals.hess_current = false;
+        let theta_start = Self::theta(&self.evals.c);
         // Entering again without the violation having dropped since the last entry: the
         // barrier iteration undid the restoration's work, so ask it for more this time.
         if theta_start > KAPPA_RESTO * self.resto.last_theta {
@@ -303,31 +311,31 @@ impl Ipm<'_> {
         let required = KAPPA_RESTO * 0.5f64.powi(self.resto.strictness);
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
         let mu_floor = (0.1 * self.opt.tol).max(self.opt.mu_min);
-        let c_inf0 = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let c_inf0 = self.evals.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         // Ipopt's start (capped: a violation of 1e6 would otherwise make the barrier
         // terms dwarf the penalty's)
         let mut mu_r = self.barrier.mu().max(c_inf0).min(1e3);
         let rho = self.opt.resto_penalty_parameter;
         let ks = self.opt.kappa_sigma;
-        self.resto.x_r.copy_from_slice(&self.it.x);
-        for (d, x) in self.resto.d_r2.iter_mut().zip(&self.it.x) {
+        self.resto.x_r.copy_from_slice(&self.vars.it.x);
+        for (d, x) in self.resto.d_r2.iter_mut().zip(&self.vars.it.x) {
             *d = (1.0 / x.abs().max(1.0)).powi(2);
         }
-        for k in 0..self.sl.len() {
-            let s = self.sl[k];
-            self.resto.z_l[k] = self.it.z_l[k]
+        for k in 0..self.evals.sl.len() {
+            let s = self.evals.sl[k];
+            self.resto.z_l[k] = self.vars.it.z_l[k]
                 .min(rho)
                 .clamp(mu_r / (ks * s), ks * mu_r / s);
         }
-        for k in 0..self.su.len() {
-            let s = self.su[k];
-            self.resto.z_u[k] = self.it.z_u[k]
+        for k in 0..self.evals.su.len() {
+            let s = self.evals.su[k];
+            self.resto.z_u[k] = self.vars.it.z_u[k]
                 .min(rho)
                 .clamp(mu_r / (ks * s), ks * mu_r / s);
         }
         // the pairs at their minimisers, with the multipliers that make them so
         self.restoration_pairs(mu_r);
-        for i in 0..self.m {
+        for i in 0..self.shape.m {
             let r = &mut self.resto;
             r.z_p[i] = mu_r / r.p[i];
             r.z_n[i] = mu_r / r.n[i];
@@ -335,7 +343,7 @@ impl Ipm<'_> {
         }
         let mut stall = 0;
         loop {
-            if self.iter >= self.opt.max_iter {
+            if self.info.iter >= self.opt.max_iter {
                 return Err(Status::MaxIterations);
             }
             if self.time_exceeded() {
@@ -347,14 +355,23 @@ impl Ipm<'_> {
             self.restoration_diagonals(mu_r);
             let exact = self
                 .prob
-                .hessian(&self.it.x, 0.0, &self.resto.lambda, &mut self.hess)
+                .hessian(
+                    &self.vars.it.x,
+                    0.0,
+                    &self.resto.lambda,
+                    &mut self.evals.hess,
+                )
                 .is_ok();
-            let hessian = if exact { &self.hess } else { &self.zero_hess };
+            let hessian = if exact {
+                &self.evals.hess
+            } else {
+                &self.work.zero_hess
+            };
             self.kkt.set_point(
                 hessian,
-                &self.cur.jac,
-                &self.sl,
-                &self.su,
+                &self.evals.cur.jac,
+                &self.evals.sl,
+                &self.evals.su,
                 &self.resto.z_l,
                 &self.resto.z_u,
             );
@@ -372,11 +389,11 @@ impl Ipm<'_> {
                     return Err(Status::NumericalError);
                 };
                 self.restoration_rhs(mu_r);
-                let Ok(report) = self.kkt.solve(&self.rhs, &mut self.step) else {
+                let Ok(report) = self.kkt.solve(&self.work.rhs, &mut self.vars.step) else {
                     return Err(Status::NumericalError);
                 };
                 if report.residual_ratio <= self.opt.residual_ratio_singular
-                    && self.step.is_finite()
+                    && self.vars.step.is_finite()
                 {
                     solved = true;
                     break;
@@ -384,37 +401,44 @@ impl Ipm<'_> {
                 force_delta_c = true;
                 min_dw = reg.delta_w.max(1e-8) * 10.0;
             }
-            if !solved && !self.step.is_finite() {
+            if !solved && !self.vars.step.is_finite() {
                 return Err(Status::NumericalError);
             }
             let delta_w = self.resto.inertia.last_delta_w();
             // -- Armijo backtracking on psi
             self.restoration_gradient(mu_r, true, false);
             let slope: f64 = self
+                .work
                 .residual_w
                 .iter()
-                .zip(self.step.x.iter().chain(&self.step.s))
+                .zip(self.vars.step.x.iter().chain(&self.vars.step.s))
                 .map(|(g, d)| g * d)
                 .sum();
-            let psi_k = self.restoration_merit(&self.it.x, &self.c, &self.sl, &self.su, mu_r);
+            let psi_k = self.restoration_merit(
+                &self.vars.it.x,
+                &self.evals.c,
+                &self.evals.sl,
+                &self.evals.su,
+                mu_r,
+            );
             let tau = self.opt.tau_min.max(1.0 - mu_r);
-            let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
+            let (alpha_max, _) = self.fraction_to_boundary(&self.vars.step, tau);
             let mut alpha_z = 1.0f64;
-            for k in 0..self.sl.len() {
-                if self.step.z_l[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto.z_l[k] / self.step.z_l[k]);
+            for k in 0..self.evals.sl.len() {
+                if self.vars.step.z_l[k] < 0.0 {
+                    alpha_z = alpha_z.min(-tau * self.resto.z_l[k] / self.vars.step.z_l[k]);
                 }
             }
-            for k in 0..self.su.len() {
-                if self.step.z_u[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto.z_u[k] / self.step.z_u[k]);
+            for k in 0..self.evals.su.len() {
+                if self.vars.step.z_u[k] < 0.0 {
+                    alpha_z = alpha_z.min(-tau * self.resto.z_u[k] / self.vars.step.z_u[k]);
                 }
             }
             // the pairs' multiplier steps (dp, dn recovered from dlambda)
-            for i in 0..self.m {
+            for i in 0..self.shape.m {
                 let r = &mut self.resto;
                 let (p, n, zp, zn, l) = (r.p[i], r.n[i], r.z_p[i], r.z_n[i], r.lambda[i]);
-                let dl = self.step.lambda[i];
+                let dl = self.vars.step.lambda[i];
                 let dp = (dl + l - rho + mu_r / p) * p / zp;
                 let dn = (-dl - l - rho + mu_r / n) * n / zn;
                 let dzp = mu_r / p - zp - zp / p * dp;
@@ -436,10 +460,10 @@ impl Ipm<'_> {
                 match self.evaluate_trial(self.barrier.mu()) {
                     Ok(Some(_)) => {
                         let psi_t = self.restoration_merit(
-                            &self.trial.x,
-                            &self.c_trial,
-                            &self.sl_t,
-                            &self.su_t,
+                            &self.vars.trial.x,
+                            &self.evals.c_trial,
+                            &self.evals.sl_t,
+                            &self.evals.su_t,
                             mu_r,
                         );
                         let bound = psi_k + ARMIJO * alpha * slope.min(0.0);
@@ -459,7 +483,7 @@ impl Ipm<'_> {
                 if eval_failures > 0 && eval_failures * 2 >= MAX_BACKTRACKS {
                     return Err(Status::EvaluationError);
                 }
-                let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let c_inf = self.evals.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 return Err(if c_inf <= feasible_enough {
                     Status::NumericalError
                 } else {
@@ -467,46 +491,46 @@ impl Ipm<'_> {
                 });
             };
             // -- take the step (the barrier iteration's multipliers untouched)
-            let x_max = self.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let moved = alpha * self.step.primal_norm_inf() > STALL_STEP * (1.0 + x_max);
-            std::mem::swap(&mut self.it.x, &mut self.trial.x);
-            std::mem::swap(&mut self.it.s, &mut self.trial.s);
-            std::mem::swap(&mut self.cur, &mut self.tr);
-            std::mem::swap(&mut self.c, &mut self.c_trial);
-            std::mem::swap(&mut self.sl, &mut self.sl_t);
-            std::mem::swap(&mut self.su, &mut self.su_t);
-            for k in 0..self.sl.len() {
-                let z = self.resto.z_l[k] + alpha_z * self.step.z_l[k];
-                let s = self.sl[k];
+            let x_max = self.vars.it.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let moved = alpha * self.vars.step.primal_norm_inf() > STALL_STEP * (1.0 + x_max);
+            std::mem::swap(&mut self.vars.it.x, &mut self.vars.trial.x);
+            std::mem::swap(&mut self.vars.it.s, &mut self.vars.trial.s);
+            std::mem::swap(&mut self.evals.cur, &mut self.evals.tr);
+            std::mem::swap(&mut self.evals.c, &mut self.evals.c_trial);
+            std::mem::swap(&mut self.evals.sl, &mut self.evals.sl_t);
+            std::mem::swap(&mut self.evals.su, &mut self.evals.su_t);
+            for k in 0..self.evals.sl.len() {
+                let z = self.resto.z_l[k] + alpha_z * self.vars.step.z_l[k];
+                let s = self.evals.sl[k];
                 self.resto.z_l[k] = z.clamp(mu_r / (ks * s), ks * mu_r / s);
             }
-            for k in 0..self.su.len() {
-                let z = self.resto.z_u[k] + alpha_z * self.step.z_u[k];
-                let s = self.su[k];
+            for k in 0..self.evals.su.len() {
+                let z = self.resto.z_u[k] + alpha_z * self.vars.step.z_u[k];
+                let s = self.evals.su[k];
                 self.resto.z_u[k] = z.clamp(mu_r / (ks * s), ks * mu_r / s);
             }
             // lambda with the primal step, the pairs' multipliers with the dual one; the
             // pairs themselves go to their minimisers at the new c
             self.restoration_pairs(mu_r);
-            for i in 0..self.m {
+            for i in 0..self.shape.m {
                 let r = &mut self.resto;
-                r.lambda[i] += alpha * self.step.lambda[i];
+                r.lambda[i] += alpha * self.vars.step.lambda[i];
                 let zp = r.z_p[i] + alpha_z * r.dz_p[i];
                 let zn = r.z_n[i] + alpha_z * r.dz_n[i];
                 r.z_p[i] = zp.clamp(mu_r / (ks * r.p[i]), ks * mu_r / r.p[i]);
                 r.z_n[i] = zn.clamp(mu_r / (ks * r.n[i]), ks * mu_r / r.n[i]);
             }
-            self.iter += 1;
-            let theta = Self::theta(&self.c);
-            let c_inf = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            self.info.iter += 1;
+            let theta = Self::theta(&self.evals.c);
+            let c_inf = self.evals.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let (error, error_l1) = self.restoration_errors(mu_r);
             let info = IterationInfo {
-                iteration: self.iter,
-                objective: self.cur.f / self.prob.obj_scale,
+                iteration: self.info.iter,
+                objective: self.evals.cur.f / self.prob.obj_scale,
                 inf_pr: c_inf,
                 inf_du: error_l1,
                 mu: mu_r,
-                step_norm: self.step.primal_norm_inf(),
+                step_norm: self.vars.step.primal_norm_inf(),
                 regularization: delta_w,
                 alpha_primal: alpha,
                 alpha_dual: alpha_z,
@@ -520,7 +544,12 @@ impl Ipm<'_> {
                 return Err(Status::UserStop);
             }
             // -- back to the barrier iteration?
-            let phi = self.barrier_function(self.cur.f, &self.sl, &self.su, self.barrier.mu());
+            let phi = self.barrier_function(
+                self.evals.cur.f,
+                &self.evals.sl,
+                &self.evals.su,
+                self.barrier.mu(),
+            );
             let filter_ok = theta <= required * theta_start && self.filter.accepts(theta, phi);
             if filter_ok || c_inf <= feasible_enough {
                 if !filter_ok {
@@ -557,40 +586,40 @@ impl Ipm<'_> {
     /// constraint rows' residual `c - p + n` is zero).
     fn restoration_rhs(&mut self, mu_r: f64) {
         self.restoration_gradient(mu_r, true, true);
-        let n = self.n;
-        self.rhs.fill(0.0);
+        let n = self.shape.n;
+        self.work.rhs.fill(0.0);
         for i in 0..n {
-            self.rhs.x[i] = -self.residual_w[i];
+            self.work.rhs.x[i] = -self.work.residual_w[i];
         }
-        for k in 0..self.slack_rows.len() {
-            self.rhs.s[k] = -self.residual_w[n + k];
+        for k in 0..self.shape.slack_rows.len() {
+            self.work.rhs.s[k] = -self.work.residual_w[n + k];
         }
         let rho = self.opt.resto_penalty_parameter;
         let r = &self.resto;
-        for i in 0..self.m {
+        for i in 0..self.shape.m {
             let (p, n, l) = (r.p[i], r.n[i], r.lambda[i]);
-            self.rhs.lambda[i] =
+            self.work.rhs.lambda[i] =
                 (l - rho + mu_r / p) * p / r.z_p[i] + (l + rho - mu_r / n) * n / r.z_n[i];
         }
-        for k in 0..self.sl.len() {
-            self.rhs.z_l[k] = mu_r - self.sl[k] * self.resto.z_l[k];
+        for k in 0..self.evals.sl.len() {
+            self.work.rhs.z_l[k] = mu_r - self.evals.sl[k] * self.resto.z_l[k];
         }
-        for k in 0..self.su.len() {
-            self.rhs.z_u[k] = mu_r - self.su[k] * self.resto.z_u[k];
+        for k in 0..self.evals.su.len() {
+            self.work.rhs.z_u[k] = mu_r - self.evals.su[k] * self.resto.z_u[k];
         }
     }
 
     /// Bound multipliers centred on the new point, constraint multipliers re-estimated.
     fn leave_restoration(&mut self) {
-        self.hess_current = false;
-        for k in 0..self.sl.len() {
-            self.it.z_l[k] = (self.barrier.mu() / self.sl[k]).min(1e3);
+        self.evals.hess_current = false;
+        for k in 0..self.evals.sl.len() {
+            self.vars.it.z_l[k] = (self.barrier.mu() / self.evals.sl[k]).min(1e3);
         }
-        for k in 0..self.su.len() {
-            self.it.z_u[k] = (self.barrier.mu() / self.su[k]).min(1e3);
+        for k in 0..self.evals.su.len() {
+            self.vars.it.z_u[k] = (self.barrier.mu() / self.evals.su[k]).min(1e3);
         }
         self.least_squares_multipliers();
-        self.last_info = IterationInfo::default();
+        self.info.last_info = IterationInfo::default();
     }
 }
 

@@ -19,39 +19,41 @@ impl Ipm<'_> {
     /// The right-hand side of the primal-dual system for barrier parameter `mu`.
     pub fn build_rhs(&mut self, mu: f64) {
         self.lagrangian_gradient();
-        let n = self.n;
+        let n = self.shape.n;
         for i in 0..n {
-            self.rhs.x[i] = -self.residual_w[i];
+            self.work.rhs.x[i] = -self.work.residual_w[i];
         }
-        for k in 0..self.slack_rows.len() {
-            self.rhs.s[k] = -self.residual_w[n + k];
+        for k in 0..self.shape.slack_rows.len() {
+            self.work.rhs.s[k] = -self.work.residual_w[n + k];
         }
-        for r in 0..self.m {
-            self.rhs.lambda[r] = -self.c[r];
+        for r in 0..self.shape.m {
+            self.work.rhs.lambda[r] = -self.evals.c[r];
         }
-        for k in 0..self.sl.len() {
-            self.rhs.z_l[k] = mu - self.sl[k] * self.it.z_l[k];
+        for k in 0..self.evals.sl.len() {
+            self.work.rhs.z_l[k] = mu - self.evals.sl[k] * self.vars.it.z_l[k];
         }
-        for k in 0..self.su.len() {
-            self.rhs.z_u[k] = mu - self.su[k] * self.it.z_u[k];
+        for k in 0..self.evals.su.len() {
+            self.work.rhs.z_u[k] = mu - self.evals.su[k] * self.vars.it.z_u[k];
         }
     }
 
-    /// Solves for `self.step`; refactors with a constraint shift when refinement cannot
+    /// Solves for `self.vars.step`; refactors with a constraint shift when refinement cannot
     /// make the solve accurate (Ipopt treats that as a singular matrix).
     pub fn solve_step(&mut self, mu: f64) -> bool {
         let mut attempts = 0;
         loop {
-            let report = match self.kkt.solve(&self.rhs, &mut self.step) {
+            let report = match self.kkt.solve(&self.work.rhs, &mut self.vars.step) {
                 Ok(r) => r,
                 Err(_) => return false,
             };
-            if report.residual_ratio <= self.opt.residual_ratio_singular && self.step.is_finite() {
+            if report.residual_ratio <= self.opt.residual_ratio_singular
+                && self.vars.step.is_finite()
+            {
                 return true;
             }
             attempts += 1;
             if attempts > 3 {
-                return self.step.is_finite();
+                return self.vars.step.is_finite();
             }
             let min_dw = if self.reg.delta_c > 0.0 {
                 self.reg.delta_w.max(1e-8) * 10.0
@@ -73,27 +75,27 @@ impl Ipm<'_> {
     /// least `(1 - tau)` of their value (eq. 15).
     pub fn fraction_to_boundary(&self, d: &PrimalDual, tau: f64) -> (f64, f64) {
         let mut ap = 1.0f64;
-        for (k, &i) in self.lower.iter().enumerate() {
+        for (k, &i) in self.shape.lower.iter().enumerate() {
             let di = d.w(i);
             if di < 0.0 {
-                ap = ap.min(-tau * self.sl[k] / di);
+                ap = ap.min(-tau * self.evals.sl[k] / di);
             }
         }
-        for (k, &i) in self.upper.iter().enumerate() {
+        for (k, &i) in self.shape.upper.iter().enumerate() {
             let di = -d.w(i);
             if di < 0.0 {
-                ap = ap.min(-tau * self.su[k] / di);
+                ap = ap.min(-tau * self.evals.su[k] / di);
             }
         }
         let mut ad = 1.0f64;
-        for k in 0..self.sl.len() {
+        for k in 0..self.evals.sl.len() {
             if d.z_l[k] < 0.0 {
-                ad = ad.min(-tau * self.it.z_l[k] / d.z_l[k]);
+                ad = ad.min(-tau * self.vars.it.z_l[k] / d.z_l[k]);
             }
         }
-        for k in 0..self.su.len() {
+        for k in 0..self.evals.su.len() {
             if d.z_u[k] < 0.0 {
-                ad = ad.min(-tau * self.it.z_u[k] / d.z_u[k]);
+                ad = ad.min(-tau * self.vars.it.z_u[k] / d.z_u[k]);
             }
         }
         (ap, ad)
@@ -101,40 +103,49 @@ impl Ipm<'_> {
 
     /// `trial = it + alpha_p d` (primal and lambda); z by `alpha_d`.
     pub fn set_trial(&mut self, d_is_soc: bool, alpha_p: f64, alpha_d: f64) {
-        let d = if d_is_soc { &self.soc_step } else { &self.step };
-        for i in 0..self.n {
-            self.trial.x[i] = self.it.x[i] + alpha_p * d.x[i];
+        let d = if d_is_soc {
+            &self.vars.soc_step
+        } else {
+            &self.vars.step
+        };
+        for i in 0..self.shape.n {
+            self.vars.trial.x[i] = self.vars.it.x[i] + alpha_p * d.x[i];
         }
-        for k in 0..self.trial.s.len() {
-            self.trial.s[k] = self.it.s[k] + alpha_p * d.s[k];
+        for k in 0..self.vars.trial.s.len() {
+            self.vars.trial.s[k] = self.vars.it.s[k] + alpha_p * d.s[k];
         }
-        for r in 0..self.m {
-            self.trial.lambda[r] = self.it.lambda[r] + alpha_p * d.lambda[r];
+        for r in 0..self.shape.m {
+            self.vars.trial.lambda[r] = self.vars.it.lambda[r] + alpha_p * d.lambda[r];
         }
-        for k in 0..self.trial.z_l.len() {
-            self.trial.z_l[k] = self.it.z_l[k] + alpha_d * d.z_l[k];
+        for k in 0..self.vars.trial.z_l.len() {
+            self.vars.trial.z_l[k] = self.vars.it.z_l[k] + alpha_d * d.z_l[k];
         }
-        for k in 0..self.trial.z_u.len() {
-            self.trial.z_u[k] = self.it.z_u[k] + alpha_d * d.z_u[k];
+        for k in 0..self.vars.trial.z_u.len() {
+            self.vars.trial.z_u[k] = self.vars.it.z_u[k] + alpha_d * d.z_u[k];
         }
     }
 
     /// Evaluates the trial point: `Ok(Some((theta, phi)))`, `Ok(None)` outside the bounds.
     pub fn evaluate_trial(&mut self, mu: f64) -> Result<Option<(f64, f64)>, EvalError> {
-        let mut sl_t = std::mem::take(&mut self.sl_t);
-        let mut su_t = std::mem::take(&mut self.su_t);
-        let inside = self.bound_slacks(&self.trial, &mut sl_t, &mut su_t);
-        self.sl_t = sl_t;
-        self.su_t = su_t;
+        let mut sl_t = std::mem::take(&mut self.evals.sl_t);
+        let mut su_t = std::mem::take(&mut self.evals.su_t);
+        let inside = self.bound_slacks(&self.vars.trial, &mut sl_t, &mut su_t);
+        self.evals.sl_t = sl_t;
+        self.evals.su_t = su_t;
         if !inside {
             return Ok(None);
         }
-        Self::evaluate(&mut self.prob, &self.trial.x, &mut self.tr, false)?;
-        let mut c_trial = std::mem::take(&mut self.c_trial);
-        self.residual_c(&self.trial, &self.tr.g, &mut c_trial);
-        self.c_trial = c_trial;
-        let theta = Self::theta(&self.c_trial);
-        let phi = self.barrier_function(self.tr.f, &self.sl_t, &self.su_t, mu);
+        Self::evaluate(
+            &mut self.prob,
+            &self.vars.trial.x,
+            &mut self.evals.tr,
+            false,
+        )?;
+        let mut c_trial = std::mem::take(&mut self.evals.c_trial);
+        self.residual_c(&self.vars.trial, &self.evals.tr.g, &mut c_trial);
+        self.evals.c_trial = c_trial;
+        let theta = Self::theta(&self.evals.c_trial);
+        let phi = self.barrier_function(self.evals.tr.f, &self.evals.sl_t, &self.evals.su_t, mu);
         if !theta.is_finite() || !phi.is_finite() {
             return Err(EvalError::new("barrier function is not finite"));
         }
@@ -172,13 +183,13 @@ impl Ipm<'_> {
     /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)
     /// at a point that meets the constraints (unscaled violation at most 1e-4, as Ipopt)?
     pub fn tiny_step(&self) -> bool {
-        let n = self.n;
+        let n = self.shape.n;
         self.unscaled_violation() <= 1e-4
-            && (0..n + self.slack_rows.len()).all(|i| {
+            && (0..n + self.shape.slack_rows.len()).all(|i| {
                 let (w, d) = if i < n {
-                    (self.it.x[i], self.step.x[i])
+                    (self.vars.it.x[i], self.vars.step.x[i])
                 } else {
-                    (self.it.s[i - n], self.step.s[i - n])
+                    (self.vars.it.s[i - n], self.vars.step.s[i - n])
                 };
                 d.abs() <= 10.0 * f64::EPSILON * (1.0 + w.abs())
             })
@@ -189,9 +200,9 @@ impl Ipm<'_> {
     pub fn line_search(&mut self, mu: f64, tau: f64) -> LineSearch {
         let tiny = self.tiny_step();
         let current = Reference {
-            theta: Self::theta(&self.c),
-            phi: self.barrier_function(self.cur.f, &self.sl, &self.su, mu),
-            slope: self.barrier_slope(&self.step, mu),
+            theta: Self::theta(&self.evals.c),
+            phi: self.barrier_function(self.evals.cur.f, &self.evals.sl, &self.evals.su, mu),
+            slope: self.barrier_slope(&self.vars.step, mu),
         };
         if self.watchdog.active() && tiny {
             // a tiny step ends the run: back at its point, search as usual there (the
@@ -202,7 +213,7 @@ impl Ipm<'_> {
         }
         if self.watchdog.should_start(mu, tiny) {
             self.store_watchdog_point();
-            let (alpha_max, _) = self.fraction_to_boundary(&self.step, tau);
+            let (alpha_max, _) = self.fraction_to_boundary(&self.vars.step, tau);
             self.watchdog.started(current, alpha_max);
         }
         let Watch::Trial {
@@ -212,7 +223,7 @@ impl Ipm<'_> {
         else {
             return self.backtrack(mu, tau, current, false, true, tiny);
         };
-        let (alpha, alpha_d) = self.fraction_to_boundary(&self.step, tau);
+        let (alpha, alpha_d) = self.fraction_to_boundary(&self.vars.step, tau);
         self.set_trial(false, alpha, alpha_d);
         let (evaluated, verdict) = match self.evaluate_trial(mu) {
             Ok(Some((theta, phi))) => (
@@ -259,7 +270,7 @@ impl Ipm<'_> {
     }
 
     /// Backtracking filter line search with second-order corrections (section 2.3) from
-    /// the current point along `self.step`, judged against `reference`. `skip_first`: the
+    /// the current point along `self.vars.step`, judged against `reference`. `skip_first`: the
     /// full step was tried already; `corrections`: the factorisation is this point's.
     fn backtrack(
         &mut self,
@@ -275,7 +286,7 @@ impl Ipm<'_> {
             phi: phi_k,
             slope,
         } = reference;
-        let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.step, tau);
+        let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.vars.step, tau);
         let alpha_min = {
             let base = if slope < 0.0 {
                 let a = GAMMA_THETA.min(-GAMMA_PHI * theta_k / slope);
@@ -356,25 +367,25 @@ impl Ipm<'_> {
     /// The watchdog remembers the current point and its step.
     fn store_watchdog_point(&mut self) {
         let w = &mut self.watchdog.stored;
-        w.point.copy_from(&self.it);
-        w.eval.copy_from(&self.cur);
-        w.c.copy_from_slice(&self.c);
-        w.sl.copy_from_slice(&self.sl);
-        w.su.copy_from_slice(&self.su);
-        w.hess.copy_from_slice(&self.hess);
-        w.step.copy_from(&self.step);
+        w.point.copy_from(&self.vars.it);
+        w.eval.copy_from(&self.evals.cur);
+        w.c.copy_from_slice(&self.evals.c);
+        w.sl.copy_from_slice(&self.evals.sl);
+        w.su.copy_from_slice(&self.evals.su);
+        w.hess.copy_from_slice(&self.evals.hess);
+        w.step.copy_from(&self.vars.step);
     }
 
     /// Back to the point the watchdog remembered, with its step.
     fn return_to_watchdog_point(&mut self) {
         let w = &self.watchdog.stored;
-        self.it.copy_from(&w.point);
-        self.cur.copy_from(&w.eval);
-        self.c.copy_from_slice(&w.c);
-        self.sl.copy_from_slice(&w.sl);
-        self.su.copy_from_slice(&w.su);
-        self.hess.copy_from_slice(&w.hess);
-        self.step.copy_from(&w.step);
+        self.vars.it.copy_from(&w.point);
+        self.evals.cur.copy_from(&w.eval);
+        self.evals.c.copy_from_slice(&w.c);
+        self.evals.sl.copy_from_slice(&w.sl);
+        self.evals.su.copy_from_slice(&w.su);
+        self.evals.hess.copy_from_slice(&w.hess);
+        self.vars.step.copy_from(&w.step);
     }
 
     pub(super) fn augment_filter_if(&mut self, kind: StepKind, theta_k: f64, phi_k: f64) {
@@ -386,12 +397,22 @@ impl Ipm<'_> {
     /// Derivatives at the accepted trial point; false (reject) if they cannot be evaluated.
     /// With `hessian`, also the Hessian of the Lagrangian at the trial multipliers.
     pub fn finish_trial(&mut self, hessian: bool) -> bool {
-        self.prob.gradient(&self.trial.x, &mut self.tr.grad).is_ok()
-            && self.prob.jacobian(&self.trial.x, &mut self.tr.jac).is_ok()
+        self.prob
+            .gradient(&self.vars.trial.x, &mut self.evals.tr.grad)
+            .is_ok()
+            && self
+                .prob
+                .jacobian(&self.vars.trial.x, &mut self.evals.tr.jac)
+                .is_ok()
             && (!hessian
                 || self
                     .prob
-                    .hessian(&self.trial.x, 1.0, &self.trial.lambda, &mut self.hess_trial)
+                    .hessian(
+                        &self.vars.trial.x,
+                        1.0,
+                        &self.vars.trial.lambda,
+                        &mut self.evals.hess_trial,
+                    )
                     .is_ok())
     }
 
@@ -408,23 +429,24 @@ impl Ipm<'_> {
         slope: f64,
     ) -> Option<(f64, StepKind)> {
         let mut alpha_soc = alpha;
-        self.c_soc.copy_from_slice(&self.c);
+        self.evals.c_soc.copy_from_slice(&self.evals.c);
         // corrections continue while each reduces the violation of the previous trial
         let mut theta_old = theta_trial;
         for _ in 0..self.opt.max_soc {
-            for r in 0..self.m {
-                self.c_soc[r] = alpha_soc * self.c_soc[r] + self.c_trial[r];
-                self.rhs.lambda[r] = -self.c_soc[r];
+            for r in 0..self.shape.m {
+                self.evals.c_soc[r] = alpha_soc * self.evals.c_soc[r] + self.evals.c_trial[r];
+                self.work.rhs.lambda[r] = -self.evals.c_soc[r];
             }
-            let rhs = std::mem::replace(&mut self.rhs, PrimalDual::zeros(0, 0, 0, 0, 0));
-            let mut soc = std::mem::replace(&mut self.soc_step, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let rhs = std::mem::replace(&mut self.work.rhs, PrimalDual::zeros(0, 0, 0, 0, 0));
+            let mut soc =
+                std::mem::replace(&mut self.vars.soc_step, PrimalDual::zeros(0, 0, 0, 0, 0));
             let ok = self.kkt.solve(&rhs, &mut soc).is_ok() && soc.is_finite();
-            self.rhs = rhs;
-            self.soc_step = soc;
+            self.work.rhs = rhs;
+            self.vars.soc_step = soc;
             if !ok {
                 break;
             }
-            let (ap, ad) = self.fraction_to_boundary(&self.soc_step, tau);
+            let (ap, ad) = self.fraction_to_boundary(&self.vars.soc_step, tau);
             alpha_soc = ap;
             self.set_trial(true, ap, ad);
             let Ok(Some((theta, phi))) = self.evaluate_trial(mu) else {
@@ -442,8 +464,8 @@ impl Ipm<'_> {
             theta_old = theta;
         }
         // restore the constraint part of the right-hand side
-        for r in 0..self.m {
-            self.rhs.lambda[r] = -self.c[r];
+        for r in 0..self.shape.m {
+            self.work.rhs.lambda[r] = -self.evals.c[r];
         }
         None
     }
@@ -451,21 +473,21 @@ impl Ipm<'_> {
     /// Makes the trial point the current one; bound multipliers kept within
     /// `[mu / (kappa_sigma s), kappa_sigma mu / s]` (eq. 16).
     pub fn accept_trial(&mut self, mu: f64) {
-        std::mem::swap(&mut self.it, &mut self.trial);
-        std::mem::swap(&mut self.cur, &mut self.tr);
-        std::mem::swap(&mut self.c, &mut self.c_trial);
-        std::mem::swap(&mut self.sl, &mut self.sl_t);
-        std::mem::swap(&mut self.su, &mut self.su_t);
-        std::mem::swap(&mut self.hess, &mut self.hess_trial);
-        self.hess_current = true;
+        std::mem::swap(&mut self.vars.it, &mut self.vars.trial);
+        std::mem::swap(&mut self.evals.cur, &mut self.evals.tr);
+        std::mem::swap(&mut self.evals.c, &mut self.evals.c_trial);
+        std::mem::swap(&mut self.evals.sl, &mut self.evals.sl_t);
+        std::mem::swap(&mut self.evals.su, &mut self.evals.su_t);
+        std::mem::swap(&mut self.evals.hess, &mut self.evals.hess_trial);
+        self.evals.hess_current = true;
         let ks = self.opt.kappa_sigma;
-        for k in 0..self.sl.len() {
-            let s = self.sl[k];
-            self.it.z_l[k] = self.it.z_l[k].min(ks * mu / s).max(mu / (ks * s));
+        for k in 0..self.evals.sl.len() {
+            let s = self.evals.sl[k];
+            self.vars.it.z_l[k] = self.vars.it.z_l[k].min(ks * mu / s).max(mu / (ks * s));
         }
-        for k in 0..self.su.len() {
-            let s = self.su[k];
-            self.it.z_u[k] = self.it.z_u[k].min(ks * mu / s).max(mu / (ks * s));
+        for k in 0..self.evals.su.len() {
+            let s = self.evals.su[k];
+            self.vars.it.z_u[k] = self.vars.it.z_u[k].min(ks * mu / s).max(mu / (ks * s));
         }
     }
 }
