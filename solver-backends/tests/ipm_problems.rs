@@ -900,3 +900,39 @@ fn an_upper_triangle_hessian_entry_is_an_invalid_problem() {
         other => panic!("expected an invalid problem, got {other:?}"),
     }
 }
+
+/// The same check refuses it in every backend, with the same message: Ipopt and NLopt
+/// read the problem through `backend::ProblemShape::read` too (skipped where the library
+/// is missing, unless `BRACE_REQUIRE_BACKENDS=1`).
+#[test]
+fn every_backend_refuses_an_upper_triangle_hessian_entry_alike() {
+    use brace_solvers::ipopt::Ipopt;
+    use brace_solvers::nlopt::Nlopt;
+    let required = std::env::var("BRACE_REQUIRE_BACKENDS").is_ok_and(|v| v == "1");
+    let backends: Vec<(&str, Option<String>, Box<dyn Solver>)> = vec![
+        ("ipm", None, Box::new(IpmSolver::default())),
+        ("ipopt", Ipopt::unavailable_reason(), Box::new(Ipopt::new())),
+        ("nlopt", Nlopt::unavailable_reason(), Box::new(Nlopt::new())),
+    ];
+    let mut checked = 0;
+    for (name, unavailable, mut solver) in backends {
+        if let Some(reason) = unavailable {
+            assert!(!required, "{name} is required but unavailable: {reason}");
+            eprintln!("skipping {name}: {reason}");
+            continue;
+        }
+        let mut upper = Dense {
+            upper_triangle: true,
+            ..rosenbrock()
+        };
+        match solver.solve(&mut upper, None) {
+            Err(brace_solvers::SolveError::InvalidProblem(message)) => assert_eq!(
+                message, "Hessian entry (0, 1) not in the lower triangle of 2 x 2",
+                "{name}"
+            ),
+            other => panic!("{name}: expected an invalid problem, got {other:?}"),
+        }
+        checked += 1;
+    }
+    assert!(checked >= 1);
+}
