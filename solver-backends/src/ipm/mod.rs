@@ -15,6 +15,13 @@
 //!   inertia correction, and each step is refined on the full primal-dual system ([`kkt`]);
 //! - gradient-based scaling of objective and rows; results are unscaled.
 //!
+//! The iteration (`algorithm.rs`) is made of named parts: the scaled problem and its
+//! `Shape`, the settings, the `Iterates`, their `Evaluations`, a `Workspace`, the KKT
+//! system with its inertia correction, the `Barrier` (the only owner of mu: monotone or
+//! adaptive, `barrier.rs`), the filter and the watchdog of the line search (`step.rs`,
+//! `watchdog.rs`), the restoration phase (`restoration.rs`, entered at one place of the
+//! loop) and the `Info` of the run (counts, clock, table).
+//!
 //! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
 //! bounds are removed before the iteration; the restoration phase (`restoration.rs`) keeps
 //! the l1 problem's slack pairs at their closed-form minimisers for the current point (so
