@@ -10,9 +10,17 @@
 //!   phase on the l1 violation (section 3.3) that also delivers the `LocallyInfeasible`
 //!   verdict, its Newton system reduced onto the KKT matrix's pattern;
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
-//!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]) with inertia
-//!   correction, and each step is refined on the full primal-dual system ([`kkt`]);
+//!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]; the option
+//!   `linear_solver = dense` takes the dense Bunch-Kaufman of [`dense_ldl`] instead) with
+//!   inertia correction, and each step is refined on the full primal-dual system ([`kkt`]);
 //! - gradient-based scaling of objective and rows; results are unscaled.
+//!
+//! The iteration (`algorithm.rs`) is made of named parts: the scaled problem and its
+//! `Shape`, the settings, the `Iterates`, their `Evaluations`, a `Workspace`, the KKT
+//! system with its inertia correction, the `Barrier` (the only owner of mu: monotone or
+//! adaptive, `barrier.rs`), the filter and the watchdog of the line search (`step.rs`,
+//! `watchdog.rs`), the restoration phase (`restoration.rs`, entered at one place of the
+//! loop) and the `Info` of the run (counts, clock, table).
 //!
 //! Where it departs from Ipopt: fixed variables (`x_l = x_u`) and rows without finite
 //! bounds are removed before the iteration; the restoration phase (`restoration.rs`) keeps
@@ -54,6 +62,7 @@
 
 mod algorithm;
 mod barrier;
+pub mod dense_ldl;
 pub mod faer_ldl;
 pub mod filter;
 pub mod inertia;
@@ -67,11 +76,12 @@ pub mod settings;
 mod step;
 mod watchdog;
 
-pub use settings::{IpmSettings, MuStrategy};
+pub use settings::{IpmSettings, LinearSolverKind, MuStrategy};
 
 use crate::nlp::Nlp;
 use crate::solution::{IterationCallback, Solution, SolveError};
 use crate::solver::Solver;
+use linear_solver::SymmetricLinearSolver;
 
 /// The `ipm` backend: settings plus [`Solver`].
 #[derive(Debug, Clone, Default)]
@@ -109,10 +119,10 @@ impl Solver for IpmSolver {
         if print_level >= 5 {
             eprintln!(
                 "ipm: {} variables ({} fixed), {} constraints ({} inequalities), nnz(J) = {}, nnz(H) = {}, nnz(L) = {}",
-                ipm.n,
+                ipm.shape.n,
                 ipm.prob.fixed_vars.len(),
-                ipm.m,
-                ipm.slack_rows.len(),
+                ipm.shape.m,
+                ipm.shape.slack_rows.len(),
                 ipm.prob.jac_structure.len(),
                 ipm.prob.hess_structure.len(),
                 ipm.kkt.linear_solver().factor_nnz().unwrap_or(0)
