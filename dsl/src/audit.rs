@@ -260,7 +260,7 @@ fn euler_point(integrator: Integrator) -> Option<bool> {
 }
 
 /// Each contact's force per interval, from its control's rows.
-fn contact_forces(
+pub(crate) fn contact_forces(
     roles: &Roles,
     series: &crate::solution_file::Series,
 ) -> Result<Vec<Vec<[f64; 3]>>, String> {

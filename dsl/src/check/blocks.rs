@@ -58,36 +58,19 @@ pub fn expand(modules: &[Module], diags: &mut Vec<Diagnostic>) -> Vec<Module> {
     };
     modules
         .iter()
-        .map(|m| Module {
-            file: m.file,
-            ast: ast::File {
-                items: m
-                    .ast
-                    .items
-                    .iter()
-                    .filter(|i| !matches!(i, ast::Item::Block(_)))
-                    .map(|i| match i {
-                        ast::Item::Problem(p) => {
-                            let mut decls = HashMap::new();
-                            declared(&p.items, &mut decls);
-                            let expander = Expander {
-                                decls,
-                                ..expander.clone()
-                            };
-                            ast::Item::Problem(ast::Problem {
-                                name: p.name.clone(),
-                                items: expander.items(&p.items, &mut Vec::new(), diags),
-                                span: p.span,
-                            })
-                        }
-                        other => other.clone(),
-                    })
-                    .collect(),
-                span: m.ast.span,
-            },
-            imports: m.imports.clone(),
-            dir: m.dir.clone(),
-            is_std: m.is_std,
+        .map(|m| {
+            m.rewrite(
+                |i| !matches!(i, ast::Item::Block(_)),
+                |items| {
+                    let mut decls = HashMap::new();
+                    declared(items, &mut decls);
+                    let expander = Expander {
+                        decls,
+                        ..expander.clone()
+                    };
+                    expander.items(items, &mut Vec::new(), diags)
+                },
+            )
         })
         .collect()
 }

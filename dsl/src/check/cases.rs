@@ -123,33 +123,10 @@ impl Choices {
     /// removed (they are not values). The `if`s of constraints and expressions are left
     /// to the checker, which keeps the chosen branch with [`Choices::decide`].
     pub fn resolve(&self, modules: &[Module], diags: &mut Vec<Diagnostic>) -> Vec<Module> {
+        let is_choice = |i: &ast::Item| matches!(i, ast::Item::Param(p) if matches!(p.ty.kind, ast::TypeKind::Enum(_)));
         modules
             .iter()
-            .map(|m| Module {
-                file: m.file,
-                ast: ast::File {
-                    items: m
-                        .ast
-                        .items
-                        .iter()
-                        .filter(|i| {
-                            !matches!(i, ast::Item::Param(p) if matches!(p.ty.kind, ast::TypeKind::Enum(_)))
-                        })
-                        .map(|i| match i {
-                            ast::Item::Problem(p) => ast::Item::Problem(ast::Problem {
-                                name: p.name.clone(),
-                                items: self.problem_items(&p.items, diags),
-                                span: p.span,
-                            }),
-                            other => other.clone(),
-                        })
-                        .collect(),
-                    span: m.ast.span,
-                },
-                imports: m.imports.clone(),
-                dir: m.dir.clone(),
-                is_std: m.is_std,
-            })
+            .map(|m| m.rewrite(|i| !is_choice(i), |items| self.problem_items(items, diags)))
             .collect()
     }
 

@@ -38,6 +38,41 @@ pub struct Module {
     pub is_std: bool,
 }
 
+impl Module {
+    /// The module with the items `keep` keeps, each problem's items replaced by
+    /// `problem_items` of them: how the passes before checking (blocks, cases) rewrite it.
+    pub fn rewrite(
+        &self,
+        keep: impl Fn(&ast::Item) -> bool,
+        mut problem_items: impl FnMut(&[ast::ProblemItem]) -> Vec<ast::ProblemItem>,
+    ) -> Module {
+        let items = self
+            .ast
+            .items
+            .iter()
+            .filter(|i| keep(i))
+            .map(|i| match i {
+                ast::Item::Problem(p) => ast::Item::Problem(ast::Problem {
+                    name: p.name.clone(),
+                    items: problem_items(&p.items),
+                    span: p.span,
+                }),
+                other => other.clone(),
+            })
+            .collect();
+        Module {
+            file: self.file,
+            ast: ast::File {
+                items,
+                span: self.ast.span,
+            },
+            imports: self.imports.clone(),
+            dir: self.dir.clone(),
+            is_std: self.is_std,
+        }
+    }
+}
+
 pub struct Loader<'a> {
     pub sources: &'a mut SourceMap,
     pub diagnostics: Vec<Diagnostic>,

@@ -89,23 +89,7 @@ pub fn planned_contact_forces(
 ) -> Result<Vec<Vec<[f64; 3]>>, String> {
     let roles = crate::roles::roles(model)?;
     let series = crate::solution_file::series(solution)?;
-    roles
-        .contacts
-        .iter()
-        .map(|c| {
-            let (_, rows) = series
-                .controls
-                .iter()
-                .find(|(name, _)| *name == c.control)
-                .ok_or_else(|| format!("the solution has no `{}`", c.control))?;
-            rows.iter()
-                .map(|r| match r.get(c.row..c.row + 3) {
-                    Some(f) => Ok([f[0], f[1], f[2]]),
-                    None => Err(format!("`{}` has fewer than {} rows", c.control, c.row + 3)),
-                })
-                .collect()
-        })
-        .collect()
+    crate::audit::contact_forces(&roles, &series)
 }
 
 #[cfg(test)]
