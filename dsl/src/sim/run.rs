@@ -109,6 +109,13 @@ pub fn simulate(
                 .ok_or_else(|| format!("no frame `{}`", c.frame))
         })
         .collect::<Result<_, _>>()?;
+    // After the plan the robot is held at rest at its last point: the feed-forward is then
+    // the torque of static balance there, not the last interval's, which also brakes
+    // the motion to rest (a robot without a floating base keeps the last interval's).
+    let last = &plan.q[plan.q.len() - 1];
+    let hold_tau = (robot.base_dofs() == 6)
+        .then(|| super::balance::static_balance_torques(robot, last, &foot_frames).ok())
+        .flatten();
     let point_frame = match &plan.point {
         Some(name) => Some(
             robot
@@ -147,7 +154,10 @@ pub fn simulate(
         for i in 0..3 {
             f[i] += options.payload * g[i];
         }
-        let mut tau_ff = plan.tau[k].clone();
+        let mut tau_ff = match &hold_tau {
+            Some(hold) if t > plan.duration() => hold.clone(),
+            _ => plan.tau[k].clone(),
+        };
         if options.oracle
             && let Some(gain) = &plan.gain
         {
