@@ -16,6 +16,18 @@
 //! whose first shifted trial succeeded (the shift may no longer be needed). A matrix that
 //! factorises unshifted with the wrong inertia (negative curvature, which comes and goes)
 //! does not count: keeping a shift there changed the iterates of small problems.
+//!
+//! Two more factorisations are skipped where the outcome is known (on the robot problems
+//! and the hard set neither changes an accepted shift, so the iterates are the same):
+//! - a probe that finds the unshifted matrix singular again doubles the wait before the
+//!   next probe (5, 10, 20, ... iterations correct at once), as the singularity is
+//!   structural; a probe that is accepted, or that finds wrong inertia, resets it;
+//! - once the constraint shift alone (`delta_w = 0`, `delta_c > 0`) has left the matrix
+//!   singular, the singularity lies in the Hessian block (faer's LDL^T does not pivot, so a
+//!   zero diagonal there is a zero pivot even where the matrix is regular), and later
+//!   singular unshifted trials go straight to the shift (with the constraint shift), as
+//!   Ipopt does once it has found the Hessian block degenerate and the Jacobian not.
+//!   An unshifted trial that factorises (accepted or with wrong inertia) forgets this.
 
 use super::kkt::KktSystem;
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
@@ -85,6 +97,13 @@ pub struct InertiaCorrector {
     keep: bool,
     /// Iterations in a row started from the kept shift and correct at the first trial.
     kept_at_once: usize,
+    /// Such iterations before the next probe of the unshifted matrix: `probe_zero_after`,
+    /// doubled after every probe that found the matrix singular again.
+    probe_after: usize,
+    /// The current iteration probes the unshifted matrix.
+    probing: bool,
+    /// The constraint shift alone left the unshifted matrix singular.
+    delta_c_alone_fails: bool,
 }
 
 impl InertiaCorrector {
@@ -96,6 +115,9 @@ impl InertiaCorrector {
             singular_in_a_row: 0,
             keep: false,
             kept_at_once: 0,
+            probe_after: settings.probe_zero_after,
+            probing: false,
+            delta_c_alone_fails: false,
         }
     }
 
@@ -114,12 +136,21 @@ impl InertiaCorrector {
             self.singular_in_a_row = 0;
             self.keep = false;
         }
+        if self.probing && !started_kept {
+            self.probe_after = if delta_w > 0.0 && zero_singular {
+                self.probe_after.saturating_mul(2)
+            } else {
+                s.probe_zero_after
+            };
+        }
+        self.probing = false;
         if started_kept {
             self.kept_at_once = if at_once { self.kept_at_once + 1 } else { 0 };
-            if self.kept_at_once >= s.probe_zero_after {
+            if self.kept_at_once >= self.probe_after.max(1) {
                 // Probe the unshifted matrix next time; one more shifted iteration
                 // brings the kept shift back.
                 self.keep = false;
+                self.probing = true;
                 self.kept_at_once = 0;
                 self.singular_in_a_row = s.keep_shift_after.saturating_sub(1);
             }
@@ -127,6 +158,11 @@ impl InertiaCorrector {
             self.keep = true;
             self.kept_at_once = 0;
         }
+    }
+
+    /// Kept-shift iterations correct at once before the next probe of the unshifted matrix.
+    pub fn probe_after(&self) -> usize {
+        self.probe_after
     }
 
     pub fn last_delta_w(&self) -> f64 {
@@ -171,6 +207,8 @@ impl InertiaCorrector {
                 {
                     if delta_w > 0.0 {
                         self.last_delta_w = delta_w;
+                    } else {
+                        self.delta_c_alone_fails = false;
                     }
                     self.last_delta_c = delta_c;
                     if !force_delta_c {
@@ -185,10 +223,16 @@ impl InertiaCorrector {
                 Ok(inertia) => {
                     if delta_w == 0.0 {
                         zero_singular = false;
+                        self.delta_c_alone_fails = false;
                     }
                     inertia.negative < m || inertia.zero > 0
                 }
-                Err(LinearSolverError::Singular) => true,
+                Err(LinearSolverError::Singular) => {
+                    if delta_w == 0.0 && delta_c > 0.0 && !force_delta_c {
+                        self.delta_c_alone_fails = true;
+                    }
+                    true
+                }
                 Err(_) => {
                     return Err(InertiaFailure {
                         factorizations: count,
@@ -197,7 +241,10 @@ impl InertiaCorrector {
             };
             if singular && delta_c == 0.0 {
                 delta_c = delta_c_singular.max(f64::MIN_POSITIVE);
-                continue;
+                // Known to stay singular without a shift: go on to the shift.
+                if !(delta_w == 0.0 && self.delta_c_alone_fails) {
+                    continue;
+                }
             }
             if !shifted {
                 shifted = true;
@@ -262,13 +309,18 @@ mod tests {
     fn a_structurally_needed_shift_is_kept_and_zero_is_probed_again_later() {
         let mut kkt = system();
         let mut corrector = InertiaCorrector::new(InertiaSettings::default());
-        // A singular Hessian block: each iteration tries zero, zero with the constraint
-        // shift, then a shift, until `keep_shift_after` such iterations.
+        // A singular Hessian block: each iteration tries zero, then a shift, until
+        // `keep_shift_after` such iterations; the first also tries zero with the
+        // constraint shift, which leaves the matrix singular, so the next skip it.
         set(&mut kkt, 0.0);
-        for _ in 0..corrector.settings.keep_shift_after {
+        for k in 0..corrector.settings.keep_shift_after {
             assert!(!corrector.keeps_shift());
             let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-            assert!(r.delta_w > 0.0 && r.factorizations == 3, "{r:?}");
+            let expected = if k == 0 { 3 } else { 2 };
+            assert!(
+                r.delta_w > 0.0 && r.factorizations == expected,
+                "{k}: {r:?}"
+            );
         }
         assert!(corrector.keeps_shift());
         // The next starts from a third of that shift: no unshifted trial.
@@ -294,5 +346,45 @@ mod tests {
         // The inertia is what the step needs at each answer.
         let i = kkt.factor(unshifted.delta_w, unshifted.delta_c).unwrap();
         assert_eq!((i.positive, i.negative, i.zero), (2, 1, 0));
+    }
+
+    #[test]
+    fn a_probe_that_finds_the_matrix_singular_again_doubles_the_wait() {
+        let mut kkt = system();
+        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        let s = corrector.settings;
+        set(&mut kkt, 0.0);
+        for _ in 0..s.keep_shift_after {
+            corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        }
+        let mut wait = s.probe_zero_after;
+        for _ in 0..3 {
+            assert!(corrector.keeps_shift());
+            assert_eq!(corrector.probe_after(), wait);
+            for _ in 0..wait {
+                let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+                assert_eq!(r.factorizations, 1, "{r:?}");
+            }
+            // the probe: zero (singular), then the shift with the constraint shift
+            assert!(!corrector.keeps_shift());
+            let probe = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+            assert!(probe.delta_w > 0.0 && probe.delta_c > 0.0, "{probe:?}");
+            assert_eq!(probe.factorizations, 2, "{probe:?}");
+            wait *= 2;
+        }
+        // Convex: after the (longer) wait the probe is accepted and the wait resets.
+        set(&mut kkt, 1.0);
+        for _ in 0..wait {
+            assert_eq!(
+                corrector
+                    .factor(&mut kkt, 0.1, false, 0.0)
+                    .unwrap()
+                    .factorizations,
+                1
+            );
+        }
+        let unshifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert_eq!((unshifted.delta_w, unshifted.factorizations), (0.0, 1));
+        assert_eq!(corrector.probe_after(), s.probe_zero_after);
     }
 }
