@@ -39,7 +39,8 @@ pub struct Args {
     /// Add the plan's recourse tau += K f with the true disturbance f (robust plans).
     #[arg(long)]
     pub oracle: bool,
-    /// Seconds simulated after the plan's end, holding its final point.
+    /// Seconds simulated after the plan's end, holding its final point (with the static
+    /// balance torques there as feed-forward).
     #[arg(long, default_value_t = 0.5)]
     pub hold: f64,
     /// The model file (default: the one in the solution's provenance).
