@@ -15,8 +15,8 @@ use serde_json::{Value, json};
 use super::plot::{Curve, Panel, Plot, svg};
 use super::{FAILURE, SUCCESS, USAGE_ERROR, USER_ERROR};
 use crate::sim::{
-    ContactSettings, Limits, Plan, Push, RunOptions, StationaryContact, Trace, gains_for,
-    planned_contact_forces, report, simulate, stationary_contacts,
+    ContactSettings, Limits, Plan, Push, RunOptions, StationaryContact, Trace, friction_use_max,
+    gains_for, planned_contact_forces, report, simulate, stationary_contacts,
 };
 
 #[derive(Debug, clap::Args)]
@@ -382,11 +382,7 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         figures.feet.iter().fold(0.0f64, |a, f| a.max(f.slip)),
         figures.point_deviation
     );
-    let planned_use = contacts
-        .iter()
-        .zip(&planned_forces)
-        .flat_map(|(c, forces)| forces.iter().filter_map(|f| c.friction_use(f)))
-        .fold(0.0f64, f64::max);
+    let planned_use = friction_use_max(&contacts, &planned_forces);
     println!(
         "friction use |f_t| / (mu f_n), 1 where a foot slides: at most {planned_use:.2} in the plan, {:.2} in simulation",
         figures

@@ -33,4 +33,6 @@ pub use run::{Push, RunOptions, Trace, simulate};
 pub use settings::ContactSettings;
 pub use state::RobotSim;
 pub use sweep::{DIRECTIONS, DirectionResult, Sweep, sweep};
-pub use terrain::{StationaryContact, planned_contact_forces, stationary_contacts};
+pub use terrain::{
+    StationaryContact, friction_use_max, planned_contact_forces, stationary_contacts,
+};

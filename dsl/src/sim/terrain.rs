@@ -92,6 +92,16 @@ pub fn planned_contact_forces(
     crate::audit::contact_forces(&roles, &series)
 }
 
+/// The most of its cone any contact's force uses over the intervals (`forces` per contact,
+/// in `contacts`' order, as [`planned_contact_forces`] gives them).
+pub fn friction_use_max(contacts: &[StationaryContact], forces: &[Vec<[f64; 3]>]) -> f64 {
+    contacts
+        .iter()
+        .zip(forces)
+        .flat_map(|(c, fs)| fs.iter().filter_map(|f| c.friction_use(f)))
+        .fold(0.0, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

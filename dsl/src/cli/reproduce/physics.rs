@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use super::study::{Run, Scenario, compile};
 use crate::sim::{
     ContactSettings, DIRECTIONS, Limits, Plan, Push, Report, RunOptions, StationaryContact, Sweep,
-    planned_contact_forces, report, simulate, stationary_contacts, sweep,
+    friction_use_max, planned_contact_forces, report, simulate, stationary_contacts, sweep,
 };
 
 /// The push window (s) of the sweeps and of the SUF test: mid-motion, as in
@@ -103,15 +103,6 @@ impl Case {
         Ok(json!(results))
     }
 
-    /// The most of its friction cone a planned contact force uses (1 at its surface).
-    fn planned_friction_use(&self) -> f64 {
-        self.contacts
-            .iter()
-            .zip(&self.forces)
-            .flat_map(|(c, forces)| forces.iter().filter_map(|f| c.friction_use(f)))
-            .fold(0.0, f64::max)
-    }
-
     /// Each foot whose simulated force reached its cone: when, and how much of the cone
     /// the plan asks of it at that time (what the report gives as the reason a plan's
     /// feet slide).
@@ -172,7 +163,7 @@ fn study_plan(s: &Scenario, objective: &str, solution: &Value) -> Result<Value, 
         "mesh_points": s.intervals + 1,
         "objective": objective,
         "plan_suf_min": case.suf_min(),
-        "plan_friction_use_max": case.planned_friction_use(),
+        "plan_friction_use_max": friction_use_max(&case.contacts, &case.forces),
         "unpushed": figures(&case, &unpushed),
         "window_s": [WINDOW.0, WINDOW.1],
     });
