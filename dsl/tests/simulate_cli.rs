@@ -152,6 +152,34 @@ fn a_flat_g1_plan_tracks_with_small_errors_and_no_slip() {
         "{}",
         sim["figures"]["feet"]
     );
+    // The contact options reach MuJoCo and sim.json; with four times softer contacts
+    // (solref 20 ms, MuJoCo's default) the feet sink and move more.
+    let soft = simulate(
+        &solution("flat"),
+        "flat-soft",
+        &[
+            "--cone",
+            "pyramidal",
+            "--impratio",
+            "1",
+            "--solref",
+            "0.02,1",
+            "--timestep",
+            "0.00025",
+        ],
+    );
+    let settings = &soft["contact_settings"];
+    assert_eq!(settings["cone"], "pyramidal");
+    assert_eq!(f64_at(settings, "/impratio"), 1.0);
+    assert_eq!(f64_at(settings, "/solref/0"), 0.02);
+    assert_eq!(f64_at(settings, "/timestep"), 0.00025);
+    assert_eq!(f64_at(&soft, "/substeps"), 10.0);
+    assert!(
+        largest_slip(&soft) > largest_slip(&sim),
+        "{} vs {}",
+        largest_slip(&soft),
+        largest_slip(&sim)
+    );
     assert_eq!(sim["disturbance"]["point"], "j2s6s200_end_effector");
     assert_eq!(sim["terrain"].as_array().unwrap().len(), 4);
 }
@@ -248,6 +276,10 @@ fn bad_arguments_and_another_models_solution_are_errors() {
         (vec!["--rate", "300"], "whole number of physics steps"),
         (vec!["--oracle"], "robust plan"),
         (vec!["--friction=-1"], "non-negative"),
+        (vec!["--cone", "conic"], "`elliptic` or `pyramidal`"),
+        (vec!["--impratio", "0.5"], "at least 1"),
+        (vec!["--solref", "0.005"], "TIME_CONSTANT,DAMPING_RATIO"),
+        (vec!["--timestep", "0.0007"], "not a whole number"),
     ] {
         let dir = scratch("bad");
         let mut all = vec!["simulate", plan, "--out", dir.to_str().unwrap()];

@@ -56,6 +56,19 @@ pub struct Args {
     /// The sweep's resolution (N).
     #[arg(long, default_value_t = 0.5)]
     pub sweep_resolution: f64,
+    /// MuJoCo's friction cones: `elliptic` (default) or `pyramidal` (docs/simulate.md).
+    #[arg(long)]
+    pub cone: Option<String>,
+    /// MuJoCo's ratio of frictional to normal constraint impedance (default 100; at least 1).
+    #[arg(long)]
+    pub impratio: Option<f64>,
+    /// MuJoCo's contact softness `solref`: `TIME_CONSTANT,DAMPING_RATIO` (default
+    /// `0.005,1`; both positive).
+    #[arg(long, value_name = "T,D")]
+    pub solref: Option<String>,
+    /// The physics step (s; default 0.0005): it must divide the control period.
+    #[arg(long)]
+    pub timestep: Option<f64>,
     /// Output folder (default: `sim` beside the solution).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -63,6 +76,61 @@ pub struct Args {
     /// motion (default FILE: `replay.html` in the output folder).
     #[arg(long, value_name = "FILE", num_args = 0..=1)]
     pub view: Option<Option<PathBuf>>,
+}
+
+/// The contact model: the defaults with the options given.
+fn contact_settings(args: &Args) -> Result<ContactSettings, String> {
+    let mut s = ContactSettings::default();
+    if let Some(cone) = &args.cone {
+        s.cone = match cone.trim() {
+            "elliptic" => "elliptic",
+            "pyramidal" => "pyramidal",
+            other => {
+                return Err(format!(
+                    "--cone `{other}`: expected `elliptic` or `pyramidal`"
+                ));
+            }
+        };
+    }
+    if let Some(r) = args.impratio {
+        if !(r.is_finite() && r >= 1.0) {
+            return Err(format!("--impratio {r}: must be a number of at least 1"));
+        }
+        s.impratio = r;
+    }
+    if let Some(text) = &args.solref {
+        let parts: Vec<f64> = text
+            .split(',')
+            .map(|p| p.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                format!("--solref `{text}`: expected TIME_CONSTANT,DAMPING_RATIO, e.g. 0.005,1")
+            })?;
+        match parts[..] {
+            [t, d] if t.is_finite() && t > 0.0 && d.is_finite() && d > 0.0 => s.solref = [t, d],
+            _ => {
+                return Err(format!(
+                    "--solref `{text}`: expected two positive numbers TIME_CONSTANT,DAMPING_RATIO"
+                ));
+            }
+        }
+    }
+    if let Some(dt) = args.timestep {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(format!(
+                "--timestep {dt}: must be a positive number of seconds"
+            ));
+        }
+        let ratio = 1.0 / (args.rate * dt);
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+            return Err(format!(
+                "--timestep {dt}: the control period 1/{} s is not a whole number of such steps",
+                args.rate
+            ));
+        }
+        s.timestep = dt;
+    }
+    Ok(s)
 }
 
 /// `N@T0-T1[:DIR]`.
@@ -300,7 +368,7 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
             "--oracle needs a robust plan (a recourse gain on the torques)".into(),
         ));
     }
-    let settings = ContactSettings::default();
+    let settings = contact_settings(args).map_err(usage)?;
     let run_options = RunOptions {
         rate: args.rate,
         hold: args.hold,
