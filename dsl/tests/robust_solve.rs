@@ -12,6 +12,7 @@
 //!
 //! Release mode: `cargo test --release -p brace-dsl --test robust_solve`.
 
+mod cli_common;
 mod solve_common;
 
 use brace_dsl::cli::solve::build_solver;
@@ -534,4 +535,87 @@ fn every_solved_robust_problem_passes_the_independent_check() {
             report.failures()
         );
     }
+}
+
+/// `brace solve` runs a robust case first with every smoothing raised to a floor, then at
+/// the model's eps from that solution (docs/solve.md, "The smoothing continuation"): the
+/// first stage's radius is the hand answer with eps = 1, the final one the answer with
+/// the model's eps, as a direct solve gives, and solution.json counts both stages. A floor
+/// above the torque margins makes the first stage infeasible: the second then starts
+/// from the case's own start and still ends at the answer.
+#[test]
+fn the_smoothing_continuation_reaches_the_hand_answer_through_a_smoother_one() {
+    let dir = cli_common::scratch("eps_continuation");
+    let file = dir.join("hold.brace");
+    std::fs::write(
+        &file,
+        hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)"),
+    )
+    .unwrap();
+    let run = |out: &str, extra: &[&str]| {
+        let out_dir = dir.join(out);
+        let mut args = vec![
+            "solve",
+            file.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = cli_common::brace(&args);
+        let stderr = cli_common::text(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        (
+            cli_common::read_json(&out_dir.join("solution.json")),
+            stderr,
+        )
+    };
+    let (g, jt) = arm();
+    let answer = |eps: f64| {
+        (0..2)
+            .map(|i| ((TAU_MAX - g[i].abs()).powi(2) - eps * eps).sqrt() / norm(jt[i]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let intervals = 4.0;
+    let (on, stderr) = run("on", &[]);
+    assert!(stderr.contains("smoothed by at least 1"), "{stderr}");
+    let c = &on["continuation"];
+    assert_eq!(c["eps_floor"], 1.0);
+    assert_eq!(c["smoothed"]["status"], "optimal", "{c}");
+    assert_eq!(c["model_eps_from"], "smoothed");
+    let smoothed = c["smoothed"]["objective"].as_f64().unwrap();
+    assert!(
+        (smoothed - intervals * answer(1.0)).abs() < 1e-5,
+        "{smoothed} against {}",
+        intervals * answer(1.0)
+    );
+    let (off, _) = run("off", &["--eps-continuation", "off"]);
+    assert!(off.get("continuation").is_none());
+    for v in [&on, &off] {
+        let objective = v["objective"].as_f64().unwrap();
+        assert!(
+            (objective - intervals * ball_answer()).abs() < 1e-5,
+            "{objective} against {}",
+            intervals * ball_answer()
+        );
+    }
+    assert!(smoothed < on["objective"].as_f64().unwrap() - 1e-3);
+    let stage = |k: &str| c[k]["iterations"].as_u64().unwrap();
+    assert_eq!(
+        on["iterations"].as_u64().unwrap(),
+        stage("smoothed") + stage("model_eps")
+    );
+    let first = cli_common::read_json(&dir.join("on/stages/eps_floor=1/solution.json"));
+    assert_eq!(first["iterations"].as_u64().unwrap(), stage("smoothed"));
+    // Margins are below 100 N m: no radius satisfies the rows smoothed by 100.
+    let (fallback, stderr) = run("fallback", &["--eps-continuation", "100"]);
+    let c = &fallback["continuation"];
+    assert_ne!(c["smoothed"]["status"], "optimal", "{c}");
+    assert_eq!(c["model_eps_from"], "start", "{stderr}");
+    let objective = fallback["objective"].as_f64().unwrap();
+    assert!(
+        (objective - intervals * ball_answer()).abs() < 1e-5,
+        "{objective}"
+    );
+    let bad = cli_common::brace(&["solve", file.to_str().unwrap(), "--eps-continuation", "-1"]);
+    assert_eq!(bad.status.code(), Some(2));
 }

@@ -11,6 +11,7 @@
 pub mod audit;
 mod chain;
 mod check;
+mod continuation;
 pub mod derivatives;
 mod eval_record;
 pub mod inspect;
@@ -105,6 +106,7 @@ impl TranscriptionArgs {
         crate::transcribe::Options {
             eliminate_gains: !self.no_eliminate,
             robust_eps: self.robust_eps,
+            robust_eps_floor: None,
             first_objective_bound: None,
         }
     }

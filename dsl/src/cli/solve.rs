@@ -173,8 +173,26 @@ pub struct Args {
     /// result. The other goes to `OUT/stages/start=.../`.
     #[arg(long, value_name = "SOLUTION.json", conflicts_with = "init")]
     pub also_from: Option<PathBuf>,
+    /// Solve a case with robust norms first with every smoothing raised to EPS (in the
+    /// units of its rows), then at the model's smoothing from that solution; `off` solves
+    /// at the model's smoothing at once (docs/solve.md, "The smoothing continuation").
+    #[arg(long, value_name = "EPS|off", default_value = "1", value_parser = continuation_floor)]
+    pub eps_continuation: f64,
     #[command(flatten)]
     pub transcription: super::TranscriptionArgs,
+}
+
+/// `off` (0: no continuation) or a positive floor.
+fn continuation_floor(text: &str) -> Result<f64, String> {
+    if text == "off" {
+        return Ok(0.0);
+    }
+    match text.parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!(
+            "expected `off` or a positive finite number, found `{text}`"
+        )),
+    }
 }
 
 pub fn run(args: &Args, color: bool) -> u8 {
@@ -503,15 +521,93 @@ struct Case<'a> {
     lexicographic: Option<Value>,
 }
 
-/// Solves one case and writes its results to `case.dir`: from `--init`, from the previous
-/// case of the chain, or from the model's guess. The exit code and the solution.json
-/// written.
+/// Solves one case and writes its results to `case.dir`, through the smoothing
+/// continuation where the case has smoothed robust norms (cli/continuation.rs): first
+/// with the smoothing raised, its results in `case.dir/stages/eps_floor=EPS/`, then at
+/// the model's from that solution (or from the case's own start if the first stage was
+/// not solved). The exit code and the solution.json written.
 fn solve_case(
+    args: &Args,
+    options: &[(String, String)],
+    compiled: &crate::Compiled,
+    transcription: Transcription,
+    case: Case<'_>,
+) -> (u8, Option<Value>) {
+    let model = &compiled.model;
+    let floor = args.eps_continuation;
+    let first_options = (floor > 0.0 && args.init.is_none() && case.lexicographic.is_none())
+        .then(|| super::continuation::first_stage(model, &args.transcription.options(), floor))
+        .flatten();
+    let Some(first_options) = first_options else {
+        return solve_once(args, options, compiled, transcription, case, None);
+    };
+    let smoothed = match crate::transcribe::transcribe_with(model, &first_options) {
+        Ok(t) => t,
+        Err(d) => {
+            eprintln!("error: {}", d.message);
+            return (FAILURE, None);
+        }
+    };
+    eprintln!(
+        "brace: first with every robust norm smoothed by at least {floor} (--eps-continuation), then at the model's smoothing from there"
+    );
+    let first_dir = case.dir.join("stages").join(format!("eps_floor={floor}"));
+    let first_case = Case {
+        set: case.set,
+        previous: case.previous,
+        dir: &first_dir,
+        lexicographic: None,
+    };
+    let (first_code, first) = solve_once(args, options, compiled, smoothed, first_case, None);
+    let Some(first) = first else {
+        return (first_code, None);
+    };
+    if super::interrupt::requested() {
+        return (first_code, Some(first));
+    }
+    let solved = matches!(first_code, SUCCESS | ACCEPTABLE);
+    if solved {
+        eprintln!("brace: now at the model's smoothing, from that solution");
+    } else {
+        eprintln!(
+            "brace: the smoothed case ended {}; solving at the model's smoothing from the case's own start",
+            first["status"].as_str().unwrap_or("unsolved")
+        );
+    }
+    let (previous, warm) = if solved {
+        (None, Some(&first))
+    } else {
+        (case.previous, None)
+    };
+    let second_case = Case { previous, ..case };
+    let (code, second) = solve_once(args, options, compiled, transcription, second_case, warm);
+    let Some(mut second) = second else {
+        return (code, None);
+    };
+    super::continuation::record(floor, &first, &mut second, solved);
+    let written = serde_json::to_string_pretty(&second)
+        .map_err(std::io::Error::other)
+        .and_then(|text| write_whole(&case.dir.join("solution.json"), &text));
+    if let Err(e) = written {
+        eprintln!(
+            "error: cannot write the results to `{}`: {e}",
+            case.dir.display()
+        );
+        return (FAILURE, None);
+    }
+    (code, Some(second))
+}
+
+/// Solves one case once and writes its results to `case.dir`: from `warm` (a solution of
+/// the same NLP, primal and dual), from `--init`, from the previous case of the chain, or
+/// from the model's guess.
+fn solve_once(
     args: &Args,
     options: &[(String, String)],
     compiled: &crate::Compiled,
     mut transcription: Transcription,
     case: Case<'_>,
+    warm: Option<&Value>,
 ) -> (u8, Option<Value>) {
     let Case {
         set,
@@ -520,7 +616,12 @@ fn solve_case(
         lexicographic,
     } = case;
     let model = &compiled.model;
-    if let Some(path) = &args.init {
+    if let Some(solution) = warm {
+        if let Err(e) = transcription.warm_start(model, solution) {
+            eprintln!("error: cannot start from the smoothed case's solution: {e}");
+            return (FAILURE, None);
+        }
+    } else if let Some(path) = &args.init {
         let previous = crate::limits::read_json(path);
         if let Some(w) = previous
             .as_ref()
@@ -553,7 +654,8 @@ fn solve_case(
             }
         }
     }
-    let (mut solver, print_table) = match build_solver(&args.solver, args.init.is_some(), options) {
+    let warm_start = args.init.is_some() || warm.is_some();
+    let (mut solver, print_table) = match build_solver(&args.solver, warm_start, options) {
         Ok(built) => built,
         Err(e) => {
             eprintln!("error: {e}");
@@ -631,7 +733,7 @@ fn solve_case(
             model,
             solver.name(),
             options,
-            args.init.is_some(),
+            warm_start,
             &transcription.trajectory(model, &solution.x).states,
         ));
     }

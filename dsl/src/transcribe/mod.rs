@@ -92,6 +92,9 @@ pub struct Options {
     pub eliminate_gains: bool,
     /// Overrides every robust block's norm smoothing eps.
     pub robust_eps: Option<f64>,
+    /// Raises every robust block's norm smoothing eps to at least this (the first stage
+    /// of the smoothing continuation, cli/continuation.rs). `None`: as the model says.
+    pub robust_eps_floor: Option<f64>,
     /// The second stage of a lexicographic objective (`then minimize ... within tol`): its
     /// objective is minimised and the first one, in the NLP's minimising sign, is held at
     /// most this bound by one constraint row. `None` transcribes the first stage.
@@ -103,6 +106,7 @@ impl Default for Options {
         Options {
             eliminate_gains: true,
             robust_eps: None,
+            robust_eps_floor: None,
             first_objective_bound: None,
         }
     }
@@ -133,6 +137,7 @@ pub fn transcribe_with(model: &Model, options: &Options) -> Result<Transcription
     }
     let mut builder = Builder::new(model)?;
     builder.robust_eps = options.robust_eps;
+    builder.robust_eps_floor = options.robust_eps_floor.unwrap_or(0.0);
     let layout = builder.layout;
     let mut stage_functions = vec![builder.defect()?];
     for i in 0..model.constraints.len() {

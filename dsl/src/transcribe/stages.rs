@@ -89,6 +89,8 @@ pub struct Builder<'m> {
     pub robust_aux: Vec<usize>,
     /// Overrides the robust blocks' norm smoothing.
     pub robust_eps: Option<f64>,
+    /// The least norm smoothing of any robust block (0: none).
+    pub robust_eps_floor: f64,
 }
 
 impl<'m> Builder<'m> {
@@ -145,6 +147,7 @@ impl<'m> Builder<'m> {
             node_midpoints,
             robust_aux,
             robust_eps: None,
+            robust_eps_floor: 0.0,
         })
     }
 

@@ -188,11 +188,15 @@ fn solve_from(
     let compiled = compile(s, objective)?;
     let model = &compiled.model;
     let mut t = crate::transcribe::transcribe(model).map_err(|d| d.message.clone())?;
-    if let Some(previous) = previous {
-        let (start, _) =
-            super::super::chain::with_robust_start(model, &t, &compiled.sources, previous)?;
-        t.start_from_case(model, &start)?;
-    }
+    let start = match previous {
+        Some(previous) => {
+            let (start, _) =
+                super::super::chain::with_robust_start(model, &t, &compiled.sources, previous)?;
+            t.start_from_case(model, &start)?;
+            Some(start)
+        }
+        None => None,
+    };
     let compile_time = started.elapsed().as_secs_f64();
     let mut options = vec![("print_level".to_string(), "0".to_string())];
     options.extend(
@@ -201,8 +205,35 @@ fn solve_from(
             .chain(extra)
             .map(|(k, v)| (k.to_string(), v.to_string())),
     );
-    let (mut solver, _) = super::super::solve::build_solver(solver_name, false, &options)
-        .map_err(|e| e.to_string())?;
+    let build = |warm: bool| {
+        super::super::solve::build_solver(solver_name, warm, &options)
+            .map(|(solver, _)| solver)
+            .map_err(|e| e.to_string())
+    };
+    // The smoothing continuation, as `brace solve` runs it (cli/continuation.rs).
+    let floor = super::super::continuation::DEFAULT_FLOOR;
+    let smoothed = match super::super::continuation::first_stage(model, &Default::default(), floor)
+    {
+        Some(first_options) => {
+            let mut first = crate::transcribe::transcribe_with(model, &first_options)
+                .map_err(|d| d.message.clone())?;
+            if let Some(start) = &start {
+                first.start_from_case(model, start)?;
+            }
+            let solution = build(false)?
+                .solve(&mut first.nlp, None)
+                .map_err(|e| e.to_string())?;
+            let json = super::super::solve::solution_json(model, &first, &solution, solver_name);
+            let solved = solution.status.is_success();
+            if solved {
+                t.warm_start(model, &json)?;
+            }
+            Some((json, solved))
+        }
+        None => None,
+    };
+    let warm = smoothed.as_ref().is_some_and(|(_, solved)| *solved);
+    let mut solver = build(warm)?;
     let solution = solver.solve(&mut t.nlp, None).map_err(|e| e.to_string())?;
     // What `brace solve` records beside a solution: the model file, the `--set` values,
     // the solver and its options.
@@ -223,6 +254,11 @@ fn solve_from(
     provenance(&mut json, &t, &solution.x);
     let mut solve_time = solution.solve_time.as_secs_f64();
     let mut compile_time = compile_time;
+    if let Some((first, solved)) = &smoothed {
+        super::super::continuation::record(floor, first, &mut json, *solved);
+        solve_time += first["solve_time_s"].as_f64().unwrap_or(0.0);
+        compile_time += first["compile_time_s"].as_f64().unwrap_or(0.0);
+    }
     if model.objective.second.is_some() && solution.status.is_success() {
         // A lexicographic objective: the second stage from the first's solution.
         let started = Instant::now();
@@ -231,7 +267,8 @@ fn solve_from(
             super::super::solve::second_stage(&compiled, &options, solution.objective)?;
         second.start_from_case(model, &json)?;
         compile_time += started.elapsed().as_secs_f64();
-        let first_iterations = solution.iterations;
+        let first_iterations = json["iterations"].as_u64().unwrap_or(0);
+        let continuation = json["continuation"].take();
         let solution = solver
             .solve(&mut second.nlp, None)
             .map_err(|e| e.to_string())?;
@@ -240,7 +277,10 @@ fn solve_from(
         provenance(&mut json, &second, &solution.x);
         json["lexicographic"] = stage;
         json["lexicographic"]["first_stage_iterations"] = json!(first_iterations);
-        json["iterations"] = json!(first_iterations + solution.iterations);
+        json["iterations"] = json!(first_iterations + solution.iterations as u64);
+        if !continuation.is_null() {
+            json["continuation"] = continuation;
+        }
     }
     json["reproduce"] = json!({
         "compile_time_s": compile_time,

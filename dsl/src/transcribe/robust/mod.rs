@@ -450,7 +450,10 @@ impl Builder<'_> {
             .filter(|(_, d)| **d)
             .map(|(e, _)| *e)
             .collect();
-        let eps = self.robust_eps.unwrap_or(block.eps);
+        let eps = self
+            .robust_eps
+            .unwrap_or(block.eps)
+            .max(self.robust_eps_floor);
         for (i, ((owner, row), c)) in nominal.iter().zip(&coefficients).enumerate() {
             let (a0, from) = (row.value, Some(*owner));
             if row.equation {

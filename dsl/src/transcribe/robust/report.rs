@@ -71,6 +71,7 @@ pub fn describe(
 ) -> LowerResult<Vec<BlockReport>> {
     let mut builder = Builder::new(model)?;
     builder.robust_eps = options.robust_eps;
+    builder.robust_eps_floor = options.robust_eps_floor.unwrap_or(0.0);
     let mut reports = Vec::new();
     for (b, block) in model.robust.iter().enumerate() {
         builder.check_disturbed_dynamics(block)?;
