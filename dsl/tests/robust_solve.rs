@@ -537,14 +537,15 @@ fn every_solved_robust_problem_passes_the_independent_check() {
     }
 }
 
-/// `brace solve` runs a robust case first with every smoothing raised to a floor, then at
-/// the model's eps from that solution (docs/solve.md, "The smoothing continuation"): the
-/// first stage's radius is the hand answer with eps = 1, the final one the answer with
-/// the model's eps, as a direct solve gives, and solution.json counts both stages. A floor
-/// above the torque margins makes the first stage infeasible: the second then starts
-/// from the case's own start and still ends at the answer.
+/// `brace solve` runs a robust case first with every smoothing raised to a floor, then
+/// smaller ones down to the model's eps, each stage from the last one solved
+/// (docs/solve.md, "The smoothing continuation"): each stage's radius is the hand answer
+/// with that stage's eps, the last one the answer with the model's eps, as a direct solve
+/// gives, and solution.json counts every stage. A floor above the torque margins makes
+/// the first stage infeasible: the next then starts from the case's own start, and the
+/// model's stage still ends at the answer.
 #[test]
-fn the_smoothing_continuation_reaches_the_hand_answer_through_a_smoother_one() {
+fn the_smoothing_continuation_reaches_the_hand_answer_through_smoother_ones() {
     let dir = cli_common::scratch("eps_continuation");
     let file = dir.join("hold.brace");
     std::fs::write(
@@ -570,52 +571,55 @@ fn the_smoothing_continuation_reaches_the_hand_answer_through_a_smoother_one() {
         )
     };
     let (g, jt) = arm();
+    // sum(rho) over the 4 intervals with the rows smoothed by eps.
     let answer = |eps: f64| {
-        (0..2)
+        4.0 * (0..2)
             .map(|i| ((TAU_MAX - g[i].abs()).powi(2) - eps * eps).sqrt() / norm(jt[i]))
             .fold(f64::INFINITY, f64::min)
     };
-    let intervals = 4.0;
+    let close = |v: &serde_json::Value, want: f64| {
+        let got = v["objective"].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-5, "{got} against {want}: {v}");
+    };
     let (on, stderr) = run("on", &[]);
-    assert!(stderr.contains("smoothed by at least 1"), "{stderr}");
+    assert!(
+        stderr.contains("smoothed by at least 1, then 0.03162"),
+        "{stderr}"
+    );
     let c = &on["continuation"];
     assert_eq!(c["eps_floor"], 1.0);
-    assert_eq!(c["smoothed"]["status"], "optimal", "{c}");
-    assert_eq!(c["model_eps_from"], "smoothed");
-    let smoothed = c["smoothed"]["objective"].as_f64().unwrap();
-    assert!(
-        (smoothed - intervals * answer(1.0)).abs() < 1e-5,
-        "{smoothed} against {}",
-        intervals * answer(1.0)
-    );
+    let stages = c["smoothed"].as_array().unwrap();
+    assert_eq!(stages.len(), 2, "{c}");
+    for (stage, eps) in stages.iter().zip([1.0, 1e-3f64.sqrt()]) {
+        assert!(
+            (stage["eps"].as_f64().unwrap() - eps).abs() < 1e-12,
+            "{stage}"
+        );
+        assert_eq!(stage["status"], "optimal", "{stage}");
+        close(stage, answer(eps));
+    }
+    assert!((c["model_eps_from"].as_f64().unwrap() - 1e-3f64.sqrt()).abs() < 1e-12);
+    close(&on, answer(EPS));
     let (off, _) = run("off", &["--eps-continuation", "off"]);
     assert!(off.get("continuation").is_none());
-    for v in [&on, &off] {
-        let objective = v["objective"].as_f64().unwrap();
-        assert!(
-            (objective - intervals * ball_answer()).abs() < 1e-5,
-            "{objective} against {}",
-            intervals * ball_answer()
-        );
-    }
-    assert!(smoothed < on["objective"].as_f64().unwrap() - 1e-3);
-    let stage = |k: &str| c[k]["iterations"].as_u64().unwrap();
+    close(&off, answer(EPS));
+    let iterations = |v: &serde_json::Value| v["iterations"].as_u64().unwrap();
     assert_eq!(
-        on["iterations"].as_u64().unwrap(),
-        stage("smoothed") + stage("model_eps")
+        iterations(&on),
+        stages.iter().map(iterations).sum::<u64>() + iterations(&c["model_eps"])
     );
     let first = cli_common::read_json(&dir.join("on/stages/eps_floor=1/solution.json"));
-    assert_eq!(first["iterations"].as_u64().unwrap(), stage("smoothed"));
-    // Margins are below 100 N m: no radius satisfies the rows smoothed by 100.
+    assert_eq!(iterations(&first), iterations(&stages[0]));
+    // Joint 1's margin is 6.2 N m: no radius satisfies its rows smoothed by 100.
     let (fallback, stderr) = run("fallback", &["--eps-continuation", "100"]);
     let c = &fallback["continuation"];
-    assert_ne!(c["smoothed"]["status"], "optimal", "{c}");
-    assert_eq!(c["model_eps_from"], "start", "{stderr}");
-    let objective = fallback["objective"].as_f64().unwrap();
+    assert_eq!(c["smoothed"][0]["eps"], 100.0);
+    assert_ne!(c["smoothed"][0]["status"], "optimal", "{c}");
     assert!(
-        (objective - intervals * ball_answer()).abs() < 1e-5,
-        "{objective}"
+        stderr.contains("the next starts from the case's own start"),
+        "{stderr}"
     );
+    close(&fallback, answer(EPS));
     let bad = cli_common::brace(&["solve", file.to_str().unwrap(), "--eps-continuation", "-1"]);
     assert_eq!(bad.status.code(), Some(2));
 }

@@ -522,10 +522,10 @@ struct Case<'a> {
 }
 
 /// Solves one case and writes its results to `case.dir`, through the smoothing
-/// continuation where the case has smoothed robust norms (cli/continuation.rs): first
-/// with the smoothing raised, its results in `case.dir/stages/eps_floor=EPS/`, then at
-/// the model's from that solution (or from the case's own start if the first stage was
-/// not solved). The exit code and the solution.json written.
+/// continuation where the case has smoothed robust norms (cli/continuation.rs): the
+/// stages with the smoothing raised write theirs to `case.dir/stages/eps_floor=EPS/`,
+/// each starting from the last one solved (the first from the case's own start), then
+/// the model's own. The exit code and the solution.json written.
 fn solve_case(
     args: &Args,
     options: &[(String, String)],
@@ -533,69 +533,81 @@ fn solve_case(
     transcription: Transcription,
     case: Case<'_>,
 ) -> (u8, Option<Value>) {
+    use super::continuation::{label, run, stages};
     let model = &compiled.model;
     let floor = args.eps_continuation;
-    let first_options = (floor > 0.0 && args.init.is_none() && case.lexicographic.is_none())
-        .then(|| super::continuation::first_stage(model, &args.transcription.options(), floor))
-        .flatten();
-    let Some(first_options) = first_options else {
+    let stages = if args.init.is_none() && case.lexicographic.is_none() {
+        stages(model, &args.transcription.options(), floor)
+    } else {
+        Vec::new()
+    };
+    if stages.is_empty() {
         return solve_once(args, options, compiled, transcription, case, None);
-    };
-    let smoothed = match crate::transcribe::transcribe_with(model, &first_options) {
-        Ok(t) => t,
-        Err(d) => {
-            eprintln!("error: {}", d.message);
-            return (FAILURE, None);
-        }
-    };
+    }
+    let schedule: Vec<String> = stages.iter().map(|s| label(s.eps)).collect();
     eprintln!(
-        "brace: first with every robust norm smoothed by at least {floor} (--eps-continuation), then at the model's smoothing from there"
+        "brace: the robust norms smoothed by at least {}, then as the model says, each from the last solved (--eps-continuation)",
+        schedule.join(", then ")
     );
-    let first_dir = case.dir.join("stages").join(format!("eps_floor={floor}"));
-    let first_case = Case {
-        set: case.set,
-        previous: case.previous,
-        dir: &first_dir,
-        lexicographic: None,
+    let Case {
+        set,
+        previous,
+        dir,
+        lexicographic,
+    } = case;
+    let mut model_stage = Some((transcription, lexicographic));
+    let mut last_code = SUCCESS;
+    let solve = |stage: Option<&super::continuation::Stage>, warm: Option<&Value>| {
+        let stage_dir;
+        let (t, lexicographic, dir) = match stage {
+            Some(stage) => {
+                let t = crate::transcribe::transcribe_with(model, &stage.options).map_err(|d| {
+                    eprintln!("error: {}", d.message);
+                    FAILURE
+                })?;
+                eprintln!(
+                    "brace: the robust norms smoothed by at least {}",
+                    label(stage.eps)
+                );
+                stage_dir = dir
+                    .join("stages")
+                    .join(format!("eps_floor={}", label(stage.eps)));
+                (t, None, stage_dir.as_path())
+            }
+            None => {
+                eprintln!("brace: the robust norms as the model smooths them");
+                let (t, lexicographic) = model_stage.take().expect("the model's stage runs once");
+                (t, lexicographic, dir)
+            }
+        };
+        let case = Case {
+            set,
+            previous: if warm.is_some() { None } else { previous },
+            dir,
+            lexicographic,
+        };
+        let (code, json) = solve_once(args, options, compiled, t, case, warm);
+        last_code = code;
+        json.ok_or(code)
     };
-    let (first_code, first) = solve_once(args, options, compiled, smoothed, first_case, None);
-    let Some(first) = first else {
-        return (first_code, None);
+    let answer = match run(&stages, floor, solve, super::interrupt::requested) {
+        Ok(answer) => answer,
+        Err(code) => return (code, None),
     };
     if super::interrupt::requested() {
-        return (first_code, Some(first));
+        return (last_code, Some(answer));
     }
-    let solved = matches!(first_code, SUCCESS | ACCEPTABLE);
-    if solved {
-        eprintln!("brace: now at the model's smoothing, from that solution");
-    } else {
-        eprintln!(
-            "brace: the smoothed case ended {}; solving at the model's smoothing from the case's own start",
-            first["status"].as_str().unwrap_or("unsolved")
-        );
-    }
-    let (previous, warm) = if solved {
-        (None, Some(&first))
-    } else {
-        (case.previous, None)
-    };
-    let second_case = Case { previous, ..case };
-    let (code, second) = solve_once(args, options, compiled, transcription, second_case, warm);
-    let Some(mut second) = second else {
-        return (code, None);
-    };
-    super::continuation::record(floor, &first, &mut second, solved);
-    let written = serde_json::to_string_pretty(&second)
+    let written = serde_json::to_string_pretty(&answer)
         .map_err(std::io::Error::other)
-        .and_then(|text| write_whole(&case.dir.join("solution.json"), &text));
+        .and_then(|text| write_whole(&dir.join("solution.json"), &text));
     if let Err(e) = written {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
-            case.dir.display()
+            dir.display()
         );
         return (FAILURE, None);
     }
-    (code, Some(second))
+    (last_code, Some(answer))
 }
 
 /// Solves one case once and writes its results to `case.dir`: from `warm` (a solution of
@@ -618,7 +630,7 @@ fn solve_once(
     let model = &compiled.model;
     if let Some(solution) = warm {
         if let Err(e) = transcription.warm_start(model, solution) {
-            eprintln!("error: cannot start from the smoothed case's solution: {e}");
+            eprintln!("error: cannot start from the smoother stage's solution: {e}");
             return (FAILURE, None);
         }
     } else if let Some(path) = &args.init {

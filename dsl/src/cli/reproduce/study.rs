@@ -11,12 +11,17 @@ use crate::suf;
 pub const MODEL: &str =
     include_str!("../../../../std-lib/models/anymal_kinova/pick_and_place.brace");
 
-/// The study's solver settings beyond the defaults: the reference solutions used Ipopt
-/// with the adaptive barrier update (with the monotone one several G3 instances reach the
-/// iteration limit, as they do here).
-fn study_settings(solver: &str) -> &'static [(&'static str, &'static str)] {
-    match solver {
-        "ipopt" => &[("mu_strategy", "adaptive")],
+/// The study's solver settings beyond the defaults. The reference solutions used Ipopt
+/// with the adaptive barrier update throughout (with the monotone one several G3
+/// instances reach the iteration limit, as they do here). ipm takes it for G1, a
+/// feasibility problem where the monotone update crawls at mu = 0.02 (flat ground, M = 11 /
+/// 21 / 41: 16 / 23 / 10 iterations against 59 / 210 / 70), and keeps its monotone update
+/// for G2 and G3, which start from G1 (G3 through the smoothing continuation: 83 / 43 /
+/// 67 iterations from those G1 plans; adaptive G3 needed 257 / 466 / 385 without it).
+/// BENCHMARKS.md, "The smoothing continuation".
+fn study_settings(solver: &str, objective: &str) -> &'static [(&'static str, &'static str)] {
+    match (solver, objective) {
+        ("ipopt", _) | ("ipm", "G1") => &[("mu_strategy", "adaptive")],
         _ => &[],
     }
 }
@@ -200,7 +205,7 @@ fn solve_from(
     let compile_time = started.elapsed().as_secs_f64();
     let mut options = vec![("print_level".to_string(), "0".to_string())];
     options.extend(
-        study_settings(solver_name)
+        study_settings(solver_name, objective)
             .iter()
             .chain(extra)
             .map(|(k, v)| (k.to_string(), v.to_string())),
@@ -211,30 +216,37 @@ fn solve_from(
             .map_err(|e| e.to_string())
     };
     // The smoothing continuation, as `brace solve` runs it (cli/continuation.rs).
-    let floor = super::super::continuation::DEFAULT_FLOOR;
-    let smoothed = match super::super::continuation::first_stage(model, &Default::default(), floor)
-    {
-        Some(first_options) => {
-            let mut first = crate::transcribe::transcribe_with(model, &first_options)
-                .map_err(|d| d.message.clone())?;
-            if let Some(start) = &start {
-                first.start_from_case(model, start)?;
+    use super::super::continuation;
+    let floor = continuation::DEFAULT_FLOOR;
+    let stages = continuation::stages(model, &Default::default(), floor);
+    let mut model_stage = Some(t);
+    let mut answer = None;
+    let solve = |stage: Option<&continuation::Stage>, warm: Option<&Value>| {
+        let mut t = match stage {
+            Some(stage) => {
+                let mut t = crate::transcribe::transcribe_with(model, &stage.options)
+                    .map_err(|d| d.message.clone())?;
+                if let (None, Some(start)) = (warm, &start) {
+                    t.start_from_case(model, start)?;
+                }
+                t
             }
-            let solution = build(false)?
-                .solve(&mut first.nlp, None)
-                .map_err(|e| e.to_string())?;
-            let json = super::super::solve::solution_json(model, &first, &solution, solver_name);
-            let solved = solution.status.is_success();
-            if solved {
-                t.warm_start(model, &json)?;
-            }
-            Some((json, solved))
+            None => model_stage.take().expect("the model's stage runs once"),
+        };
+        if let Some(warm) = warm {
+            t.warm_start(model, warm)?;
         }
-        None => None,
+        let solution = build(warm.is_some())?
+            .solve(&mut t.nlp, None)
+            .map_err(|e| e.to_string())?;
+        let json = super::super::solve::solution_json(model, &t, &solution, solver_name);
+        if stage.is_none() {
+            answer = Some((solution, t));
+        }
+        Ok::<Value, String>(json)
     };
-    let warm = smoothed.as_ref().is_some_and(|(_, solved)| *solved);
-    let mut solver = build(warm)?;
-    let solution = solver.solve(&mut t.nlp, None).map_err(|e| e.to_string())?;
+    let mut json = continuation::run(&stages, floor, solve, || false)?;
+    let (solution, t) = answer.expect("the model's stage ran");
     // What `brace solve` records beside a solution: the model file, the `--set` values,
     // the solver and its options.
     let provenance = |json: &mut Value, t: &crate::transcribe::Transcription, x: &[f64]| {
@@ -250,15 +262,12 @@ fn solve_from(
             ));
         }
     };
-    let mut json = super::super::solve::solution_json(model, &t, &solution, solver_name);
     provenance(&mut json, &t, &solution.x);
-    let mut solve_time = solution.solve_time.as_secs_f64();
-    let mut compile_time = compile_time;
-    if let Some((first, solved)) = &smoothed {
-        super::super::continuation::record(floor, first, &mut json, *solved);
-        solve_time += first["solve_time_s"].as_f64().unwrap_or(0.0);
-        compile_time += first["compile_time_s"].as_f64().unwrap_or(0.0);
-    }
+    // Sums over the continuation's stages; the smoother stages' transcriptions count as
+    // compilation.
+    let mut solve_time = json["solve_time_s"].as_f64().unwrap_or(0.0);
+    let mut compile_time =
+        compile_time + json["compile_time_s"].as_f64().unwrap_or(0.0) - t.compile_seconds;
     if model.objective.second.is_some() && solution.status.is_success() {
         // A lexicographic objective: the second stage from the first's solution.
         let started = Instant::now();
@@ -269,7 +278,7 @@ fn solve_from(
         compile_time += started.elapsed().as_secs_f64();
         let first_iterations = json["iterations"].as_u64().unwrap_or(0);
         let continuation = json["continuation"].take();
-        let solution = solver
+        let solution = build(false)?
             .solve(&mut second.nlp, None)
             .map_err(|e| e.to_string())?;
         solve_time += solution.solve_time.as_secs_f64();
