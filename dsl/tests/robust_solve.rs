@@ -542,8 +542,8 @@ fn every_solved_robust_problem_passes_the_independent_check() {
 /// (docs/solve.md, "The smoothing continuation"): each stage's radius is the hand answer
 /// with that stage's eps, the last one the answer with the model's eps, as a direct solve
 /// gives, and solution.json counts every stage. A floor above the torque margins makes
-/// the first stage infeasible: the next then starts from the case's own start, and the
-/// model's stage still ends at the answer.
+/// the first stage infeasible: the model's stage then comes at once, from the case's own
+/// start, and still ends at the answer.
 #[test]
 fn the_smoothing_continuation_reaches_the_hand_answer_through_smoother_ones() {
     let dir = cli_common::scratch("eps_continuation");
@@ -616,9 +616,11 @@ fn the_smoothing_continuation_reaches_the_hand_answer_through_smoother_ones() {
     assert_eq!(c["smoothed"][0]["eps"], 100.0);
     assert_ne!(c["smoothed"][0]["status"], "optimal", "{c}");
     assert!(
-        stderr.contains("the next starts from the case's own start"),
+        stderr.contains("the model's smoothing next, from the case's own start"),
         "{stderr}"
     );
+    assert_eq!(c["smoothed"].as_array().unwrap().len(), 1, "{c}");
+    assert_eq!(c["model_eps_from"], "start");
     close(&fallback, answer(EPS));
     let bad = cli_common::brace(&["solve", file.to_str().unwrap(), "--eps-continuation", "-1"]);
     assert_eq!(bad.status.code(), Some(2));

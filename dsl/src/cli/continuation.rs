@@ -75,8 +75,9 @@ pub fn solved(solution: &Value) -> bool {
 
 /// Runs the stages, then the model's own: `solve(stage, warm)` solves a stage (`None`:
 /// the model's) warm-started from `warm`, the last solved stage's solution.json, or from
-/// the case's own start when there is none, and returns its solution.json; `stop` ends
-/// the run after a stage (Ctrl-C). The answer is the model's stage, with `continuation`
+/// the case's own start when there is none, and returns its solution.json. A stage that
+/// ends unsolved ends the schedule: the model's stage comes next. `stop` ends the run
+/// after a stage (Ctrl-C). The answer is the model's stage, with `continuation`
 /// folded in by [`record`].
 pub fn run<E>(
     stages: &[Stage],
@@ -91,11 +92,10 @@ pub fn run<E>(
         if stop() {
             return Ok(solution);
         }
-        if solved(&solution) {
-            warm = Some(done.len());
-        } else {
+        let ok = solved(&solution);
+        if !ok {
             eprintln!(
-                "brace: the stage smoothed by {} ended {}; the next starts from {}",
+                "brace: the stage smoothed by {} ended {}; the model's smoothing next, from {}",
                 label(stage.eps),
                 solution["status"].as_str().unwrap_or("unsolved"),
                 warm.map_or("the case's own start".to_string(), |k| format!(
@@ -105,6 +105,12 @@ pub fn run<E>(
             );
         }
         done.push((stage.eps, solution));
+        if !ok {
+            // A smaller smoothing from the same point is no easier: one more solve, not
+            // one per stage left.
+            break;
+        }
+        warm = Some(done.len() - 1);
     }
     let mut answer = solve(None, warm.map(|k| &done[k].1))?;
     if !done.is_empty() {
