@@ -507,6 +507,11 @@ fn copy_outputs(from: &Path, dir: &Path, json: &Value) -> std::io::Result<()> {
     for file in ["trajectory.csv", "states.svg", "controls.svg"] {
         write_whole(&dir.join(file), &std::fs::read_to_string(from.join(file))?)?;
     }
+    write_solution(dir, json)
+}
+
+/// `dir/solution.json`, written whole.
+fn write_solution(dir: &Path, json: &Value) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
     write_whole(&dir.join("solution.json"), &json)
 }
@@ -597,10 +602,7 @@ fn solve_case(
     if super::interrupt::requested() {
         return (last_code, Some(answer));
     }
-    let written = serde_json::to_string_pretty(&answer)
-        .map_err(std::io::Error::other)
-        .and_then(|text| write_whole(&dir.join("solution.json"), &text));
-    if let Err(e) = written {
+    if let Err(e) = write_solution(dir, &answer) {
         eprintln!(
             "error: cannot write the results to `{}`: {e}",
             dir.display()
