@@ -562,6 +562,7 @@ fn solve_case(
     } = case;
     let mut model_stage = Some((transcription, lexicographic));
     let mut last_code = SUCCESS;
+    let mut last_dir = dir.to_path_buf();
     let solve = |stage: Option<&super::continuation::Stage>, warm: Option<&Value>| {
         let stage_dir;
         let (t, lexicographic, dir) = match stage {
@@ -593,6 +594,7 @@ fn solve_case(
         };
         let (code, json) = solve_once(args, options, compiled, t, case, warm);
         last_code = code;
+        last_dir = dir.to_path_buf();
         json.ok_or(code)
     };
     let answer = match run(&stages, floor, solve, super::interrupt::requested) {
@@ -600,6 +602,16 @@ fn solve_case(
         Err(code) => return (code, None),
     };
     if super::interrupt::requested() {
+        // Ctrl-C in a smoother stage: its iterate is the answer, in `dir` as always.
+        if last_dir != dir
+            && let Err(e) = copy_outputs(&last_dir, dir, &answer)
+        {
+            eprintln!(
+                "error: cannot write the results to `{}`: {e}",
+                dir.display()
+            );
+            return (FAILURE, None);
+        }
         return (last_code, Some(answer));
     }
     if let Err(e) = write_solution(dir, &answer) {
