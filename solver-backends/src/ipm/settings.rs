@@ -123,7 +123,7 @@ pub struct IpmSettings {
     /// Algorithm IC of Waechter & Biegler does). See [`super::inertia`].
     pub keep_inertia_shift: bool,
     /// The watchdog ([`super::watchdog`]): it starts after this many iterations in a row
-    /// whose first trial point was rejected (10, Ipopt's; 0 turns it off: see
+    /// whose first trial point was rejected (Ipopt: 10; here 0, off, by default: see
     /// docs/solve.md), and takes at most `watchdog_trial_iter_max` (3) unchecked full steps.
     pub watchdog_shortened_iter_trigger: usize,
     pub watchdog_trial_iter_max: usize,
@@ -175,7 +175,7 @@ impl Default for IpmSettings {
             linear_solver: LinearSolverKind::Ldl,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
-            watchdog_shortened_iter_trigger: 10,
+            watchdog_shortened_iter_trigger: 0,
             watchdog_trial_iter_max: 3,
             diverging_iterates_tol: 1e20,
             print_level: 5,
