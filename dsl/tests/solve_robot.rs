@@ -66,8 +66,13 @@ const HAND_PROBLEM: &str = "problem swing {
     minimize integral(u^2)
 }";
 
+/// The problem and its URDF in a folder of their own for each call: the tests run on
+/// parallel threads of one process, and a shared folder let one test read `swing.brace`
+/// while another was rewriting it (empty).
 fn robot_source() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("brace-solve-robot-{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("brace-solve-robot-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("pend.urdf"), URDF).unwrap();
     std::fs::write(dir.join("swing.brace"), ROBOT_PROBLEM).unwrap();
