@@ -13,12 +13,15 @@ use brace_solvers::{Solution, Solver, Status};
 use solve_common::transcribed;
 
 /// What ipm must report on one problem.
+#[derive(Clone, Copy)]
 struct Case {
     file: &'static str,
     status: &'static [Status],
     max_iterations: usize,
     /// The objective ipm must reach (relative 1e-4), for the solvable ones.
     objective: Option<f64>,
+    /// Other statuses and iteration bound with the quality-function oracle.
+    quality_function: Option<(&'static [Status], usize)>,
 }
 
 const CASES: &[Case] = &[
@@ -27,24 +30,28 @@ const CASES: &[Case] = &[
         status: &[Status::LocallyInfeasible],
         max_iterations: 80,
         objective: None,
+        quality_function: None,
     },
     Case {
         file: "bryson_bound_infeasible",
         status: &[Status::LocallyInfeasible],
         max_iterations: 80,
         objective: None,
+        quality_function: None,
     },
     Case {
         file: "path_vs_dynamics",
         status: &[Status::LocallyInfeasible],
         max_iterations: 30,
         objective: None,
+        quality_function: None,
     },
     Case {
         file: "contradicting_equalities",
         status: &[Status::LocallyInfeasible],
         max_iterations: 30,
         objective: None,
+        quality_function: None,
     },
     Case {
         file: "redundant_equalities",
@@ -52,26 +59,33 @@ const CASES: &[Case] = &[
         max_iterations: 10,
         // the discrete optimum of the 40-interval double integrator (continuous: 12)
         objective: Some(12.0075046904),
+        quality_function: None,
     },
     Case {
         file: "complementarity_pair",
-        status: &[Status::Optimal, Status::Acceptable],
-        max_iterations: 300,
+        status: &[Status::Optimal],
+        // 28 (Ipopt 30) since the pivot shift; 245 with the constraint shift it replaced
+        max_iterations: 45,
         objective: Some(14.0296752),
+        // 126 (185 before the pivot shift)
+        quality_function: Some((&[Status::Optimal, Status::Acceptable], 160)),
     },
     Case {
         file: "badly_scaled",
         status: &[Status::Optimal],
-        max_iterations: 40,
+        // 12 (Ipopt 9) since the pivot shift, 22 before
+        max_iterations: 20,
         // the same discrete optimum as redundant_equalities (ipm's optimal point is 9e-5
         // above it relatively: its scaled dual tolerance, under the 1e-4 asked here)
         objective: Some(12.0075046904),
+        quality_function: None,
     },
     Case {
         file: "unbounded",
         status: &[Status::Unbounded],
         max_iterations: 60,
         objective: None,
+        quality_function: None,
     },
 ];
 
@@ -165,6 +179,14 @@ fn the_quality_function_oracle_reports_the_hard_set_truthfully_too() {
     ];
     let mut failures = Vec::new();
     for case in CASES {
+        let case = &match case.quality_function {
+            Some((status, max_iterations)) => Case {
+                status,
+                max_iterations,
+                ..*case
+            },
+            None => *case,
+        };
         let ours = solve(case.file, ipm_with(&options));
         eprintln!(
             "{:<26} {:>20} {:>5}",

@@ -8,12 +8,14 @@ use brace_solvers::testset::{self, TestProblem, Tolerance};
 use brace_solvers::{Solution, SolveError, Solver};
 
 /// Problems on which the two take different paths, all fewer iterations with `dense`:
-/// their KKT matrix (zero constraint block, linear constraints) is nonsingular, but the
-/// sparse LDL^T, which does not pivot, meets a zero pivot in its fill-reducing order and
-/// reports it singular, so the inertia correction shifts the constraint block (more
-/// factorisations, another step); Bunch-Kaufman pivots past it. Measured (ldl -> dense):
-/// hs006 10 -> 5, hs027 59 -> 56, hs028 3 -> 1, hs048 2 -> 1 iterations (Ipopt: 5, 56, 1, 1).
-const PIVOTING_DIFFERS: &[&str] = &["hs006", "hs027", "hs028", "hs048"];
+/// their KKT matrix is nonsingular, but the sparse LDL^T, which does not pivot, meets a
+/// zero pivot in its fill-reducing order and reports it singular; Bunch-Kaufman pivots
+/// past it. The inertia correction's pivot shift gets the sparse LDL^T through such
+/// pivots (hs028 3 -> 1, hs048 2 -> 1 iterations with it, as dense and Ipopt), but not
+/// where the pivot-shifted matrix first shows negative curvature, after which the
+/// constraint block is shifted as before: hs006 10 (dense 5), hs027 59 (dense 56; Ipopt
+/// 5, 56).
+const PIVOTING_DIFFERS: &[&str] = &["hs006", "hs027"];
 
 fn solve(p: &mut TestProblem, linear_solver: &str) -> Solution {
     let mut solver = IpmSolver::default();

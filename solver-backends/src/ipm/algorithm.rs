@@ -433,7 +433,10 @@ impl<'p> Ipm<'p> {
                 m,
                 nl,
                 nu,
-                InertiaCorrector::new(InertiaSettings::default()),
+                InertiaCorrector::new(InertiaSettings {
+                    pivot_shift: opt.pivot_shift,
+                    ..InertiaSettings::default()
+                }),
             ),
             kkt,
             inertia: InertiaCorrector::new(InertiaSettings {
@@ -442,6 +445,7 @@ impl<'p> Ipm<'p> {
                 } else {
                     usize::MAX
                 },
+                pivot_shift: opt.pivot_shift,
                 ..InertiaSettings::default()
             }),
             filter: Filter::new(4096),

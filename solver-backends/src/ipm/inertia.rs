@@ -28,6 +28,18 @@
 //!   singular unshifted trials go straight to the shift (with the constraint shift), as
 //!   Ipopt does once it has found the Hessian block degenerate and the Jacobian not.
 //!   An unshifted trial that factorises (accepted or with wrong inertia) forgets this.
+//!
+//! A zero pivot need not mean a singular matrix: a variable with no curvature eliminated
+//! before its constraint rows gives one in a regular KKT matrix (static pivoting cannot
+//! take the 2x2 pivot a pivoting LDL^T would). So a singular unshifted trial is first
+//! repeated with `pivot_shift` on the primal diagonal of the factor only, which the
+//! refined solves remove; accepted when the inertia is right and the solve refines to
+//! its target, it gives the exact Newton step where the constraint shift would have
+//! missed every row by `delta_c * dlambda` (the crawl of a complementarity pair, 245
+//! iterations against 28, and the mesh-10^5 double integrator's restoration). Structural
+//! zeros repeat, so the next unshifted trial starts with it; a trial with the wrong
+//! inertia, or a solve that does not refine (a truly singular matrix), stops these trials
+//! until an unshifted matrix factorises without it.
 
 use super::kkt::KktSystem;
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
@@ -52,6 +64,11 @@ pub struct InertiaSettings {
     /// Iterations in a row started from the kept shift and correct at once before the
     /// unshifted matrix is tried again (5).
     pub probe_zero_after: usize,
+    /// The factor-only primal shift tried when the unshifted matrix is singular
+    /// ([`KktSystem::factor_with_pivot_shift`]; 0 disables the trial). 1e-9: at 1e-12
+    /// the robot problems accept it at other iterations and end elsewhere (base_shift
+    /// N = 80 at a worse local optimum), and refinement needs more steps.
+    pub pivot_shift: f64,
 }
 
 impl Default for InertiaSettings {
@@ -67,6 +84,7 @@ impl Default for InertiaSettings {
             kappa_c: 0.25,
             keep_shift_after: 2,
             probe_zero_after: 5,
+            pivot_shift: 1e-9,
         }
     }
 }
@@ -76,7 +94,25 @@ impl Default for InertiaSettings {
 pub struct Regularization {
     pub delta_w: f64,
     pub delta_c: f64,
+    /// The factor-only primal shift of the accepted factorisation (0 or the setting's).
+    pub pivot_shift: f64,
     pub factorizations: usize,
+}
+
+impl Regularization {
+    /// Whether a solve with this factorisation is accurate enough to use. A factor that
+    /// carries the pivot shift must refine to `refined` (the refinement target): when the
+    /// unshifted matrix is truly singular (zero curvature on the null space of J), the
+    /// shifted factor is regular with the right inertia and its solution grows as
+    /// 1 / pivot_shift, a residual above `refined` but below `singular`.
+    pub fn solve_is_accurate(&self, residual_ratio: f64, singular: f64, refined: f64) -> bool {
+        let limit = if self.pivot_shift > 0.0 {
+            refined
+        } else {
+            singular
+        };
+        residual_ratio <= limit
+    }
 }
 
 /// No shift below `delta_w_max` gave the right inertia.
@@ -104,6 +140,14 @@ pub struct InertiaCorrector {
     probing: bool,
     /// The constraint shift alone left the unshifted matrix singular.
     delta_c_alone_fails: bool,
+    /// The last unshifted matrix accepted needed the pivot shift: the next unshifted
+    /// trial starts with it (the zero pivots are structural: a variable that enters
+    /// only linearly), which saves the singular trial without it.
+    pivot_shift_needed: bool,
+    /// The pivot shift left the unshifted matrix with the wrong inertia (negative
+    /// curvature, not only zero pivots): later singular unshifted trials skip it, until
+    /// an unshifted matrix factorises without it.
+    pivot_shift_fails: bool,
 }
 
 impl InertiaCorrector {
@@ -118,6 +162,8 @@ impl InertiaCorrector {
             probe_after: settings.probe_zero_after,
             probing: false,
             delta_c_alone_fails: false,
+            pivot_shift_needed: false,
+            pivot_shift_fails: false,
         }
     }
 
@@ -165,6 +211,13 @@ impl InertiaCorrector {
         self.probe_after
     }
 
+    /// A solve through the pivot shift could not be refined (the matrix is singular, not
+    /// only its pivots): later iterations do without it, as after a failed trial.
+    pub fn reject_pivot_shift(&mut self) {
+        self.pivot_shift_needed = false;
+        self.pivot_shift_fails = true;
+    }
+
     pub fn last_delta_w(&self) -> f64 {
         self.last_delta_w
     }
@@ -198,9 +251,14 @@ impl InertiaCorrector {
         let mut shifted = delta_w > 0.0;
         let mut zero_singular = true;
         let mut count = 0;
+        let mut pivot_shift = if delta_w == 0.0 && delta_c == 0.0 && self.pivot_shift_needed {
+            s.pivot_shift
+        } else {
+            0.0
+        };
         loop {
             count += 1;
-            let outcome = kkt.factor(delta_w, delta_c);
+            let outcome = kkt.factor_with_pivot_shift(delta_w, delta_c, pivot_shift);
             let singular = match outcome {
                 Ok(inertia)
                     if inertia.positive == n && inertia.negative == m && inertia.zero == 0 =>
@@ -211,23 +269,36 @@ impl InertiaCorrector {
                         self.delta_c_alone_fails = false;
                     }
                     self.last_delta_c = delta_c;
+                    if delta_w == 0.0 {
+                        self.pivot_shift_needed = pivot_shift > 0.0;
+                    }
                     if !force_delta_c {
                         self.remember(started_kept, count == 1, delta_w, zero_singular);
                     }
                     return Ok(Regularization {
                         delta_w,
                         delta_c,
+                        pivot_shift,
                         factorizations: count,
                     });
                 }
                 Ok(inertia) => {
-                    if delta_w == 0.0 {
+                    if pivot_shift > 0.0 {
+                        self.pivot_shift_needed = false;
+                        self.pivot_shift_fails = true;
+                    }
+                    if delta_w == 0.0 && pivot_shift == 0.0 {
                         zero_singular = false;
                         self.delta_c_alone_fails = false;
+                        self.pivot_shift_fails = false;
                     }
                     inertia.negative < m || inertia.zero > 0
                 }
                 Err(LinearSolverError::Singular) => {
+                    if pivot_shift > 0.0 {
+                        self.pivot_shift_needed = false;
+                        self.pivot_shift_fails = true;
+                    }
                     if delta_w == 0.0 && delta_c > 0.0 && !force_delta_c {
                         self.delta_c_alone_fails = true;
                     }
@@ -239,6 +310,19 @@ impl InertiaCorrector {
                     });
                 }
             };
+            // A zero pivot of a regular matrix: through it with the pivot shift first.
+            if singular
+                && delta_w == 0.0
+                && delta_c == 0.0
+                && pivot_shift == 0.0
+                && !self.pivot_shift_fails
+            {
+                pivot_shift = s.pivot_shift;
+                if pivot_shift > 0.0 {
+                    continue;
+                }
+            }
+            pivot_shift = 0.0;
             if singular && delta_c == 0.0 {
                 delta_c = delta_c_singular.max(f64::MIN_POSITIVE);
                 // Known to stay singular without a shift: go on to the shift.
@@ -274,6 +358,7 @@ mod tests {
     use super::*;
     use crate::ipm::faer_ldl::FaerLdl;
     use crate::ipm::kkt::KktStructure;
+    use crate::ipm::primal_dual::PrimalDual;
 
     /// `min h0 x0^2 / 2 + h1 x1^2 / 2` s.t. `x0 = 0`: K = [[h0, 0, 1], [0, h1, 0], [1, 0, 0]].
     fn system() -> KktSystem<FaerLdl> {
@@ -293,6 +378,89 @@ mod tests {
         kkt.set_point(&[1.0, h1], &[1.0], &[], &[], &[], &[]);
     }
 
+    /// The shift-keeping tests: their `h1 = 0` matrix is truly singular, which the pivot
+    /// shift would let through the factorisation (its solves are then rejected).
+    fn without_pivot_shift() -> InertiaSettings {
+        InertiaSettings {
+            pivot_shift: 0.0,
+            ..InertiaSettings::default()
+        }
+    }
+
+    /// `min x0 + x1^2 / 2` s.t. `x0 + x1 = b`: K = [[0, 0, 1], [0, 1, 1], [1, 1, 0]] is
+    /// regular, but whichever of x0 and the row LDL^T eliminates first is a zero pivot.
+    #[test]
+    fn the_pivot_shift_gives_the_exact_step_through_a_zero_pivot_of_a_regular_matrix() {
+        let structure = KktStructure {
+            n: 2,
+            m: 1,
+            slack_rows: vec![],
+            lower: vec![],
+            upper: vec![],
+            hessian: vec![(0, 0), (1, 1)],
+            jacobian: vec![(0, 0), (0, 1)],
+        };
+        let mut kkt = KktSystem::new(structure, FaerLdl::default()).unwrap();
+        kkt.set_point(&[0.0, 1.0], &[1.0, 1.0], &[], &[], &[], &[]);
+        assert_eq!(kkt.factor(0.0, 0.0), Err(LinearSolverError::Singular));
+        let settings = InertiaSettings::default();
+        let mut corrector = InertiaCorrector::new(settings);
+        let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert_eq!((r.delta_w, r.delta_c), (0.0, 0.0), "{r:?}");
+        assert_eq!(r.pivot_shift, settings.pivot_shift);
+        assert_eq!(
+            r.factorizations, 2,
+            "the singular trial, then the pivot shift"
+        );
+        // K [x0, x1, l] = [1, 2, 3]: l = 1, x1 = 2 - l = 1, x0 = 3 - x1 = 2 (exactly:
+        // refinement removes the pivot shift)
+        let mut rhs = PrimalDual::zeros(2, 0, 1, 0, 0);
+        rhs.x.copy_from_slice(&[1.0, 2.0]);
+        rhs.lambda[0] = 3.0;
+        let mut sol = rhs.clone();
+        let report = kkt.solve(&rhs, &mut sol).unwrap();
+        for (got, want) in [(sol.x[0], 2.0), (sol.x[1], 1.0), (sol.lambda[0], 1.0)] {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        assert!(
+            r.solve_is_accurate(report.residual_ratio, 1e-5, 1e-10),
+            "{report:?}"
+        );
+        // The zero pivot is structural: the next iteration starts with the pivot shift.
+        let again = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert_eq!((again.delta_w, again.factorizations), (0.0, 1), "{again:?}");
+        // Off, the same matrix needs a constraint shift, which the step keeps.
+        let mut off = InertiaCorrector::new(without_pivot_shift());
+        let r = off.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert!(r.delta_c > 0.0 && r.pivot_shift == 0.0, "{r:?}");
+    }
+
+    /// A truly singular matrix (`h1 = 0`: x1 has no curvature and no constraint) passes
+    /// the factorisation with the pivot shift, but its solve does not refine, and once
+    /// rejected the corrector does without it.
+    #[test]
+    fn a_truly_singular_matrix_is_not_let_through_by_the_pivot_shift() {
+        let mut kkt = system();
+        set(&mut kkt, 0.0);
+        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        let r = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert_eq!((r.delta_w, r.pivot_shift > 0.0), (0.0, true), "{r:?}");
+        let mut rhs = PrimalDual::zeros(2, 0, 1, 0, 0);
+        rhs.x.copy_from_slice(&[1.0, 1.0]);
+        let mut sol = rhs.clone();
+        let report = kkt.solve(&rhs, &mut sol).unwrap();
+        assert!(
+            !r.solve_is_accurate(report.residual_ratio, 1e-5, 1e-10),
+            "{report:?}"
+        );
+        corrector.reject_pivot_shift();
+        let shifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
+        assert!(
+            shifted.delta_w > 0.0 && shifted.pivot_shift == 0.0,
+            "{shifted:?}"
+        );
+    }
+
     #[test]
     fn negative_curvature_alone_keeps_no_shift() {
         let mut kkt = system();
@@ -308,7 +476,7 @@ mod tests {
     #[test]
     fn a_structurally_needed_shift_is_kept_and_zero_is_probed_again_later() {
         let mut kkt = system();
-        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        let mut corrector = InertiaCorrector::new(without_pivot_shift());
         // A singular Hessian block: each iteration tries zero, then a shift, until
         // `keep_shift_after` such iterations; the first also tries zero with the
         // constraint shift, which leaves the matrix singular, so the next skip it.
@@ -351,7 +519,7 @@ mod tests {
     #[test]
     fn a_probe_that_finds_the_matrix_singular_again_doubles_the_wait() {
         let mut kkt = system();
-        let mut corrector = InertiaCorrector::new(InertiaSettings::default());
+        let mut corrector = InertiaCorrector::new(without_pivot_shift());
         let s = corrector.settings;
         set(&mut kkt, 0.0);
         for _ in 0..s.keep_shift_after {

@@ -249,6 +249,20 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
     /// Numeric factorisation of K with shifts `dw` (primal) and `dc` (dual); the factor
     /// also carries `static_delta_c`, which the refined solves then remove.
     pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, LinearSolverError> {
+        self.factor_with_pivot_shift(delta_w, delta_c, 0.0)
+    }
+
+    /// [`Self::factor`] with `pivot_shift` more on the primal diagonal of the factor only:
+    /// like `static_delta_c`, the refined solves remove it, so the step solves the system
+    /// with shifts `dw` and `dc`. It lets static-pivoting LDL^T through a zero Hessian
+    /// diagonal of a regular matrix (a variable that enters only linearly, eliminated
+    /// before its constraint rows), which it would otherwise report singular.
+    pub fn factor_with_pivot_shift(
+        &mut self,
+        delta_w: f64,
+        delta_c: f64,
+        pivot_shift: f64,
+    ) -> Result<Inertia, LinearSolverError> {
         let n = self.structure.n;
         self.delta_w = delta_w;
         self.delta_c = delta_c;
@@ -261,7 +275,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             self.values[slot] += self.j[k];
         }
         for i in 0..n {
-            self.values[self.slot_diag[i]] += self.sigma[i] + delta_w;
+            self.values[self.slot_diag[i]] += self.sigma[i] + delta_w + pivot_shift;
         }
         for r in 0..self.structure.m {
             self.values[self.slot_diag[n + r]] -= factor_delta_c;

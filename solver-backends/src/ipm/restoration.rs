@@ -392,11 +392,17 @@ impl Ipm<'_> {
                 let Ok(report) = self.kkt.solve(&self.work.rhs, &mut self.vars.step) else {
                     return Err(Status::NumericalError);
                 };
-                if report.residual_ratio <= self.opt.residual_ratio_singular
-                    && self.vars.step.is_finite()
+                if reg.solve_is_accurate(
+                    report.residual_ratio,
+                    self.opt.residual_ratio_singular,
+                    self.opt.residual_ratio_max,
+                ) && self.vars.step.is_finite()
                 {
                     solved = true;
                     break;
+                }
+                if reg.pivot_shift > 0.0 {
+                    self.resto.inertia.reject_pivot_shift();
                 }
                 force_delta_c = true;
                 min_dw = reg.delta_w.max(1e-8) * 10.0;

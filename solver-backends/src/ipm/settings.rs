@@ -122,6 +122,9 @@ pub struct IpmSettings {
     /// needed a shift (yes; `no` tries the unshifted matrix first every iteration, as
     /// Algorithm IC of Waechter & Biegler does). See [`super::inertia`].
     pub keep_inertia_shift: bool,
+    /// The factor-only primal shift tried when the unshifted KKT matrix is singular to
+    /// the LDL^T (1e-9; 0 turns the trial off). See [`super::inertia`].
+    pub pivot_shift: f64,
     /// The watchdog ([`super::watchdog`]): it starts after this many iterations in a row
     /// whose first trial point was rejected (Ipopt: 10; here 0, off, by default: see
     /// docs/solve.md), and takes at most `watchdog_trial_iter_max` (3) unchecked full steps.
@@ -175,6 +178,7 @@ impl Default for IpmSettings {
             linear_solver: LinearSolverKind::Ldl,
             ldl_kernel: FactorVariant::Auto,
             keep_inertia_shift: true,
+            pivot_shift: 1e-9,
             watchdog_shortened_iter_trigger: 0,
             watchdog_trial_iter_max: 3,
             diverging_iterates_tol: 1e20,
@@ -223,6 +227,7 @@ pub const OPTION_NAMES: &[&str] = &[
     "linear_solver",
     "ldl_kernel",
     "keep_inertia_shift",
+    "pivot_shift",
     "watchdog_shortened_iter_trigger",
     "watchdog_trial_iter_max",
     "diverging_iterates_tol",
@@ -389,6 +394,13 @@ impl IpmSettings {
             }
             "diverging_iterates_tol" => self.diverging_iterates_tol = positive(key, value, false)?,
             "mu_stall_iter" => self.mu_stall_iter = count(key, value)?,
+            "pivot_shift" => {
+                self.pivot_shift = if value.trim().parse::<f64>() == Ok(0.0) {
+                    0.0
+                } else {
+                    positive(key, value, false)?
+                }
+            }
             "adaptive_mu_safeguard_factor" => {
                 let v: f64 = value
                     .trim()

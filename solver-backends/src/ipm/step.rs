@@ -46,10 +46,16 @@ impl Ipm<'_> {
                 Ok(r) => r,
                 Err(_) => return false,
             };
-            if report.residual_ratio <= self.opt.residual_ratio_singular
-                && self.vars.step.is_finite()
+            if self.reg.solve_is_accurate(
+                report.residual_ratio,
+                self.opt.residual_ratio_singular,
+                self.opt.residual_ratio_max,
+            ) && self.vars.step.is_finite()
             {
                 return true;
+            }
+            if self.reg.pivot_shift > 0.0 {
+                self.inertia.reject_pivot_shift();
             }
             attempts += 1;
             if attempts > 3 {
@@ -64,6 +70,7 @@ impl Ipm<'_> {
                 Ok(reg) => {
                     self.reg.delta_w = reg.delta_w;
                     self.reg.delta_c = reg.delta_c;
+                    self.reg.pivot_shift = reg.pivot_shift;
                     self.reg.factorizations += reg.factorizations;
                 }
                 Err(_) => return false,
