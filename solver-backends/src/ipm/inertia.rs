@@ -36,12 +36,12 @@
 //! refined solves remove; accepted when the inertia is right and the solve refines to
 //! its target, it gives the exact Newton step where the constraint shift would have
 //! missed every row by `delta_c * dlambda` (the crawl of a complementarity pair, 245
-//! iterations against 28, and the mesh-10^5 double integrator's restoration). Structural
+//! iterations against 25, and the mesh-10^5 double integrator's restoration). Structural
 //! zeros repeat, so the next unshifted trial starts with it; a trial with the wrong
 //! inertia, or a solve that does not refine (a truly singular matrix), stops these trials
 //! until an unshifted matrix factorises without it.
 
-use super::kkt::KktSystem;
+use super::kkt::{KktSystem, SolveReport};
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
 
 /// Ipopt's constants for the shifts.
@@ -100,18 +100,16 @@ pub struct Regularization {
 }
 
 impl Regularization {
-    /// Whether a solve with this factorisation is accurate enough to use. A factor that
-    /// carries the pivot shift must refine to `refined` (the refinement target): when the
-    /// unshifted matrix is truly singular (zero curvature on the null space of J), the
-    /// shifted factor is regular with the right inertia and its solution grows as
-    /// 1 / pivot_shift, a residual above `refined` but below `singular`.
-    pub fn solve_is_accurate(&self, residual_ratio: f64, singular: f64, refined: f64) -> bool {
-        let limit = if self.pivot_shift > 0.0 {
-            refined
-        } else {
-            singular
-        };
-        residual_ratio <= limit
+    /// Whether a solve with this factorisation is accurate enough to use: its residual
+    /// ratio at most `singular`, and for a factor that carries the pivot shift, the
+    /// residual at most `refined` times the right-hand side. Where the unshifted matrix
+    /// is truly singular (zero curvature on the null space of J, or dependent rows of
+    /// J) the shifted factor is regular with the right inertia, and its solution grows
+    /// as 1 / pivot_shift along the null space while the residual stays: the ratio to
+    /// the (large) solution would pass.
+    pub fn solve_is_accurate(&self, report: &SolveReport, singular: f64, refined: f64) -> bool {
+        report.residual_ratio <= singular
+            && (self.pivot_shift == 0.0 || report.residual_to_rhs <= refined)
     }
 }
 
@@ -422,10 +420,7 @@ mod tests {
         for (got, want) in [(sol.x[0], 2.0), (sol.x[1], 1.0), (sol.lambda[0], 1.0)] {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
         }
-        assert!(
-            r.solve_is_accurate(report.residual_ratio, 1e-5, 1e-10),
-            "{report:?}"
-        );
+        assert!(r.solve_is_accurate(&report, 1e-5, 1e-10), "{report:?}");
         // The zero pivot is structural: the next iteration starts with the pivot shift.
         let again = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
         assert_eq!((again.delta_w, again.factorizations), (0.0, 1), "{again:?}");
@@ -449,10 +444,7 @@ mod tests {
         rhs.x.copy_from_slice(&[1.0, 1.0]);
         let mut sol = rhs.clone();
         let report = kkt.solve(&rhs, &mut sol).unwrap();
-        assert!(
-            !r.solve_is_accurate(report.residual_ratio, 1e-5, 1e-10),
-            "{report:?}"
-        );
+        assert!(!r.solve_is_accurate(&report, 1e-5, 1e-10), "{report:?}");
         corrector.reject_pivot_shift();
         let shifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
         assert!(

@@ -68,6 +68,9 @@ impl KktStructure {
 pub struct SolveReport {
     /// `||r||_inf / (||x||_inf + ||b||_inf)` of the full system after refinement.
     pub residual_ratio: f64,
+    /// `||r||_inf / ||b||_inf`: the residual against the right-hand side alone (a
+    /// solution that grows with a regularisation does not make it small).
+    pub residual_to_rhs: f64,
     pub refinement_steps: usize,
 }
 
@@ -338,6 +341,10 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
                 0.0
             };
             report.residual_ratio = ratio;
+            report.residual_to_rhs = match residual.norm_inf() {
+                0.0 => 0.0,
+                r => r / rhs_norm,
+            };
             if !ratio.is_finite() {
                 return Err(LinearSolverError::Singular);
             }

@@ -393,7 +393,7 @@ impl Ipm<'_> {
                     return Err(Status::NumericalError);
                 };
                 if reg.solve_is_accurate(
-                    report.residual_ratio,
+                    &report,
                     self.opt.residual_ratio_singular,
                     self.opt.residual_ratio_max,
                 ) && self.vars.step.is_finite()

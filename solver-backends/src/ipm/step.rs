@@ -47,7 +47,7 @@ impl Ipm<'_> {
                 Err(_) => return false,
             };
             if self.reg.solve_is_accurate(
-                report.residual_ratio,
+                &report,
                 self.opt.residual_ratio_singular,
                 self.opt.residual_ratio_max,
             ) && self.vars.step.is_finite()
