@@ -11,7 +11,9 @@
 //! `tau`); a `frame` a string, `frames` a list of strings or the name of one; a value
 //! parameter any expression, whose shape the block's uses then check.
 
+use std::cell::Cell;
 use std::collections::HashMap;
+use std::rc::Rc;
 
 use super::modules::Module;
 use super::suggest::did_you_mean;
@@ -20,6 +22,12 @@ use crate::syntax::ast::{self, ConstraintStmt, Expr, ExprKind, ProblemItem, Type
 
 /// `use` may nest this deep (a block using a block ...).
 const MAX_DEPTH: usize = 16;
+
+/// The `use`s of a program may put at most this much block text (bytes of the blocks'
+/// definitions) into its problem, all copies counted: as much as the largest problem
+/// file, so that blocks using blocks several times over cannot nest exponentially many
+/// copies.
+pub(super) const MAX_EXPANDED_BYTES: usize = 4 << 20;
 
 /// The modules with every `use` in a problem replaced by its block's items and the
 /// blocks themselves removed.
@@ -55,6 +63,7 @@ pub fn expand(modules: &[Module], diags: &mut Vec<Diagnostic>) -> Vec<Module> {
         blocks,
         fns,
         decls: HashMap::new(),
+        expanded: Rc::new(Cell::new(0)),
     };
     modules
         .iter()
@@ -186,6 +195,9 @@ struct Expander<'m> {
     fns: Vec<&'m str>,
     /// The kind of each decision the problem declares itself (in any branch).
     decls: HashMap<String, (ast::DeclKind, Span)>,
+    /// Bytes of block text expanded so far, shared by the clones (more than
+    /// [`MAX_EXPANDED_BYTES`] once the limit has been reported).
+    expanded: Rc<Cell<usize>>,
 }
 
 /// The decisions `items` declare, in every branch of their `if`s.
@@ -283,6 +295,28 @@ impl Expander<'_> {
             bindings.insert(param.name.name.as_str(), arg);
         }
         if !ok {
+            return Vec::new();
+        }
+        let total = self.expanded.get();
+        if total > MAX_EXPANDED_BYTES {
+            // Reported already.
+            return Vec::new();
+        }
+        let total = total + block.span.range().len();
+        self.expanded.set(total);
+        if total > MAX_EXPANDED_BYTES {
+            diags.push(
+                Diagnostic::error(
+                    u.span,
+                    format!(
+                        "the `use`s of this program put more than {} of block text into the problem, the limit (docs/language.md, \"Limits\")",
+                        crate::limits::human_bytes(MAX_EXPANDED_BYTES as u64)
+                    ),
+                )
+                .with_label("the limit is reached here")
+                .with_secondary(block.name.span, "the block")
+                .with_help("every copy counts: a block that uses a block several times over nests exponentially many copies"),
+            );
             return Vec::new();
         }
         let subst = Subst { bindings };

@@ -196,6 +196,9 @@ impl Checker<'_> {
             self.error(Diagnostic::error(span, "sizes must be at least 1").with_label("empty"));
             return None;
         }
+        if !self.fits(shape, span) || !self.charge(shape.len(), span) {
+            return None;
+        }
         let mut v = Value::filled(shape, if name == "ones" { 1.0 } else { 0.0 });
         if name == "eye" {
             for i in 0..shape.rows {

@@ -528,6 +528,10 @@ impl Checker<'_> {
             }
             None => None,
         };
+        // The embedding has a row per disturbance entry (the identity for a ball or box).
+        if !self.fits(Shape::mat(shape.len(), shape.len()), r.ty.span) {
+            return None;
+        }
         let embedding = match def.embedding(shape.len(), extra.as_ref()) {
             Ok(e) => e,
             Err(message) => {

@@ -19,6 +19,9 @@ impl Checker<'_> {
     /// The value of `e`, if it depends only on constants and `env`. `None` without a
     /// diagnostic means "not constant" or an error already reported.
     pub(super) fn eval(&mut self, e: &Expr, env: &Env) -> Option<Value> {
+        if !self.charge(e.shape.len(), e.span) {
+            return None;
+        }
         Some(match &e.kind {
             ExprKind::Const(v) => v.clone(),
             ExprKind::Param(i) => env.params.get(*i)?.clone(),
@@ -33,6 +36,13 @@ impl Checker<'_> {
             ExprKind::Binary(op, a, b) => {
                 let a = self.eval(a, env)?;
                 let b = self.eval(b, env)?;
+                // A matrix product costs a multiply-add per entry and inner index.
+                if *op == BinOp::Mul && !a.shape.is_scalar() && !b.shape.is_scalar() {
+                    let cost = e.shape.len().saturating_mul(a.shape.cols);
+                    if !self.charge(cost, e.span) {
+                        return None;
+                    }
+                }
                 ops::binary_value(*op, &a, &b)?
             }
             ExprKind::Transpose(x) => ops::transpose_value(&self.eval(x, env)?),

@@ -32,6 +32,9 @@ impl Checker<'_> {
         uses: Uses,
         span: Span,
     ) -> Option<Expr> {
+        if !self.fits(shape, span) {
+            return None;
+        }
         let e = Expr {
             kind,
             shape,
@@ -41,7 +44,18 @@ impl Checker<'_> {
         if !uses.is_constant() || matches!(e.kind, ExprKind::Const(_)) {
             return Some(e);
         }
-        let value = self.eval(&e, &super::eval::Env::default())?;
+        let was_over = self.folding_over;
+        let Some(value) = self.eval(&e, &super::eval::Env::default()) else {
+            if !was_over
+                && self.folding_over
+                && let Some(d) = self.diags.last_mut()
+                && d.span != span
+            {
+                // The limit is reached deep inside a call: show what was being folded.
+                *d = d.clone().with_secondary(span, "while folding this");
+            }
+            return None;
+        };
         if value.data.iter().any(|x| x.is_nan()) {
             self.error(
                 Diagnostic::error(span, "this constant expression evaluates to NaN")
@@ -243,7 +257,13 @@ impl Checker<'_> {
             }
         };
         match sym {
-            Sym::Const(v) => Some(Expr::constant(v, span)),
+            Sym::Const(v) => {
+                // Naming a constant copies it.
+                if !self.charge(v.data.len(), span) {
+                    return None;
+                }
+                Some(Expr::constant(v, span))
+            }
             Sym::Loop(i) => Some(Expr::constant(Value::scalar(i), span)),
             Sym::State(id) => {
                 if !trajectory(self) {

@@ -211,6 +211,9 @@ impl<'a> Checker<'a> {
                 };
                 let (shape, x) = (shape?, x?);
                 let v = self.constant_of(&x, "a param value")?;
+                if !self.charge(shape.len(), p.ty.span) {
+                    return None;
+                }
                 let Some(v) = v.broadcast(shape) else {
                     let what = if given.is_some() {
                         "the `--set` value"
@@ -287,13 +290,13 @@ impl<'a> Checker<'a> {
             }
             Some(n)
         };
-        match &ty.kind {
-            ast::TypeKind::Real => Some(Shape::SCALAR),
-            ast::TypeKind::Vec(n) => Some(Shape::vec(size(self, n)?)),
+        let shape = match &ty.kind {
+            ast::TypeKind::Real => Shape::SCALAR,
+            ast::TypeKind::Vec(n) => Shape::vec(size(self, n)?),
             ast::TypeKind::Mat(r, c) => {
                 let r = size(self, r);
                 let c = size(self, c);
-                Some(Shape::mat(r?, c?))
+                Shape::mat(r?, c?)
             }
             ast::TypeKind::Robot | ast::TypeKind::Frame | ast::TypeKind::Frames => {
                 let what = match ty.kind {
@@ -306,7 +309,7 @@ impl<'a> Checker<'a> {
                         .with_label("not a value type")
                         .with_help("write `fn NAME(r: robot, q: vec[r.nq], foot: frame) -> ...` and pass the robot and frame names at the call"),
                 );
-                None
+                return None;
             }
             ast::TypeKind::State | ast::TypeKind::Control => {
                 self.error(
@@ -314,7 +317,7 @@ impl<'a> Checker<'a> {
                         .with_label("not a value type")
                         .with_help("write `block NAME(x: state, u: control) { ... }` and `use NAME(x, u)` in the problem"),
                 );
-                None
+                return None;
             }
             ast::TypeKind::Enum(_) => {
                 self.error(
@@ -324,9 +327,10 @@ impl<'a> Checker<'a> {
                             "declare `param NAME: enum[a, b] = a` and compare it in an `if`",
                         ),
                 );
-                None
+                return None;
             }
-        }
+        };
+        self.fits(shape, ty.span).then_some(shape)
     }
 
     pub(super) fn robot(&mut self, g: usize, r: &'a ast::RobotDecl) -> Option<Sym> {

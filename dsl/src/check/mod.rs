@@ -199,6 +199,16 @@ const BODY_FAILED: u8 = 3;
 /// Global definitions may depend on later ones this deep.
 const MAX_RESOLVE_DEPTH: usize = 100;
 
+/// The most entries (rows x cols) of one value, declaration or expression: `vec[n]`,
+/// `mat[r, c]`, `zeros(n)`, an outer product, a ball's identity embedding.
+pub(super) const MAX_ENTRIES: usize = 1_000_000;
+
+/// The most constant entries checking may compute in all: every folded value, every copy
+/// of a constant where it is named, every bound and guess of a declaration (and each
+/// multiply-add of a folded matrix product). So that no program makes the checker run for
+/// minutes (a loop over a big table, functions calling functions twice over).
+pub(super) const MAX_FOLDED: usize = 10_000_000;
+
 pub(crate) struct Checker<'a> {
     modules: &'a [Module],
     main: usize,
@@ -217,6 +227,10 @@ pub(crate) struct Checker<'a> {
     used: HashSet<Span>,
     resolve_depth: usize,
     eval_depth: usize,
+    /// Constant entries computed so far (at most [`MAX_FOLDED`]), and whether the limit
+    /// was reported (then every further fold fails quietly).
+    folded: usize,
+    folding_over: bool,
     /// The function whose body is being checked (for the call graph).
     current_fn: Option<usize>,
     fn_lets: Vec<Expr>,
@@ -258,6 +272,8 @@ impl<'a> Checker<'a> {
             used: HashSet::new(),
             resolve_depth: 0,
             eval_depth: 0,
+            folded: 0,
+            folding_over: false,
             current_fn: None,
             fn_lets: Vec::new(),
             locals: Vec::new(),
@@ -278,6 +294,59 @@ impl<'a> Checker<'a> {
 
     pub(crate) fn error(&mut self, d: Diagnostic) {
         self.diags.push(d);
+    }
+
+    /// Whether a value of `shape` may exist (at most [`MAX_ENTRIES`] entries); an error
+    /// at `span`, the expression or type that makes it, if not.
+    pub(super) fn fits(&mut self, shape: Shape, span: Span) -> bool {
+        let Some(n) = shape.rows.checked_mul(shape.cols) else {
+            self.too_many_entries(shape, None, span);
+            return false;
+        };
+        if n <= MAX_ENTRIES {
+            return true;
+        }
+        self.too_many_entries(shape, Some(n), span);
+        false
+    }
+
+    fn too_many_entries(&mut self, shape: Shape, n: Option<usize>, span: Span) {
+        let n = n.map_or_else(|| "more than 2^64".to_string(), expr::thousands);
+        self.error(
+            Diagnostic::error(
+                span,
+                format!(
+                    "{shape} has {n} entries, over the limit of {} entries of a value (docs/language.md, \"Limits\")",
+                    expr::thousands(MAX_ENTRIES)
+                ),
+            )
+            .with_label("too many entries"),
+        );
+    }
+
+    /// Counts `n` constant entries about to be computed at `span`; false, with one error
+    /// for the whole program, once the total passes [`MAX_FOLDED`].
+    pub(super) fn charge(&mut self, n: usize, span: Span) -> bool {
+        if self.folding_over {
+            return false;
+        }
+        self.folded = self.folded.saturating_add(n);
+        if self.folded <= MAX_FOLDED {
+            return true;
+        }
+        self.folding_over = true;
+        self.error(
+            Diagnostic::error(
+                span,
+                format!(
+                    "checking this program computes more than {} constant entries, the limit (docs/language.md, \"Limits\")",
+                    expr::thousands(MAX_FOLDED)
+                ),
+            )
+            .with_label("the limit is reached here")
+            .with_help("big constants copied in long loops, or functions that call functions more than once, fold exponentially many values"),
+        );
+        false
     }
 
     fn run(&mut self) -> Option<Model> {

@@ -376,6 +376,10 @@ impl Checker<'_> {
     fn decl_details(&mut self, d: &ast::Decl, shape: Shape) -> Option<Decl> {
         let name = &d.name.name;
         let kind = d.kind.word();
+        // The bounds and the guess, each of `shape`.
+        if !self.charge(shape.len().saturating_mul(3), d.ty.span) {
+            return None;
+        }
         let (lower, upper) = match &d.bounds {
             None => (
                 Value::filled(shape, f64::NEG_INFINITY),
