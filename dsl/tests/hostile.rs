@@ -484,3 +484,23 @@ fn malformed_json_inputs_are_refused_naming_the_entry() {
         assert!(err.contains(named), "{name}: {err}");
     }
 }
+
+/// 100,000 unrolled constraints on the largest mesh: checking counts their
+/// 100,000,100,000 rows without listing the mesh points of each (20 s before), and
+/// refuses the NLP, over the limit, naming its size at the mesh.
+#[test]
+fn many_constraints_on_the_largest_mesh_are_counted_at_once() {
+    let src = problem("    for i in 0..100000 {\n        always: x <= i\n    }\n")
+        .replace("mesh 10", "mesh 1000000");
+    let started = std::time::Instant::now();
+    let err = brace_dsl::compile(&src).expect_err("over the NLP limit");
+    let took = started.elapsed();
+    let message = &err.report().unwrap().diagnostics[0].message;
+    assert!(
+        message.contains(
+            "has 2,000,001 variables and 100,001,100,000 constraints, over the limit of 100,000,000"
+        ),
+        "{message}"
+    );
+    assert!(took.as_secs() < 5, "took {took:?}");
+}

@@ -665,6 +665,17 @@ impl Constraint {
             Timing::Always => (0..=intervals).collect(),
         }
     }
+
+    /// How many [`Self::points`] there are, without listing them (`brace check` counts
+    /// 100,000 unrolled constraints on a mesh of 1,000,000 intervals).
+    pub fn point_count(&self, intervals: usize) -> usize {
+        match self.timing {
+            Timing::Start | Timing::End | Timing::At(_) => 1,
+            Timing::Always if !self.uses.is_time_varying() => 1,
+            Timing::Always if self.uses.has(Uses::CONTROL) => intervals,
+            Timing::Always => intervals + 1,
+        }
+    }
 }
 
 /// The uncertainty set of a robust block: `f = radius * embedding * φ` with φ in the

@@ -12,10 +12,17 @@ use crate::syntax::ast;
 /// At most this many mesh intervals.
 const MAX_INTERVALS: usize = 1_000_000;
 
+/// At most this many NLP variables, and as many constraints: solving needs about a
+/// kilobyte of memory for each (a double integrator at mesh 1,000,000, 3,000,000
+/// variables, takes 4 GB), and a robot's model at mesh 100,000 has some 20,000,000.
+const MAX_NLP: usize = 100_000_000;
+
 /// Settings collected from the problem's items.
 struct Setup {
     horizon: Option<Horizon>,
     intervals: Option<usize>,
+    /// The `mesh` item.
+    mesh_span: Option<Span>,
     integrator: Integrator,
 }
 
@@ -107,6 +114,30 @@ impl Checker<'_> {
             self.diags.extend(robust_errors);
             return None;
         }
+        let size = super::summary::summarize(&model);
+        if size.decision_variables > MAX_NLP || size.constraints > MAX_NLP {
+            let count = super::expr::thousands;
+            self.error(
+                Diagnostic::error(
+                    setup.mesh_span.unwrap_or(p.name.span),
+                    format!(
+                        "the NLP of problem `{}` has {} variables and {} constraints, over the limit of {} of each (docs/language.md, \"Limits\")",
+                        model.name,
+                        count(size.decision_variables),
+                        count(size.constraints),
+                        count(MAX_NLP)
+                    ),
+                )
+                .with_label(format!(
+                    "{} intervals; {} state and {} control entries at each point",
+                    count(intervals),
+                    count(size.state_entries),
+                    count(size.control_entries + size.node_control_entries)
+                ))
+                .with_help("use a coarser mesh, or smaller states and controls"),
+            );
+            return None;
+        }
         Some(model)
     }
 
@@ -123,6 +154,7 @@ impl Checker<'_> {
         let mut setup = Setup {
             horizon: None,
             intervals: None,
+            mesh_span: None,
             integrator: Integrator::Euler,
         };
         let (mut horizon_span, mut mesh_span, mut integrator_span) = (None, None, None);
@@ -193,6 +225,7 @@ impl Checker<'_> {
                     .with_help("add `horizon 2.0` (a fixed duration) or `horizon free T in [0.1, 10]` (a free final time)"),
             );
         }
+        setup.mesh_span = mesh_span;
         if mesh_span.is_none() {
             self.error(
                 Diagnostic::error(

@@ -68,7 +68,7 @@ pub fn summarize(m: &Model) -> Summary {
     let path: usize = m
         .constraints
         .iter()
-        .map(|c| c.rows * c.points(n).len())
+        .map(|c| c.rows * c.point_count(n))
         .sum();
     let robust: usize = m
         .robust
