@@ -485,6 +485,28 @@ fn malformed_json_inputs_are_refused_naming_the_entry() {
     }
 }
 
+/// Functions that each call the one before twice: `f30(x)` is 2^30 calls, but only 31
+/// distinct values. Checking, counting and transcribing it trace each call once (the
+/// transcription traced every call, and never finished).
+#[test]
+fn functions_calling_functions_twice_over_transcribe_at_once() {
+    let mut src = String::from("fn f0(a: real) -> real { a }\n");
+    for i in 1..=30 {
+        src.push_str(&format!(
+            "fn f{i}(a: real) -> real {{ f{j}(a) * f{j}(a) / 2 }}\n",
+            j = i - 1
+        ));
+    }
+    src.push_str(&problem("").replace("der(x) == u", "der(x) == u + f30(x)"));
+    let started = std::time::Instant::now();
+    let compiled = brace_dsl::compile(&src).unwrap_or_else(|e| panic!("{e}"));
+    let summary = compiled.summary().unwrap();
+    assert_eq!(summary.decision_variables, 11 + 10);
+    brace_dsl::transcribe::transcribe(&compiled.model).unwrap_or_else(|e| panic!("{e:?}"));
+    let took = started.elapsed();
+    assert!(took.as_secs() < 10, "took {took:?}");
+}
+
 /// 100,000 unrolled constraints on the largest mesh: checking counts their
 /// 100,000,100,000 rows without listing the mesh points of each (20 s before), and
 /// refuses the NLP, over the limit, naming its size at the mesh.

@@ -6,13 +6,14 @@
 //! terms of an expression: `K * f + f` has degrees 1..=2 in `{K, f}`. An identically zero
 //! expression has no terms (the identity of the range's union).
 
-use std::collections::HashSet;
+use std::cell::RefCell;
+use std::collections::{HashMap, HashSet};
 
 use super::ir::*;
 use crate::diagnostics::{Diagnostic, Span};
 
 /// The range of degrees of an expression's terms; `lo > hi` for no terms (zero).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct Degree {
     lo: u8,
     hi: u8,
@@ -54,6 +55,35 @@ impl Degree {
 struct Degrees<'m> {
     model: &'m Model,
     base: &'m dyn Fn(&ExprKind) -> bool,
+    /// The degrees of the problem's lets and of calls (by function and the degrees of
+    /// the arguments) found so far: each is analysed once, however often it is named
+    /// (lets or functions naming the one before twice would take exponential time).
+    memo: RefCell<HashMap<Memo, Result<Degree, Span>>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum Memo {
+    Let(usize),
+    Call(usize, Vec<Degree>),
+}
+
+impl<'m> Degrees<'m> {
+    fn new(model: &'m Model, base: &'m dyn Fn(&ExprKind) -> bool) -> Degrees<'m> {
+        Degrees {
+            model,
+            base,
+            memo: RefCell::new(HashMap::new()),
+        }
+    }
+
+    fn memo(&self, key: Memo, find: impl FnOnce() -> Result<Degree, Span>) -> Result<Degree, Span> {
+        if let Some(&d) = self.memo.borrow().get(&key) {
+            return d;
+        }
+        let d = find();
+        self.memo.borrow_mut().insert(key, d);
+        d
+    }
 }
 
 /// Degrees of a function's parameters and lets while its body is analysed.
@@ -110,7 +140,9 @@ impl Degrees<'_> {
             | ExprKind::Time
             | ExprKind::Der(_)
             | ExprKind::Disturbance => Degree::CONSTANT,
-            ExprKind::Let(id) => self.of(&self.model.lets[id.0].value, None)?,
+            ExprKind::Let(id) => self.memo(Memo::Let(id.0), || {
+                self.of(&self.model.lets[id.0].value, None)
+            })?,
             ExprKind::Param(i) => frame.map_or(Degree::CONSTANT, |f| f.params[*i]),
             ExprKind::FnLet(i) => frame.map_or(Degree::CONSTANT, |f| f.lets[*i]),
             ExprKind::Neg(x) | ExprKind::Transpose(x) => self.of(x, frame)?,
@@ -144,15 +176,17 @@ impl Degrees<'_> {
                     params.push(self.of(a, frame)?);
                 }
                 let func = &self.model.functions[id.0];
-                let mut inner = Frame {
-                    params,
-                    lets: Vec::with_capacity(func.lets.len()),
-                };
-                for l in &func.lets {
-                    let d = self.of(l, Some(&inner)).map_err(|_| e.span)?;
-                    inner.lets.push(d);
-                }
-                self.of(&func.body, Some(&inner)).map_err(|_| e.span)?
+                let inner = self.memo(Memo::Call(id.0, params.clone()), || {
+                    let mut inner = Frame {
+                        params,
+                        lets: Vec::with_capacity(func.lets.len()),
+                    };
+                    for l in &func.lets {
+                        inner.lets.push(self.of(l, Some(&inner))?);
+                    }
+                    self.of(&func.body, Some(&inner))
+                });
+                inner.map_err(|_| e.span)?
             }
         })
     }
@@ -161,11 +195,17 @@ impl Degrees<'_> {
 /// The decisions (controls and vars) that `e` mentions, through problem-level lets too.
 fn decisions(model: &Model, e: &Expr, out: &mut Vec<(DecisionId, Span)>) {
     let mut stack = vec![e];
+    // Each let once (its mentions are the same wherever it is named).
+    let mut seen = HashSet::new();
     while let Some(x) = stack.pop() {
         match &x.kind {
             ExprKind::Control(id) => out.push((DecisionId::Control(*id), x.span)),
             ExprKind::Var(id) => out.push((DecisionId::Var(*id), x.span)),
-            ExprKind::Let(id) => stack.push(&model.lets[id.0].value),
+            ExprKind::Let(id) => {
+                if seen.insert(id.0) {
+                    stack.push(&model.lets[id.0].value);
+                }
+            }
             _ => super::expr::children(x, &mut stack),
         }
     }
@@ -174,13 +214,18 @@ fn decisions(model: &Model, e: &Expr, out: &mut Vec<(DecisionId, Span)>) {
 /// The first node control that `e` mentions, through problem-level lets too.
 fn node_control(model: &Model, e: &Expr) -> Option<(NodeControlId, Span)> {
     let mut stack = vec![e];
+    let mut seen = HashSet::new();
     while let Some(x) = stack.pop() {
         if !x.uses.has(Uses::NODE_CONTROL) {
             continue;
         }
         match &x.kind {
             ExprKind::NodeControl(id) => return Some((*id, x.span)),
-            ExprKind::Let(id) => stack.push(&model.lets[id.0].value),
+            ExprKind::Let(id) => {
+                if seen.insert(id.0) {
+                    stack.push(&model.lets[id.0].value);
+                }
+            }
             _ => super::expr::children(x, &mut stack),
         }
     }
@@ -271,10 +316,8 @@ fn check_block(
         targets.push(rc.target);
     }
     let is_target = |k: &ExprKind| matches!(k, ExprKind::Control(id) if targets.contains(id));
-    let in_f = Degrees {
-        model,
-        base: &|k: &ExprKind| matches!(k, ExprKind::Disturbance),
-    };
+    let in_f_base = |k: &ExprKind| matches!(k, ExprKind::Disturbance);
+    let in_f = Degrees::new(model, &in_f_base);
     let mut gains: Vec<(DecisionId, Span)> = Vec::new();
     let mut radius_decisions = Vec::new();
     decisions(model, radius, &mut radius_decisions);
@@ -334,15 +377,13 @@ fn check_block(
         }
     }
     // The radius is a function of nominal decisions only.
-    let in_anything = Degrees {
-        model,
-        base: &|k: &ExprKind| {
-            matches!(k, ExprKind::Disturbance)
-                || is_target(k)
-                || matches!(k, ExprKind::Control(id) if gains.iter().any(|(g, _)| *g == DecisionId::Control(*id)))
-                || matches!(k, ExprKind::Var(id) if gains.iter().any(|(g, _)| *g == DecisionId::Var(*id)))
-        },
+    let in_anything_base = |k: &ExprKind| {
+        matches!(k, ExprKind::Disturbance)
+            || is_target(k)
+            || matches!(k, ExprKind::Control(id) if gains.iter().any(|(g, _)| *g == DecisionId::Control(*id)))
+            || matches!(k, ExprKind::Var(id) if gains.iter().any(|(g, _)| *g == DecisionId::Var(*id)))
     };
+    let in_anything = Degrees::new(model, &in_anything_base);
     if !matches!(in_anything.of(radius, None), Ok(d) if d.is_constant()) {
         diags.push(
             Diagnostic::error(
@@ -353,14 +394,12 @@ fn check_block(
         );
     }
     if scaled {
-        let in_gains = Degrees {
-            model,
-            base: &|k: &ExprKind| match k {
-                ExprKind::Control(id) => gains.iter().any(|(g, _)| *g == DecisionId::Control(*id)),
-                ExprKind::Var(id) => gains.iter().any(|(g, _)| *g == DecisionId::Var(*id)),
-                _ => false,
-            },
+        let in_gains_base = |k: &ExprKind| match k {
+            ExprKind::Control(id) => gains.iter().any(|(g, _)| *g == DecisionId::Control(*id)),
+            ExprKind::Var(id) => gains.iter().any(|(g, _)| *g == DecisionId::Var(*id)),
+            _ => false,
         };
+        let in_gains = Degrees::new(model, &in_gains_base);
         for rc in &block.recourse {
             if !matches!(in_gains.of(&rc.delta, None), Ok(Degree::LINEAR)) {
                 diags.push(
@@ -418,10 +457,8 @@ fn check_block(
             }
         }
     }
-    let after_recourse = Degrees {
-        model,
-        base: &|k: &ExprKind| matches!(k, ExprKind::Disturbance) || is_target(k),
-    };
+    let after_recourse_base = |k: &ExprKind| matches!(k, ExprKind::Disturbance) || is_target(k);
+    let after_recourse = Degrees::new(model, &after_recourse_base);
     let recourse_words: Vec<String> = block
         .recourse
         .iter()

@@ -613,12 +613,19 @@ pub(super) fn unit_sample(j: usize, s: usize) -> f64 {
 pub(super) fn mentioned(model: &Model, e: &Expr, out: &mut Vec<Mention>) {
     use crate::check::ir::ExprKind;
     let mut stack = vec![e];
+    // Each let once: a chain of lets each naming the one before twice is not walked
+    // exponentially many times.
+    let mut seen = std::collections::HashSet::new();
     while let Some(x) = stack.pop() {
         match &x.kind {
             ExprKind::State(id) => out.push(Mention::State(id.0)),
             ExprKind::Control(id) => out.push(Mention::Control(id.0)),
             ExprKind::Var(id) => out.push(Mention::Var(id.0)),
-            ExprKind::Let(id) => stack.push(&model.lets[id.0].value),
+            ExprKind::Let(id) => {
+                if seen.insert(id.0) {
+                    stack.push(&model.lets[id.0].value);
+                }
+            }
             ExprKind::Neg(a)
             | ExprKind::Transpose(a)
             | ExprKind::Unary(_, a)

@@ -7,6 +7,8 @@
 //! and built-in functions are the checker's own definitions (`check/ops.rs`) run on
 //! `Sym`, so the checker accepts exactly what is lowered here and folds it the same way.
 
+use std::collections::HashMap;
+
 use crate::check::ir::{BinOp, Expr, ExprKind, FnId, Model, RobotFn, RobotId, Shape, Value};
 use crate::check::ops;
 use crate::diagnostics::Diagnostic;
@@ -44,6 +46,10 @@ pub struct Lowerer<'a> {
     node_offsets: Vec<usize>,
     var_offsets: Vec<usize>,
     lets: Vec<Option<Val>>,
+    /// Calls lowered already, by function and argument symbols: the same call gives the
+    /// same symbols, so each is traced once (functions that call a function twice over
+    /// would otherwise trace exponentially many copies of the same nodes).
+    calls: HashMap<(usize, Vec<Sym>), Val>,
 }
 
 /// A function call being lowered: its arguments and lets.
@@ -91,6 +97,7 @@ impl<'a> Lowerer<'a> {
             },
             var_offsets: offsets(model.vars.iter().map(|d| d.shape.len())),
             lets: vec![None; model.lets.len()],
+            calls: HashMap::new(),
             model,
             point,
         }
@@ -309,6 +316,15 @@ impl<'a> Lowerer<'a> {
     }
 
     fn call(&mut self, id: FnId, params: Vec<Val>) -> LowerResult<Val> {
+        // A body depends on its parameters alone (and on the robots, the same for the
+        // whole trace); the parameters' shapes are the function's.
+        let key = (
+            id.0,
+            params.iter().flat_map(|p| p.data.iter().copied()).collect(),
+        );
+        if let Some(v) = self.calls.get(&key) {
+            return Ok(v.clone());
+        }
         let func = &self.model.functions[id.0];
         let mut frame = Frame {
             params,
@@ -318,7 +334,9 @@ impl<'a> Lowerer<'a> {
             let v = self.expr(l, Some(&frame))?;
             frame.lets.push(v);
         }
-        self.expr(&func.body, Some(&frame))
+        let v = self.expr(&func.body, Some(&frame))?;
+        self.calls.insert(key, v.clone());
+        Ok(v)
     }
 }
 
