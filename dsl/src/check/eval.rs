@@ -1,6 +1,8 @@
 //! Evaluation of constant expressions, including calls of user functions with constant
 //! arguments. Used for folding; trajectories are evaluated by later stages.
 
+use std::borrow::Cow;
+
 use super::Checker;
 use super::ir::*;
 use super::ops;
@@ -12,6 +14,10 @@ pub struct Env {
     pub lets: Vec<Value>,
 }
 
+/// What one step of folding counts towards [`super::MAX_FOLDED`] at least, however few
+/// its entries: its bookkeeping costs as much as copying a few entries.
+const FOLD_STEP: usize = 8;
+
 /// Calls of user functions may nest this deep while folding (recursion is an error).
 const MAX_CALL_DEPTH: usize = 64;
 
@@ -19,7 +25,7 @@ impl Checker<'_> {
     /// The value of `e`, if it depends only on constants and `env`. `None` without a
     /// diagnostic means "not constant" or an error already reported.
     pub(super) fn eval(&mut self, e: &Expr, env: &Env) -> Option<Value> {
-        if !self.charge(e.shape.len(), e.span) {
+        if !self.charge(e.shape.len().max(FOLD_STEP), e.span) {
             return None;
         }
         Some(match &e.kind {
@@ -27,15 +33,15 @@ impl Checker<'_> {
             ExprKind::Param(i) => env.params.get(*i)?.clone(),
             ExprKind::FnLet(i) => env.lets.get(*i)?.clone(),
             ExprKind::Neg(x) => {
-                let v = self.eval(x, env)?;
+                let v = self.operand(x, env)?;
                 Value {
                     shape: v.shape,
                     data: v.data.iter().map(|x| -x).collect(),
                 }
             }
             ExprKind::Binary(op, a, b) => {
-                let a = self.eval(a, env)?;
-                let b = self.eval(b, env)?;
+                let a = self.operand(a, env)?;
+                let b = self.operand(b, env)?;
                 // A matrix product costs a multiply-add per entry and inner index.
                 if *op == BinOp::Mul && !a.shape.is_scalar() && !b.shape.is_scalar() {
                     let cost = e.shape.len().saturating_mul(a.shape.cols);
@@ -43,16 +49,16 @@ impl Checker<'_> {
                         return None;
                     }
                 }
-                ops::binary_value(*op, &a, &b)?
+                ops::binary_value(*op, &*a, &*b)?
             }
-            ExprKind::Transpose(x) => ops::transpose_value(&self.eval(x, env)?),
+            ExprKind::Transpose(x) => ops::transpose_value(&*self.operand(x, env)?),
             ExprKind::Slice { base, rows, cols } => {
-                ops::slice_value(&self.eval(base, env)?, *rows, *cols)
+                ops::slice_value(&*self.operand(base, env)?, *rows, *cols)
             }
             ExprKind::Concat(xs) => {
                 let mut data = Vec::new();
                 for x in xs {
-                    data.extend(self.eval(x, env)?.data);
+                    data.extend_from_slice(&self.operand(x, env)?.data);
                 }
                 Value {
                     shape: e.shape,
@@ -62,14 +68,14 @@ impl Checker<'_> {
             ExprKind::Matrix { entries, .. } => {
                 let mut data = Vec::new();
                 for x in entries {
-                    data.extend(self.eval(x, env)?.data);
+                    data.extend_from_slice(&self.operand(x, env)?.data);
                 }
                 Value {
                     shape: e.shape,
                     data,
                 }
             }
-            ExprKind::Unary(f, x) => ops::unary_value(*f, &self.eval(x, env)?),
+            ExprKind::Unary(f, x) => ops::unary_value(*f, &*self.operand(x, env)?),
             ExprKind::Builtin(b, xs) => {
                 let mut vs = Vec::new();
                 for x in xs {
@@ -86,6 +92,15 @@ impl Checker<'_> {
             }
             _ => return None,
         })
+    }
+
+    /// An operand of `e`'s operation: a constant as it is (folding a node reads its
+    /// folded children without copying them), anything else evaluated.
+    fn operand<'e>(&mut self, e: &'e Expr, env: &Env) -> Option<Cow<'e, Value>> {
+        match &e.kind {
+            ExprKind::Const(v) => Some(Cow::Borrowed(v)),
+            _ => self.eval(e, env).map(Cow::Owned),
+        }
     }
 
     fn eval_call(&mut self, f: usize, params: Vec<Value>) -> Option<Value> {

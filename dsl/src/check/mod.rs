@@ -203,11 +203,12 @@ const MAX_RESOLVE_DEPTH: usize = 100;
 /// `mat[r, c]`, `zeros(n)`, an outer product, a ball's identity embedding.
 pub(super) const MAX_ENTRIES: usize = 1_000_000;
 
-/// The most constant entries checking may compute in all: every folded value, every copy
-/// of a constant where it is named, every bound and guess of a declaration (and each
-/// multiply-add of a folded matrix product). So that no program makes the checker run for
-/// minutes (a loop over a big table, functions calling functions twice over).
-pub(super) const MAX_FOLDED: usize = 10_000_000;
+/// The most constant entries checking may compute in all: every folded value (at least
+/// 8 for each, eval.rs `FOLD_STEP`), every copy of a constant where it is named, every
+/// bound and guess of a declaration (and each multiply-add of a folded matrix product).
+/// So that no program makes the checker run for minutes (a loop over a big table,
+/// functions calling functions twice over): about a second at most.
+pub(super) const MAX_FOLDED: usize = 100_000_000;
 
 pub(crate) struct Checker<'a> {
     modules: &'a [Module],
