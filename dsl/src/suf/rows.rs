@@ -621,11 +621,7 @@ pub(super) fn mentioned(model: &Model, e: &Expr, out: &mut Vec<Mention>) {
             ExprKind::State(id) => out.push(Mention::State(id.0)),
             ExprKind::Control(id) => out.push(Mention::Control(id.0)),
             ExprKind::Var(id) => out.push(Mention::Var(id.0)),
-            ExprKind::Let(id) => {
-                if seen.insert(id.0) {
-                    stack.push(&model.lets[id.0].value);
-                }
-            }
+            ExprKind::Let(id) if seen.insert(id.0) => stack.push(&model.lets[id.0].value),
             ExprKind::Neg(a)
             | ExprKind::Transpose(a)
             | ExprKind::Unary(_, a)
