@@ -484,3 +484,45 @@ fn malformed_json_inputs_are_refused_naming_the_entry() {
         assert!(err.contains(named), "{name}: {err}");
     }
 }
+
+/// Functions that each call the one before twice: `f30(x)` is 2^30 calls, but only 31
+/// distinct values. Checking, counting and transcribing it trace each call once (the
+/// transcription traced every call, and never finished).
+#[test]
+fn functions_calling_functions_twice_over_transcribe_at_once() {
+    let mut src = String::from("fn f0(a: real) -> real { a }\n");
+    for i in 1..=30 {
+        src.push_str(&format!(
+            "fn f{i}(a: real) -> real {{ f{j}(a) * f{j}(a) / 2 }}\n",
+            j = i - 1
+        ));
+    }
+    src.push_str(&problem("").replace("der(x) == u", "der(x) == u + f30(x)"));
+    let started = std::time::Instant::now();
+    let compiled = brace_dsl::compile(&src).unwrap_or_else(|e| panic!("{e}"));
+    let summary = compiled.summary().unwrap();
+    assert_eq!(summary.decision_variables, 11 + 10);
+    brace_dsl::transcribe::transcribe(&compiled.model).unwrap_or_else(|e| panic!("{e:?}"));
+    let took = started.elapsed();
+    assert!(took.as_secs() < 10, "took {took:?}");
+}
+
+/// 100,000 unrolled constraints on the largest mesh: checking counts their
+/// 100,000,100,000 rows without listing the mesh points of each (20 s before), and
+/// refuses the NLP, over the limit, naming its size at the mesh.
+#[test]
+fn many_constraints_on_the_largest_mesh_are_counted_at_once() {
+    let src = problem("    for i in 0..100000 {\n        always: x <= i\n    }\n")
+        .replace("mesh 10", "mesh 1000000");
+    let started = std::time::Instant::now();
+    let err = brace_dsl::compile(&src).expect_err("over the NLP limit");
+    let took = started.elapsed();
+    let message = &err.report().unwrap().diagnostics[0].message;
+    assert!(
+        message.contains(
+            "has 2,000,001 variables and 100,001,100,000 constraints, over the limit of 100,000,000"
+        ),
+        "{message}"
+    );
+    assert!(took.as_secs() < 5, "took {took:?}");
+}
