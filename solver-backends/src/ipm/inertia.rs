@@ -36,10 +36,9 @@
 //! refined solves remove; accepted when the inertia is right and the solve refines to
 //! its target, it gives the exact Newton step where the constraint shift would have
 //! missed every row by `delta_c * dlambda` (the crawl of a complementarity pair, 245
-//! iterations against 25, and the mesh-10^5 double integrator's restoration). Structural
-//! zeros repeat, so the next unshifted trial starts with it; a trial with the wrong
-//! inertia, or a solve that does not refine (a truly singular matrix), stops these trials
-//! until an unshifted matrix factorises without it.
+//! iterations against 25). Structural zeros repeat, so the next unshifted trial starts
+//! with it; a trial with the wrong inertia, or a solve that does not refine (a truly
+//! singular matrix), stops these trials until an unshifted matrix factorises without it.
 
 use super::kkt::{KktSystem, SolveReport};
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
