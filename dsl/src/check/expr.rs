@@ -44,10 +44,10 @@ impl Checker<'_> {
         if !uses.is_constant() || matches!(e.kind, ExprKind::Const(_)) {
             return Some(e);
         }
-        let was_over = self.folding_over;
+        let was_over = self.folding_over();
         let Some(value) = self.eval(&e, &super::eval::Env::default()) else {
             if !was_over
-                && self.folding_over
+                && self.folding_over()
                 && let Some(d) = self.diags.last_mut()
                 && d.span != span
             {

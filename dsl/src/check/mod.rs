@@ -228,10 +228,9 @@ pub(crate) struct Checker<'a> {
     used: HashSet<Span>,
     resolve_depth: usize,
     eval_depth: usize,
-    /// Constant entries computed so far (at most [`MAX_FOLDED`]), and whether the limit
-    /// was reported (then every further fold fails quietly).
+    /// Constant entries computed so far; past [`MAX_FOLDED`] the limit has been
+    /// reported and every further fold fails quietly.
     folded: usize,
-    folding_over: bool,
     /// The function whose body is being checked (for the call graph).
     current_fn: Option<usize>,
     fn_lets: Vec<Expr>,
@@ -274,7 +273,6 @@ impl<'a> Checker<'a> {
             resolve_depth: 0,
             eval_depth: 0,
             folded: 0,
-            folding_over: false,
             current_fn: None,
             fn_lets: Vec::new(),
             locals: Vec::new(),
@@ -325,17 +323,21 @@ impl<'a> Checker<'a> {
         );
     }
 
+    /// Whether the folding limit has been passed (and reported).
+    pub(super) fn folding_over(&self) -> bool {
+        self.folded > MAX_FOLDED
+    }
+
     /// Counts `n` constant entries about to be computed at `span`; false, with one error
     /// for the whole program, once the total passes [`MAX_FOLDED`].
     pub(super) fn charge(&mut self, n: usize, span: Span) -> bool {
-        if self.folding_over {
+        if self.folding_over() {
             return false;
         }
         self.folded = self.folded.saturating_add(n);
         if self.folded <= MAX_FOLDED {
             return true;
         }
-        self.folding_over = true;
         self.error(
             Diagnostic::error(
                 span,

@@ -208,8 +208,9 @@ impl InertiaCorrector {
         self.probe_after
     }
 
-    /// A solve through the pivot shift could not be refined (the matrix is singular, not
-    /// only its pivots): later iterations do without it, as after a failed trial.
+    /// The pivot shift did not give a usable factor (wrong inertia, still singular) or its
+    /// solve could not be refined (the matrix is singular, not only its pivots): later
+    /// iterations do without it.
     pub fn reject_pivot_shift(&mut self) {
         self.pivot_shift_needed = false;
         self.pivot_shift_fails = true;
@@ -281,8 +282,7 @@ impl InertiaCorrector {
                 }
                 Ok(inertia) => {
                     if pivot_shift > 0.0 {
-                        self.pivot_shift_needed = false;
-                        self.pivot_shift_fails = true;
+                        self.reject_pivot_shift();
                     }
                     if delta_w == 0.0 && pivot_shift == 0.0 {
                         zero_singular = false;
@@ -293,8 +293,7 @@ impl InertiaCorrector {
                 }
                 Err(LinearSolverError::Singular) => {
                     if pivot_shift > 0.0 {
-                        self.pivot_shift_needed = false;
-                        self.pivot_shift_fails = true;
+                        self.reject_pivot_shift();
                     }
                     if delta_w == 0.0 && delta_c > 0.0 && !force_delta_c {
                         self.delta_c_alone_fails = true;

@@ -334,14 +334,15 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         loop {
             self.full_residual(rhs, sol, residual);
             let sol_norm = sol.norm_inf();
+            let residual_norm = residual.norm_inf();
             let denom = sol_norm.min(1e6 * rhs_norm) + rhs_norm;
             let ratio = if denom > 0.0 {
-                residual.norm_inf() / denom
+                residual_norm / denom
             } else {
                 0.0
             };
             report.residual_ratio = ratio;
-            report.residual_to_rhs = match residual.norm_inf() {
+            report.residual_to_rhs = match residual_norm {
                 0.0 => 0.0,
                 r => r / rhs_norm,
             };
