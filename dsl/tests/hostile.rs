@@ -202,7 +202,11 @@ fn a_nan_during_a_solve_names_the_function_interval_and_entry() {
 
 /// The double integrator at mesh 100,000 (before the l1 restoration ipm ended
 /// `locally_infeasible` after 5 iterations): optimal, with the optimum of the continuous
-/// problem, integral of a^2 = 12 for a = 6 - 12 t, to the discretisation's accuracy.
+/// problem, integral of a^2 = 12 for a = 6 - 12 t, to the discretisation's accuracy, in
+/// about as many iterations as at mesh 1,000 (6; Ipopt 8 here): its pivot-shifted solves
+/// cannot refine to 1e-10 of their right-hand side in floating point, and before the
+/// retry that confirms them (ipm/inertia.rs) the first step was rejected and a
+/// restoration phase followed (17 iterations).
 #[test]
 fn a_mesh_of_100000_intervals_solves_to_the_optimum() {
     let dir = scratch("move_100000");
@@ -223,6 +227,8 @@ fn a_mesh_of_100000_intervals_solves_to_the_optimum() {
             .unwrap();
     let objective = solution["objective"].as_f64().unwrap();
     assert!((objective - 12.0).abs() < 1e-3, "{objective}: {stderr}");
+    let iterations = solution["iterations"].as_u64().unwrap();
+    assert!(iterations <= 9, "{iterations} iterations: {stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -14,12 +14,10 @@ use brace_solvers::{Solution, SolveError, Solver};
 /// pivots (hs028 3 -> 1, hs048 2 -> 1 iterations with it, as dense and Ipopt), but not
 /// where the pivot-shifted matrix first shows negative curvature, after which the
 /// constraint block is shifted as before: hs006 10 (dense 5), hs027 59 (dense 56; Ipopt
-/// 5, 56).
+/// 5, 56). (hs026 took 24 with `ldl` against 25 while its pivot-shifted solves that did
+/// not refine to 1e-10 of their right-hand side were rejected; the retry that confirms
+/// them gives dense's path.)
 const PIVOTING_DIFFERS: &[&str] = &["hs006", "hs027"];
-
-/// Where the pivot-shifted sparse factor takes the exact Newton step and the dense one
-/// another (hs026: 24 against 25 iterations): fewer iterations with `ldl`.
-const PIVOT_SHIFT_DIFFERS: &[&str] = &["hs026"];
 
 fn solve(p: &mut TestProblem, linear_solver: &str) -> Solution {
     let mut solver = IpmSolver::default();
@@ -64,15 +62,12 @@ fn dense_and_sparse_factorisations_reach_the_same_answer_by_the_same_path() {
             factorisations(&dense)
         );
         let listed = PIVOTING_DIFFERS.contains(&p.name.as_str());
-        let shift_listed = PIVOT_SHIFT_DIFFERS.contains(&p.name.as_str());
         let path_ok = if listed {
             dense.iterations < sparse.iterations
-        } else if shift_listed {
-            sparse.iterations < dense.iterations
         } else {
             dense.iterations == sparse.iterations
         };
-        same_path += usize::from(!listed && !shift_listed && path_ok);
+        same_path += usize::from(!listed && path_ok);
         if sparse.status != dense.status || !x_agrees || !f_agrees || !path_ok {
             failures.push(format!(
                 "{}: ldl {} in {} (f {}), dense {} in {} (f {}){}",
@@ -93,7 +88,7 @@ fn dense_and_sparse_factorisations_reach_the_same_answer_by_the_same_path() {
     }
     assert!(compared >= 40, "only {compared} small problems");
     assert!(
-        same_path >= compared - PIVOTING_DIFFERS.len() - PIVOT_SHIFT_DIFFERS.len(),
+        same_path >= compared - PIVOTING_DIFFERS.len(),
         "{same_path}"
     );
     assert!(failures.is_empty(), "{failures:#?}");

@@ -42,6 +42,12 @@
 
 use super::kkt::{KktSystem, SolveReport};
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
+use super::primal_dual::PrimalDual;
+
+/// The pivot shift's retry, relative to the first ([`InertiaCorrector::settle_pivot_shift`]).
+const PIVOT_SHIFT_RETRY: f64 = 0.1;
+/// How far the retry may move the step, relative to its size, for the two to agree.
+const PIVOT_SHIFT_AGREEMENT: f64 = 1e-2;
 
 /// Ipopt's constants for the shifts.
 #[derive(Debug, Clone, Copy)]
@@ -145,6 +151,10 @@ pub struct InertiaCorrector {
     /// curvature, not only zero pivots): later singular unshifted trials skip it, until
     /// an unshifted matrix factorises without it.
     pivot_shift_fails: bool,
+    /// A pivot-shifted solve that did not refine to its target was confirmed by the
+    /// retry ([`Self::settle_pivot_shift`]): later ones whose refinement converges are
+    /// taken without it, until a retry disagrees or the pivot shift is rejected.
+    pivot_shift_settled: bool,
 }
 
 impl InertiaCorrector {
@@ -161,6 +171,7 @@ impl InertiaCorrector {
             delta_c_alone_fails: false,
             pivot_shift_needed: false,
             pivot_shift_fails: false,
+            pivot_shift_settled: false,
         }
     }
 
@@ -214,6 +225,59 @@ impl InertiaCorrector {
     pub fn reject_pivot_shift(&mut self) {
         self.pivot_shift_needed = false;
         self.pivot_shift_fails = true;
+        self.pivot_shift_settled = false;
+    }
+
+    /// After a pivot-shifted solve (report `first`) that did not refine to its target:
+    /// factorises the same matrix with a tenth of the shift and solves `rhs` again into
+    /// `step`. Where the matrix is regular, both solves approximate its one solution and
+    /// agree; where it is singular, the part along the null space grows as
+    /// 1 / pivot_shift. So the second solve is taken (`Some`) when it moved the step by
+    /// at most `PIVOT_SHIFT_AGREEMENT` of its size and its refinement converged (backward
+    /// error at most `ratio_max`, last correction below the same fraction of the step):
+    /// the double integrator at 10^5 intervals, whose residual cannot fall below ~1e-6 of
+    /// its right-hand side in floating point (entries ~ N, solution ~ N^2 times the
+    /// right-hand side) at a ratio of 4e-11. Once one is confirmed, later solves whose
+    /// refinement converged are taken without the retry. Else `None`, and the caller
+    /// rejects the pivot shift.
+    pub fn settle_pivot_shift<L: SymmetricLinearSolver>(
+        &mut self,
+        kkt: &mut KktSystem<L>,
+        reg: &Regularization,
+        first: &SolveReport,
+        rhs: &PrimalDual,
+        step: &mut PrimalDual,
+        ratio_max: f64,
+    ) -> Option<Regularization> {
+        let converged = |r: &SolveReport| {
+            r.residual_ratio <= ratio_max && r.last_correction <= PIVOT_SHIFT_AGREEMENT
+        };
+        if !step.is_finite() {
+            return None;
+        }
+        if self.pivot_shift_settled && converged(first) {
+            return Some(*reg);
+        }
+        self.pivot_shift_settled = false;
+        let smaller = self.settings.pivot_shift * PIVOT_SHIFT_RETRY;
+        if reg.pivot_shift <= smaller {
+            return None;
+        }
+        let (n, m) = (kkt.structure.n, kkt.structure.m);
+        let mut moved = step.clone();
+        let inertia = kkt.factor_with_pivot_shift(reg.delta_w, reg.delta_c, smaller);
+        if !matches!(inertia, Ok(i) if i.positive == n && i.negative == m && i.zero == 0) {
+            return None;
+        }
+        let report = kkt.solve(rhs, step).ok()?;
+        moved.axpy(-1.0, step);
+        let agree = moved.norm_inf() <= PIVOT_SHIFT_AGREEMENT * step.norm_inf();
+        self.pivot_shift_settled = agree && converged(&report) && step.is_finite();
+        self.pivot_shift_settled.then_some(Regularization {
+            pivot_shift: smaller,
+            factorizations: reg.factorizations + 1,
+            ..*reg
+        })
     }
 
     pub fn last_delta_w(&self) -> f64 {
@@ -416,6 +480,21 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
         }
         assert!(r.solve_is_accurate(&report, 1e-5, 1e-10), "{report:?}");
+        // The retry with a tenth of the shift confirms the step (one factorisation), and
+        // once confirmed, a converged solve is taken without it.
+        let before = kkt.factorizations;
+        let settled = corrector
+            .settle_pivot_shift(&mut kkt, &r, &report, &rhs, &mut sol, 1e-10)
+            .unwrap();
+        assert_eq!(settled.pivot_shift, 0.1 * r.pivot_shift, "{settled:?}");
+        assert!((sol.x[0] - 2.0).abs() < 1e-12 && (sol.lambda[0] - 1.0).abs() < 1e-12);
+        assert_eq!(kkt.factorizations, before + 1);
+        assert!(
+            corrector
+                .settle_pivot_shift(&mut kkt, &r, &report, &rhs, &mut sol, 1e-10)
+                .is_some()
+        );
+        assert_eq!(kkt.factorizations, before + 1);
         // The zero pivot is structural: the next iteration starts with the pivot shift.
         let again = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
         assert_eq!((again.delta_w, again.factorizations), (0.0, 1), "{again:?}");
@@ -440,6 +519,13 @@ mod tests {
         let mut sol = rhs.clone();
         let report = kkt.solve(&rhs, &mut sol).unwrap();
         assert!(!r.solve_is_accurate(&report, 1e-5, 1e-10), "{report:?}");
+        // Nor does the retry confirm it: with a tenth of the shift, x1 = 1 / shift moves
+        // tenfold.
+        assert!(
+            corrector
+                .settle_pivot_shift(&mut kkt, &r, &report, &rhs, &mut sol, 1e-10)
+                .is_none()
+        );
         corrector.reject_pivot_shift();
         let shifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
         assert!(

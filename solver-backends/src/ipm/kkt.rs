@@ -71,6 +71,10 @@ pub struct SolveReport {
     /// `||r||_inf / ||b||_inf`: the residual against the right-hand side alone (a
     /// solution that grows with a regularisation does not make it small).
     pub residual_to_rhs: f64,
+    /// `||dx||_inf / ||x||_inf` of the last refinement step (0 without one): about the
+    /// refinement's contraction, so the solution's relative error where it converges,
+    /// and of order 1 where the factor's shift meets a null space of the matrix.
+    pub last_correction: f64,
     pub refinement_steps: usize,
 }
 
@@ -357,6 +361,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             previous = ratio;
             self.solve_reduced(residual, correction)?;
             sol.axpy(1.0, correction);
+            report.last_correction = correction.norm_inf() / sol.norm_inf();
             report.refinement_steps += 1;
         }
         Ok(report)

@@ -55,6 +55,17 @@ impl Ipm<'_> {
                 return true;
             }
             if self.reg.pivot_shift > 0.0 {
+                if let Some(reg) = self.inertia.settle_pivot_shift(
+                    &mut self.kkt,
+                    &self.reg,
+                    &report,
+                    &self.work.rhs,
+                    &mut self.vars.step,
+                    self.opt.residual_ratio_max,
+                ) {
+                    self.reg = reg;
+                    return true;
+                }
                 self.inertia.reject_pivot_shift();
             }
             attempts += 1;
