@@ -402,6 +402,22 @@ impl Ipm<'_> {
                     break;
                 }
                 if reg.pivot_shift > 0.0 {
+                    if self
+                        .resto
+                        .inertia
+                        .settle_pivot_shift(
+                            &mut self.kkt,
+                            &reg,
+                            &report,
+                            &self.work.rhs,
+                            &mut self.vars.step,
+                            self.opt.residual_ratio_max,
+                        )
+                        .is_some()
+                    {
+                        solved = true;
+                        break;
+                    }
                     self.resto.inertia.reject_pivot_shift();
                 }
                 force_delta_c = true;
