@@ -39,6 +39,9 @@
 //! iterations against 25). Structural zeros repeat, so the next unshifted trial starts
 //! with it; a trial with the wrong inertia, or a solve that does not refine (a truly
 //! singular matrix), stops these trials until an unshifted matrix factorises without it.
+//! A solve that floating point cannot refine to its target (a regular but
+//! ill-conditioned matrix) is first confirmed by a second factorisation with a smaller
+//! shift ([`InertiaCorrector::settle_pivot_shift`]): a regular matrix gives the same step.
 
 use super::kkt::{KktSystem, SolveReport};
 use super::linear_solver::{LinearSolverError, SymmetricLinearSolver};
