@@ -78,6 +78,10 @@ pub struct SolveReport {
     pub refinement_steps: usize,
 }
 
+/// The Krylov polish's target: the 2-norm of the residual this far below the
+/// right-hand side's.
+const KRYLOV_TOL: f64 = 1e-12;
+
 /// Settings of iterative refinement (Ipopt's defaults).
 #[derive(Debug, Clone, Copy)]
 pub struct RefinementSettings {
@@ -116,6 +120,7 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     sigma: Vec<f64>,
     delta_w: f64,
     delta_c: f64,
+    pivot_shift: f64,
     /// Extra diagonals: `extra_x` added to the Hessian block, `extra_c` subtracted from
     /// the constraint block (both part of the refined system); empty when unused.
     extra_x: Vec<f64>,
@@ -181,6 +186,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             sigma: vec![0.0; nw],
             delta_w: 0.0,
             delta_c: 0.0,
+            pivot_shift: 0.0,
             // reserved: setting them in the iteration does not allocate
             extra_x: Vec::with_capacity(n),
             extra_c: Vec::with_capacity(m),
@@ -273,6 +279,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         let n = self.structure.n;
         self.delta_w = delta_w;
         self.delta_c = delta_c;
+        self.pivot_shift = pivot_shift;
         let factor_delta_c = delta_c + self.static_delta_c;
         self.values.fill(0.0);
         for (k, &slot) in self.slot_hessian.iter().enumerate() {
@@ -364,6 +371,23 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             report.last_correction = correction.norm_inf() / sol.norm_inf();
             report.refinement_steps += 1;
         }
+        // Refinement with a pivot-shifted factor that stalled above its target: the
+        // Krylov polish (krylov.rs), kept if it lowers the residual.
+        if self.pivot_shift > 0.0 && report.residual_ratio > self.refinement.target_ratio {
+            correction.copy_from(sol);
+            let (steps, last) = super::krylov::polish(self, rhs, sol, KRYLOV_TOL)?;
+            report.refinement_steps += steps;
+            self.full_residual(rhs, sol, residual);
+            let residual_norm = residual.norm_inf();
+            let ratio = residual_norm / (sol.norm_inf().min(1e6 * rhs_norm) + rhs_norm);
+            if ratio < report.residual_ratio {
+                report.last_correction = last / sol.norm_inf();
+                report.residual_ratio = ratio;
+                report.residual_to_rhs = residual_norm / rhs_norm;
+            } else {
+                sol.copy_from(correction);
+            }
+        }
         Ok(report)
     }
 
@@ -418,7 +442,7 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
     }
 
     /// One solve through the reduced system (no refinement).
-    fn solve_reduced(
+    pub(super) fn solve_reduced(
         &mut self,
         r: &PrimalDual,
         d: &mut PrimalDual,

@@ -12,7 +12,8 @@
 //! - the KKT matrix `[H + Sigma + dw I, J'; J, -dc I]` is factorised by faer's sparse
 //!   LDL^T ([`faer_ldl`], behind [`linear_solver::SymmetricLinearSolver`]; the option
 //!   `linear_solver = dense` takes the dense Bunch-Kaufman of [`dense_ldl`] instead) with
-//!   inertia correction, and each step is refined on the full primal-dual system ([`kkt`]);
+//!   inertia correction, and each step is refined on the full primal-dual system ([`kkt`];
+//!   by flexible GMRES where refinement with a pivot-shifted factor stalls, `krylov.rs`);
 //! - gradient-based scaling of objective and rows; results are unscaled.
 //!
 //! The iteration (`algorithm.rs`) is made of named parts: the scaled problem and its
@@ -67,6 +68,7 @@ pub mod faer_ldl;
 pub mod filter;
 pub mod inertia;
 pub mod kkt;
+mod krylov;
 pub mod linear_solver;
 mod log;
 pub mod primal_dual;

@@ -86,6 +86,21 @@ impl PrimalDual {
         }
     }
 
+    /// Euclidean inner product over all parts.
+    pub fn dot(&self, other: &Self) -> f64 {
+        self.parts()
+            .into_iter()
+            .zip(other.parts())
+            .map(|(a, b)| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>())
+            .sum()
+    }
+
+    pub fn scale(&mut self, factor: f64) {
+        for a in self.parts_mut() {
+            a.iter_mut().for_each(|v| *v *= factor);
+        }
+    }
+
     pub fn norm_inf(&self) -> f64 {
         self.parts()
             .into_iter()
