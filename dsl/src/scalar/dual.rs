@@ -62,6 +62,8 @@ impl<const N: usize> Sub for DualN<N> {
         }
     }
 }
+// The product rule: the derivative part of a product is a sum.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Mul for DualN<N> {
     type Output = Self;
     #[inline]
@@ -72,6 +74,8 @@ impl<const N: usize> Mul for DualN<N> {
         }
     }
 }
+// The quotient rule: the derivative part of a quotient takes `-` and `*`.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Div for DualN<N> {
     type Output = Self;
     #[inline]
@@ -220,7 +224,9 @@ mod tests {
     /// Each elementary function's derivative against a central difference.
     #[test]
     fn derivatives_match_central_differences() {
-        let fs: [(&str, fn(Dual) -> Dual, fn(f64) -> f64); 17] = [
+        // (name, the function on duals, the same function on floats)
+        type Case = (&'static str, fn(Dual) -> Dual, fn(f64) -> f64);
+        let fs: [Case; 17] = [
             ("sin", |x| x.sin(), f64::sin),
             ("cos", |x| x.cos(), f64::cos),
             ("tan", |x| x.tan(), f64::tan),
