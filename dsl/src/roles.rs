@@ -426,7 +426,7 @@ fn friction_cone(model: &Model, c: &crate::check::ir::Constraint) -> Option<(Str
     }
     let (control, row) = control_rows(model, &args[0])?;
     let norm = n.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if !(norm > 0.0) {
+    if norm.is_nan() || norm <= 0.0 {
         return None;
     }
     let normal = n.map(|x| x / norm);

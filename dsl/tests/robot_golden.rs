@@ -109,7 +109,7 @@ fn pinocchio_golden_states() {
             let e = scaled_error(a, b, &key);
             let w = worst.entry(key.clone()).or_insert(0.0);
             *w = w.max(e);
-            if !(e <= tol) {
+            if e.is_nan() || e > tol {
                 failures.push(format!("state {id}: {key} error {e:.3e} > {tol:e}"));
             }
         };

@@ -176,7 +176,10 @@ pub fn from_configurations(
             qs.len()
         ));
     }
-    if let Some(k) = times.windows(2).position(|w| !(w[1] > w[0])) {
+    // NaN must count as not increasing, so not `w[1] <= w[0]`.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let not_increasing = times.windows(2).position(|w| !(w[1] > w[0]));
+    if let Some(k) = not_increasing {
         return Err(format!(
             "the times must increase, but entry {} does not",
             k + 1
