@@ -189,6 +189,8 @@ pub fn audit(model: &Model, solution: &Value, tolerance: f64) -> Result<Audit, S
         Some(at_end) => {
             let mut defect = Check::new("configuration step", "m, rad", tolerance);
             let mut motion = Check::new("equations of motion (eq. 2)", "N, N m", force_tolerance);
+            // `k` indexes the plan's times, q, v, tau and the contact forces, at k and k + 1.
+            #[allow(clippy::needless_range_loop)]
             for k in 0..n {
                 let h = plan.times[k + 1] - plan.times[k];
                 let e = if at_end { k + 1 } else { k };

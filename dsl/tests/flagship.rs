@@ -553,6 +553,8 @@ fn satisfies_its_constraints_in_plain_rigid_body_code(solution: &Value) {
         if k == n {
             break;
         }
+        // All 18 joints, by index: a shorter `tau[k]` must fail.
+        #[allow(clippy::needless_range_loop)]
         for j in 0..18 {
             assert!(
                 tau[k][j].abs() <= limits.effort_limit[j] + tol,

@@ -200,6 +200,8 @@ fn mass_matrix_is_symmetric_positive_definite_and_gives_kinetic_energy() {
             let q = random_q(&mut rng, &model);
             let c = model.configuration(&q);
             let m = mass_matrix(&model, &c);
+            // Entry (i, j) against (j, i).
+            #[allow(clippy::needless_range_loop)]
             for i in 0..m.len() {
                 for j in 0..i {
                     assert_eq!(m[i][j], m[j][i], "{name}: M not symmetric at ({i}, {j})");

@@ -55,6 +55,8 @@ fn standing_posture_matches_the_golden_reference_state() {
         let expect: Vec<f64> =
             serde_json::from_value(reference["outputs"]["frames"][foot]["position"].clone())
                 .unwrap();
+        // By index: a reference with fewer than 3 entries must fail.
+        #[allow(clippy::needless_range_loop)]
         for k in 0..3 {
             assert!(
                 (p.0[k] - expect[k]).abs() < 1e-12,

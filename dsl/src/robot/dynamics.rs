@@ -18,8 +18,9 @@ use crate::scalar::Scalar;
 fn joint_twist<S: Scalar>(model: &Model, ws: &Workspace<S>, b: usize, x: &[S]) -> Motion<S> {
     let body = &model.bodies[b];
     let mut m = Motion::zero();
-    for k in body.v_start..body.v_start + body.v_count {
-        m += ws.columns[k].scale(x[k]);
+    let velocities = body.v_start..body.v_start + body.v_count;
+    for (column, &xk) in ws.columns[velocities.clone()].iter().zip(&x[velocities]) {
+        m += column.scale(xk);
     }
     m
 }

@@ -221,6 +221,8 @@ pub fn mass_matrix_mrp<S: Scalar>(model: &Model, q: &[S]) -> Vec<Vec<S>> {
             let x = r.mul_vec(&Vec3([row[0], row[1], row[2]]));
             row[0..3].copy_from_slice(&x.0);
         }
+        // Column `j` of the matrix: rows 0..3 of it.
+        #[allow(clippy::needless_range_loop)]
         for j in 0..m.len() {
             let x = r.mul_vec(&Vec3([m[0][j], m[1][j], m[2][j]]));
             for i in 0..3 {

@@ -112,6 +112,8 @@ pub fn frame_jacobian_lwa<S: Scalar>(
     let mut body = Some(model.frames[frame].body);
     while let Some(b) = body {
         let bd = &model.bodies[b];
+        // `k` is a velocity: a column of `jac`, an entry of `ws.columns`.
+        #[allow(clippy::needless_range_loop)]
         for k in bd.v_start..bd.v_start + bd.v_count {
             let col = &ws.columns[k];
             // Velocity of the point at `origin` moving with the twist: v + w x p.

@@ -170,6 +170,8 @@ pub fn axis_rotation<S: Scalar>(axis: [f64; 3], s: S, c: S) -> Mat3<S> {
                 r.0[i][i] += c;
             }
             let sk = [[0.0, -w, y], [w, 0.0, -x], [-y, x, 0.0]];
+            // Entry (i, j) of both matrices.
+            #[allow(clippy::needless_range_loop)]
             for i in 0..3 {
                 for j in 0..3 {
                     if sk[i][j] != 0.0 {

@@ -147,8 +147,8 @@ pub fn simulate(
             && t >= p.start
             && t < p.end
         {
-            for i in 0..3 {
-                f[i] += p.force * p.direction[i];
+            for (fi, d) in f.iter_mut().zip(p.direction) {
+                *fi += p.force * d;
             }
         }
         for i in 0..3 {
@@ -204,8 +204,8 @@ pub fn simulate(
                     continue;
                 };
                 touching[k] = true;
-                for i in 0..3 {
-                    forces[k][i] += sign * c.force[i];
+                for (fi, cf) in forces[k].iter_mut().zip(c.force) {
+                    *fi += sign * cf;
                 }
             }
         }
