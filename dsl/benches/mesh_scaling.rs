@@ -53,8 +53,9 @@ fn main() {
     while n <= max {
         let source = model(n);
         let compiled = brace_dsl::compile(&source).expect("the model compiles");
-        let solvers: Vec<(&str, Box<dyn Fn() -> Box<dyn Solver>>)> = {
-            let mut v: Vec<(&str, Box<dyn Fn() -> Box<dyn Solver>>)> = vec![(
+        type MakeSolver = Box<dyn Fn() -> Box<dyn Solver>>;
+        let solvers: Vec<(&str, MakeSolver)> = {
+            let mut v: Vec<(&str, MakeSolver)> = vec![(
                 "ipm",
                 Box::new(|| {
                     let mut s = IpmSolver::default();

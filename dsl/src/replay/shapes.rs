@@ -5,13 +5,16 @@ use serde_json::{Value, json};
 
 use crate::robot::spatial::rpy_matrix;
 
+/// Per URDF link, its name and its shapes as the page's JSON.
+pub type LinkShapes = Vec<(String, Vec<Value>)>;
+
 /// Per URDF link (by name), its shapes as the page's JSON: `{"type": "box", "size":
 /// [x, y, z]}`, `{"type": "cylinder" | "capsule", "radius", "length"}` (along the link's
 /// z axis, as URDF has it), `{"type": "sphere", "radius"}`, each with `origin`, its
 /// pose in the link frame (`p`, and `q` a unit quaternion x, y, z, w). A link's visual
 /// primitives if it has any, else its collision primitives. Also how many meshes were
 /// left out.
-pub fn link_shapes(urdf_text: &str) -> Result<(Vec<(String, Vec<Value>)>, usize), String> {
+pub fn link_shapes(urdf_text: &str) -> Result<(LinkShapes, usize), String> {
     let urdf =
         urdf_rs::read_from_string(urdf_text).map_err(|e| format!("not a valid URDF: {e}"))?;
     let mut meshes = 0;

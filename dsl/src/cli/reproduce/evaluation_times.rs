@@ -64,7 +64,8 @@ pub fn table(s: &Scenario, solution: Option<&Value>, reps: usize) -> Result<Vec<
     };
     let stages = t.nlp.time_constraint_evaluations(&x, reps);
     // family -> (rep, point) -> (function s, Jacobian s)
-    let mut samples: BTreeMap<String, BTreeMap<(usize, usize), (f64, f64)>> = BTreeMap::new();
+    type SecondsByPoint = BTreeMap<(usize, usize), (f64, f64)>;
+    let mut samples: BTreeMap<String, SecondsByPoint> = BTreeMap::new();
     let mut sources: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for st in &stages {
         let text = st

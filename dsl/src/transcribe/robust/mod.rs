@@ -40,6 +40,9 @@ use crate::check::sets::UnitSet;
 use crate::graph::{NodeId, Sym, with_active_graph};
 use elimination::{pseudo_inverse, selections};
 
+/// Per derived gain of a block, its control and which of its entries the NLP fixes.
+pub type FixedGainEntries = Vec<(ControlId, Vec<bool>)>;
+
 /// A block's counterpart at one interval: rows with their bounds, and the gains solved
 /// from their coefficient equations with their entries' values (in the NLP's units: r K
 /// when scaled).
@@ -253,7 +256,7 @@ impl Builder<'_> {
         index: usize,
         aux: usize,
         eliminate: bool,
-    ) -> LowerResult<(StageFunction, Vec<(ControlId, Vec<bool>)>)> {
+    ) -> LowerResult<(StageFunction, FixedGainEntries)> {
         let block = &self.model.robust[index];
         self.check_disturbed_dynamics(block)?;
         let mut bounds = Vec::new();
