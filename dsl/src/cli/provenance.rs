@@ -173,17 +173,6 @@ pub fn other_model(solution: &Value, model_file: &Path, model: &Model) -> Option
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_hash_tells_contents_apart() {
-        assert_eq!(content_hash(b""), "fnv1a64:cbf29ce484222325");
-        assert_ne!(content_hash(b"mesh 10"), content_hash(b"mesh 11"));
-    }
-}
-
 /// The model file and `--set` values a solution records.
 fn recorded_case(
     solution: &Value,
@@ -268,4 +257,15 @@ pub fn model_of(
         sets,
         compiled,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hash_tells_contents_apart() {
+        assert_eq!(content_hash(b""), "fnv1a64:cbf29ce484222325");
+        assert_ne!(content_hash(b"mesh 10"), content_hash(b"mesh 11"));
+    }
 }

@@ -304,8 +304,10 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
             "--rate must be a positive number of ticks per second".into(),
         ));
     }
-    if !(args.hold.is_finite() && args.hold >= 0.0)
-        || !(args.payload.is_finite() && args.payload >= 0.0)
+    if !(args.hold.is_finite()
+        && args.hold >= 0.0
+        && args.payload.is_finite()
+        && args.payload >= 0.0)
     {
         return Err(usage(
             "--hold and --payload must be non-negative numbers".into(),
@@ -326,8 +328,10 @@ fn execute(args: &Args) -> Result<(), (u8, String)> {
         Some(w) => {
             let p = parse_push(&format!("0@{w}"))
                 .map_err(|_| usage(format!("--sweep `{w}`: expected a window T0-T1 in seconds")))?;
-            if !(args.sweep_max.is_finite() && args.sweep_max > 0.0)
-                || !(args.sweep_resolution.is_finite() && args.sweep_resolution > 0.0)
+            if !(args.sweep_max.is_finite()
+                && args.sweep_max > 0.0
+                && args.sweep_resolution.is_finite()
+                && args.sweep_resolution > 0.0)
             {
                 return Err(usage(
                     "--sweep-max and --sweep-resolution must be positive".into(),

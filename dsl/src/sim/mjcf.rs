@@ -363,7 +363,7 @@ mod tests {
             [-0.342, 0.0, 0.9397],
             [0.6, 0.0, 0.8],
         ] {
-            let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) as f64;
+            let norm: f64 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
             let n: [f64; 3] = n.map(|v| v / norm.sqrt());
             let q = quaternion_z_to(n);
             let r = rotation_from_quaternion([q[1], q[2], q[3], q[0]]);

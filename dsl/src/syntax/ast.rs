@@ -198,6 +198,9 @@ pub enum ProblemItem {
     Use(Use),
 }
 
+// A problem has one horizon (the checker rejects a second), so its size does not matter;
+// boxing `Free`'s fields would touch the parser and every reader for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Horizon {
     /// `horizon 2.5`: a fixed duration.
