@@ -30,7 +30,9 @@ pub fn polish<L: SymmetricLinearSolver>(
     residual.axpy(1.0, rhs);
     let beta = residual.dot(&residual).sqrt();
     let target = tol * rhs.dot(rhs).sqrt();
-    if !(beta > target) {
+    // NaN ends the polish as reaching the target does.
+    let at_target = |r: f64| r.is_nan() || r <= target;
+    if at_target(beta) {
         return Ok((0, 0.0));
     }
     residual.scale(1.0 / beta);
@@ -67,7 +69,7 @@ pub fn polish<L: SymmetricLinearSolver>(
         g.push(-s * g[j]);
         g[j] *= c;
         columns.push(column);
-        if !(g[j + 1].abs() > target) || !(sub > 0.0) || j + 1 == MAX_STEPS {
+        if at_target(g[j + 1].abs()) || sub.is_nan() || sub <= 0.0 || j + 1 == MAX_STEPS {
             break;
         }
         w.scale(1.0 / sub);
