@@ -71,9 +71,10 @@ pub struct SolveReport {
     /// `||r||_inf / ||b||_inf`: the residual against the right-hand side alone (a
     /// solution that grows with a regularisation does not make it small).
     pub residual_to_rhs: f64,
-    /// `||dx||_inf / ||x||_inf` of the last refinement step (0 without one): about the
-    /// refinement's contraction, so the solution's relative error where it converges,
-    /// and of order 1 where the factor's shift meets a null space of the matrix.
+    /// `||dx||_inf / ||x||_inf` of the last refinement step, or of the Krylov polish's
+    /// last step (0 without one): about the refinement's contraction, so the solution's
+    /// relative error where it converges, and of order 1 where the factor's shift meets a
+    /// null space of the matrix.
     pub last_correction: f64,
     pub refinement_steps: usize,
 }
@@ -120,6 +121,8 @@ pub struct KktSystem<L: SymmetricLinearSolver> {
     sigma: Vec<f64>,
     delta_w: f64,
     delta_c: f64,
+    /// The factor's pivot shift ([`Self::factor_with_pivot_shift`]): where it is not 0, a
+    /// refinement that stalls above its target goes on with the Krylov polish.
     pivot_shift: f64,
     /// Extra diagonals: `extra_x` added to the Hessian block, `extra_c` subtracted from
     /// the constraint block (both part of the refined system); empty when unused.
