@@ -420,27 +420,11 @@ impl InertiaCorrector {
 mod tests {
     use super::*;
     use crate::ipm::faer_ldl::FaerLdl;
-    use crate::ipm::kkt::KktStructure;
-    use crate::ipm::primal_dual::PrimalDual;
-
-    /// Two variables with diagonal Hessian entries and one constraint row with entries in
-    /// the given columns.
-    fn system_with_row(columns: &[usize]) -> KktSystem<FaerLdl> {
-        let structure = KktStructure {
-            n: 2,
-            m: 1,
-            slack_rows: vec![],
-            lower: vec![],
-            upper: vec![],
-            hessian: vec![(0, 0), (1, 1)],
-            jacobian: columns.iter().map(|&c| (0, c)).collect(),
-        };
-        KktSystem::new(structure, FaerLdl::default()).unwrap()
-    }
+    use crate::ipm::kkt::two_variable_system;
 
     /// `min h0 x0^2 / 2 + h1 x1^2 / 2` s.t. `x0 = 0`: K = [[h0, 0, 1], [0, h1, 0], [1, 0, 0]].
     fn system() -> KktSystem<FaerLdl> {
-        system_with_row(&[0])
+        two_variable_system(&[0])
     }
 
     fn set(kkt: &mut KktSystem<FaerLdl>, h1: f64) {
@@ -460,7 +444,7 @@ mod tests {
     /// regular, but whichever of x0 and the row LDL^T eliminates first is a zero pivot.
     #[test]
     fn the_pivot_shift_gives_the_exact_step_through_a_zero_pivot_of_a_regular_matrix() {
-        let mut kkt = system_with_row(&[0, 1]);
+        let mut kkt = two_variable_system(&[0, 1]);
         kkt.set_point(&[0.0, 1.0], &[1.0, 1.0], &[], &[], &[], &[]);
         assert_eq!(kkt.factor(0.0, 0.0), Err(LinearSolverError::Singular));
         let settings = InertiaSettings::default();

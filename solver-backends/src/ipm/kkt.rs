@@ -483,26 +483,32 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
     }
 }
 
+/// Two variables with diagonal Hessian entries and one equality row with entries in
+/// `columns`, no bounds: the small systems of the unit tests.
+#[cfg(test)]
+pub(super) fn two_variable_system(columns: &[usize]) -> KktSystem<super::faer_ldl::FaerLdl> {
+    let structure = KktStructure {
+        n: 2,
+        m: 1,
+        slack_rows: vec![],
+        lower: vec![],
+        upper: vec![],
+        hessian: vec![(0, 0), (1, 1)],
+        jacobian: columns.iter().map(|&c| (0, c)).collect(),
+    };
+    KktSystem::new(structure, super::faer_ldl::FaerLdl::default()).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ipm::faer_ldl::FaerLdl;
 
     /// The extra diagonals are part of the factorised and of the refined system: with
     /// `n = 2`, `m = 1` (one equality row, no bounds) the solve matches the 3 x 3 system
     /// `[[h0 + e0, 0, j0], [0, h1 + e1, j1], [j0, j1, -c]]` solved by hand (Cramer).
     #[test]
     fn extra_diagonals_enter_the_solved_system() {
-        let structure = KktStructure {
-            n: 2,
-            m: 1,
-            slack_rows: vec![],
-            lower: vec![],
-            upper: vec![],
-            hessian: vec![(0, 0), (1, 1)],
-            jacobian: vec![(0, 0), (0, 1)],
-        };
-        let mut kkt = KktSystem::new(structure, FaerLdl::default()).unwrap();
+        let mut kkt = two_variable_system(&[0, 1]);
         let (h, j) = ([2.0, 0.5], [1.0, -3.0]);
         let (e, c) = ([0.25, 4.0], 0.7);
         kkt.set_point(&h, &j, &[], &[], &[], &[]);

@@ -94,8 +94,7 @@ pub fn polish<L: SymmetricLinearSolver>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ipm::faer_ldl::FaerLdl;
-    use crate::ipm::kkt::KktStructure;
+    use crate::ipm::kkt::two_variable_system;
 
     /// K = [[0, 0, 1], [0, 1, 1], [1, 1, 0]] factorised with a pivot shift of 0.5 (far
     /// from the matrix): one solve with that factor is wrong in its first digit, the
@@ -103,16 +102,7 @@ mod tests {
     /// three steps (the order of K).
     #[test]
     fn the_polish_removes_a_large_pivot_shift() {
-        let structure = KktStructure {
-            n: 2,
-            m: 1,
-            slack_rows: vec![],
-            lower: vec![],
-            upper: vec![],
-            hessian: vec![(0, 0), (1, 1)],
-            jacobian: vec![(0, 0), (0, 1)],
-        };
-        let mut kkt = KktSystem::new(structure, FaerLdl::default()).unwrap();
+        let mut kkt = two_variable_system(&[0, 1]);
         kkt.set_point(&[0.0, 1.0], &[1.0, 1.0], &[], &[], &[], &[]);
         kkt.factor_with_pivot_shift(0.0, 0.0, 0.5).unwrap();
         let mut rhs = PrimalDual::zeros(2, 0, 1, 0, 0);
