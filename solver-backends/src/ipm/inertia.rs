@@ -225,7 +225,7 @@ impl InertiaCorrector {
     /// The pivot shift did not give a usable factor (wrong inertia, still singular) or its
     /// solve could not be refined (the matrix is singular, not only its pivots): later
     /// iterations do without it.
-    pub fn reject_pivot_shift(&mut self) {
+    fn reject_pivot_shift(&mut self) {
         self.pivot_shift_needed = false;
         self.pivot_shift_fails = true;
         self.pivot_shift_settled = false;
@@ -241,8 +241,8 @@ impl InertiaCorrector {
     /// the double integrator at 10^5 intervals, whose residual cannot fall below ~1e-6 of
     /// its right-hand side in floating point (entries ~ N, solution ~ N^2 times the
     /// right-hand side) at a ratio of 4e-11. Once one is confirmed, later solves whose
-    /// refinement converged are taken without the retry. Else `None`, and the caller
-    /// rejects the pivot shift.
+    /// refinement converged are taken without the retry. Else the pivot shift is rejected
+    /// ([`Self::reject_pivot_shift`]) and `None` returned.
     pub fn settle_pivot_shift<L: SymmetricLinearSolver>(
         &mut self,
         kkt: &mut KktSystem<L>,
@@ -255,28 +255,30 @@ impl InertiaCorrector {
         let converged = |r: &SolveReport| {
             r.residual_ratio <= ratio_max && r.last_correction <= PIVOT_SHIFT_AGREEMENT
         };
-        if !step.is_finite() {
-            return None;
-        }
-        if self.pivot_shift_settled && converged(first) {
+        if self.pivot_shift_settled && converged(first) && step.is_finite() {
             return Some(*reg);
         }
-        self.pivot_shift_settled = false;
         let smaller = self.settings.pivot_shift * PIVOT_SHIFT_RETRY;
-        if reg.pivot_shift <= smaller {
+        if reg.pivot_shift <= smaller || !step.is_finite() {
+            self.reject_pivot_shift();
             return None;
         }
         let (n, m) = (kkt.structure.n, kkt.structure.m);
         let mut moved = step.clone();
         let inertia = kkt.factor_with_pivot_shift(reg.delta_w, reg.delta_c, smaller);
-        if !matches!(inertia, Ok(i) if i.positive == n && i.negative == m && i.zero == 0) {
+        let confirmed = matches!(inertia, Ok(i) if i.is_kkt(n, m))
+            && kkt.solve(rhs, step).is_ok_and(|report| {
+                moved.axpy(-1.0, step);
+                moved.norm_inf() <= PIVOT_SHIFT_AGREEMENT * step.norm_inf()
+                    && converged(&report)
+                    && step.is_finite()
+            });
+        if !confirmed {
+            self.reject_pivot_shift();
             return None;
         }
-        let report = kkt.solve(rhs, step).ok()?;
-        moved.axpy(-1.0, step);
-        let agree = moved.norm_inf() <= PIVOT_SHIFT_AGREEMENT * step.norm_inf();
-        self.pivot_shift_settled = agree && converged(&report) && step.is_finite();
-        self.pivot_shift_settled.then_some(Regularization {
+        self.pivot_shift_settled = true;
+        Some(Regularization {
             pivot_shift: smaller,
             factorizations: reg.factorizations + 1,
             ..*reg
@@ -325,9 +327,7 @@ impl InertiaCorrector {
             count += 1;
             let outcome = kkt.factor_with_pivot_shift(delta_w, delta_c, pivot_shift);
             let singular = match outcome {
-                Ok(inertia)
-                    if inertia.positive == n && inertia.negative == m && inertia.zero == 0 =>
-                {
+                Ok(inertia) if inertia.is_kkt(n, m) => {
                     if delta_w > 0.0 {
                         self.last_delta_w = delta_w;
                     } else {
@@ -513,7 +513,6 @@ mod tests {
                 .settle_pivot_shift(&mut kkt, &r, &report, &rhs, &mut sol, 1e-10)
                 .is_none()
         );
-        corrector.reject_pivot_shift();
         let shifted = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
         assert!(
             shifted.delta_w > 0.0 && shifted.pivot_shift == 0.0,

@@ -83,6 +83,23 @@ pub struct SolveReport {
 /// right-hand side's.
 const KRYLOV_TOL: f64 = 1e-12;
 
+/// [`SolveReport`]'s residual ratio and residual to the right-hand side (each 0 for a
+/// zero residual or denominator).
+fn residual_measures(residual: &PrimalDual, sol: &PrimalDual, rhs_norm: f64) -> (f64, f64) {
+    let residual_norm = residual.norm_inf();
+    let denom = sol.norm_inf().min(1e6 * rhs_norm) + rhs_norm;
+    let ratio = if denom > 0.0 {
+        residual_norm / denom
+    } else {
+        0.0
+    };
+    let to_rhs = match residual_norm {
+        0.0 => 0.0,
+        r => r / rhs_norm,
+    };
+    (ratio, to_rhs)
+}
+
 /// Settings of iterative refinement (Ipopt's defaults).
 #[derive(Debug, Clone, Copy)]
 pub struct RefinementSettings {
@@ -347,19 +364,9 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
         let mut previous = f64::INFINITY;
         loop {
             self.full_residual(rhs, sol, residual);
-            let sol_norm = sol.norm_inf();
-            let residual_norm = residual.norm_inf();
-            let denom = sol_norm.min(1e6 * rhs_norm) + rhs_norm;
-            let ratio = if denom > 0.0 {
-                residual_norm / denom
-            } else {
-                0.0
-            };
+            let (ratio, to_rhs) = residual_measures(residual, sol, rhs_norm);
             report.residual_ratio = ratio;
-            report.residual_to_rhs = match residual_norm {
-                0.0 => 0.0,
-                r => r / rhs_norm,
-            };
+            report.residual_to_rhs = to_rhs;
             if !ratio.is_finite() {
                 return Err(LinearSolverError::Singular);
             }
@@ -381,12 +388,11 @@ impl<L: SymmetricLinearSolver> KktSystem<L> {
             let (steps, last) = super::krylov::polish(self, rhs, sol, KRYLOV_TOL)?;
             report.refinement_steps += steps;
             self.full_residual(rhs, sol, residual);
-            let residual_norm = residual.norm_inf();
-            let ratio = residual_norm / (sol.norm_inf().min(1e6 * rhs_norm) + rhs_norm);
+            let (ratio, to_rhs) = residual_measures(residual, sol, rhs_norm);
             if ratio < report.residual_ratio {
                 report.last_correction = last / sol.norm_inf();
                 report.residual_ratio = ratio;
-                report.residual_to_rhs = residual_norm / rhs_norm;
+                report.residual_to_rhs = to_rhs;
             } else {
                 sol.copy_from(correction);
             }

@@ -71,6 +71,14 @@ pub struct Inertia {
     pub zero: usize,
 }
 
+impl Inertia {
+    /// The inertia of a KKT matrix whose step is a descent direction: `n` positive
+    /// (primal) and `m` negative (constraint) eigenvalues, none zero.
+    pub fn is_kkt(&self, n: usize, m: usize) -> bool {
+        self.positive == n && self.negative == m && self.zero == 0
+    }
+}
+
 /// A factorisation that could not be completed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LinearSolverError {

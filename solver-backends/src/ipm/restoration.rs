@@ -401,8 +401,8 @@ impl Ipm<'_> {
                     solved = true;
                     break;
                 }
-                if reg.pivot_shift > 0.0 {
-                    if self
+                if reg.pivot_shift > 0.0
+                    && self
                         .resto
                         .inertia
                         .settle_pivot_shift(
@@ -414,11 +414,9 @@ impl Ipm<'_> {
                             self.opt.residual_ratio_max,
                         )
                         .is_some()
-                    {
-                        solved = true;
-                        break;
-                    }
-                    self.resto.inertia.reject_pivot_shift();
+                {
+                    solved = true;
+                    break;
                 }
                 force_delta_c = true;
                 min_dw = reg.delta_w.max(1e-8) * 10.0;

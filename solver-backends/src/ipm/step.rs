@@ -54,19 +54,18 @@ impl Ipm<'_> {
             {
                 return true;
             }
-            if self.reg.pivot_shift > 0.0 {
-                if let Some(reg) = self.inertia.settle_pivot_shift(
+            if self.reg.pivot_shift > 0.0
+                && let Some(reg) = self.inertia.settle_pivot_shift(
                     &mut self.kkt,
                     &self.reg,
                     &report,
                     &self.work.rhs,
                     &mut self.vars.step,
                     self.opt.residual_ratio_max,
-                ) {
-                    self.reg = reg;
-                    return true;
-                }
-                self.inertia.reject_pivot_shift();
+                )
+            {
+                self.reg = reg;
+                return true;
             }
             attempts += 1;
             if attempts > 3 {
