@@ -77,30 +77,6 @@ fn name_of(model: &Model, d: DecisionId) -> &str {
     }
 }
 
-/// The source text of `span` on one line, shortened.
-fn excerpt(compiled: &Compiled, span: Span) -> String {
-    let text = compiled
-        .sources
-        .get(span.file)
-        .and_then(|f| f.text.get(span.range()))
-        .unwrap_or("");
-    let one_line = text.split_whitespace().collect::<Vec<_>>().join(" ");
-    if one_line.chars().count() > 60 {
-        format!("{}...", one_line.chars().take(57).collect::<String>())
-    } else {
-        one_line
-    }
-}
-
-fn place(compiled: &Compiled, span: Span) -> String {
-    let (line, col) = compiled.sources.line_col(span);
-    let file = compiled
-        .sources
-        .get(span.file)
-        .map_or("?", |f| f.name.as_str());
-    format!("{file}:{line}:{col}")
-}
-
 /// The report: per block its set, radius, gains and row families per interval.
 pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) -> String {
     let model = &compiled.model;
@@ -113,10 +89,10 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
         let _ = writeln!(
             out,
             "robust block {b} at {}: {}: vec[{}] in {} ({})",
-            place(compiled, block.span),
+            compiled.sources.place(block.span),
             block.disturbance,
             block.shape.len(),
-            excerpt(compiled, set.span),
+            compiled.sources.excerpt(set.span),
             set.def.meaning
         );
         let unit = match set.def.unit {
@@ -129,7 +105,7 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
             "  f = r E phi, phi in {unit}, E {} x {}",
             e.shape.rows, e.shape.cols
         );
-        let radius = excerpt(compiled, set.radius.span);
+        let radius = compiled.sources.excerpt(set.radius.span);
         if block.scaled {
             let _ = writeln!(
                 out,
@@ -144,7 +120,7 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
             eps.unwrap_or(block.eps)
         );
         for rc in &block.recourse {
-            let _ = writeln!(out, "  recourse {}", excerpt(compiled, rc.span));
+            let _ = writeln!(out, "  recourse {}", compiled.sources.excerpt(rc.span));
         }
         for &g in &block.gains {
             let eliminated =
@@ -206,8 +182,12 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
         }
         for (span, kind, rows) in lines {
             let source = match span {
-                Some(span) => format!("  {}  {}", place(compiled, span), excerpt(compiled, span)),
-                None => format!("  {}", place(compiled, set.span)),
+                Some(span) => format!(
+                    "  {}  {}",
+                    compiled.sources.place(span),
+                    compiled.sources.excerpt(span)
+                ),
+                None => format!("  {}", compiled.sources.place(set.span)),
             };
             let _ = writeln!(out, "    {rows:>5}  {}{source}", kind.describe());
         }

@@ -26,6 +26,7 @@ pub mod simulate;
 pub mod solve;
 pub mod suf;
 mod view;
+mod violations;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;

@@ -751,7 +751,15 @@ fn solve_once(
             la.refinement_steps
         );
     }
+    let violations = super::violations::at(&mut transcription, &solution.x);
+    if !matches!(solution.status, Status::Optimal | Status::Acceptable) && !violations.is_empty() {
+        eprintln!(
+            "{}",
+            super::violations::report(&compiled.sources, &violations)
+        );
+    }
     let mut json = solution_json(model, &transcription, &solution, solver.name());
+    json["violations"] = super::violations::to_json(&compiled.sources, &violations);
     if let Value::Object(map) = &mut json {
         map.extend(super::provenance::describe(
             &args.file,

@@ -100,6 +100,27 @@ impl SourceMap {
         let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
         (line, col)
     }
+
+    /// `file:line:col` of a span.
+    pub fn place(&self, span: Span) -> String {
+        let (line, col) = self.line_col(span);
+        let file = self.get(span.file).map_or("?", |f| f.name.as_str());
+        format!("{file}:{line}:{col}")
+    }
+
+    /// The source text of a span on one line, shortened to 60 characters.
+    pub fn excerpt(&self, span: Span) -> String {
+        let text = self
+            .get(span.file)
+            .and_then(|f| f.text.get(span.range()))
+            .unwrap_or("");
+        let one_line = text.split_whitespace().collect::<Vec<_>>().join(" ");
+        if one_line.chars().count() > 60 {
+            format!("{}...", one_line.chars().take(57).collect::<String>())
+        } else {
+            one_line
+        }
+    }
 }
 
 fn floor_char_boundary(text: &str, mut offset: usize) -> usize {

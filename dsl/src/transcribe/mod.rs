@@ -61,7 +61,7 @@ use crate::eval::CompiledFunction;
 use crate::graph::{Function, Sym};
 pub use layout::Layout;
 use lower::{Lowerer, Point};
-pub use nlp::{StageTimes, TranscribedNlp};
+pub use nlp::{StageTimes, TranscribedNlp, Violation};
 use stages::{Builder, Dynamics};
 
 /// A transcribed problem: the NLP and what is needed to read its solution.

@@ -91,6 +91,23 @@ pub struct StageTimes {
     pub jacobian_s: Vec<f64>,
 }
 
+/// The worst row of one constraint of the model at a point: where a solve that did not
+/// meet its constraints left them, in the model's terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    pub label: String,
+    pub span: Option<crate::diagnostics::Span>,
+    /// The mesh interval (`interval`) or mesh point of the worst instance; `None` for a
+    /// row summed over the mesh.
+    pub point: Option<usize>,
+    pub interval: bool,
+    /// The worst row of the instance, and how many rows it has.
+    pub row: usize,
+    pub rows: usize,
+    /// `max(lower - g, g - upper)` there.
+    pub amount: f64,
+}
+
 /// The transcribed problem as an [`Nlp`].
 pub struct TranscribedNlp {
     pub(super) n: usize,
@@ -306,6 +323,47 @@ impl TranscribedNlp {
             }
             out.push(times);
         }
+        out
+    }
+
+    /// Per constraint of the model, its worst row at the constraint values `g` if it is
+    /// off its bounds by more than `tol`; the largest first.
+    pub fn violations(&self, g: &[f64], tol: f64) -> Vec<Violation> {
+        let off = |row: usize| {
+            let v = g.get(row).copied().unwrap_or(f64::NAN);
+            let amount = (self.g_lower[row] - v).max(v - self.g_upper[row]);
+            if amount.is_nan() {
+                f64::INFINITY
+            } else {
+                amount
+            }
+        };
+        let mut out: Vec<Violation> = Vec::new();
+        for s in self.stages.iter().filter(|s| !s.is_objective) {
+            let rows = if s.accumulates { 1 } else { s.out.len() };
+            let mut worst: Option<Violation> = None;
+            for inst in &s.instances {
+                for r in 0..rows {
+                    let amount = off(inst.row + r);
+                    if amount > tol && worst.as_ref().is_none_or(|w| amount > w.amount) {
+                        worst = Some(Violation {
+                            label: s.label.clone(),
+                            span: s.span,
+                            point: (!s.accumulates).then_some(inst.k),
+                            interval: inst.interval,
+                            row: r,
+                            rows,
+                            amount,
+                        });
+                    }
+                }
+                if s.accumulates {
+                    break;
+                }
+            }
+            out.extend(worst);
+        }
+        out.sort_by(|a, b| b.amount.total_cmp(&a.amount));
         out
     }
 

@@ -44,6 +44,9 @@ pub enum Placement {
     PointsNoControl(Vec<usize>),
 }
 
+/// The label of the dynamics' defect stage, whose span is only the first equation's.
+pub const DEFECT_LABEL: &str = "defect";
+
 /// A traced stage function with where it goes and the bounds of its rows.
 pub struct StageFunction {
     pub function: Function,
@@ -408,7 +411,7 @@ impl<'m> Builder<'m> {
             function,
             placement: Placement::Intervals,
             bounds: Some((vec![0.0; m], vec![0.0; m])),
-            label: "defect".into(),
+            label: DEFECT_LABEL.into(),
             span: self.model.dynamics.first().map(|eq| eq.span),
             shared_row: false,
         })

@@ -32,7 +32,7 @@ const FAMILIES: [(&str, &str); 4] = [
 ];
 
 fn family(label: &str, text: &str) -> String {
-    if label == "defect" {
+    if label == crate::transcribe::stages::DEFECT_LABEL {
         return "System Dynamics".into();
     }
     if label.starts_with("robust block") {
