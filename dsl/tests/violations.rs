@@ -63,6 +63,13 @@ fn each_violated_constraint_is_reported_at_its_worst_row_by_hand() {
     );
     // a tolerance above an amount leaves that constraint out
     assert_eq!(nlp.violations(&g, 0.3).len(), 1);
+    // a row that could not be evaluated (NaN) comes first, as infinitely far
+    let last = g.len() - 1;
+    g[last] = f64::NAN;
+    let with_nan = nlp.violations(&g, 0.3);
+    assert_eq!(with_nan.len(), 2, "{with_nan:?}");
+    assert_eq!(with_nan[0].amount, f64::INFINITY);
+    assert!(with_nan[1].label.contains("at start"));
 }
 
 /// `brace solve FILE` (a path from the repository's root) quietly into a scratch folder:

@@ -62,12 +62,12 @@ pub fn report(sources: &SourceMap, violations: &[Violation]) -> String {
             (Some(at), text) => format!("{at}  {text}"),
             (None, text) => text,
         };
-        let _ = write!(
-            out,
-            "\n  {source}  by {:.3e} ({})",
-            v.amount,
-            violation_place(v)
-        );
+        let amount = if v.amount.is_finite() {
+            format!("by {:.3e}", v.amount)
+        } else {
+            "not finite".to_string()
+        };
+        let _ = write!(out, "\n  {source}  {amount} ({})", violation_place(v));
     }
     if violations.len() > shown {
         let _ = write!(

@@ -327,7 +327,8 @@ impl TranscribedNlp {
     }
 
     /// Per constraint of the model, its worst row at the constraint values `g` if it is
-    /// off its bounds by more than `tol`; the largest first.
+    /// off its bounds by more than `tol`; the largest first (a value that is not finite
+    /// counts as infinitely far).
     pub fn violations(&self, g: &[f64], tol: f64) -> Vec<Violation> {
         let off = |row: usize| {
             let v = g.get(row).copied().unwrap_or(f64::NAN);
