@@ -110,6 +110,42 @@ fn the_watchdog_shortens_g1s_crawl() {
     );
 }
 
+/// A gripper target 2 m ahead, out of the arm's reach from any stance on the four feet:
+/// G1 has no feasible point. ipm's restoration must end at a stationary point of the l1
+/// violation and say so (before the restoration stepped its slack pairs it ran to 3,000
+/// iterations), at the violation Ipopt reaches on the same NLP (0.191, `--solver ipopt`,
+/// 1,254 iterations, measured 2026-12-25), and the report must name the start position.
+#[test]
+fn a_gripper_target_out_of_reach_is_locally_infeasible_and_named() {
+    let dir = scratch("flagship-out-of-reach");
+    let out = solve(
+        &dir,
+        &[
+            "--set",
+            "objective=G1",
+            "--set",
+            "gripper_start=[2.0,0.15,0.7]",
+        ],
+    );
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(5), "{stderr}");
+    let solution = read_json(&dir.join("solution.json"));
+    assert_eq!(solution["status"], "locally_infeasible", "{stderr}");
+    let iterations = solution["iterations"].as_u64().unwrap();
+    assert!(iterations <= 2500, "{iterations} iterations");
+    let violation = solution["constraint_violation"].as_f64().unwrap();
+    assert!((violation - 0.191).abs() < 0.01, "violation {violation}");
+    let worst = &solution["violations"][0];
+    assert!(
+        worst["source"]
+            .as_str()
+            .unwrap_or("")
+            .contains("== gripper_start")
+            && worst["where"] == "mesh point 0, row 1 of 3",
+        "{worst}"
+    );
+}
+
 /// The paper's pipeline by default: G1 from the guess, then G3 from G1's solution with
 /// rho at 0.9 x its SUF. On flat ground at M = 11 G3 reaches the ceiling that joint 5's
 /// torque limit sets at every mesh point: rho_k <= (20 - |tau_k, joint 5|) / 0.26375 <=

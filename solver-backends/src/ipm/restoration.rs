@@ -10,22 +10,23 @@
 //! ```
 //!
 //! (`x_R` the point of entry, `D_R = diag(min(1, 1/|x_R|))`, `zeta = sqrt(mu_R)`, Ipopt's
-//! `rho = 1000`). The row multipliers `lambda` and the pairs' multipliers `z_p`, `z_n`
-//! are primal-dual iterates; eliminating `dp`, `dn` (and their multipliers) from the
-//! Newton system leaves the main KKT matrix with `p / z_p + n / z_n` added to the
-//! constraint block's diagonal and `zeta D_R^2` to the Hessian block's
-//! ([`super::kkt::KktSystem::set_extra_diagonal`]): the same pattern, so the symbolic
-//! factorisation of the barrier iteration is reused. The pairs themselves are set after
-//! every step to the minimisers of their barrier problem for the new `c`, in closed form
-//! (the paper's eq. 33, used there to start them). Then the restoration's own constraints
-//! hold at every iterate, each row contributes a smooth, convex `h(c)` (a smoothed
-//! `rho |c|`), the primal step is a descent direction of the merit `psi(w)` above for
-//! any positive multipliers, and the restoration's filter reduces to an Armijo search on
-//! `psi` (Ipopt iterates on `p, n` with a filter instead). The bounds of `w` keep
-//! primal-dual multipliers; `mu_R` follows the monotone rule from `max(mu, ||c||_inf)`.
-//! (Evaluating `lambda` as `h'(c)` instead of iterating on it fails at small `mu_R`:
-//! `h''` grows like `rho^2 / mu_R` on the rows that are met, so rounding in `c` swamps
-//! the dual error, and the verdict's test never passes.)
+//! `rho = 1000`). The row multipliers `lambda`, the pairs and their multipliers `z_p`,
+//! `z_n` are primal-dual iterates, the pairs started at the minimisers of their barrier
+//! problem for the entry's `c` (in closed form, the paper's eq. 33); eliminating `dp`,
+//! `dn` (and their multipliers) from the Newton system leaves the main KKT matrix with
+//! `p / z_p + n / z_n` added to the constraint block's diagonal and `zeta D_R^2` to the
+//! Hessian block's ([`super::kkt::KktSystem::set_extra_diagonal`]): the same pattern, so
+//! the symbolic factorisation of the barrier iteration is reused. The restoration's own
+//! filter on its violation `||c - p + n||_1` and barrier objective judges the trial points
+//! (eqs. 18-20 on the restoration problem, reset at every `mu_R`), each with the pairs at
+//! their minimisers for the trial's `c` (its rows then met exactly, the merit a smoothed
+//! `rho |c|` per row) or, if the filter rejects that, stepped with `x` as Ipopt does. The
+//! first alone is an exact l1 penalty, kinked at every row that is met: on the robot
+//! with its gripper target out of reach its steps were cut back 8-12 times and it never
+//! reached a verdict; the second alone, Ipopt's, ends Waechter and Biegler's example at
+//! the infeasible stationary point (-1, 0, 0), as Ipopt does, where the first solves it.
+//! The bounds of `w` keep primal-dual multipliers; `mu_R` follows the monotone rule from
+//! `max(mu, ||c||_inf)`.
 //!
 //! The restoration returns to the barrier iteration once a point reduces the violation
 //! by `KAPPA_RESTO` and the main filter accepts it. The barrier problem of the
@@ -33,12 +34,15 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind};
+use super::algorithm::{
+    ALPHA_MIN_FRAC, DELTA, ETA_PHI, GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, S_PHI,
+    S_THETA,
+};
+use super::filter::Filter;
 use super::inertia::InertiaCorrector;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
-const ARMIJO: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
 /// Iterations in a row that move neither `w` (relative `STALL_STEP`) nor `mu_R`.
 const STALL_ITERATIONS: usize = 10;
@@ -60,6 +64,14 @@ pub(super) struct Restoration {
     z_n: Vec<f64>,
     dz_p: Vec<f64>,
     dz_n: Vec<f64>,
+    /// The pairs' primal step (recovered from `dlambda`), and the pairs of a trial point.
+    dp: Vec<f64>,
+    dn: Vec<f64>,
+    p_trial: Vec<f64>,
+    n_trial: Vec<f64>,
+    /// The restoration's own filter on (||c - p + n||_1, phi_R), and its theta_min.
+    filter: Filter,
+    theta_min: f64,
     /// The diagonals the eliminated pairs and the proximity term add to the KKT matrix.
     diag_x: Vec<f64>,
     diag_c: Vec<f64>,
@@ -93,6 +105,12 @@ impl Restoration {
             z_n: vec![0.0; m],
             dz_p: vec![0.0; m],
             dz_n: vec![0.0; m],
+            dp: vec![0.0; m],
+            dn: vec![0.0; m],
+            p_trial: vec![0.0; m],
+            n_trial: vec![0.0; m],
+            filter: Filter::new(256),
+            theta_min: 0.0,
             diag_x: vec![0.0; n],
             diag_c: vec![0.0; m],
             z_l: vec![0.0; n_lower],
@@ -114,18 +132,25 @@ fn slack_pair(c: f64, rho: f64, mu: f64) -> f64 {
     v.max(f64::MIN_POSITIVE)
 }
 
-/// `rho (p + n) - mu ln(p n)` of one row at its pair.
-fn row_penalty(c: f64, rho: f64, mu: f64) -> f64 {
-    let (p, n) = (slack_pair(-c, rho, mu), slack_pair(c, rho, mu));
-    rho * (p + n) - mu * (p.ln() + n.ln())
-}
-
 impl Ipm<'_> {
-    /// The restoration merit `psi` at `x` with residual `c` and bound slacks `sl`, `su`.
-    fn restoration_merit(&self, x: &[f64], c: &[f64], sl: &[f64], su: &[f64], mu_r: f64) -> f64 {
+    /// The restoration problem's barrier objective at `x` with pairs `p`, `n` and bound
+    /// slacks `sl`, `su`.
+    fn restoration_phi(
+        &self,
+        x: &[f64],
+        p: &[f64],
+        n: &[f64],
+        sl: &[f64],
+        su: &[f64],
+        mu_r: f64,
+    ) -> f64 {
         let rho = self.opt.resto_penalty_parameter;
         let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
-        let pairs: f64 = c.iter().map(|&v| row_penalty(v, rho, mu_r)).sum();
+        let pairs: f64 = p
+            .iter()
+            .zip(n)
+            .map(|(&p, &n)| rho * (p + n) - mu_r * (p.ln() + n.ln()))
+            .sum();
         let proximity: f64 = x
             .iter()
             .zip(&self.resto.x_r)
@@ -133,6 +158,98 @@ impl Ipm<'_> {
             .map(|((x, xr), d2)| d2 * (x - xr) * (x - xr))
             .sum();
         pairs + 0.5 * zeta * proximity - mu_r * sl.iter().chain(su).map(|v| v.ln()).sum::<f64>()
+    }
+
+    /// `sum |c - p + n|`: the restoration problem's own violation.
+    fn restoration_theta(c: &[f64], p: &[f64], n: &[f64]) -> f64 {
+        c.iter()
+            .zip(p.iter().zip(n))
+            .map(|(c, (p, n))| (c - p + n).abs())
+            .sum()
+    }
+
+    /// Empties the restoration's filter (at its start and at every new `mu_R`), with
+    /// limits from the current violation of its rows (eq. 21).
+    fn restoration_filter_reset(&mut self) {
+        let theta = Self::restoration_theta(&self.evals.c, &self.resto.p, &self.resto.n);
+        self.resto.filter.reset(1e4 * theta.max(1.0));
+        self.resto.theta_min = 1e-4 * theta.max(1.0);
+    }
+
+    /// `grad phi_R . d` along the step (with the pairs' steps `dp`, `dn`).
+    fn restoration_slope(&self, mu_r: f64) -> f64 {
+        let rho = self.opt.resto_penalty_parameter;
+        let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
+        let r = &self.resto;
+        let d = &self.vars.step;
+        let mut slope: f64 = (0..self.shape.n)
+            .map(|i| zeta * r.d_r2[i] * (self.vars.it.x[i] - r.x_r[i]) * d.x[i])
+            .sum();
+        for i in 0..self.shape.m {
+            slope += (rho - mu_r / r.p[i]) * r.dp[i] + (rho - mu_r / r.n[i]) * r.dn[i];
+        }
+        for (k, &i) in self.shape.lower.iter().enumerate() {
+            slope -= mu_r * d.w(i) / self.evals.sl[k];
+        }
+        for (k, &i) in self.shape.upper.iter().enumerate() {
+            slope += mu_r * d.w(i) / self.evals.su[k];
+        }
+        slope
+    }
+
+    /// Eqs. 18-20 on the restoration problem: `Some(true)` by the Armijo condition on
+    /// phi_R, `Some(false)` by the filter, `None` rejected.
+    fn restoration_acceptable(
+        &self,
+        theta: f64,
+        phi: f64,
+        theta_k: f64,
+        phi_k: f64,
+        alpha: f64,
+        slope: f64,
+    ) -> Option<bool> {
+        let le = |lhs: f64, rhs: f64, base: f64| lhs - rhs <= 10.0 * f64::EPSILON * base.abs();
+        if !self.resto.filter.accepts(theta, phi) {
+            return None;
+        }
+        let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
+        if theta_k <= self.resto.theta_min && switching {
+            return le(phi, phi_k + ETA_PHI * alpha * slope, phi_k).then_some(true);
+        }
+        (le(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
+            || le(phi, phi_k - GAMMA_PHI * theta_k, phi_k))
+        .then_some(false)
+    }
+
+    /// The pairs' multiplier steps (`dz_p`, `dz_n`, from `dp`, `dn`) and the dual step
+    /// length: the fraction to the boundary of those and of the bound multipliers.
+    fn restoration_dual_steps(&mut self, tau: f64, mu_r: f64) -> f64 {
+        let mut alpha_z = 1.0f64;
+        for k in 0..self.evals.sl.len() {
+            if self.vars.step.z_l[k] < 0.0 {
+                alpha_z = alpha_z.min(-tau * self.resto.z_l[k] / self.vars.step.z_l[k]);
+            }
+        }
+        for k in 0..self.evals.su.len() {
+            if self.vars.step.z_u[k] < 0.0 {
+                alpha_z = alpha_z.min(-tau * self.resto.z_u[k] / self.vars.step.z_u[k]);
+            }
+        }
+        let r = &mut self.resto;
+        for i in 0..self.shape.m {
+            let (p, n, zp, zn) = (r.p[i], r.n[i], r.z_p[i], r.z_n[i]);
+            let dzp = mu_r / p - zp - zp / p * r.dp[i];
+            let dzn = mu_r / n - zn - zn / n * r.dn[i];
+            if dzp < 0.0 {
+                alpha_z = alpha_z.min(-tau * zp / dzp);
+            }
+            if dzn < 0.0 {
+                alpha_z = alpha_z.min(-tau * zn / dzn);
+            }
+            r.dz_p[i] = dzp;
+            r.dz_n[i] = dzn;
+        }
+        alpha_z
     }
 
     /// The pairs at their minimisers for the current `c` and `mu_R`.
@@ -158,26 +275,18 @@ impl Ipm<'_> {
         }
     }
 
-    /// `residual_w = A' lambda [+ zeta D_R^2 (x - x_R)] - z_l + z_u`; returns its max-norm.
-    /// `primal_dual`: the iterates lambda_R, z_l, z_u; otherwise the gradient of the merit
-    /// psi: the multipliers that make the pairs minimisers (`h'(c)`) and `mu_R / s`.
-    fn restoration_gradient(&mut self, mu_r: f64, proximity: bool, primal_dual: bool) -> f64 {
+    /// `residual_w = A' lambda [+ zeta D_R^2 (x - x_R)] - z_l + z_u` at the restoration's
+    /// iterates; returns its max-norm.
+    fn restoration_gradient(&mut self, mu_r: f64, proximity: bool) -> f64 {
         let n = self.shape.n;
         let zeta = self.opt.resto_proximity_weight * mu_r.sqrt();
         let r = &self.resto;
-        let lambda = |row: usize| {
-            if primal_dual {
-                r.lambda[row]
-            } else {
-                0.5 * (mu_r / r.n[row] - mu_r / r.p[row])
-            }
-        };
         self.work.residual_w.fill(0.0);
         for (k, &(row, col)) in self.prob.jac_structure.iter().enumerate() {
-            self.work.residual_w[col] += self.evals.cur.jac[k] * lambda(row);
+            self.work.residual_w[col] += self.evals.cur.jac[k] * r.lambda[row];
         }
         for (k, &row) in self.shape.slack_rows.iter().enumerate() {
-            self.work.residual_w[n + k] = -lambda(row);
+            self.work.residual_w[n + k] = -r.lambda[row];
         }
         if proximity {
             for i in 0..n {
@@ -185,18 +294,10 @@ impl Ipm<'_> {
             }
         }
         for (k, &i) in self.shape.lower.iter().enumerate() {
-            self.work.residual_w[i] -= if primal_dual {
-                r.z_l[k]
-            } else {
-                mu_r / self.evals.sl[k]
-            };
+            self.work.residual_w[i] -= r.z_l[k];
         }
         for (k, &i) in self.shape.upper.iter().enumerate() {
-            self.work.residual_w[i] += if primal_dual {
-                r.z_u[k]
-            } else {
-                mu_r / self.evals.su[k]
-            };
+            self.work.residual_w[i] += r.z_u[k];
         }
         self.work
             .residual_w
@@ -217,7 +318,9 @@ impl Ipm<'_> {
             compl = compl.max((self.evals.su[k] * r.z_u[k] - mu_r).abs());
         }
         let mut dual_pairs = 0.0f64;
+        let mut primal = 0.0f64;
         for i in 0..self.shape.m {
+            primal = primal.max((self.evals.c[i] - r.p[i] + r.n[i]).abs());
             compl = compl
                 .max((r.p[i] * r.z_p[i] - mu_r).abs())
                 .max((r.n[i] * r.z_n[i] - mu_r).abs());
@@ -237,11 +340,11 @@ impl Ipm<'_> {
         let nz = (r.z_l.len() + r.z_u.len() + 2 * self.shape.m) as f64;
         let s_d = S_MAX.max((l1 + z1) / (self.shape.m as f64 + nz).max(1.0)) / S_MAX;
         let s_c = S_MAX.max(z1 / nz.max(1.0)) / S_MAX;
-        let dual = self.restoration_gradient(mu_r, true, true).max(dual_pairs);
-        let dual_l1 = self.restoration_gradient(mu_r, false, true).max(dual_pairs);
+        let dual = self.restoration_gradient(mu_r, true).max(dual_pairs);
+        let dual_l1 = self.restoration_gradient(mu_r, false).max(dual_pairs);
         (
-            (dual / s_d).max(compl / s_c),
-            (dual_l1 / s_d).max(compl / s_c),
+            (dual / s_d).max(compl / s_c).max(primal),
+            (dual_l1 / s_d).max(compl / s_c).max(primal),
         )
     }
 
@@ -341,6 +444,7 @@ impl Ipm<'_> {
             r.z_n[i] = mu_r / r.n[i];
             r.lambda[i] = 0.5 * (r.z_n[i] - r.z_p[i]);
         }
+        self.restoration_filter_reset();
         let mut stall = 0;
         loop {
             if self.info.iter >= self.opt.max_iter {
@@ -425,71 +529,98 @@ impl Ipm<'_> {
                 return Err(Status::NumericalError);
             }
             let delta_w = self.resto.inertia.last_delta_w();
-            // -- Armijo backtracking on psi
-            self.restoration_gradient(mu_r, true, false);
-            let slope: f64 = self
-                .work
-                .residual_w
-                .iter()
-                .zip(self.vars.step.x.iter().chain(&self.vars.step.s))
-                .map(|(g, d)| g * d)
-                .sum();
-            let psi_k = self.restoration_merit(
-                &self.vars.it.x,
-                &self.evals.c,
-                &self.evals.sl,
-                &self.evals.su,
-                mu_r,
-            );
             let tau = self.opt.tau_min.max(1.0 - mu_r);
+            // -- the pairs' steps, and how far the step may go
             let (alpha_max, _) = self.fraction_to_boundary(&self.vars.step, tau);
-            let mut alpha_z = 1.0f64;
-            for k in 0..self.evals.sl.len() {
-                if self.vars.step.z_l[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto.z_l[k] / self.vars.step.z_l[k]);
-                }
-            }
-            for k in 0..self.evals.su.len() {
-                if self.vars.step.z_u[k] < 0.0 {
-                    alpha_z = alpha_z.min(-tau * self.resto.z_u[k] / self.vars.step.z_u[k]);
-                }
-            }
-            // the pairs' multiplier steps (dp, dn recovered from dlambda)
+            let mut alpha_pairs = alpha_max;
             for i in 0..self.shape.m {
                 let r = &mut self.resto;
                 let (p, n, zp, zn, l) = (r.p[i], r.n[i], r.z_p[i], r.z_n[i], r.lambda[i]);
                 let dl = self.vars.step.lambda[i];
-                let dp = (dl + l - rho + mu_r / p) * p / zp;
-                let dn = (-dl - l - rho + mu_r / n) * n / zn;
-                let dzp = mu_r / p - zp - zp / p * dp;
-                let dzn = mu_r / n - zn - zn / n * dn;
-                if dzp < 0.0 {
-                    alpha_z = alpha_z.min(-tau * zp / dzp);
+                r.dp[i] = (dl + l - rho + mu_r / p) * p / zp;
+                r.dn[i] = (-dl - l - rho + mu_r / n) * n / zn;
+                if r.dp[i] < 0.0 {
+                    alpha_pairs = alpha_pairs.min(-tau * p / r.dp[i]);
                 }
-                if dzn < 0.0 {
-                    alpha_z = alpha_z.min(-tau * zn / dzn);
+                if r.dn[i] < 0.0 {
+                    alpha_pairs = alpha_pairs.min(-tau * n / r.dn[i]);
                 }
-                r.dz_p[i] = dzp;
-                r.dz_n[i] = dzn;
             }
+            let alpha_z = self.restoration_dual_steps(tau, mu_r);
+            // -- the filter line search on (theta_R, phi_R) (section 2.3, on the
+            //    restoration problem)
+            let theta_k = Self::restoration_theta(&self.evals.c, &self.resto.p, &self.resto.n);
+            let phi_k = self.restoration_phi(
+                &self.vars.it.x,
+                &self.resto.p,
+                &self.resto.n,
+                &self.evals.sl,
+                &self.evals.su,
+                mu_r,
+            );
+            let slope = self.restoration_slope(mu_r);
+            let alpha_min = if slope < 0.0 {
+                ALPHA_MIN_FRAC
+                    * GAMMA_THETA
+                        .min(GAMMA_PHI * theta_k / -slope)
+                        .min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
+            } else {
+                ALPHA_MIN_FRAC * GAMMA_THETA
+            };
             let mut alpha = alpha_max;
             let mut accepted = None;
             let mut eval_failures = 0;
+            let mut trial_p = std::mem::take(&mut self.resto.p_trial);
+            let mut trial_n = std::mem::take(&mut self.resto.n_trial);
             for trial in 1..=MAX_BACKTRACKS {
+                if alpha < alpha_min && trial > 1 {
+                    break;
+                }
                 self.set_trial(false, alpha, 0.0);
                 match self.evaluate_trial(self.barrier.mu()) {
                     Ok(Some(_)) => {
-                        let psi_t = self.restoration_merit(
-                            &self.vars.trial.x,
-                            &self.evals.c_trial,
-                            &self.evals.sl_t,
-                            &self.evals.su_t,
-                            mu_r,
-                        );
-                        let bound = psi_k + ARMIJO * alpha * slope.min(0.0);
-                        if psi_t - bound <= 10.0 * f64::EPSILON * psi_k.abs()
+                        // The pairs stepped with x (within their fraction to the
+                        // boundary), else at their minimisers for the trial's c (its rows
+                        // then met exactly): the first the filter takes.
+                        let mut verdict = None;
+                        for stepped in [false, true] {
+                            if stepped && alpha > alpha_pairs {
+                                continue;
+                            }
+                            for i in 0..self.shape.m {
+                                let r = &self.resto;
+                                let c = self.evals.c_trial[i];
+                                (trial_p[i], trial_n[i]) = if stepped {
+                                    (r.p[i] + alpha * r.dp[i], r.n[i] + alpha * r.dn[i])
+                                } else {
+                                    (slack_pair(-c, rho, mu_r), slack_pair(c, rho, mu_r))
+                                };
+                            }
+                            let theta_t =
+                                Self::restoration_theta(&self.evals.c_trial, &trial_p, &trial_n);
+                            let phi_t = self.restoration_phi(
+                                &self.vars.trial.x,
+                                &trial_p,
+                                &trial_n,
+                                &self.evals.sl_t,
+                                &self.evals.su_t,
+                                mu_r,
+                            );
+                            verdict = self.restoration_acceptable(
+                                theta_t, phi_t, theta_k, phi_k, alpha, slope,
+                            );
+                            if verdict.is_some() {
+                                break;
+                            }
+                        }
+                        if let Some(armijo) = verdict
                             && self.finish_trial(false)
                         {
+                            if !armijo {
+                                self.resto
+                                    .filter
+                                    .add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
+                            }
                             accepted = Some(trial);
                             break;
                         }
@@ -499,6 +630,12 @@ impl Ipm<'_> {
                 }
                 alpha *= 0.5;
             }
+            if accepted.is_some() {
+                std::mem::swap(&mut self.resto.p, &mut trial_p);
+                std::mem::swap(&mut self.resto.n, &mut trial_n);
+            }
+            self.resto.p_trial = trial_p;
+            self.resto.n_trial = trial_n;
             let Some(trials) = accepted else {
                 if eval_failures > 0 && eval_failures * 2 >= MAX_BACKTRACKS {
                     return Err(Status::EvaluationError);
@@ -529,9 +666,6 @@ impl Ipm<'_> {
                 let s = self.evals.su[k];
                 self.resto.z_u[k] = z.clamp(mu_r / (ks * s), ks * mu_r / s);
             }
-            // lambda with the primal step, the pairs' multipliers with the dual one; the
-            // pairs themselves go to their minimisers at the new c
-            self.restoration_pairs(mu_r);
             for i in 0..self.shape.m {
                 let r = &mut self.resto;
                 r.lambda[i] += alpha * self.vars.step.lambda[i];
@@ -589,7 +723,7 @@ impl Ipm<'_> {
                     .min(mu_r.powf(self.opt.mu_superlinear_decrease_power))
                     .max(mu_floor);
                 mu_changed = true;
-                self.restoration_pairs(mu_r);
+                self.restoration_filter_reset();
             }
             stall = if moved || mu_changed { 0 } else { stall + 1 };
             if stall >= STALL_ITERATIONS {
@@ -602,10 +736,10 @@ impl Ipm<'_> {
         }
     }
 
-    /// The right-hand side of the restoration's Newton system (the pairs eliminated: the
-    /// constraint rows' residual `c - p + n` is zero).
+    /// The right-hand side of the restoration's Newton system, the pairs eliminated (their
+    /// rows' residual `c - p + n` in the constraint part).
     fn restoration_rhs(&mut self, mu_r: f64) {
-        self.restoration_gradient(mu_r, true, true);
+        self.restoration_gradient(mu_r, true);
         let n = self.shape.n;
         self.work.rhs.fill(0.0);
         for i in 0..n {
@@ -618,8 +752,10 @@ impl Ipm<'_> {
         let r = &self.resto;
         for i in 0..self.shape.m {
             let (p, n, l) = (r.p[i], r.n[i], r.lambda[i]);
-            self.work.rhs.lambda[i] =
-                (l - rho + mu_r / p) * p / r.z_p[i] + (l + rho - mu_r / n) * n / r.z_n[i];
+            let residual = self.evals.c[i] - p + n;
+            self.work.rhs.lambda[i] = -residual
+                + (l - rho + mu_r / p) * p / r.z_p[i]
+                + (l + rho - mu_r / n) * n / r.z_n[i];
         }
         for k in 0..self.evals.sl.len() {
             self.work.rhs.z_l[k] = mu_r - self.evals.sl[k] * self.resto.z_l[k];
@@ -646,6 +782,12 @@ impl Ipm<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `rho (p + n) - mu ln(p n)` of one row at its pair.
+    fn row_penalty(c: f64, rho: f64, mu: f64) -> f64 {
+        let (p, n) = (slack_pair(-c, rho, mu), slack_pair(c, rho, mu));
+        rho * (p + n) - mu * (p.ln() + n.ln())
+    }
 
     /// The pair minimises the row's barrier problem: `p - n = c`, and the multiplier
     /// `rho - mu / p = mu / n - rho` (both stationarity conditions hold), for violations
