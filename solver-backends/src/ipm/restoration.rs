@@ -35,11 +35,12 @@
 //! count toward a stall limit.
 
 use super::algorithm::{
-    ALPHA_MIN_FRAC, DELTA, ETA_PHI, GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, S_PHI,
-    S_THETA,
+    ALPHA_MIN_FRAC, DELTA, GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, S_PHI, S_THETA,
+    StepKind,
 };
 use super::filter::Filter;
 use super::inertia::InertiaCorrector;
+use super::step::filter_verdict;
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
@@ -195,30 +196,6 @@ impl Ipm<'_> {
             slope += mu_r * d.w(i) / self.evals.su[k];
         }
         slope
-    }
-
-    /// Eqs. 18-20 on the restoration problem: `Some(true)` by the Armijo condition on
-    /// phi_R, `Some(false)` by the filter, `None` rejected.
-    fn restoration_acceptable(
-        &self,
-        theta: f64,
-        phi: f64,
-        theta_k: f64,
-        phi_k: f64,
-        alpha: f64,
-        slope: f64,
-    ) -> Option<bool> {
-        let le = |lhs: f64, rhs: f64, base: f64| lhs - rhs <= 10.0 * f64::EPSILON * base.abs();
-        if !self.resto.filter.accepts(theta, phi) {
-            return None;
-        }
-        let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
-        if theta_k <= self.resto.theta_min && switching {
-            return le(phi, phi_k + ETA_PHI * alpha * slope, phi_k).then_some(true);
-        }
-        (le(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
-            || le(phi, phi_k - GAMMA_PHI * theta_k, phi_k))
-        .then_some(false)
     }
 
     /// The pairs' multiplier steps (`dz_p`, `dz_n`, from `dp`, `dn`) and the dual step
@@ -606,17 +583,21 @@ impl Ipm<'_> {
                                 &self.evals.su_t,
                                 mu_r,
                             );
-                            verdict = self.restoration_acceptable(
-                                theta_t, phi_t, theta_k, phi_k, alpha, slope,
+                            verdict = filter_verdict(
+                                &self.resto.filter,
+                                self.resto.theta_min,
+                                (theta_t, phi_t),
+                                (theta_k, phi_k, slope),
+                                alpha,
                             );
                             if verdict.is_some() {
                                 break;
                             }
                         }
-                        if let Some(armijo) = verdict
+                        if let Some(kind) = verdict
                             && self.finish_trial(false)
                         {
-                            if !armijo {
+                            if kind == StepKind::Filter {
                                 self.resto
                                     .filter
                                     .add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);

@@ -5,6 +5,7 @@ use super::algorithm::{
     ALPHA_MIN_FRAC, DELTA, ETA_PHI, GAMMA_PHI, GAMMA_THETA, Ipm, KAPPA_SOC, LineSearch, S_PHI,
     S_THETA, StepKind,
 };
+use super::filter::Filter;
 use super::primal_dual::PrimalDual;
 use super::watchdog::{Reference, Watch};
 use crate::nlp::EvalError;
@@ -13,6 +14,34 @@ use crate::nlp::EvalError;
 /// near convergence changes of phi fall below its last digit.
 fn le_rounded(lhs: f64, rhs: f64, base: f64) -> bool {
     lhs - rhs <= 10.0 * f64::EPSILON * base.abs()
+}
+
+/// Is the trial pair `(theta, phi)` acceptable against the current point's `(theta_k,
+/// phi_k, slope)` at step `alpha` (the filter and sufficient decrease, eqs. 18-20)?
+/// Returns how: by the Armijo condition on phi or by the filter. The barrier iteration
+/// and the restoration phase each judge with their own filter and `theta_min`.
+pub(super) fn filter_verdict(
+    filter: &Filter,
+    theta_min: f64,
+    (theta, phi): (f64, f64),
+    (theta_k, phi_k, slope): (f64, f64, f64),
+    alpha: f64,
+) -> Option<StepKind> {
+    if !filter.accepts(theta, phi) {
+        return None;
+    }
+    let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
+    if theta_k <= theta_min && switching {
+        let armijo = le_rounded(phi, phi_k + ETA_PHI * alpha * slope, phi_k);
+        return if armijo { Some(StepKind::Armijo) } else { None };
+    }
+    if le_rounded(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
+        || le_rounded(phi, phi_k - GAMMA_PHI * theta_k, phi_k)
+    {
+        Some(StepKind::Filter)
+    } else {
+        None
+    }
 }
 
 impl Ipm<'_> {
@@ -169,8 +198,7 @@ impl Ipm<'_> {
         Ok(Some((theta, phi)))
     }
 
-    /// Is the trial pair acceptable (filter and sufficient decrease, eqs. 18-20)?
-    /// Returns how it is acceptable: by the Armijo condition on phi or by the filter.
+    /// Is the trial pair acceptable to the barrier iteration's filter ([`filter_verdict`])?
     pub fn acceptable(
         &self,
         theta: f64,
@@ -180,21 +208,13 @@ impl Ipm<'_> {
         alpha: f64,
         slope: f64,
     ) -> Option<StepKind> {
-        if !self.filter.accepts(theta, phi) {
-            return None;
-        }
-        let switching = slope < 0.0 && alpha * (-slope).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
-        if theta_k <= self.theta_min && switching {
-            let armijo = le_rounded(phi, phi_k + ETA_PHI * alpha * slope, phi_k);
-            return if armijo { Some(StepKind::Armijo) } else { None };
-        }
-        if le_rounded(theta, (1.0 - GAMMA_THETA) * theta_k, theta_k)
-            || le_rounded(phi, phi_k - GAMMA_PHI * theta_k, phi_k)
-        {
-            Some(StepKind::Filter)
-        } else {
-            None
-        }
+        filter_verdict(
+            &self.filter,
+            self.theta_min,
+            (theta, phi),
+            (theta_k, phi_k, slope),
+            alpha,
+        )
     }
 
     /// Is the primal step negligible relative to the iterate (`|d_i| <= 10 eps (1 + |w_i|)`)
