@@ -31,14 +31,6 @@
 //!   A pivot-shifted trial (below) that factorises with the wrong inertia shows the same:
 //!   its shift reached every zero pivot, and the constraint shift alone is not tried.
 //!
-//! The shift grows by `kappa_w_plus = 8` from the last one only once the need has been
-//! measured, i.e. a shifted trial has failed in this solve. Before that the last shift is
-//! just `delta_w_first` accepted at once, and the growth is `kappa_w_plus_first = 100`,
-//! as Algorithm IC grows a shift it has no last value for: on the robot problems the
-//! need jumps from below 1e-4 at the guess to about 1 at the next iterate, which took 6
-//! trials at 8 and takes 3 at 100 (and accepts a shift up to 12x larger there, so the
-//! iterates after it differ: BENCHMARKS.md).
-//!
 //! A zero pivot need not mean a singular matrix: a variable with no curvature eliminated
 //! before its constraint rows gives one in a regular KKT matrix (static pivoting cannot
 //! take the 2x2 pivot a pivoting LDL^T would). So a singular unshifted trial is first
@@ -168,11 +160,6 @@ pub struct InertiaCorrector {
     /// retry ([`Self::settle_pivot_shift`]): later ones whose refinement converges are
     /// taken without it, until a retry disagrees or the pivot shift is rejected.
     pivot_shift_settled: bool,
-    /// A shifted trial has failed in this solve, so the last accepted shift measures the
-    /// shift needed. Until then it is only the first trial that passed (`delta_w_first`
-    /// accepted at once says nothing of the need), and the shift grows by
-    /// `kappa_w_plus_first`, as Algorithm IC grows it without a last shift.
-    need_measured: bool,
 }
 
 impl InertiaCorrector {
@@ -190,7 +177,6 @@ impl InertiaCorrector {
             pivot_shift_needed: false,
             pivot_shift_fails: false,
             pivot_shift_settled: false,
-            need_measured: false,
         }
     }
 
@@ -332,11 +318,6 @@ impl InertiaCorrector {
             min_delta_w
         };
         let mut shifted = delta_w > 0.0;
-        let growth = if self.last_delta_w == 0.0 || !self.need_measured {
-            s.kappa_w_plus_first
-        } else {
-            s.kappa_w_plus
-        };
         let mut zero_singular = true;
         let mut count = 0;
         let mut pivot_shift = if delta_w == 0.0 && delta_c == 0.0 && self.pivot_shift_needed {
@@ -426,8 +407,11 @@ impl InertiaCorrector {
                     (s.kappa_w_minus * self.last_delta_w).max(s.delta_w_min)
                 };
             } else {
-                self.need_measured = true;
-                delta_w *= growth;
+                delta_w *= if self.last_delta_w == 0.0 {
+                    s.kappa_w_plus_first
+                } else {
+                    s.kappa_w_plus
+                };
             }
             if delta_w > s.delta_w_max {
                 return Err(InertiaFailure {
@@ -560,39 +544,6 @@ mod tests {
             r.factorizations, 3,
             "unshifted, pivot-shifted, then delta_w_first: {r:?}"
         );
-    }
-
-    /// The growth is `kappa_w_plus_first` until a shifted trial has failed, then
-    /// `kappa_w_plus`.
-    #[test]
-    fn the_shift_grows_fast_until_the_need_is_measured() {
-        let mut kkt = system();
-        let s = without_pivot_shift();
-        let mut corrector = InertiaCorrector::new(s);
-        // At the guess delta_w_first passes at once: unshifted, constraint shift, shift.
-        set(&mut kkt, 0.0);
-        let first = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-        assert_eq!((first.delta_w, first.factorizations), (s.delta_w_first, 3));
-        // The need jumps to 10: from a third of 1e-4, by 100 per trial (by 8 it would
-        // take 7 shifted trials).
-        set(&mut kkt, -10.0);
-        let jump = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-        let start = s.kappa_w_minus * s.delta_w_first;
-        let grown = start * s.kappa_w_plus_first.powi(3);
-        assert!((jump.delta_w - grown).abs() <= 1e-12 * grown, "{jump:?}");
-        assert_eq!(
-            jump.factorizations, 5,
-            "unshifted, then 4 shifted: {jump:?}"
-        );
-        // Measured now: from a third of it (too small at a need of 30), by 8.
-        set(&mut kkt, -30.0);
-        let next = corrector.factor(&mut kkt, 0.1, false, 0.0).unwrap();
-        let expected = s.kappa_w_minus * grown * s.kappa_w_plus;
-        assert!(
-            (next.delta_w - expected).abs() <= 1e-12 * expected,
-            "{next:?}"
-        );
-        assert_eq!(next.factorizations, 3, "{next:?}");
     }
 
     #[test]
