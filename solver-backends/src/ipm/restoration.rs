@@ -34,13 +34,10 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::{
-    ALPHA_MIN_FRAC, DELTA, GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, S_PHI, S_THETA,
-    StepKind,
-};
+use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, StepKind};
 use super::filter::Filter;
 use super::inertia::InertiaCorrector;
-use super::step::filter_verdict;
+use super::step::{alpha_min, filter_verdict};
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
 const KAPPA_RESTO: f64 = 0.9;
@@ -536,14 +533,7 @@ impl Ipm<'_> {
                 mu_r,
             );
             let slope = self.restoration_slope(mu_r);
-            let alpha_min = if slope < 0.0 {
-                ALPHA_MIN_FRAC
-                    * GAMMA_THETA
-                        .min(GAMMA_PHI * theta_k / -slope)
-                        .min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
-            } else {
-                ALPHA_MIN_FRAC * GAMMA_THETA
-            };
+            let alpha_min = alpha_min(theta_k, slope, true);
             let mut alpha = alpha_max;
             let mut accepted = None;
             let mut eval_failures = 0;

@@ -44,6 +44,23 @@ pub(super) fn filter_verdict(
     }
 }
 
+/// The smallest step the line search tries before it gives up (eq. 23, times
+/// `ALPHA_MIN_FRAC`), from the current point's violation and the slope of phi along the
+/// step; `switching`: with the switching condition's term (`theta_k <= theta_min`).
+pub(super) fn alpha_min(theta_k: f64, slope: f64, switching: bool) -> f64 {
+    let base = if slope < 0.0 {
+        let a = GAMMA_THETA.min(-GAMMA_PHI * theta_k / slope);
+        if switching {
+            a.min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
+        } else {
+            a
+        }
+    } else {
+        GAMMA_THETA
+    };
+    ALPHA_MIN_FRAC * base
+}
+
 impl Ipm<'_> {
     /// The right-hand side of the primal-dual system for barrier parameter `mu`.
     pub fn build_rhs(&mut self, mu: f64) {
@@ -324,19 +341,7 @@ impl Ipm<'_> {
             slope,
         } = reference;
         let (alpha_max, alpha_d) = self.fraction_to_boundary(&self.vars.step, tau);
-        let alpha_min = {
-            let base = if slope < 0.0 {
-                let a = GAMMA_THETA.min(-GAMMA_PHI * theta_k / slope);
-                if theta_k <= self.theta_min {
-                    a.min(DELTA * theta_k.powf(S_THETA) / (-slope).powf(S_PHI))
-                } else {
-                    a
-                }
-            } else {
-                GAMMA_THETA
-            };
-            (ALPHA_MIN_FRAC * base).max(1e-16)
-        };
+        let alpha_min = alpha_min(theta_k, slope, theta_k <= self.theta_min).max(1e-16);
         let mut alpha = if skip_first {
             0.5 * alpha_max
         } else {
