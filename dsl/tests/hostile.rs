@@ -265,6 +265,29 @@ fn out_as_a_dangling_link_is_refused_before_the_solve() {
     assert!(!err.contains("iter"), "refused before solving: {err}");
 }
 
+/// An infinite constant on the constant side of a constraint (here from `--set`) once
+/// reached the solver as a row without a finite bound, which it dropped as free: the solve
+/// said `optimal` with x(0) = 0 under `x == inf`. Now the checker refuses it, and a bound
+/// that excludes nothing (`x <= inf`) is a warning, the row left to the solver as free.
+#[test]
+fn an_infinite_bound_is_refused_before_the_solve_and_a_free_one_warned_of() {
+    let dir = scratch("infinite_bound");
+    let start = problem("    at start: x == x0\n");
+    std::fs::write(dir.join("p.brace"), format!("param x0: real = 0\n{start}")).unwrap();
+    let out = brace_in(&dir, &["solve", "p.brace", "--set", "x0=inf", "--out", "out"]);
+    let err = expect(
+        &out,
+        1,
+        &["this constraint can never hold: its bound is inf", "p.brace:8:"],
+    );
+    assert!(!err.contains("status:"), "refused before solving: {err}");
+    assert!(!dir.join("out").exists());
+    let free = problem("    at start: x == 1\n    always: x <= inf\n");
+    std::fs::write(dir.join("free.brace"), free).unwrap();
+    let out = brace_in(&dir, &["solve", "free.brace", "--option", "print_level=0", "--out", "free"]);
+    expect(&out, 0, &["this bound is inf, so it bounds nothing", "status: optimal"]);
+}
+
 /// A two-link URDF whose `arm` link has the given mass and principal moments, and a
 /// massless `tip` fixed to it with inertia `tip`.
 fn arm_urdf(mass: &str, moments: [&str; 3], tip: &str) -> String {

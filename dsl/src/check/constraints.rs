@@ -311,6 +311,9 @@ impl Checker<'_> {
                 }
             }
         };
+        if !self.infinite_bounds(&kind) {
+            return None;
+        }
         let sides: Vec<&Expr> = match &kind {
             ConstraintKind::Compare { lhs, rhs, .. } => vec![lhs, rhs],
             ConstraintKind::Between { lower, body, upper } => vec![lower, body, upper],
@@ -372,6 +375,57 @@ impl Checker<'_> {
             uses,
             span: rel.span,
         })
+    }
+
+    /// Checks the constant sides of a constraint for infinite entries (`inf`, a `1/0`, a
+    /// parameter set to `inf`). An equality with one, or a bound from the side that
+    /// excludes everything (`e >= inf`, `e <= -inf`), can never hold: an error, since the
+    /// row would otherwise go to the solver without a finite bound and be dropped as free.
+    /// A bound that excludes nothing (`e <= inf`) is a warning. False after an error.
+    fn infinite_bounds(&mut self, kind: &ConstraintKind) -> bool {
+        // (side, the sign of infinity that bounds nothing: 0 for an equality)
+        let sides: Vec<(&Expr, f64)> = match kind {
+            ConstraintKind::Compare { lhs, op, rhs } => {
+                let free = match op {
+                    RelOp::Eq => 0.0,
+                    RelOp::Le => 1.0,
+                    RelOp::Ge => -1.0,
+                };
+                vec![(rhs, free), (lhs, -free)]
+            }
+            ConstraintKind::Between { lower, upper, .. } => vec![(lower, -1.0), (upper, 1.0)],
+        };
+        let mut ok = true;
+        for (side, free) in sides {
+            let Some(value) = side.as_const() else {
+                continue;
+            };
+            let Some(&x) = value.data.iter().find(|x| x.is_infinite()) else {
+                continue;
+            };
+            let shown = if x > 0.0 { "inf" } else { "-inf" };
+            if x.signum() == free {
+                self.diags.push(
+                    Diagnostic::warning(side.span, format!("this bound is {shown}, so it bounds nothing"))
+                        .with_label(format!("{shown} here"))
+                        .with_help("leave the constraint out, or give it a finite bound"),
+                );
+                continue;
+            }
+            let why = if free == 0.0 {
+                "no finite value equals an infinite side"
+            } else {
+                "no finite value lies beyond an infinite bound"
+            };
+            self.error(
+                Diagnostic::error(side.span, format!("this constraint can never hold: its bound is {shown}"))
+                    .with_label(format!("{shown} here"))
+                    .with_note(why)
+                    .with_help("check the parameters and constants this side is made of (a `--set` value, a division by zero)"),
+            );
+            ok = false;
+        }
+        ok
     }
 
     pub(super) fn robust(

@@ -35,6 +35,21 @@ impl Checker<'_> {
         if !self.fits(shape, span) {
             return None;
         }
+        if let ExprKind::Binary(_, lhs, rhs) = &kind
+            && !uses.is_constant()
+            && let Some(c) = [lhs, rhs].into_iter().find(|c| {
+                c.as_const()
+                    .is_some_and(|v| v.data.iter().any(|x| x.is_infinite()))
+            })
+        {
+            self.error(
+                Diagnostic::error(c.span, "an infinite constant in an expression of the decision variables")
+                    .with_label("infinite here")
+                    .with_secondary(span, "this expression is then infinite or NaN wherever it is evaluated")
+                    .with_help("`inf` belongs in bounds (`in [0, inf]`); check the parameters and constants here (a `--set` value, a division by zero)"),
+            );
+            return None;
+        }
         let e = Expr {
             kind,
             shape,

@@ -536,6 +536,14 @@ impl Checker<'_> {
     ) -> Option<Init> {
         let fits = |c: &mut Self, v: Value, span: Span| -> Option<Value> {
             let vs = v.shape;
+            if let Some(x) = v.data.iter().find(|x| x.is_infinite()) {
+                c.error(
+                    Diagnostic::error(span, format!("the initial guess of `{name}` is {x}"))
+                        .with_label("infinite here")
+                        .with_help("a guess must be finite: the solver starts from it"),
+                );
+                return None;
+            }
             let out = v.broadcast(shape);
             if out.is_none() {
                 c.error(
