@@ -274,18 +274,55 @@ fn an_infinite_bound_is_refused_before_the_solve_and_a_free_one_warned_of() {
     let dir = scratch("infinite_bound");
     let start = problem("    at start: x == x0\n");
     std::fs::write(dir.join("p.brace"), format!("param x0: real = 0\n{start}")).unwrap();
-    let out = brace_in(&dir, &["solve", "p.brace", "--set", "x0=inf", "--out", "out"]);
+    let out = brace_in(
+        &dir,
+        &["solve", "p.brace", "--set", "x0=inf", "--out", "out"],
+    );
     let err = expect(
         &out,
         1,
-        &["this constraint can never hold: its bound is inf", "p.brace:8:"],
+        &[
+            "this constraint can never hold: its bound is inf",
+            "p.brace:8:",
+        ],
     );
     assert!(!err.contains("status:"), "refused before solving: {err}");
     assert!(!dir.join("out").exists());
     let free = problem("    at start: x == 1\n    always: x <= inf\n");
     std::fs::write(dir.join("free.brace"), free).unwrap();
-    let out = brace_in(&dir, &["solve", "free.brace", "--option", "print_level=0", "--out", "free"]);
-    expect(&out, 0, &["this bound is inf, so it bounds nothing", "status: optimal"]);
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            "free.brace",
+            "--option",
+            "print_level=0",
+            "--out",
+            "free",
+        ],
+    );
+    expect(
+        &out,
+        0,
+        &["this bound is inf, so it bounds nothing", "status: optimal"],
+    );
+}
+
+#[test]
+fn out_below_a_file_or_in_an_unwritable_folder_is_refused_before_the_solve() {
+    let dir = scratch("unwritable_out");
+    std::fs::write(dir.join("p.brace"), problem("")).unwrap();
+    std::fs::write(dir.join("afile"), "x").unwrap();
+    let out = brace_in(&dir, &["solve", "p.brace", "--out", "afile/sub"]);
+    let err = expect(
+        &out,
+        2,
+        &["`afile/sub` cannot be created", "is a file, not a folder"],
+    );
+    assert!(!err.contains("iter"), "refused before solving: {err}");
+    let out = brace_in(&dir, &["solve", "p.brace", "--out", "/proc/brace-out"]);
+    let err = expect(&out, 2, &["cannot write in `/proc`"]);
+    assert!(!err.contains("iter"), "refused before solving: {err}");
 }
 
 /// A two-link URDF whose `arm` link has the given mass and principal moments, and a

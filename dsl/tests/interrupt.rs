@@ -121,7 +121,7 @@ fn a_second_ctrl_c_ends_at_once_leaving_no_partial_file() {
             let path = entry.unwrap().path();
             assert_ne!(
                 path.extension().and_then(|e| e.to_str()),
-                Some("tmp"),
+                Some("brace-tmp"),
                 "{}",
                 path.display()
             );

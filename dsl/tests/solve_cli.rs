@@ -81,7 +81,14 @@ fn solve_writes_a_solution_and_a_trajectory_and_exits_0() {
     let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(first.len(), 5);
     assert!(first[0] == 0.0 && first[1].abs() < 1e-8 && first[3].abs() < 1e-8);
-    assert!(!dir.join("result/solution.tmp").exists());
+    let names: Vec<String> = std::fs::read_dir(dir.join("result"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.ends_with(".brace-tmp")),
+        "{names:?}"
+    );
     for plot in ["states.svg", "controls.svg"] {
         let svg = std::fs::read_to_string(dir.join("result").join(plot)).unwrap();
         assert!(

@@ -367,7 +367,7 @@ fn a_solution_without_a_robot_is_refused_and_nothing_is_written() {
     assert_eq!(run.status.code(), Some(1), "{}", text(&run.stderr));
     let err = text(&run.stderr);
     assert!(err.contains("declares no robot"), "{err}");
-    assert!(!page.exists() && !dir.join("replay.tmp").exists());
+    assert!(!page.exists() && !dir.join(".replay.html.brace-tmp").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

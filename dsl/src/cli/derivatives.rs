@@ -81,7 +81,7 @@ pub fn run(args: &Args, color: bool) -> u8 {
     match &args.out {
         None => print!("{text}"),
         Some(path) => {
-            if let Err(e) = super::solve::write_whole(path, &text) {
+            if let Err(e) = super::out_dir::write_whole(path, &text) {
                 eprintln!("error: cannot write `{}`: {e}", path.display());
                 return FAILURE;
             }

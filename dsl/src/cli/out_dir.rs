@@ -1,12 +1,14 @@
-//! The output folder of `brace solve`, checked before the solve so that a long run does
-//! not end in an error it could have given at the start.
+//! The output folder of a command: checked before the work (a long solve should not end
+//! in an error it could have given at the start), and filled with a set of files whole or
+//! not at all (no partial file, no mix of two runs' files).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Why `dir` cannot hold the outputs, or `Ok` if it is a folder or can be created.
+/// Why `dir` cannot hold the outputs, or `Ok` if it is a folder that can be written or can
+/// be created.
 pub fn check(dir: &Path) -> Result<(), String> {
     let Ok(link) = std::fs::symlink_metadata(dir) else {
-        return Ok(()); // Created with its parents when the results are written.
+        return creatable(dir);
     };
     if link.file_type().is_symlink() && std::fs::metadata(dir).is_err() {
         let target = std::fs::read_link(dir)
@@ -18,10 +20,94 @@ pub fn check(dir: &Path) -> Result<(), String> {
         ));
     }
     match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) if m.is_dir() => writable(dir),
         Ok(_) => Err(format!("`{}` is a file, not a folder", dir.display())),
         Err(e) => Err(format!("`{}`: {e}", dir.display())),
     }
+}
+
+/// A folder that does not exist yet: its nearest existing ancestor must be a folder that
+/// can be written (it is created with its parents when the results are written).
+fn creatable(dir: &Path) -> Result<(), String> {
+    let absolute = std::path::absolute(dir).map_err(|e| format!("`{}`: {e}", dir.display()))?;
+    let Some(ancestor) = absolute.ancestors().skip(1).find(|a| a.exists()) else {
+        return Ok(());
+    };
+    if !ancestor.is_dir() {
+        return Err(format!(
+            "`{}` cannot be created: `{}` is a file, not a folder",
+            dir.display(),
+            ancestor.display()
+        ));
+    }
+    writable(ancestor).map_err(|e| format!("`{}` cannot be created: {e}", dir.display()))
+}
+
+/// Whether a file can be created in the folder `dir` (tried: permissions alone do not
+/// tell, e.g. for root, a read-only mount or /proc).
+fn writable(dir: &Path) -> Result<(), String> {
+    let probe = dir.join(format!(".brace-probe-{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(format!("cannot write in `{}`: {e}", dir.display())),
+    }
+}
+
+/// The temporary name of `path` while it is written: hidden, beside it (so the rename
+/// stays on one file system), and not a name brace writes otherwise.
+fn temporary(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.brace-tmp"))
+}
+
+/// Writes every `(name, contents)` into `dir` (created with its parents) whole or not at
+/// all: each to a temporary file first, then all renamed. If any temporary write fails,
+/// the temporaries are removed and the folder keeps the files it had.
+pub fn write_set(dir: &Path, files: &[(&str, &str)]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut written = Vec::with_capacity(files.len());
+    for (name, contents) in files {
+        let tmp = temporary(&dir.join(name));
+        let result = std::fs::write(&tmp, contents);
+        written.push(tmp);
+        if let Err(e) = result {
+            for t in &written {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(e);
+        }
+    }
+    for ((name, _), tmp) in files.iter().zip(&written) {
+        std::fs::rename(tmp, dir.join(name))?;
+    }
+    Ok(())
+}
+
+/// [`write_set`] of one file at `path`.
+pub fn write_whole(path: &Path, contents: &str) -> std::io::Result<()> {
+    let (dir, name) = match (path.parent(), path.file_name()) {
+        (Some(d), Some(n)) => (
+            if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                d
+            },
+            n,
+        ),
+        _ => {
+            return Err(std::io::Error::other(format!(
+                "`{}` is not a file name",
+                path.display()
+            )));
+        }
+    };
+    write_set(dir, &[(&name.to_string_lossy(), contents)])
 }
 
 #[cfg(test)]
@@ -44,6 +130,49 @@ mod tests {
             err.contains("dangling symbolic link") && err.contains("missing"),
             "{err}"
         );
+        assert!(
+            check(&file.join("sub"))
+                .unwrap_err()
+                .contains("is a file, not a folder")
+        );
+        assert!(
+            check(Path::new("/proc/brace-out"))
+                .unwrap_err()
+                .contains("cannot write in `/proc`")
+        );
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_set_that_cannot_be_written_whole_leaves_the_old_files_and_no_temporaries() {
+        let root = std::env::temp_dir().join(format!("brace-out-set-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        write_set(&root, &[("a.txt", "old a"), ("b.txt", "old b")]).unwrap();
+        // A folder in the way of b.txt's temporary file makes its write fail.
+        std::fs::create_dir(root.join(".b.txt.brace-tmp")).unwrap();
+        assert!(write_set(&root, &[("a.txt", "new a"), ("b.txt", "new b")]).is_err());
+        assert_eq!(
+            std::fs::read_to_string(root.join("a.txt")).unwrap(),
+            "old a"
+        );
+        assert_eq!(
+            std::fs::read_to_string(root.join("b.txt")).unwrap(),
+            "old b"
+        );
+        assert!(!root.join(".a.txt.brace-tmp").exists());
+        std::fs::remove_dir(root.join(".b.txt.brace-tmp")).unwrap();
+        write_set(&root, &[("a.txt", "new a"), ("b.txt", "new b")]).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(root.join("b.txt")).unwrap(),
+            "new b"
+        );
+        let names: Vec<_> = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        write_whole(&root.join("c.txt"), "c").unwrap();
+        assert_eq!(std::fs::read_to_string(root.join("c.txt")).unwrap(), "c");
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -240,7 +240,7 @@ pub fn run(args: &Args) -> u8 {
         args.solution
             .with_file_name(format!("trajectory_{}hz.{ext}", args.rate))
     });
-    match super::solve::write_whole(&out, &text) {
+    match super::out_dir::write_whole(&out, &text) {
         Ok(()) => {
             eprintln!("wrote {}", out.display());
             SUCCESS

@@ -281,9 +281,7 @@ fn feet_plot(
 }
 
 fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
+    super::out_dir::write_whole(path, text)
         .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
 }
 

@@ -17,6 +17,7 @@ use brace_solvers::nlopt::Nlopt;
 use brace_solvers::{IterationInfo, Nlp, Solution, SolveError, Solver, Status};
 use serde_json::{Map, Value, json};
 
+use super::out_dir::{write_set, write_whole};
 use super::{FAILURE, SUCCESS, USAGE_ERROR};
 use crate::check::Override;
 use crate::transcribe::Transcription;
@@ -503,11 +504,13 @@ fn solve_starts(
 
 /// The output files of one start copied to `dir`, its solution.json as `json`.
 fn copy_outputs(from: &Path, dir: &Path, json: &Value) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
+    let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
+    let mut files = vec![("solution.json", json)];
     for file in ["trajectory.csv", "states.svg", "controls.svg"] {
-        write_whole(&dir.join(file), &std::fs::read_to_string(from.join(file))?)?;
+        files.push((file, std::fs::read_to_string(from.join(file))?));
     }
-    write_solution(dir, json)
+    let files: Vec<(&str, &str)> = files.iter().map(|(n, c)| (*n, c.as_str())).collect();
+    write_set(dir, &files)
 }
 
 /// `dir/solution.json`, written whole.
@@ -923,13 +926,6 @@ pub fn trajectory_csv(model: &crate::Model, transcription: &Transcription, x: &[
     out
 }
 
-/// Writes `contents` to `path` whole: a temporary file in the same folder, then a rename.
-pub(super) fn write_whole(path: &Path, contents: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, contents)?;
-    std::fs::rename(&tmp, path)
-}
-
 fn write_outputs(
     dir: &Path,
     model: &crate::Model,
@@ -937,26 +933,22 @@ fn write_outputs(
     solution: &Solution,
     json: &Value,
 ) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
     let json = serde_json::to_string_pretty(json).map_err(std::io::Error::other)?;
-    write_whole(&dir.join("solution.json"), &json)?;
-    write_whole(
-        &dir.join("trajectory.csv"),
-        &trajectory_csv(model, transcription, &solution.x),
-    )?;
+    let csv = trajectory_csv(model, transcription, &solution.x);
     let traj = transcription.trajectory(model, &solution.x);
     let states = super::plot::plot(&traj.states, &traj.times, false);
     let mut controls = super::plot::plot(&traj.controls, &traj.times, true);
     let nodes = super::plot::plot(&traj.node_controls, &traj.times, false);
     controls.panels.extend(nodes.panels);
     controls.not_drawn.extend(nodes.not_drawn);
-    write_whole(
-        &dir.join("states.svg"),
-        &super::plot::svg("states", &states),
-    )?;
-    write_whole(
-        &dir.join("controls.svg"),
-        &super::plot::svg("controls", &controls),
+    write_set(
+        dir,
+        &[
+            ("solution.json", &json),
+            ("trajectory.csv", &csv),
+            ("states.svg", &super::plot::svg("states", &states)),
+            ("controls.svg", &super::plot::svg("controls", &controls)),
+        ],
     )
 }
 

@@ -164,7 +164,7 @@ fn view(args: &Args, color: bool, extra: Vec<motion::Motion>) -> Result<(), Fail
         std::fs::create_dir_all(dir)
             .map_err(|e| (FAILURE, format!("cannot create `{}`: {e}", dir.display())))?;
     }
-    super::solve::write_whole(&out, &html)
+    super::out_dir::write_whole(&out, &html)
         .map_err(|e| (FAILURE, format!("cannot write `{}`: {e}", out.display())))?;
     let cones = roles.contacts.iter().filter(|c| c.cone.is_some()).count();
     let names: Vec<String> = replay

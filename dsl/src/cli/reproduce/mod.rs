@@ -216,7 +216,7 @@ pub fn run(args: &Args) -> u8 {
                     let Some(sol) = &r.solution else { continue };
                     let name = format!("{}_{solver}_{objective}.json", s.file_stem());
                     let text = serde_json::to_string(sol).unwrap_or_default();
-                    if let Err(e) = super::solve::write_whole(&solutions.join(name), &text) {
+                    if let Err(e) = super::out_dir::write_whole(&solutions.join(name), &text) {
                         eprintln!("error: cannot write a solution: {e}");
                         return FAILURE;
                     }
@@ -293,16 +293,16 @@ pub fn run(args: &Args) -> u8 {
     }
     for (file, svg) in &figures {
         let _ = writeln!(report, "\n![{file}]({file})");
-        if let Err(e) = super::solve::write_whole(&args.out.join(file), svg) {
+        if let Err(e) = super::out_dir::write_whole(&args.out.join(file), svg) {
             eprintln!("error: cannot write `{file}`: {e}");
             return FAILURE;
         }
     }
-    let written = super::solve::write_whole(
+    let written = super::out_dir::write_whole(
         &args.out.join("results.json"),
         &serde_json::to_string_pretty(&results).unwrap_or_default(),
     )
-    .and_then(|()| super::solve::write_whole(&args.out.join("report.md"), &report));
+    .and_then(|()| super::out_dir::write_whole(&args.out.join("report.md"), &report));
     if let Err(e) = written {
         eprintln!("error: cannot write the report: {e}");
         return FAILURE;
