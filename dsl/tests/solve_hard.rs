@@ -199,6 +199,62 @@ fn the_quality_function_oracle_reports_the_hard_set_truthfully_too() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// Tolerances below the default reach `optimal` where the arithmetic allows it: the
+/// barrier parameter's floor follows `tol`. Before, mu stopped at 1e-11 and these ended
+/// `stalled` (the robust hover, at rho = 10.37999988) or `acceptable` (cart_pole, 27
+/// iterations; two_link_arm, 42-48).
+#[test]
+fn tight_tolerances_end_optimal_at_the_optimum() {
+    let examples = |file: &str| {
+        let path = format!("{}/../examples/{file}.brace", env!("CARGO_MANIFEST_DIR"));
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+    };
+    // (source, the optimum, iteration bound): the hover's radius by hand, the examples'
+    // optima as ipm and Ipopt reach them at the default tolerance (solve_examples.rs).
+    let cases = [
+        (
+            "robust_hover_box",
+            source("robust_hover_box"),
+            // maximised: the NLP minimises -rho
+            Some(-10.38),
+            25,
+        ),
+        ("cart_pole", examples("cart_pole"), None, 25),
+        ("two_link_arm", examples("two_link_arm"), None, 45),
+    ];
+    let mut failures = Vec::new();
+    for (name, text, known, bound) in cases {
+        let (_, mut t) = transcribed(&text);
+        let reference = ipm().solve(&mut t.nlp, None).expect("solver starts");
+        assert_eq!(
+            reference.status,
+            Status::Optimal,
+            "{name} at the default tol"
+        );
+        let optimum = known.unwrap_or(reference.objective);
+        for tol in ["1e-11", "1e-12"] {
+            let (_, mut t) = transcribed(&text);
+            let sol = ipm_with(&[("tol", tol)])
+                .solve(&mut t.nlp, None)
+                .expect("solver starts");
+            eprintln!(
+                "{name} tol {tol}: {} after {} iterations, {}",
+                sol.status, sol.iterations, sol.objective
+            );
+            if sol.status != Status::Optimal
+                || sol.iterations > bound
+                || (sol.objective - optimum).abs() > 1e-7 * optimum.abs().max(1.0)
+            {
+                failures.push(format!(
+                    "{name} tol {tol}: {} after {} iterations at {} (optimum {optimum})",
+                    sol.status, sol.iterations, sol.objective
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
 /// Status, iteration bound and objective of one solve against its case.
 fn check(case: &Case, ours: &Solution, failures: &mut Vec<String>) {
     let file = case.file;

@@ -406,9 +406,12 @@ impl Checker<'_> {
             let shown = if x > 0.0 { "inf" } else { "-inf" };
             if x.signum() == free {
                 self.diags.push(
-                    Diagnostic::warning(side.span, format!("this bound is {shown}, so it bounds nothing"))
-                        .with_label(format!("{shown} here"))
-                        .with_help("leave the constraint out, or give it a finite bound"),
+                    Diagnostic::warning(
+                        side.span,
+                        format!("this bound is {shown}, so it bounds nothing"),
+                    )
+                    .with_label(format!("{shown} here"))
+                    .with_help("leave the constraint out, or give it a finite bound"),
                 );
                 continue;
             }

@@ -105,11 +105,11 @@ impl Barrier {
             }
             let solved =
                 e <= opt.barrier_tol_factor * self.mu || (tiny_step && !decreased) || stalled;
-            if !solved || self.mu <= (tol / 10.0).max(opt.mu_min) {
+            if !solved || self.mu <= (tol / 10.0).max(opt.mu_min()) {
                 break;
             }
             decreased = true;
-            self.mu = (tol / 10.0).max(opt.mu_min).max(
+            self.mu = (tol / 10.0).max(opt.mu_min()).max(
                 (opt.mu_linear_decrease_factor * self.mu)
                     .min(self.mu.powf(opt.mu_superlinear_decrease_power)),
             );
@@ -126,7 +126,7 @@ impl Barrier {
     /// infeasibilities.
     pub fn set_from_oracle(&mut self, opt: &IpmSettings, oracle_mu: f64, dual: f64, primal: f64) {
         let floor = (opt.adaptive_mu_safeguard_factor * dual.max(primal))
-            .max(opt.mu_min)
+            .max(opt.mu_min())
             .min(self.mu_max);
         self.mu = oracle_mu.clamp(floor, self.mu_max);
     }
@@ -146,7 +146,7 @@ impl Barrier {
         }
         self.free_mode = false;
         self.mu = (0.8 * average_complementarity)
-            .max(opt.mu_min)
+            .max(opt.mu_min())
             .min(self.mu_max);
         true
     }
@@ -269,7 +269,7 @@ impl Ipm<'_> {
             }
             (1.0 - ad).powi(2) * dual_sq + (1.0 - ap).powi(2) * primal_sq + compl / nb
         };
-        let sigma_lo = (1e-6f64).max(self.opt.mu_min / avg);
+        let sigma_lo = (1e-6f64).max(self.opt.mu_min() / avg);
         let sigma_hi = (100.0f64).min(mu_max / avg).max(sigma_lo);
         let one_minus = (1.0 - SIGMA_TOL).max(sigma_lo);
         let (mut lo, mut hi) = if sigma_hi <= 1.0 {

@@ -387,7 +387,7 @@ impl Ipm<'_> {
         self.resto.last_theta = theta_start;
         let required = KAPPA_RESTO * 0.5f64.powi(self.resto.strictness);
         let feasible_enough = 1e-2 * self.opt.tol.max(1e-14);
-        let mu_floor = (0.1 * self.opt.tol).max(self.opt.mu_min);
+        let mu_floor = (0.1 * self.opt.tol).max(self.opt.mu_min());
         let c_inf0 = self.evals.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         // Ipopt's start (capped: a violation of 1e6 would otherwise make the barrier
         // terms dwarf the penalty's)

@@ -60,9 +60,12 @@ pub struct IpmSettings {
     pub mu_strategy: MuStrategy,
     /// Free-mode oracle of adaptive mode (`probing`).
     pub mu_oracle: MuOracle,
-    /// Initial barrier parameter (0.1) and its floor (1e-11).
+    /// Initial barrier parameter (0.1) and its floor (1e-11; read it through
+    /// [`Self::mu_min`], which lowers it for tight tolerances unless it was set).
     pub mu_init: f64,
     pub mu_min: f64,
+    /// Whether `mu_min` was set as an option.
+    pub mu_min_given: bool,
     /// Monotone update constants kappa_epsilon (10), kappa_mu (0.2), theta_mu (1.5).
     pub barrier_tol_factor: f64,
     pub mu_linear_decrease_factor: f64,
@@ -153,6 +156,7 @@ impl Default for IpmSettings {
             mu_oracle: MuOracle::Probing,
             mu_init: 0.1,
             mu_min: 1e-11,
+            mu_min_given: false,
             barrier_tol_factor: 10.0,
             mu_linear_decrease_factor: 0.2,
             mu_superlinear_decrease_power: 1.5,
@@ -288,6 +292,18 @@ fn flag(key: &str, value: &str) -> Result<bool, SolveError> {
 }
 
 impl IpmSettings {
+    /// The barrier parameter's floor: `mu_min`, or where it was not set and `tol` is
+    /// tight, `tol / (barrier_tol_factor + 1)` (Ipopt's default rule). With a floor
+    /// above `tol` the complementarity s z ~ mu never falls below `tol`: at `tol=1e-11`
+    /// a solved problem then stepped on at mu = 1e-11 until its line search failed.
+    pub fn mu_min(&self) -> f64 {
+        if self.mu_min_given {
+            self.mu_min
+        } else {
+            self.mu_min.min(self.tol / (self.barrier_tol_factor + 1.0))
+        }
+    }
+
     /// Sets one option from text. Unknown names and bad values are errors.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SolveError> {
         match key {
@@ -317,7 +333,10 @@ impl IpmSettings {
                 }
             }
             "mu_init" => self.mu_init = positive(key, value, false)?,
-            "mu_min" => self.mu_min = positive(key, value, false)?,
+            "mu_min" => {
+                self.mu_min = positive(key, value, false)?;
+                self.mu_min_given = true;
+            }
             "barrier_tol_factor" => self.barrier_tol_factor = positive(key, value, false)?,
             "mu_linear_decrease_factor" => {
                 self.mu_linear_decrease_factor = in_open(key, value, 0.0, 1.0)?
