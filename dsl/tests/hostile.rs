@@ -200,6 +200,32 @@ fn a_nan_during_a_solve_names_the_function_interval_and_entry() {
     );
 }
 
+/// An objective that cannot be evaluated at the guess (1/x at x = 0) ends the solve
+/// there, and the summary still reports the violation of `x == 1` at that point (it said
+/// 0 beside a report of the row violated by 1).
+#[test]
+fn an_unevaluable_objective_still_reports_the_constraint_violation() {
+    let dir = scratch("unevaluable_objective");
+    let text = problem("    at start: x == 1\n")
+        .replace("state x: real", "state x: real init 0")
+        .replace("integral(u^2)", "integral(1 / x + u^2)");
+    std::fs::write(dir.join("p.brace"), text).unwrap();
+    let out = brace_in(&dir, &["solve", "p.brace", "--out", "out"]);
+    expect(
+        &out,
+        5,
+        &[
+            "status: evaluation_error",
+            "constraint violation: 1.000e0",
+            "x == 1  by 1.000e0",
+        ],
+    );
+    let solution: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
+            .unwrap();
+    assert_eq!(solution["constraint_violation"].as_f64(), Some(1.0));
+}
+
 /// The double integrator at mesh 100,000 (before the l1 restoration ipm ended
 /// `locally_infeasible` after 5 iterations): optimal, with the optimum of the continuous
 /// problem, integral of a^2 = 12 for a = 6 - 12 t, to the discretisation's accuracy, in

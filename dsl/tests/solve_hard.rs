@@ -202,7 +202,9 @@ fn the_quality_function_oracle_reports_the_hard_set_truthfully_too() {
 /// Tolerances below the default reach `optimal` where the arithmetic allows it: the
 /// barrier parameter's floor follows `tol`. Before, mu stopped at 1e-11 and these ended
 /// `stalled` (the robust hover, at rho = 10.37999988) or `acceptable` (cart_pole, 27
-/// iterations; two_link_arm, 42-48).
+/// iterations; two_link_arm, 42-48). Tolerances the arithmetic cannot reach end
+/// `acceptable` at the optimum, where the line search first fails: before, a
+/// restoration walked away from it (the hover at 1e-15: max_iterations, 10.37965).
 #[test]
 fn tight_tolerances_end_optimal_at_the_optimum() {
     let examples = |file: &str| {
@@ -217,10 +219,10 @@ fn tight_tolerances_end_optimal_at_the_optimum() {
             source("robust_hover_box"),
             // maximised: the NLP minimises -rho
             Some(-10.38),
-            25,
+            45,
         ),
-        ("cart_pole", examples("cart_pole"), None, 25),
-        ("two_link_arm", examples("two_link_arm"), None, 45),
+        ("cart_pole", examples("cart_pole"), None, 40),
+        ("two_link_arm", examples("two_link_arm"), None, 70),
     ];
     let mut failures = Vec::new();
     for (name, text, known, bound) in cases {
@@ -232,7 +234,12 @@ fn tight_tolerances_end_optimal_at_the_optimum() {
             "{name} at the default tol"
         );
         let optimum = known.unwrap_or(reference.objective);
-        for tol in ["1e-11", "1e-12"] {
+        for (tol, status) in [
+            ("1e-11", Status::Optimal),
+            ("1e-12", Status::Optimal),
+            ("1e-15", Status::Acceptable),
+            ("1e-20", Status::Acceptable),
+        ] {
             let (_, mut t) = transcribed(&text);
             let sol = ipm_with(&[("tol", tol)])
                 .solve(&mut t.nlp, None)
@@ -241,7 +248,7 @@ fn tight_tolerances_end_optimal_at_the_optimum() {
                 "{name} tol {tol}: {} after {} iterations, {}",
                 sol.status, sol.iterations, sol.objective
             );
-            if sol.status != Status::Optimal
+            if sol.status != status
                 || sol.iterations > bound
                 || (sol.objective - optimum).abs() > 1e-7 * optimum.abs().max(1.0)
             {

@@ -430,7 +430,7 @@ impl Nlp for TranscribedNlp {
             for i in 0..s.instances.len() {
                 s.gather(i, x);
                 s.function.value(&s.input, &mut s.out, &mut s.work);
-                s.check("the objective", &s.out, i)?;
+                s.check("the value", &s.out, i)?;
                 total += s.out[0];
             }
         }

@@ -570,7 +570,7 @@ impl<'m> Builder<'m> {
                 function,
                 placement: Placement::Intervals,
                 bounds: None,
-                label: "objective".into(),
+                label: "the objective's interval terms".into(),
                 span: None,
                 shared_row: false,
             });
@@ -593,7 +593,7 @@ impl<'m> Builder<'m> {
                 function,
                 placement: Placement::Points(vec![n]),
                 bounds: None,
-                label: "objective".into(),
+                label: "the objective's final terms".into(),
                 span: None,
                 shared_row: false,
             });

@@ -1068,11 +1068,23 @@ impl<'p> Ipm<'p> {
                 }
                 (f, g)
             }
-            Err(_) => (f64::NAN, vec![f64::NAN; m_full]),
+            // The objective could not be evaluated there: the violation of the
+            // constraints is still reported (it was 0, with rows violated by 1).
+            Err(_) => (
+                f64::NAN,
+                self.prob
+                    .unscaled_constraints(&x)
+                    .unwrap_or_else(|_| vec![f64::NAN; m_full]),
+            ),
         };
         let mut viol = 0.0f64;
         for ((g, lo), hi) in g.iter().zip(&self.prob.full_g_l).zip(&self.prob.full_g_u) {
-            viol = viol.max(lo - g).max(g - hi);
+            // f64::max drops a NaN: an unevaluable row makes the violation NaN
+            viol = if g.is_nan() || viol.is_nan() {
+                f64::NAN
+            } else {
+                viol.max(lo - g).max(g - hi)
+            };
         }
         for ((x, lo), hi) in x.iter().zip(&self.prob.full_x_l).zip(&self.prob.full_x_u) {
             viol = viol.max(lo - x).max(x - hi);

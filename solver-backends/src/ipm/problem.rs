@@ -341,6 +341,16 @@ impl<'a> ScaledProblem<'a> {
 
     /// Unscaled objective, constraints, gradient and Jacobian-transpose product at the
     /// full point, for the solution report.
+    /// The unscaled constraints g(x) alone: for the report of a solve that ends where
+    /// the objective (or a derivative) cannot be evaluated.
+    pub fn unscaled_constraints(&mut self, x_full: &[f64]) -> Result<Vec<f64>, EvalError> {
+        let t = Instant::now();
+        let mut g = vec![0.0; self.m_full];
+        let r = self.nlp.constraints(x_full, &mut g);
+        self.eval_time += t.elapsed();
+        r.map(|()| g)
+    }
+
     pub fn unscaled_at(
         &mut self,
         x_full: &[f64],

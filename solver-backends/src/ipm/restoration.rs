@@ -34,9 +34,12 @@
 //! the l1 violation: `LocallyInfeasible`. Iterations that move neither `w` nor `mu_R`
 //! count toward a stall limit.
 
-use super::algorithm::{GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, StepKind};
+use super::algorithm::{
+    Evaluation, GAMMA_PHI, GAMMA_THETA, Ipm, RestorationEntry, RowKind, StepKind,
+};
 use super::filter::Filter;
 use super::inertia::InertiaCorrector;
+use super::primal_dual::PrimalDual;
 use super::step::{alpha_min, filter_verdict};
 use crate::solution::{IterationCallback, IterationInfo, Status};
 
@@ -83,6 +86,18 @@ pub(super) struct Restoration {
     /// (each halves the violation the restoration must reach).
     last_theta: f64,
     strictness: i32,
+    /// Entered from a point that meets the acceptable tolerances: the iteration by which
+    /// the restoration must have returned, else the solve ends `acceptable` there.
+    give_up_at: Option<usize>,
+}
+
+/// An acceptable point the restoration left, to return to if it does not come back.
+struct AcceptablePoint {
+    it: PrimalDual,
+    cur: Evaluation,
+    c: Vec<f64>,
+    sl: Vec<f64>,
+    su: Vec<f64>,
 }
 
 impl Restoration {
@@ -116,6 +131,7 @@ impl Restoration {
             inertia,
             last_theta: f64::INFINITY,
             strictness: 0,
+            give_up_at: None,
         }
     }
 }
@@ -345,9 +361,41 @@ impl Ipm<'_> {
             );
             self.filter.add(theta_k, phi_k, GAMMA_THETA, GAMMA_PHI);
         }
+        // From a point that meets the acceptable tolerances the restoration gets
+        // `acceptable_iter` iterations to come back; if it does not, or fails, the solve
+        // ends `acceptable` at that point, as good as the arithmetic allowed (at tol 1e-15
+        // the hover of the hard set walked 2,976 restoration iterations away from its
+        // optimum, to max_iterations). Ipopt ends there at once, but a quick restoration
+        // can still reach `optimal` (the hard set's badly_scaled, in one step).
+        let acceptable = (entry != RestorationEntry::NoStep
+            && self.opt.acceptable_iter > 0
+            && self.stalled_status() == Status::Acceptable)
+            .then(|| AcceptablePoint {
+                it: self.vars.it.clone(),
+                cur: self.evals.cur.clone(),
+                c: self.evals.c.clone(),
+                sl: self.evals.sl.clone(),
+                su: self.evals.su.clone(),
+            });
+        self.resto.give_up_at = acceptable
+            .as_ref()
+            .map(|_| self.info.iter + self.opt.acceptable_iter);
         let outcome = self.restoration(callback);
+        self.resto.give_up_at = None;
         self.kkt.clear_extra_diagonal();
         self.watchdog.reset();
+        if let (Err(status), Some(point)) = (outcome, acceptable) {
+            self.vars.it = point.it;
+            self.evals.cur = point.cur;
+            self.evals.c = point.c;
+            self.evals.sl = point.sl;
+            self.evals.su = point.su;
+            self.evals.hess_current = false;
+            return Err(match status {
+                Status::MaxIterations | Status::TimeLimit | Status::UserStop => status,
+                _ => Status::Acceptable,
+            });
+        }
         match outcome {
             Ok(()) => {
                 self.leave_restoration();
@@ -423,6 +471,9 @@ impl Ipm<'_> {
         loop {
             if self.info.iter >= self.opt.max_iter {
                 return Err(Status::MaxIterations);
+            }
+            if self.resto.give_up_at.is_some_and(|k| self.info.iter >= k) {
+                return Err(Status::Stalled);
             }
             if self.time_exceeded() {
                 return Err(Status::TimeLimit);
