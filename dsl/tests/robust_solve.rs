@@ -364,6 +364,52 @@ fn the_flagship_sized_block_keeps_18_coefficient_equations_and_no_dynamics_row()
     assert_eq!(fixed(&on) - fixed(&off), 54 * 20);
 }
 
+/// `f^1` is `f` and `f^0` a constant: both are affine and were refused as nonlinear.
+/// Written `f^1`, the hold reaches the ball's hand answer; `f^2` is still refused.
+#[test]
+fn whole_constant_powers_of_the_disturbance_are_affine_when_they_are() {
+    let src = hold("ball(rho)", RHO, "mat[2, 2]", "maximize sum(rho)");
+    let written = src.replace("' * f ==", "' * f^1 ==");
+    assert_ne!(src, written);
+    let (rho, s, _) = radii(&written, "ipm");
+    assert_eq!(s.status, Status::Optimal);
+    for r in &rho {
+        assert!((r - ball_answer()).abs() < 1e-6, "{r} vs {}", ball_answer());
+    }
+    let zero = src.replace(
+        "-tau_max <= tau <= tau_max",
+        "-tau_max <= tau + f^0 <= tau_max",
+    );
+    assert!(brace_dsl::compile(&zero).is_ok());
+    let square = src.replace("' * f ==", "' * f^2 ==");
+    let err = format!(
+        "{:?}",
+        brace_dsl::compile(&square).err().expect("f^2 is refused")
+    );
+    assert!(err.contains("affine in the disturbance"), "{err}");
+}
+
+/// A ball of radius 0 leaves the torque rows without a disturbance term, so they carry
+/// no smoothing and `brace inspect --robust` must not show one (it printed
+/// `a + sqrt(norm(c)^2 + eps^2) <= 0` for them); a radius of 3 does smooth them.
+#[test]
+fn rows_a_zero_radius_leaves_undisturbed_are_described_without_smoothing() {
+    use brace_dsl::transcribe::robust::{FamilyKind, describe};
+    let kinds = |set: &str| -> Vec<FamilyKind> {
+        let compiled =
+            brace_dsl::compile(&hold(set, "", "mat[2, 2]", "minimize sum(dot(tau, tau))")).unwrap();
+        let reports =
+            describe(&compiled.model, &brace_dsl::transcribe::Options::default()).unwrap();
+        reports[0].families.iter().map(|f| f.kind).collect()
+    };
+    let zero = kinds("ball(0)");
+    assert!(zero.contains(&FamilyKind::Undisturbed), "{zero:?}");
+    assert!(!zero.contains(&FamilyKind::SmoothedNorm), "{zero:?}");
+    let three = kinds("ball(3)");
+    assert!(three.contains(&FamilyKind::SmoothedNorm), "{three:?}");
+    assert!(!three.contains(&FamilyKind::Undisturbed), "{three:?}");
+}
+
 #[test]
 fn elimination_on_and_off_reach_the_same_optimum() {
     let sources = [

@@ -154,6 +154,13 @@ impl Degrees<'_> {
                     BinOp::Add | BinOp::Sub => da.union(db),
                     BinOp::Mul | BinOp::ElemMul => da.product(db),
                     BinOp::Div | BinOp::ElemDiv if db == Degree::CONSTANT => da,
+                    // A whole constant power: `f^1` is f, `f^0` a constant.
+                    BinOp::Pow if db == Degree::CONSTANT || db == Degree::ZERO => {
+                        match whole_power(b) {
+                            Some(k) => (0..k).fold(Degree::CONSTANT, |d, _| d.product(da)),
+                            None => return Err(e.span),
+                        }
+                    }
                     _ => return Err(e.span),
                 }
             }
@@ -190,6 +197,14 @@ impl Degrees<'_> {
             }
         })
     }
+}
+
+/// The exponent of `x ^ k` when it is a constant whole number (at most 8: a higher power
+/// of a disturbance term is nonlinear anyway).
+fn whole_power(k: &Expr) -> Option<u32> {
+    let v = k.as_const()?;
+    let x = *v.data.first()?;
+    (v.data.len() == 1 && x.fract() == 0.0 && (0.0..=8.0).contains(&x)).then_some(x as u32)
 }
 
 /// The decisions (controls and vars) that `e` mentions, through problem-level lets too.

@@ -476,7 +476,7 @@ impl Builder<'_> {
             let below = f64::NEG_INFINITY;
             match set.def.unit {
                 UnitSet::Ball if nonzero.is_empty() => {
-                    push(a0, below, 0.0, from, FamilyKind::SmoothedNorm)
+                    push(a0, below, 0.0, from, FamilyKind::Undisturbed)
                 }
                 UnitSet::Ball => push(
                     a0 + Sym::smooth_norm(&nonzero, eps),

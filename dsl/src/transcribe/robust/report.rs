@@ -12,9 +12,11 @@ pub enum FamilyKind {
     CoefficientEquations,
     /// An equation at f = 0.
     NominalEquation,
-    /// `a + sqrt(norm(c)^2 + eps^2) <= 0` (ball, ellipsoid), or `a <= 0` where the row
-    /// has no disturbance term.
+    /// `a + sqrt(norm(c)^2 + eps^2) <= 0` (ball, ellipsoid).
     SmoothedNorm,
+    /// `a <= 0`: a ball's row the push does not reach (its coefficients vanish, e.g. at a
+    /// radius of 0), which carries no smoothing.
+    Undisturbed,
     /// `t_j >= c_j` and `t_j >= -c_j` for the cube's auxiliaries.
     AuxiliaryBounds,
     /// `a + sum(t) <= 0` (box).
@@ -33,6 +35,7 @@ impl FamilyKind {
             }
             FamilyKind::NominalEquation => "nominal equation (f = 0)",
             FamilyKind::SmoothedNorm => "a + sqrt(norm(c)^2 + eps^2) <= 0",
+            FamilyKind::Undisturbed => "a <= 0 (the push does not reach this row)",
             FamilyKind::AuxiliaryBounds => "t >= c and t >= -c (box auxiliaries)",
             FamilyKind::AuxiliarySum => "a + sum(t) <= 0",
             FamilyKind::EndPoints => "a <= 0 and a + c <= 0 (both ends of the segment)",
