@@ -72,6 +72,46 @@ fn each_violated_constraint_is_reported_at_its_worst_row_by_hand() {
     assert!(with_nan[1].label.contains("at start"));
 }
 
+/// A robust block's rows come from several constraints; a violated row is reported at its
+/// own constraint, not at the block's header. At the guess tau = 0 the nominal balance
+/// `tau + f == [1, 2]` misses by 2 (its second row); the torque rows hold.
+const ROBUST_GUESS_VIOLATES: &str = r#"
+problem held {
+    horizon 1.0
+    mesh 2
+    state x: real
+    control tau: vec[2] init [0, 0]
+    control K: mat[2, 2]
+    dynamics { der(x) == 0 }
+    at start: x == 0
+    robust for f: vec[2] in ball(1) with tau += K * f {
+        tau + f == [1, 2]
+        -10 <= tau <= 10
+    }
+    minimize sum(dot(tau, tau))
+}
+"#;
+
+#[test]
+fn a_violated_robust_row_is_reported_at_its_own_constraint() {
+    let (_, t) = transcribed(ROBUST_GUESS_VIOLATES);
+    let mut x = vec![0.0; t.nlp.num_variables()];
+    t.nlp.initial_point(&mut x);
+    let mut nlp = t.nlp;
+    let mut g = vec![0.0; nlp.num_constraints()];
+    nlp.constraints(&x, &mut g).unwrap();
+    let found = nlp.violations(&g, 1e-9);
+    let robust: Vec<_> = found
+        .iter()
+        .filter(|v| v.label == "robust block 0")
+        .collect();
+    assert_eq!(robust.len(), 1, "{found:?}");
+    assert!((robust[0].amount - 2.0).abs() < 1e-12, "{found:?}");
+    let span = robust[0].span.expect("a source");
+    let written = &ROBUST_GUESS_VIOLATES[span.start as usize..span.end as usize];
+    assert_eq!(written, "tau + f == [1, 2]");
+}
+
 /// `brace solve FILE` (a path from the repository's root) quietly into a scratch folder:
 /// the exit code, stderr and solution.json.
 fn solve(name: &str, file: &str) -> (Option<i32>, String, serde_json::Value) {

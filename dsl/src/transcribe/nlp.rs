@@ -38,6 +38,8 @@ struct Instance {
 pub(super) struct Stage {
     pub(super) label: String,
     span: Option<crate::diagnostics::Span>,
+    /// Per row, where rows come from different constraints ([`StageFunction::row_spans`]).
+    row_spans: Vec<crate::diagnostics::Span>,
     /// Adds into a shared row ([`StageFunction::shared_row`]) instead of owning rows.
     accumulates: bool,
     pub(super) function: CompiledFunction,
@@ -256,6 +258,7 @@ impl TranscribedNlp {
             stages.push(Stage {
                 label: stage.label,
                 span: stage.span,
+                row_spans: stage.row_spans,
                 accumulates: stage.shared_row,
                 is_objective,
                 instances,
@@ -349,7 +352,7 @@ impl TranscribedNlp {
                     if amount > tol && worst.as_ref().is_none_or(|w| amount > w.amount) {
                         worst = Some(Violation {
                             label: s.label.clone(),
-                            span: s.span,
+                            span: s.row_spans.get(r).copied().or(s.span),
                             point: (!s.accumulates).then_some(inst.k),
                             interval: inst.interval,
                             row: r,

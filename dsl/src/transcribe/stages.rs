@@ -61,6 +61,9 @@ pub struct StageFunction {
     /// Every instance of every stage function marked so adds into one shared constraint
     /// row (a first objective held within its tolerance: a sum over the mesh).
     pub shared_row: bool,
+    /// The source of each row, where the rows come from different constraints (a robust
+    /// block's counterpart); empty where `span` is every row's.
+    pub row_spans: Vec<crate::diagnostics::Span>,
 }
 
 pub(super) fn error(span: crate::diagnostics::Span, message: impl Into<String>) -> Box<Diagnostic> {
@@ -414,6 +417,7 @@ impl<'m> Builder<'m> {
             label: DEFECT_LABEL.into(),
             span: self.model.dynamics.first().map(|eq| eq.span),
             shared_row: false,
+            row_spans: Vec::new(),
         })
     }
 
@@ -507,6 +511,7 @@ impl<'m> Builder<'m> {
             ),
             span: Some(c.span),
             shared_row: false,
+            row_spans: Vec::new(),
         })
     }
 
@@ -573,6 +578,7 @@ impl<'m> Builder<'m> {
                 label: "the objective's interval terms".into(),
                 span: None,
                 shared_row: false,
+                row_spans: Vec::new(),
             });
         }
         if !point.is_empty() {
@@ -596,6 +602,7 @@ impl<'m> Builder<'m> {
                 label: "the objective's final terms".into(),
                 span: None,
                 shared_row: false,
+                row_spans: Vec::new(),
             });
         }
         Ok(stages)

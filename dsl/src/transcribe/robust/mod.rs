@@ -261,8 +261,20 @@ impl Builder<'_> {
         self.check_disturbed_dynamics(block)?;
         let mut bounds = Vec::new();
         let mut eliminated = Vec::new();
+        let mut row_spans = Vec::new();
         let function = self.trace(&format!("robust{index}"), |a| {
             let c = self.counterpart(block, a, aux, eliminate)?;
+            // each row's own constraint (the set's rows: the block)
+            row_spans = c
+                .families
+                .iter()
+                .flat_map(|f| {
+                    let span = f
+                        .constraint
+                        .map_or(block.span, |i| block.constraints[i].span);
+                    std::iter::repeat_n(span, f.rows)
+                })
+                .collect();
             eliminated = c
                 .derived
                 .iter()
@@ -280,6 +292,7 @@ impl Builder<'_> {
                 label: format!("robust block {index}"),
                 span: Some(self.model.robust[index].span),
                 shared_row: false,
+                row_spans,
             },
             eliminated,
         ))
