@@ -382,10 +382,10 @@ fn whole_constant_powers_of_the_disturbance_are_affine_when_they_are() {
     );
     assert!(brace_dsl::compile(&zero).is_ok());
     let square = src.replace("' * f ==", "' * f^2 ==");
-    let err = format!(
-        "{:?}",
-        brace_dsl::compile(&square).err().expect("f^2 is refused")
-    );
+    let Err(refused) = brace_dsl::compile(&square) else {
+        panic!("f^2 is refused");
+    };
+    let err = format!("{refused:?}");
     assert!(err.contains("affine in the disturbance"), "{err}");
 }
 
