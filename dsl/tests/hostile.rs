@@ -351,6 +351,17 @@ fn out_below_a_file_or_in_an_unwritable_folder_is_refused_before_the_solve() {
     assert!(!err.contains("iter"), "refused before solving: {err}");
 }
 
+/// A negative number given to an option reaches the option's own check (clap read `-1`
+/// as a flag and suggested `-- -1`, which does not work for an option's value).
+#[test]
+fn a_negative_option_value_gets_the_options_own_message() {
+    let dir = scratch("negative_value");
+    std::fs::write(dir.join("p.brace"), problem("")).unwrap();
+    let out = brace_in(&dir, &["solve", "p.brace", "--robust-eps", "-1"]);
+    let err = expect(&out, 2, &["expected a positive finite number, found `-1`"]);
+    assert!(!err.contains("-- -1"), "{err}");
+}
+
 /// A two-link URDF whose `arm` link has the given mass and principal moments, and a
 /// massless `tip` fixed to it with inertia `tip`.
 fn arm_urdf(mass: &str, moments: [&str; 3], tip: &str) -> String {

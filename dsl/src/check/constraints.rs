@@ -551,7 +551,13 @@ impl Checker<'_> {
                     radius.span,
                     format!("the radius must be finite and >= 0, found {v}"),
                 )
-                .with_label("negative radius"),
+                .with_label(if v < 0.0 {
+                    "negative radius"
+                } else if v.is_nan() {
+                    "not a number"
+                } else {
+                    "infinite radius"
+                }),
             );
             return None;
         }
@@ -585,8 +591,26 @@ impl Checker<'_> {
             }
             None => None,
         };
-        // The embedding has a row per disturbance entry (the identity for a ball or box).
-        if !self.fits(Shape::mat(shape.len(), shape.len()), r.ty.span) {
+        // The embedding has a row per disturbance entry (the identity for a ball or box),
+        // so the disturbance's size is limited by the square of its entries.
+        let nf = shape.len();
+        if nf.checked_mul(nf).is_none_or(|n| n > super::MAX_ENTRIES) {
+            let most = super::MAX_ENTRIES.isqrt();
+            self.error(
+                Diagnostic::error(
+                    r.ty.span,
+                    format!(
+                        "a disturbance has at most {} entries, found {}",
+                        super::expr::thousands(most),
+                        super::expr::thousands(nf)
+                    ),
+                )
+                .with_label("too many entries")
+                .with_note(format!(
+                    "its set's matrix E has a row and a column per entry, and a value at most {} entries",
+                    super::expr::thousands(super::MAX_ENTRIES)
+                )),
+            );
             return None;
         }
         let embedding = match def.embedding(shape.len(), extra.as_ref()) {

@@ -52,33 +52,46 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// Every command takes negative numbers as values (`--robust-eps -1` is then refused by
+/// its own check, where clap would read `-1` as a flag).
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Parse and check a problem file; print its size or the diagnostics.
+    #[command(allow_negative_numbers = true)]
     Check(check::Args),
     /// Transcribe and solve a problem; write solution.json and trajectory.csv.
+    #[command(allow_negative_numbers = true)]
     Solve(solve::Args),
     /// The NLP's values and derivatives at a point, as a diffable JSON file.
+    #[command(allow_negative_numbers = true)]
     Derivatives(derivatives::Args),
     /// Resample a solution.json on a uniform grid (e.g. 400 Hz playback) as CSV.
+    #[command(allow_negative_numbers = true)]
     Resample(resample::Args),
     /// Robot facts and rigid-body values from a URDF.
+    #[command(allow_negative_numbers = true)]
     Robot(robot::Args),
     /// What the compiler derived: `--robust` shows each robust block's counterpart.
+    #[command(allow_negative_numbers = true)]
     Inspect(inspect::Args),
     /// Check a robust block independently: its radius against the best affine radius
     /// (an exact SOCP) and an upper estimate over any recourse (LPs), at every interval.
+    #[command(allow_negative_numbers = true)]
     Suf(suf::Args),
     /// The flagship study's evaluation: G1, G2, G3 per scenario and solver, the SUF of
     /// each solution; report.md, results.json and figures.
+    #[command(allow_negative_numbers = true)]
     Reproduce(reproduce::Args),
     /// Replay a solution's motion in 3D: one self-contained HTML page (docs/view.md).
+    #[command(allow_negative_numbers = true)]
     View(view::Args),
     /// Run a solution in MuJoCo under the paper's tracking controller, with an optional
     /// push, payload or lower friction; sim.json and plots of plan against simulation.
+    #[command(allow_negative_numbers = true)]
     Simulate(simulate::Args),
     /// Re-evaluate a solution's motion in plain f64 rigid-body code (not the NLP's graph
     /// or tapes): contacts, friction, URDF limits, the integrator, eq. 2, targets.
+    #[command(allow_negative_numbers = true)]
     Audit(audit::Args),
 }
 
