@@ -167,6 +167,54 @@ fn a_locally_infeasible_solve_names_the_constraints_it_could_not_meet() {
     assert!(at.ends_with("bryson_path_infeasible.brace:10:15"), "{at}");
 }
 
+/// What keeps a row violated can be a bound written elsewhere: here the state bound
+/// p <= 1 against the end condition p == 2. The end condition alone was named; now the
+/// bound is, at the mesh point where it holds the row off, and so is the hard set's
+/// control bound u >= 1 that drives x past x <= 0.5 at every interval.
+#[test]
+fn a_locally_infeasible_solve_names_the_bounds_that_hold_its_constraints_off() {
+    let dir = scratch("held_bounds");
+    let file = dir.join("bound.brace");
+    std::fs::write(
+        &file,
+        "problem bound {\n    horizon 1\n    mesh 10\n    state p: real in [0, 1]\n    state v: real\n    \
+         control a: real in [-10, 10]\n    dynamics { der(p) == v; der(v) == a }\n    \
+         at start: [p, v] == [0, 0]\n    at end: [p, v] == [2, 0]\n    minimize integral(a^2)\n}\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = brace(&[
+        "solve",
+        file.to_str().unwrap(),
+        "--option",
+        "print_level=0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&run.stderr);
+    assert_eq!(run.status.code(), Some(5), "{stderr}");
+    assert!(
+        stderr.contains("bound.brace:4:5  state `p` at its upper bound 1 (mesh point 10)"),
+        "{stderr}"
+    );
+    let json = read_json(&out.join("solution.json"));
+    let held = json["held_bounds"].as_array().expect("held_bounds");
+    assert_eq!(held.len(), 1, "{held:?}");
+    assert_eq!(held[0]["side"], "upper");
+    assert_eq!(held[0]["bound"].as_f64(), Some(1.0));
+
+    let (code, stderr, json) = solve(
+        "held_bounds_hard",
+        "tests/inputs/hard/path_vs_dynamics.brace",
+    );
+    assert_eq!(code, Some(5), "{stderr}");
+    assert!(
+        stderr.contains("control `u` at its lower bound 1 (intervals 0-39)"),
+        "{stderr}"
+    );
+    assert_eq!(json["held_bounds"].as_array().map(Vec::len), Some(1));
+}
+
 /// A solve that succeeds prints no report, and solution.json's list is empty.
 #[test]
 fn an_optimal_solve_lists_no_violations() {

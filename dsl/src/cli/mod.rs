@@ -14,6 +14,7 @@ mod check;
 mod continuation;
 pub mod derivatives;
 mod eval_record;
+mod held_bounds;
 pub mod inspect;
 mod interrupt;
 mod out_dir;

@@ -761,8 +761,17 @@ fn solve_once(
             super::violations::report(&compiled.sources, &violations)
         );
     }
+    let held = if solution.status == Status::LocallyInfeasible {
+        super::held_bounds::at(model, &mut transcription, &solution.x)
+    } else {
+        Vec::new()
+    };
+    if !held.is_empty() {
+        eprintln!("{}", super::held_bounds::report(&compiled.sources, &held));
+    }
     let mut json = solution_json(model, &transcription, &solution, solver.name());
     json["violations"] = super::violations::to_json(&compiled.sources, &violations);
+    json["held_bounds"] = super::held_bounds::to_json(&compiled.sources, &held);
     if let Value::Object(map) = &mut json {
         map.extend(super::provenance::describe(
             &args.file,
