@@ -389,6 +389,36 @@ fn whole_constant_powers_of_the_disturbance_are_affine_when_they_are() {
     assert!(err.contains("affine in the disturbance"), "{err}");
 }
 
+/// An ellipsoid whose E has fewer columns than rows is seen through K E only, and K is
+/// reduced to G = K E also where E is rank-deficient (the pseudo-inverse from the SVD;
+/// `(E'E)^-1 E'` does not exist there and the gain was left whole). With E = 0 no push
+/// reaches the rows: rho goes to its bound and the reported gain is the least-norm 0.
+#[test]
+fn a_rank_deficient_ellipsoid_still_reduces_its_gain() {
+    let src = hold(
+        "ellipsoid(rho, [0; 0])",
+        RHO,
+        "mat[2, 2]",
+        "maximize sum(rho)",
+    );
+    let compiled = brace_dsl::compile(&src).unwrap();
+    let reports = brace_dsl::transcribe::robust::describe(
+        &compiled.model,
+        &brace_dsl::transcribe::Options::default(),
+    )
+    .unwrap();
+    assert_eq!(reports[0].reduced.len(), 1, "{:?}", reports[0]);
+    let (rho, s, k) = radii(&src, "ipm");
+    assert_eq!(s.status, Status::Optimal);
+    assert!(rho.iter().all(|r| (r - 1000.0).abs() < 1e-3), "{rho:?}");
+    let entries: Vec<f64> = serde_json::from_value::<Vec<Vec<f64>>>(k.clone())
+        .unwrap()
+        .into_iter()
+        .flatten()
+        .collect();
+    assert!(entries.iter().all(|v| v.abs() < 1e-9), "{k}");
+}
+
 /// A ball of radius 0 leaves the torque rows without a disturbance term, so they carry
 /// no smoothing and `brace inspect --robust` must not show one (it printed
 /// `a + sqrt(norm(c)^2 + eps^2) <= 0` for them); a radius of 3 does smooth them.

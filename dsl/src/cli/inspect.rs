@@ -137,7 +137,7 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
             if reduced {
                 let _ = writeln!(
                     out,
-                    "  gain `{}`: only K E enters the rows; the NLP holds G = K E in its first {} columns (the others fixed) and solutions report K = G E+ (E+ = (E'E)^-1 E')",
+                    "  gain `{}`: only K E enters the rows; the NLP holds G = K E in its first {} columns (the others fixed) and solutions report K = G E+ (E+ the pseudo-inverse of E)",
                     name_of(model, g),
                     e.shape.cols
                 );

@@ -5,12 +5,18 @@ use crate::ad::symbolic::ForwardSweep;
 use crate::check::ir::{ControlId, DecisionId, Model, RobustBlock};
 use crate::graph::{NodeId, Sym, with_active_graph};
 
-/// `(E' E)^-1 E'` (nphi x nf, row-major) of a full-column-rank `E` (nf x nphi).
+/// The Moore-Penrose pseudo-inverse `E+` (nphi x nf, row-major) of `E` (nf x nphi), by
+/// the SVD, so that a rank-deficient `E` has one too: `K = G E+` then spans every `K E`
+/// (`G E+ E` is `G` on the row space of `E`) and is the least-norm gain for it.
+/// Singular values below 1e-12 of the largest (times the size) count as zero.
 pub(super) fn pseudo_inverse(e: &crate::check::ir::Value) -> Option<Vec<f64>> {
     let (nf, nphi) = (e.shape.rows, e.shape.cols);
     let m = nalgebra::DMatrix::from_row_slice(nf, nphi, &e.data);
-    let inverse = (m.transpose() * &m).try_inverse()?;
-    let p = inverse * m.transpose();
+    let svd = m.svd(true, true);
+    let largest = svd.singular_values.iter().fold(0.0f64, |a, s| a.max(*s));
+    let p = svd
+        .pseudo_inverse((1e-12 * largest * nf.max(nphi) as f64).max(f64::MIN_POSITIVE))
+        .ok()?;
     Some(
         (0..nphi)
             .flat_map(|i| (0..nf).map(move |j| (i, j)))
