@@ -390,9 +390,10 @@ fn whole_constant_powers_of_the_disturbance_are_affine_when_they_are() {
 }
 
 /// An ellipsoid whose E has fewer columns than rows is seen through K E only, and K is
-/// reduced to G = K E also where E is rank-deficient (the pseudo-inverse from the SVD;
-/// `(E'E)^-1 E'` does not exist there and the gain was left whole). With E = 0 no push
-/// reaches the rows: rho goes to its bound and the reported gain is the least-norm 0.
+/// reduced to rank(E) columns also where E is rank-deficient (`(E'E)^-1 E'` does not
+/// exist there, and the gain was left whole: 4 free entries per interval that no row
+/// sees). With E = 0 no push reaches the rows: all of K is fixed, at the least-norm 0,
+/// and rho goes to its bound.
 #[test]
 fn a_rank_deficient_ellipsoid_still_reduces_its_gain() {
     let src = hold(
@@ -408,6 +409,8 @@ fn a_rank_deficient_ellipsoid_still_reduces_its_gain() {
     )
     .unwrap();
     assert_eq!(reports[0].reduced.len(), 1, "{:?}", reports[0]);
+    assert_eq!(reports[0].reduced_columns, Some(0), "{:?}", reports[0]);
+    assert_eq!(reports[0].fixed_entries, 4, "{:?}", reports[0]);
     let (rho, s, k) = radii(&src, "ipm");
     assert_eq!(s.status, Status::Optimal);
     assert!(rho.iter().all(|r| (r - 1000.0).abs() < 1e-3), "{rho:?}");

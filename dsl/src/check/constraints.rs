@@ -400,11 +400,38 @@ impl Checker<'_> {
             let Some(value) = side.as_const() else {
                 continue;
             };
-            let Some(&x) = value.data.iter().find(|x| x.is_infinite()) else {
-                continue;
+            let entry = |i: usize| {
+                if value.data.len() > 1 {
+                    format!(" at entry {i}")
+                } else {
+                    String::new()
+                }
             };
-            let shown = if x > 0.0 { "inf" } else { "-inf" };
-            if x.signum() == free {
+            // an entry that can never hold is an error, whatever the other entries are
+            if let Some((i, &x)) = value
+                .data
+                .iter()
+                .enumerate()
+                .find(|(_, x)| x.is_infinite() && x.signum() != free)
+            {
+                let shown = if x > 0.0 { "inf" } else { "-inf" };
+                let why = if free == 0.0 {
+                    "no finite value equals an infinite side"
+                } else {
+                    "no finite value lies beyond an infinite bound"
+                };
+                self.error(
+                    Diagnostic::error(
+                        side.span,
+                        format!("this constraint can never hold: its bound is {shown}{}", entry(i)),
+                    )
+                    .with_label(format!("{shown} here"))
+                    .with_note(why)
+                    .with_help("check the parameters and constants this side is made of (a `--set` value, a division by zero)"),
+                );
+                ok = false;
+            } else if value.data.iter().all(|x| x.is_infinite()) {
+                let shown = if free > 0.0 { "inf" } else { "-inf" };
                 self.diags.push(
                     Diagnostic::warning(
                         side.span,
@@ -413,20 +440,7 @@ impl Checker<'_> {
                     .with_label(format!("{shown} here"))
                     .with_help("leave the constraint out, or give it a finite bound"),
                 );
-                continue;
             }
-            let why = if free == 0.0 {
-                "no finite value equals an infinite side"
-            } else {
-                "no finite value lies beyond an infinite bound"
-            };
-            self.error(
-                Diagnostic::error(side.span, format!("this constraint can never hold: its bound is {shown}"))
-                    .with_label(format!("{shown} here"))
-                    .with_note(why)
-                    .with_help("check the parameters and constants this side is made of (a `--set` value, a division by zero)"),
-            );
-            ok = false;
         }
         ok
     }

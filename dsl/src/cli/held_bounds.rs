@@ -14,12 +14,10 @@ use crate::check::ir::{Decl, Model};
 use crate::diagnostics::{SourceMap, Span};
 use crate::transcribe::Transcription;
 
-/// Rows further than this from their bounds count as violated (as in violations.rs).
-const VIOLATION_TOL: f64 = 1e-6;
+use super::violations::{SHOWN, VIOLATION_TOL, and_more};
+
 /// A decision this close to a bound (relative to max(1, |bound|)) is at it.
 const AT_BOUND: f64 = 1e-6;
-/// The bounds printed (solution.json lists all).
-const SHOWN: usize = 5;
 
 /// One bound of one entry of a declaration that holds the violation, at the mesh points
 /// (or intervals) where it does.
@@ -198,13 +196,7 @@ pub fn report(sources: &SourceMap, held: &[HeldBound]) -> String {
     for h in held.iter().take(SHOWN) {
         let _ = write!(out, "\n  {}  {}", sources.place(h.span), describe(h));
     }
-    if held.len() > SHOWN {
-        let _ = write!(
-            out,
-            "\n  and {} more (solution.json `held_bounds`)",
-            held.len() - SHOWN
-        );
-    }
+    and_more(&mut out, held.len(), "held_bounds");
     out
 }
 

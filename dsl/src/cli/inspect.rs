@@ -137,9 +137,9 @@ pub fn render(compiled: &Compiled, reports: &[BlockReport], eps: Option<f64>) ->
             if reduced {
                 let _ = writeln!(
                     out,
-                    "  gain `{}`: only K E enters the rows; the NLP holds G = K E in its first {} columns (the others fixed) and solutions report K = G E+ (E+ the pseudo-inverse of E)",
+                    "  gain `{}`: only K E enters the rows; the NLP holds G in its first {} columns (rank(E); the others fixed) and solutions report the least-norm K = G Q (docs/robust.md, step 8)",
                     name_of(model, g),
-                    e.shape.cols
+                    report.reduced_columns.unwrap_or(e.shape.cols)
                 );
             } else if eliminated {
                 let _ = writeln!(

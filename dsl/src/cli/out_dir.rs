@@ -30,9 +30,21 @@ pub fn check(dir: &Path) -> Result<(), String> {
 /// can be written (it is created with its parents when the results are written).
 fn creatable(dir: &Path) -> Result<(), String> {
     let absolute = std::path::absolute(dir).map_err(|e| format!("`{}`: {e}", dir.display()))?;
-    let Some(ancestor) = absolute.ancestors().skip(1).find(|a| a.exists()) else {
+    // the nearest ancestor that is there, a link to nowhere included
+    let Some(ancestor) = absolute
+        .ancestors()
+        .skip(1)
+        .find(|a| a.symlink_metadata().is_ok())
+    else {
         return Ok(());
     };
+    if !ancestor.exists() {
+        return Err(format!(
+            "`{}` cannot be created: `{}` is a dangling symbolic link",
+            dir.display(),
+            ancestor.display()
+        ));
+    }
     if !ancestor.is_dir() {
         return Err(format!(
             "`{}` cannot be created: `{}` is a file, not a folder",
@@ -66,25 +78,48 @@ fn temporary(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.brace-tmp"))
 }
 
+/// `contents` to `path`, flushed to the disk (a full disk or a quota can report itself
+/// only then).
+fn write_synced(path: &Path, contents: &str) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut file = std::fs::File::create(path)?;
+    file.write_all(contents.as_bytes())?;
+    file.sync_all()
+}
+
 /// Writes every `(name, contents)` into `dir` (created with its parents) whole or not at
-/// all: each to a temporary file first, then all renamed. If any temporary write fails,
-/// the temporaries are removed and the folder keeps the files it had.
+/// all: each to a temporary file first (a folder in the way of a name is an error before
+/// any), then all renamed. If any write fails, the temporaries are removed and the
+/// folder keeps the files it had. Only a rename failing midway (the folder's file system
+/// failing) could leave a mix; the temporaries are removed then too.
 pub fn write_set(dir: &Path, files: &[(&str, &str)]) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let mut written = Vec::with_capacity(files.len());
-    for (name, contents) in files {
-        let tmp = temporary(&dir.join(name));
-        let result = std::fs::write(&tmp, contents);
-        written.push(tmp);
-        if let Err(e) = result {
-            for t in &written {
-                let _ = std::fs::remove_file(t);
-            }
+    if let Some((name, _)) = files.iter().find(|(name, _)| dir.join(name).is_dir()) {
+        return Err(std::io::Error::other(format!(
+            "`{}` is a folder",
+            dir.join(name).display()
+        )));
+    }
+    let temporaries: Vec<PathBuf> = files
+        .iter()
+        .map(|(name, _)| temporary(&dir.join(name)))
+        .collect();
+    let remove_all = || {
+        for t in &temporaries {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for ((_, contents), tmp) in files.iter().zip(&temporaries) {
+        if let Err(e) = write_synced(tmp, contents) {
+            remove_all();
             return Err(e);
         }
     }
-    for ((name, _), tmp) in files.iter().zip(&written) {
-        std::fs::rename(tmp, dir.join(name))?;
+    for ((name, _), tmp) in files.iter().zip(&temporaries) {
+        if let Err(e) = std::fs::rename(tmp, dir.join(name)) {
+            remove_all();
+            return Err(e);
+        }
     }
     Ok(())
 }
@@ -140,6 +175,8 @@ mod tests {
                 .unwrap_err()
                 .contains("cannot write in `/proc`")
         );
+        let err = check(&link.join("sub")).unwrap_err();
+        assert!(err.contains("is a dangling symbolic link"), "{err}");
         std::fs::remove_dir_all(&root).unwrap();
     }
 
@@ -171,6 +208,15 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 2, "{names:?}");
+        // a folder where a file goes: refused before anything is written
+        std::fs::create_dir(root.join("d.txt")).unwrap();
+        let err = write_set(&root, &[("a.txt", "newer a"), ("d.txt", "d")]).unwrap_err();
+        assert!(err.to_string().contains("is a folder"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(root.join("a.txt")).unwrap(),
+            "new a"
+        );
+        std::fs::remove_dir(root.join("d.txt")).unwrap();
         write_whole(&root.join("c.txt"), "c").unwrap();
         assert_eq!(std::fs::read_to_string(root.join("c.txt")).unwrap(), "c");
         std::fs::remove_dir_all(&root).unwrap();

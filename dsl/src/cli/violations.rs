@@ -12,9 +12,9 @@ use crate::transcribe::stages::DEFECT_LABEL;
 use crate::transcribe::{Transcription, Violation};
 
 /// Rows further than this from their bounds are reported by the constraint they belong to.
-const VIOLATION_TOL: f64 = 1e-6;
+pub(super) const VIOLATION_TOL: f64 = 1e-6;
 /// The constraints printed after a solve that did not succeed (solution.json lists all).
-const SHOWN: usize = 5;
+pub(super) const SHOWN: usize = 5;
 
 /// The model's constraints off their bounds at `x`, the worst first (none if the
 /// constraints cannot be evaluated there).
@@ -54,10 +54,9 @@ fn violation_source(sources: &SourceMap, v: &Violation) -> (Option<String>, Stri
 /// The `SHOWN` worst constraints, one line each: where in the model, the source, by how
 /// much and where in the mesh.
 pub fn report(sources: &SourceMap, violations: &[Violation]) -> String {
-    let shown = SHOWN;
     let mut out =
         String::from("brace: the constraints furthest from their bounds where the solver stopped:");
-    for v in violations.iter().take(shown) {
+    for v in violations.iter().take(SHOWN) {
         let source = match violation_source(sources, v) {
             (Some(at), text) => format!("{at}  {text}"),
             (None, text) => text,
@@ -69,14 +68,19 @@ pub fn report(sources: &SourceMap, violations: &[Violation]) -> String {
         };
         let _ = write!(out, "\n  {source}  {amount} ({})", violation_place(v));
     }
-    if violations.len() > shown {
+    and_more(&mut out, violations.len(), "violations");
+    out
+}
+
+/// The line that says how many of `listed` a report left out, and where they all are.
+pub(super) fn and_more(out: &mut String, listed: usize, key: &str) {
+    if listed > SHOWN {
         let _ = write!(
             out,
-            "\n  and {} more (solution.json `violations`)",
-            violations.len() - shown
+            "\n  and {} more (solution.json `{key}`)",
+            listed - SHOWN
         );
     }
-    out
 }
 
 pub fn to_json(sources: &SourceMap, violations: &[Violation]) -> Value {

@@ -1086,8 +1086,10 @@ impl<'p> Ipm<'p> {
                 viol.max(lo - g).max(g - hi)
             };
         }
-        for ((x, lo), hi) in x.iter().zip(&self.prob.full_x_l).zip(&self.prob.full_x_u) {
-            viol = viol.max(lo - x).max(x - hi);
+        if !viol.is_nan() {
+            for ((x, lo), hi) in x.iter().zip(&self.prob.full_x_l).zip(&self.prob.full_x_u) {
+                viol = viol.max(lo - x).max(x - hi);
+            }
         }
         Solution {
             status,

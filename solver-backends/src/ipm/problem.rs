@@ -339,8 +339,6 @@ impl<'a> ScaledProblem<'a> {
         self.x_full.clone()
     }
 
-    /// Unscaled objective, constraints, gradient and Jacobian-transpose product at the
-    /// full point, for the solution report.
     /// The unscaled constraints g(x) alone: for the report of a solve that ends where
     /// the objective (or a derivative) cannot be evaluated.
     pub fn unscaled_constraints(&mut self, x_full: &[f64]) -> Result<Vec<f64>, EvalError> {
@@ -351,6 +349,8 @@ impl<'a> ScaledProblem<'a> {
         r.map(|()| g)
     }
 
+    /// Unscaled objective, constraints, gradient and Jacobian-transpose product at the
+    /// full point, for the solution report.
     pub fn unscaled_at(
         &mut self,
         x_full: &[f64],

@@ -61,7 +61,8 @@ pub struct IpmSettings {
     /// Free-mode oracle of adaptive mode (`probing`).
     pub mu_oracle: MuOracle,
     /// Initial barrier parameter (0.1) and its floor (1e-11; read it through
-    /// [`Self::mu_min`], which lowers it for tight tolerances unless it was set).
+    /// [`Self::mu_min()`], which lowers it for tight tolerances unless it was set through
+    /// `set`).
     pub mu_init: f64,
     pub mu_min: f64,
     /// Whether `mu_min` was set as an option.

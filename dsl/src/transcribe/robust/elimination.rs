@@ -5,24 +5,42 @@ use crate::ad::symbolic::ForwardSweep;
 use crate::check::ir::{ControlId, DecisionId, Model, RobustBlock};
 use crate::graph::{NodeId, Sym, with_active_graph};
 
-/// The Moore-Penrose pseudo-inverse `E+` (nphi x nf, row-major) of `E` (nf x nphi), by
-/// the SVD, so that a rank-deficient `E` has one too: `K = G E+` then spans every `K E`
-/// (`G E+ E` is `G` on the row space of `E`) and is the least-norm gain for it.
-/// Singular values below 1e-12 of the largest (times the size) count as zero.
-pub(super) fn pseudo_inverse(e: &crate::check::ir::Value) -> Option<Vec<f64>> {
+/// How a gain `K` (rows x nf) that the rows see only through `K E` (E nf x nphi) is held
+/// in the NLP: `K = G Q` with G its first `r` columns, r = rank(E), and Q (r x nf,
+/// row-major) returned with r. Then `K E = G Q E` spans every `K E` with no entry of G
+/// unseen, and K is the least-norm gain for it. With full column rank (r = nphi),
+/// Q = E+ = (E'E)^-1 E' and G = K E; otherwise, from the SVD E = U S V', Q = S_r^-1 U_r'
+/// and G = K U_r S_r (the pseudo-inverse's r columns that a row can see). Singular values
+/// below 1e-12 of the largest (times the size) count as zero; `None` if the SVD fails.
+pub(super) fn reduction(e: &crate::check::ir::Value) -> Option<(usize, Vec<f64>)> {
     let (nf, nphi) = (e.shape.rows, e.shape.cols);
     let m = nalgebra::DMatrix::from_row_slice(nf, nphi, &e.data);
-    let svd = m.svd(true, true);
+    let row_major = |q: &nalgebra::DMatrix<f64>| -> Vec<f64> {
+        (0..q.nrows())
+            .flat_map(|i| (0..q.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| q[(i, j)])
+            .collect()
+    };
+    let svd = m.clone().svd(true, false);
     let largest = svd.singular_values.iter().fold(0.0f64, |a, s| a.max(*s));
-    let p = svd
-        .pseudo_inverse((1e-12 * largest * nf.max(nphi) as f64).max(f64::MIN_POSITIVE))
-        .ok()?;
-    Some(
-        (0..nphi)
-            .flat_map(|i| (0..nf).map(move |j| (i, j)))
-            .map(|(i, j)| p[(i, j)])
-            .collect(),
-    )
+    let tiny = 1e-12 * largest * nf.max(nphi) as f64;
+    let rank = svd.singular_values.iter().filter(|&&s| s > tiny).count();
+    if rank == nphi {
+        let inverse = (m.transpose() * &m).try_inverse()?;
+        return Some((rank, row_major(&(inverse * m.transpose()))));
+    }
+    let u = svd.u?;
+    let mut q = nalgebra::DMatrix::zeros(rank, nf);
+    let mut kept = 0;
+    for (c, &s) in svd.singular_values.iter().enumerate() {
+        if s > tiny {
+            for j in 0..nf {
+                q[(kept, j)] = u[(j, c)] / s;
+            }
+            kept += 1;
+        }
+    }
+    Some((rank, row_major(&q)))
 }
 
 /// The control gains of `block` that its coefficient equations determine explicitly: each

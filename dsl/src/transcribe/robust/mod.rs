@@ -38,7 +38,7 @@ use crate::check::ir::{
 };
 use crate::check::sets::UnitSet;
 use crate::graph::{NodeId, Sym, with_active_graph};
-use elimination::{pseudo_inverse, selections};
+use elimination::{reduction, selections};
 
 /// Per derived gain of a block, its control and which of its entries the NLP fixes.
 pub type FixedGainEntries = Vec<(ControlId, Vec<bool>)>;
@@ -54,14 +54,16 @@ struct Counterpart {
 }
 
 /// A gain computed by the counterpart: eliminated (every entry fixed, solved from its
-/// coefficient equations), or reduced (K = G E+ with G = K E in its first nphi columns,
-/// the other columns fixed: a set with fewer parameters than f has entries sees only K E).
+/// coefficient equations), or reduced (K = G Q with G in its first rank(E) columns, the
+/// other columns fixed: a set of lower rank than f has entries sees only K E).
 struct DerivedGain {
     control: ControlId,
     /// The values of all entries, in the NLP's units (r K when scaled).
     values: Vec<Sym>,
     /// Which entries are fixed in the NLP.
     fixed: Vec<bool>,
+    /// For a reduced gain, the columns of G it keeps (the rank of E).
+    reduced_to: Option<usize>,
 }
 
 /// One row of a block before the counterpart: `value <= 0`, or `value == 0`.
@@ -352,13 +354,13 @@ impl Builder<'_> {
                 )
             })
         };
-        // Gains written `K * f` with a set of fewer parameters than f has entries: only
-        // K E enters the rows, so K = G E+ with G = K E held in K's first nphi columns
-        // (the others, which no row would see, are fixed).
+        // Gains written `K * f` with a set of lower rank r than f has entries: only K E
+        // enters the rows, so K = G Q (elimination.rs, `reduction`) with G held in K's
+        // first r columns (the others, which no row would see, are fixed).
         let mut base = a.u.to_vec();
         let mut derived: Vec<DerivedGain> = Vec::new();
-        if nphi < nf
-            && let Some(pinv) = pseudo_inverse(&set.embedding)
+        if let Some((rank, q)) = reduction(&set.embedding)
+            && rank < nf
         {
             for rc in &block.recourse {
                 let ExprKind::Binary(BinOp::Mul, g, d) = &rc.delta.kind else {
@@ -376,8 +378,8 @@ impl Builder<'_> {
                 for i in 0..shape.rows {
                     for j in 0..nf {
                         let mut k = Sym::constant(0.0);
-                        for l in 0..nphi {
-                            k += a.u[start + i * nf + l] * pinv[l * nf + j];
+                        for l in 0..rank {
+                            k += a.u[start + i * nf + l] * q[l * nf + j];
                         }
                         values.push(k);
                     }
@@ -386,7 +388,8 @@ impl Builder<'_> {
                 derived.push(DerivedGain {
                     control: *id,
                     values,
-                    fixed: (0..shape.len()).map(|e| e % nf >= nphi).collect(),
+                    fixed: (0..shape.len()).map(|e| e % nf >= rank).collect(),
+                    reduced_to: Some(rank),
                 });
             }
         }
@@ -441,6 +444,7 @@ impl Builder<'_> {
                         control: *id,
                         fixed: vec![true; values.len()],
                         values,
+                        reduced_to: None,
                     });
                 }
                 coefficients = coefficients_with(&solved)?;

@@ -59,8 +59,10 @@ pub struct BlockReport {
     pub rows_per_interval: usize,
     pub families: Vec<Family>,
     pub eliminated: Vec<ControlId>,
-    /// Gains kept as K E (segment, an ellipsoid with fewer columns than rows).
+    /// Gains kept as G = K E or K U_r S_r (segment, an ellipsoid of lower rank than f
+    /// has entries), and how many columns of G they keep (the rank of E).
     pub reduced: Vec<ControlId>,
+    pub reduced_columns: Option<usize>,
     /// NLP entries per interval that derived gains fix.
     pub fixed_entries: usize,
     /// Auxiliary unknowns per interval (box sets).
@@ -87,6 +89,7 @@ pub fn describe(
                 families: c.families,
                 eliminated: eliminated_of(&c.derived),
                 reduced: reduced_of(&c.derived),
+                reduced_columns: c.derived.iter().find_map(|d| d.reduced_to),
                 fixed_entries: c
                     .derived
                     .iter()
@@ -104,7 +107,7 @@ pub fn describe(
 fn eliminated_of(derived: &[DerivedGain]) -> Vec<ControlId> {
     derived
         .iter()
-        .filter(|d| d.fixed.iter().all(|&f| f))
+        .filter(|d| d.reduced_to.is_none())
         .map(|d| d.control)
         .collect()
 }
@@ -112,7 +115,7 @@ fn eliminated_of(derived: &[DerivedGain]) -> Vec<ControlId> {
 fn reduced_of(derived: &[DerivedGain]) -> Vec<ControlId> {
     derived
         .iter()
-        .filter(|d| !d.fixed.iter().all(|&f| f))
+        .filter(|d| d.reduced_to.is_some())
         .map(|d| d.control)
         .collect()
 }
