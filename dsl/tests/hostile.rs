@@ -362,6 +362,35 @@ fn a_negative_option_value_gets_the_options_own_message() {
     assert!(!err.contains("-- -1"), "{err}");
 }
 
+/// A generated objective of 300 terms (more than the 256 levels an expression may nest)
+/// was refused as "nested more than 256 levels deep"; a sum is now added as a balanced
+/// tree: 300 u^2 - u^2 with u = 1 costs 299.
+#[test]
+fn a_sum_of_300_terms_solves_to_its_optimum() {
+    let dir = scratch("long_sum");
+    let terms = vec!["u^2"; 300].join(" + ");
+    let text = problem("    at start: x == 0\n    at end: x == 1\n")
+        .replace("integral(u^2)", &format!("integral({terms} - u^2)"));
+    std::fs::write(dir.join("p.brace"), text).unwrap();
+    let out = brace_in(
+        &dir,
+        &[
+            "solve",
+            "p.brace",
+            "--option",
+            "print_level=0",
+            "--out",
+            "out",
+        ],
+    );
+    expect(&out, 0, &["status: optimal"]);
+    let solution: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
+            .unwrap();
+    let objective = solution["objective"].as_f64().unwrap();
+    assert!((objective - 299.0).abs() < 1e-6, "{objective}");
+}
+
 /// A two-link URDF whose `arm` link has the given mass and principal moments, and a
 /// massless `tip` fixed to it with inertia `tip`.
 fn arm_urdf(mass: &str, moments: [&str; 3], tip: &str) -> String {

@@ -788,19 +788,66 @@ fn binop(op: &str) -> BinOp {
     }
 }
 
-/// `expr` and `term`: left-associative chains.
+/// `expr` and `term`: left-associative chains. A sum too long to fold from the left within
+/// [`super::MAX_EXPR_DEPTH`] (a generated model's 300 terms) is folded as a balanced tree
+/// of `+` instead, each `- b` as `+ (-b)` (exact in floating point), so its depth is
+/// logarithmic; shorter chains keep the left-to-right order of their additions.
 fn left_chain(cx: &Ctx, p: P<'_>, operand: fn(&Ctx, P<'_>) -> R<Deep>) -> R<Deep> {
     let span = cx.span(&p);
     let mut it = cx.children(p);
-    let (mut acc, mut depth) = operand(cx, cx.next(&mut it, span, "operand")?)?;
+    let first = operand(cx, cx.next(&mut it, span, "operand")?)?;
+    let mut rest = Vec::new();
     while let Some(op) = it.next() {
         let op = binop(op.as_str());
-        let (rhs, rd) = operand(cx, cx.next(&mut it, span, "right operand")?)?;
+        rest.push((op, operand(cx, cx.next(&mut it, span, "right operand")?)?));
+    }
+    // the depth the left fold would reach
+    let left = rest.iter().fold(first.1, |d, (_, (_, rd))| d.max(*rd) + 1);
+    let sum = rest
+        .iter()
+        .all(|(op, _)| matches!(op, BinOp::Add | BinOp::Sub));
+    if sum && left > super::MAX_EXPR_DEPTH {
+        return balanced_sum(first, rest);
+    }
+    let (mut acc, mut depth) = first;
+    for (op, (rhs, rd)) in rest {
         let s = acc.span.to(rhs.span);
         let d = depth.max(rd) + 1;
         (acc, depth) = combine(ExprKind::Binary(op, Box::new(acc), Box::new(rhs)), s, d)?;
     }
     Ok((acc, depth))
+}
+
+/// `first (+|-) rest...` as a balanced tree of `+` over the signed terms.
+fn balanced_sum(first: Deep, rest: Vec<(BinOp, Deep)>) -> R<Deep> {
+    let mut terms = vec![first];
+    for (op, (e, d)) in rest {
+        terms.push(if op == BinOp::Sub {
+            let s = e.span;
+            combine(ExprKind::Neg(Box::new(e)), s, d + 1)?
+        } else {
+            (e, d)
+        });
+    }
+    while terms.len() > 1 {
+        let mut next = Vec::with_capacity(terms.len().div_ceil(2));
+        let mut pairs = terms.into_iter();
+        while let Some((a, da)) = pairs.next() {
+            next.push(match pairs.next() {
+                Some((b, db)) => {
+                    let s = a.span.to(b.span);
+                    combine(
+                        ExprKind::Binary(BinOp::Add, Box::new(a), Box::new(b)),
+                        s,
+                        da.max(db) + 1,
+                    )?
+                }
+                None => (a, da),
+            });
+        }
+        terms = next;
+    }
+    Ok(terms.pop().expect("a sum has a first term"))
 }
 
 fn expr(cx: &Ctx, p: P<'_>) -> R<Deep> {

@@ -18,7 +18,8 @@ use crate::diagnostics::{Diagnostic, FileId, Span};
 /// Brackets (`(`, `[`, `{`) may nest at most this deep; deeper input is rejected before
 /// pest sees it, so no recursive pass can exhaust the stack.
 pub const MAX_NESTING: usize = 100;
-/// Expressions may be at most this deep (a chain of 300 `+` is 300 deep).
+/// Expressions may be at most this deep (a product of 300 factors is 300 deep; a sum
+/// that long is folded as a balanced tree, lower.rs `left_chain`).
 pub const MAX_EXPR_DEPTH: u32 = 256;
 
 #[derive(pest_derive::Parser)]

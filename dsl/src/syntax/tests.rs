@@ -99,8 +99,12 @@ fn deep_nesting_is_rejected_not_overflowed() {
     let src = format!("const a = {}1{}", "(".repeat(100_000), ")".repeat(100_000));
     let d = err(&src);
     assert!(d.message.contains("nest"), "{}", d.message);
+    // a long sum is folded as a balanced tree (a generated model's terms); a long
+    // product is not, and is refused
     let long = format!("const a = 1{}", " + 1".repeat(100_000));
-    let d = err(&long);
+    assert_eq!(ok(&long).items.len(), 1);
+    let products = format!("const a = 1{}", " * 1".repeat(100_000));
+    let d = err(&products);
     assert!(d.message.contains("levels deep"), "{}", d.message);
     let negs = format!("const a = {}1", "-".repeat(100_000));
     assert!(err(&negs).message.contains("levels deep"));
