@@ -11,7 +11,7 @@ use brace_solvers::Nlp;
 use serde_json::{Value, json};
 
 use crate::check::ir::{Decl, Model};
-use crate::diagnostics::{SourceMap, Span};
+use crate::diagnostics::{FileId, SourceMap, Span};
 use crate::transcribe::Transcription;
 
 use super::violations::{SHOWN, VIOLATION_TOL, and_more};
@@ -118,8 +118,8 @@ pub fn at(model: &Model, t: &mut Transcription, x: &[f64]) -> Vec<HeldBound> {
         grad[c] += sign[r] * v;
     }
     let scale = grad.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    // keyed by declaration (its source position), entry and side
-    let mut groups: BTreeMap<(u32, usize, bool), HeldBound> = BTreeMap::new();
+    // keyed by declaration (its source file and position), entry and side
+    let mut groups: BTreeMap<(FileId, u32, usize, bool), HeldBound> = BTreeMap::new();
     for i in 0..n {
         if x_l[i] == x_u[i] || grad[i].abs() <= 1e-6 * scale || grad[i] == 0.0 {
             continue;
@@ -136,7 +136,8 @@ pub fn at(model: &Model, t: &mut Transcription, x: &[f64]) -> Vec<HeldBound> {
         let Some(source) = decision(model, t, i) else {
             continue;
         };
-        let key = (source.decl.span.start, source.entry, upper);
+        let span = source.decl.span;
+        let key = (span.file, span.start, source.entry, upper);
         let held = groups.entry(key).or_insert(HeldBound {
             kind: source.kind,
             entry: source.decl.entry_label(source.entry),
