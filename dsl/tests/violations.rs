@@ -73,8 +73,10 @@ fn each_violated_constraint_is_reported_at_its_worst_row_by_hand() {
 }
 
 /// A robust block's rows come from several constraints; a violated row is reported at its
-/// own constraint, not at the block's header. At the guess tau = 0 the nominal balance
-/// `tau + f == [1, 2]` misses by 2 (its second row); the torque rows hold.
+/// own constraint, not at the block's header, and each violated constraint of the block
+/// is listed. At the guess tau = 0 the nominal balance `tau + f == [1, 2]` misses by 2
+/// (its second row), and `tau[0] >= 5` with K = -I eliminated (the push 1 against it) by
+/// 6; the torque limits hold.
 const ROBUST_GUESS_VIOLATES: &str = r#"
 problem held {
     horizon 1.0
@@ -87,6 +89,7 @@ problem held {
     robust for f: vec[2] in ball(1) with tau += K * f {
         tau + f == [1, 2]
         -10 <= tau <= 10
+        tau[0] >= 5
     }
     minimize sum(dot(tau, tau))
 }
@@ -105,11 +108,16 @@ fn a_violated_robust_row_is_reported_at_its_own_constraint() {
         .iter()
         .filter(|v| v.label == "robust block 0")
         .collect();
-    assert_eq!(robust.len(), 1, "{found:?}");
-    assert!((robust[0].amount - 2.0).abs() < 1e-12, "{found:?}");
-    let span = robust[0].span.expect("a source");
-    let written = &ROBUST_GUESS_VIOLATES[span.start as usize..span.end as usize];
-    assert_eq!(written, "tau + f == [1, 2]");
+    assert_eq!(robust.len(), 2, "{found:?}");
+    let written = |v: &brace_dsl::transcribe::Violation| {
+        let span = v.span.expect("a source");
+        &ROBUST_GUESS_VIOLATES[span.start as usize..span.end as usize]
+    };
+    // the worst first
+    assert_eq!(written(robust[0]), "tau[0] >= 5");
+    assert!((robust[0].amount - 6.0).abs() < 1e-5, "{found:?}");
+    assert_eq!(written(robust[1]), "tau + f == [1, 2]");
+    assert!((robust[1].amount - 2.0).abs() < 1e-12, "{found:?}");
 }
 
 /// `brace solve FILE` (a path from the repository's root) quietly into a scratch folder:

@@ -345,27 +345,39 @@ impl TranscribedNlp {
         let mut out: Vec<Violation> = Vec::new();
         for s in self.stages.iter().filter(|s| !s.is_objective) {
             let rows = if s.accumulates { 1 } else { s.out.len() };
-            let mut worst: Option<Violation> = None;
+            // the worst row of each constraint (a robust block's rows come from several),
+            // keyed by the constraint's source
+            let mut worst: Vec<(Option<crate::diagnostics::Span>, Violation)> = Vec::new();
             for inst in &s.instances {
                 for r in 0..rows {
                     let amount = off(inst.row + r);
-                    if amount > tol && worst.as_ref().is_none_or(|w| amount > w.amount) {
-                        worst = Some(Violation {
-                            label: s.label.clone(),
-                            span: s.row_spans.get(r).copied().or(s.span),
-                            point: (!s.accumulates).then_some(inst.k),
-                            interval: inst.interval,
-                            row: r,
-                            rows,
-                            amount,
-                        });
+                    if amount <= tol {
+                        continue;
+                    }
+                    let key = s.row_spans.get(r).copied();
+                    let slot = worst.iter().position(|(k, _)| *k == key);
+                    if slot.is_some_and(|i| amount <= worst[i].1.amount) {
+                        continue;
+                    }
+                    let v = Violation {
+                        label: s.label.clone(),
+                        span: key.or(s.span),
+                        point: (!s.accumulates).then_some(inst.k),
+                        interval: inst.interval,
+                        row: r,
+                        rows,
+                        amount,
+                    };
+                    match slot {
+                        Some(i) => worst[i].1 = v,
+                        None => worst.push((key, v)),
                     }
                 }
                 if s.accumulates {
                     break;
                 }
             }
-            out.extend(worst);
+            out.extend(worst.into_iter().map(|(_, v)| v));
         }
         out.sort_by(|a, b| b.amount.total_cmp(&a.amount));
         out
