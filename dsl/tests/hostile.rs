@@ -4,7 +4,7 @@
 //! Release mode: `cargo test --release --workspace --test hostile`.
 
 mod cli_common;
-use cli_common::{brace_in, scratch, text};
+use cli_common::{brace_in, read_json, scratch, text};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -220,9 +220,7 @@ fn an_unevaluable_objective_still_reports_the_constraint_violation() {
             "x == 1  by 1.000e0",
         ],
     );
-    let solution: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
-            .unwrap();
+    let solution = read_json(&dir.join("out/solution.json"));
     assert_eq!(solution["constraint_violation"].as_f64(), Some(1.0));
 }
 
@@ -248,9 +246,7 @@ fn a_mesh_of_100000_intervals_solves_to_the_optimum() {
         ],
     );
     let stderr = expect(&out, 0, &["status: optimal"]);
-    let solution: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
-            .unwrap();
+    let solution = read_json(&dir.join("out/solution.json"));
     let objective = solution["objective"].as_f64().unwrap();
     assert!((objective - 12.0).abs() < 1e-3, "{objective}: {stderr}");
     let iterations = solution["iterations"].as_u64().unwrap();
@@ -384,9 +380,7 @@ fn a_sum_of_300_terms_solves_to_its_optimum() {
         ],
     );
     expect(&out, 0, &["status: optimal"]);
-    let solution: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/solution.json")).unwrap())
-            .unwrap();
+    let solution = read_json(&dir.join("out/solution.json"));
     let objective = solution["objective"].as_f64().unwrap();
     assert!((objective - 299.0).abs() < 1e-6, "{objective}");
 }

@@ -15,12 +15,8 @@ use crate::graph::{NodeId, Sym, with_active_graph};
 pub(super) fn reduction(e: &crate::check::ir::Value) -> Option<(usize, Vec<f64>)> {
     let (nf, nphi) = (e.shape.rows, e.shape.cols);
     let m = nalgebra::DMatrix::from_row_slice(nf, nphi, &e.data);
-    let row_major = |q: &nalgebra::DMatrix<f64>| -> Vec<f64> {
-        (0..q.nrows())
-            .flat_map(|i| (0..q.ncols()).map(move |j| (i, j)))
-            .map(|(i, j)| q[(i, j)])
-            .collect()
-    };
+    // nalgebra stores by column: the transpose's storage is the row-major order
+    let row_major = |q: &nalgebra::DMatrix<f64>| q.transpose().as_slice().to_vec();
     let svd = m.clone().svd(true, false);
     let largest = svd.singular_values.iter().fold(0.0f64, |a, s| a.max(*s));
     let tiny = 1e-12 * largest * nf.max(nphi) as f64;
